@@ -1,0 +1,41 @@
+cmake_minimum_required(VERSION 3.20)
+project(ZeroCast VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(ZC_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(ZC_BUILD_BENCH "Build zerocast-bench (Google Benchmark, zfp peer)" ON)
+option(ZC_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(ZcDependencies)
+
+# Warnings and the floating-point contract every target shares. Frames must be bit-identical
+# across machines (DESIGN §3): no fast-math, no FMA contraction.
+add_library(zc_warnings INTERFACE)
+add_library(zc::warnings ALIAS zc_warnings)
+target_compile_options(zc_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+  -Wno-sign-conversion -ffp-contract=off -fno-fast-math)
+if(ZC_SANITIZE)
+  target_compile_options(zc_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
+  target_link_options(zc_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+add_subdirectory(common/util)
+add_subdirectory(common/image)
+add_subdirectory(common/volume)
+add_subdirectory(common/codec)
+add_subdirectory(client)
+if(ZC_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(ZC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

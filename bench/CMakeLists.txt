@@ -1,0 +1,9 @@
+find_package(zfp REQUIRED CONFIG)
+add_executable(zerocast-bench main.cpp codec_bench.cpp make_ct.cpp)
+target_link_libraries(zerocast-bench PRIVATE zc::codec zc::volume zc::util zfp::zfp CLI11::CLI11
+  nlohmann_json::nlohmann_json zc::warnings)
+
+# Kernel micro-benchmarks (Google Benchmark).
+find_package(benchmark REQUIRED)
+add_executable(zerocast-microbench micro_codec.cpp)
+target_link_libraries(zerocast-microbench PRIVATE zc::codec benchmark::benchmark zc::warnings)

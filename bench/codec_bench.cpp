@@ -1,0 +1,267 @@
+// zerocast-bench codec: the paper's Figure 1 on this machine (voxel reconstruction vs
+// uncompressed access), plus ratio/PSNR per target and zfp fixed-rate at the same size.
+#include <zfp.h>
+#include <zfp/array3.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <random>
+
+#include "bench/bench_commands.h"
+#include "bench/timing.h"
+#include "common/codec/decode.h"
+#include "common/codec/encoder.h"
+#include "common/codec/zcv_file.h"
+#include "common/util/check.h"
+#include "common/util/strings.h"
+#include "common/volume/io.h"
+
+namespace zc::bench {
+namespace {
+
+using codec::CompressedVolume;
+using volume::Volume;
+using volume::VoxelType;
+
+// Raw x-fastest array of the scalar volume, read with its own type.
+struct RawArray {
+  const Volume& v;
+  int32_t At(int64_t index) const {
+    const uint8_t* p = v.data.data();
+    switch (v.type) {
+      case VoxelType::kU8: return p[index];
+      case VoxelType::kU16: return reinterpret_cast<const uint16_t*>(p)[index];
+      case VoxelType::kI16: return reinterpret_cast<const int16_t*>(p)[index];
+      case VoxelType::kF32: return static_cast<int32_t>(reinterpret_cast<const float*>(p)[index]);
+    }
+    return 0;
+  }
+};
+
+template <typename T>
+int64_t GatherCells(const T* data, const Volume& v, const std::vector<std::pair<int64_t, int>>& cells,
+                    const std::array<int64_t, 3>& bc) {
+  int64_t sum = 0;
+  int32_t buf[64];
+  const auto& d = v.dims;
+  for (const auto& [b, c] : cells) {
+    const int64_t bx = b % bc[0], by = (b / bc[0]) % bc[1], bz = b / (bc[0] * bc[1]);
+    const auto cc = codec::CellCoords(c);
+    const int64_t x0 = bx * 16 + cc[0] * 4, y0 = by * 16 + cc[1] * 4, z0 = bz * 16 + cc[2] * 4;
+    for (int z = 0; z < 4; ++z) {
+      const int64_t k = std::min(z0 + z, d[2] - 1);
+      for (int y = 0; y < 4; ++y) {
+        const int64_t j = std::min(y0 + y, d[1] - 1);
+        const T* row = data + d[0] * (j + d[1] * k);
+        for (int x = 0; x < 4; ++x) buf[x + 4 * y + 16 * z] = static_cast<int32_t>(row[std::min(x0 + x, d[0] - 1)]);
+      }
+    }
+    DoNotOptimize(buf);
+    sum += buf[(b + c) & 63];
+  }
+  return sum;
+}
+
+int64_t GatherRaw(const Volume& v, const std::vector<std::pair<int64_t, int>>& cells,
+                  const std::array<int64_t, 3>& bc) {
+  switch (v.type) {
+    case VoxelType::kU8: return GatherCells(v.data.data(), v, cells, bc);
+    case VoxelType::kU16: return GatherCells(reinterpret_cast<const uint16_t*>(v.data.data()), v, cells, bc);
+    case VoxelType::kI16: return GatherCells(reinterpret_cast<const int16_t*>(v.data.data()), v, cells, bc);
+    case VoxelType::kF32: return GatherCells(reinterpret_cast<const float*>(v.data.data()), v, cells, bc);
+  }
+  return 0;
+}
+
+int64_t DecodeCells(const CompressedVolume& cv, const std::vector<std::pair<int64_t, int>>& cells) {
+  int64_t sum = 0;
+  int32_t buf[64];
+  for (const auto& [b, c] : cells) {
+    cv.DecodeCell(b, c, buf);
+    DoNotOptimize(buf);
+    sum += buf[(b + c) & 63];
+  }
+  return sum;
+}
+
+// Otsu's threshold over the header histogram, in data units: a default "visible" cut.
+double OtsuThreshold(const codec::VolumeInfo& info) {
+  const auto& h = info.histogram;
+  double total = 0, sum = 0;
+  for (int i = 0; i < 256; ++i) {
+    total += static_cast<double>(h[i]);
+    sum += i * static_cast<double>(h[i]);
+  }
+  double wb = 0, sb = 0, best = -1;
+  int best_i = 128;
+  for (int i = 0; i < 256; ++i) {
+    wb += static_cast<double>(h[i]);
+    if (wb == 0 || wb == total) continue;
+    sb += i * static_cast<double>(h[i]);
+    const double mb = sb / wb, mf = (sum - sb) / (total - wb);
+    const double between = wb * (total - wb) * (mb - mf) * (mb - mf);
+    if (between > best) {
+      best = between;
+      best_i = i;
+    }
+  }
+  return info.data_min + (best_i + 1) * (info.data_max - info.data_min) / 256.0;
+}
+
+double PsnrOf(const Volume& v, const std::vector<float>& decoded, double peak) {
+  double sq = 0;
+  const int64_t n = v.VoxelCount();
+  for (int64_t i = 0; i < n; ++i) {
+    const double e = v.DataValue(i) - (decoded[i] * v.rescale_slope + v.rescale_intercept);
+    sq += e * e;
+  }
+  const double rmse = std::sqrt(sq / static_cast<double>(n));
+  return rmse > 0 ? 20 * std::log10(peak / rmse) : INFINITY;
+}
+
+}  // namespace
+
+int RunCodecBench(const CodecBenchArgs& args) {
+  const Volume vol = volume::ReadVolume(args.input, args.raw);
+  if (vol.channels != 1) throw Error("zerocast-bench codec: scalar volumes only");
+  const double mb = static_cast<double>(vol.ByteSize()) / 1e6;
+  nlohmann::json out;
+  out["volume"] = args.input;
+  out["dims"] = {vol.dims[0], vol.dims[1], vol.dims[2]};
+  out["voxel_type"] = volume::VoxelTypeName(vol.type);
+  out["uncompressed_bytes"] = vol.ByteSize();
+
+  // Ratio, PSNR and speeds per target, with zfp fixed-rate at the same whole-file size.
+  std::vector<double> targets = {0.03, 0.05, 0.07, 0.10};
+  if (std::find(targets.begin(), targets.end(), args.target) == targets.end()) targets.push_back(args.target);
+  std::unique_ptr<codec::ZcvFile> main_file;
+  nlohmann::json per_target = nlohmann::json::array();
+  const double peak = [&] {
+    double lo = INFINITY, hi = -INFINITY;
+    for (int64_t i = 0; i < vol.VoxelCount(); ++i) {
+      lo = std::min(lo, vol.DataValue(i));
+      hi = std::max(hi, vol.DataValue(i));
+    }
+    return hi - lo;
+  }();
+  for (double t : targets) {
+    codec::EncodeOptions o;
+    o.target = t;
+    codec::EncodedVolume enc;
+    const double t_enc = Seconds([&] { enc = codec::Encode(vol, o); });
+    auto file = codec::ZcvFile::FromBytes(codec::SerializeZcv(enc), args.input + ".zcv");
+    Volume decoded;
+    const double t_dec = Seconds([&] { decoded = codec::DecodeToVolume(file->volume()); });
+    const codec::ErrorStats err = codec::CompareVolumes(vol, decoded);
+    const double bpv = 8.0 * static_cast<double>(file->file_size()) / static_cast<double>(vol.VoxelCount());
+    nlohmann::json row{{"target", t},
+                       {"compressed_bytes", file->file_size()},
+                       {"ratio", static_cast<double>(vol.ByteSize()) / static_cast<double>(file->file_size())},
+                       {"bits_per_voxel", bpv},
+                       {"psnr_db", err.psnr_db},
+                       {"rmse", err.rmse},
+                       {"max_abs_error", err.max_abs_error},
+                       {"compress_mb_per_s", mb / t_enc},
+                       {"decompress_mb_per_s", mb / t_dec}};
+    if (!args.no_zfp) {
+      // zfp fixed rate, same bits per voxel as the whole .zcv file.
+      std::vector<float> f(static_cast<size_t>(vol.VoxelCount()));
+      for (int64_t i = 0; i < vol.VoxelCount(); ++i) f[i] = static_cast<float>(vol.StoredValue(i));
+      zfp::array3f za(static_cast<size_t>(vol.dims[0]), static_cast<size_t>(vol.dims[1]),
+                      static_cast<size_t>(vol.dims[2]), bpv, f.data());
+      std::vector<float> back(f.size());
+      za.get(back.data());
+      for (float& x : back) x = std::round(x);  // the same integer output our codec gives
+      row["zfp_rate_bits_per_voxel"] = za.rate();
+      row["zfp_psnr_db"] = PsnrOf(vol, back, peak);
+    }
+    std::fprintf(stderr, "target %5.1f%%: ratio %6.2f:1, %.3f bpv, PSNR %.2f dB%s, %.0f MB/s in, %.0f MB/s out\n",
+                 t * 100, row["ratio"].get<double>(), bpv, err.psnr_db,
+                 args.no_zfp ? "" : (" (zfp " + std::to_string(row["zfp_psnr_db"].get<double>()) + " dB)").c_str(),
+                 mb / t_enc, mb / t_dec);
+    per_target.push_back(row);
+    if (t == args.target) main_file = std::move(file);
+  }
+  out["targets"] = per_target;
+  const CompressedVolume& cv = main_file->volume();
+  const RawArray raw{vol};
+
+  // Pure random access: the same 10^6 voxels for both.
+  const int64_t n = args.random_fetches;
+  std::vector<int64_t> xs(n), ys(n), zs(n), lin(n);
+  std::mt19937_64 rng(20261213);
+  for (int64_t q = 0; q < n; ++q) {
+    xs[q] = static_cast<int64_t>(rng() % static_cast<uint64_t>(vol.dims[0]));
+    ys[q] = static_cast<int64_t>(rng() % static_cast<uint64_t>(vol.dims[1]));
+    zs[q] = static_cast<int64_t>(rng() % static_cast<uint64_t>(vol.dims[2]));
+    lin[q] = vol.Index(xs[q], ys[q], zs[q]);
+  }
+  int64_t sum_c = 0, sum_r = 0;
+  const auto [rand_c, rand_r] = CompareInterleaved(
+      [&] {
+        int64_t s = 0;
+        for (int64_t q = 0; q < n; ++q) s += cv.DecodeVoxel(xs[q], ys[q], zs[q]);
+        sum_c = s;
+      },
+      [&] {
+        int64_t s = 0;
+        for (int64_t q = 0; q < n; ++q) s += raw.At(lin[q]);
+        sum_r = s;
+      },
+      args.repeats);
+  DoNotOptimize(sum_c);
+  DoNotOptimize(sum_r);
+
+  // Cell-wise: every cell in block order, then only cells a transfer function makes visible.
+  std::vector<std::pair<int64_t, int>> all, visible;
+  const double cut = args.visible_min.value_or(OtsuThreshold(cv.info()));
+  const double a = cv.info().SampleScale(), b0 = cv.info().SampleOffset();
+  for (int64_t b = 0; b < cv.block_count(); ++b)
+    for (int c = 0; c < 64; ++c) {
+      all.emplace_back(b, c);
+      const auto r = cv.CellRange(b, c);
+      if (std::max(r.min * a + b0, r.max * a + b0) >= cut) visible.emplace_back(b, c);
+    }
+  const auto bc = cv.block_counts();
+  const auto [all_c, all_r] = CompareInterleaved([&] { DoNotOptimize(DecodeCells(cv, all)); },
+                                                 [&] { DoNotOptimize(GatherRaw(vol, all, bc)); }, args.repeats);
+  const auto [vis_c, vis_r] = CompareInterleaved([&] { DoNotOptimize(DecodeCells(cv, visible)); },
+                                                 [&] { DoNotOptimize(GatherRaw(vol, visible, bc)); }, args.repeats);
+
+  out["target"] = args.target;
+  out["random_fetches"] = n;
+  out["random_access_ns_compressed"] = rand_c / static_cast<double>(n) * 1e9;
+  out["random_access_ns_uncompressed"] = rand_r / static_cast<double>(n) * 1e9;
+  out["random_access_ratio"] = rand_c / rand_r;
+  out["cells_all"] = all.size();
+  out["cellwise_all_ns_per_cell_compressed"] = all_c / static_cast<double>(all.size()) * 1e9;
+  out["cellwise_all_ns_per_cell_uncompressed"] = all_r / static_cast<double>(all.size()) * 1e9;
+  out["cellwise_all_ratio"] = all_c / all_r;
+  out["visible_min"] = cut;
+  out["cells_visible"] = visible.size();
+  out["cellwise_visible_ratio"] = visible.empty() ? 0.0 : vis_c / vis_r;
+  out["cellwise_visible_seconds_compressed"] = vis_c;
+  out["cellwise_visible_seconds_uncompressed"] = vis_r;
+  const auto parts = cv.MeasureParts();
+  out["parts_bytes"] = {{"block_table", parts.block_table}, {"octree", parts.octree}, {"payload", parts.payload},
+                        {"payload_averages", parts.averages_bits / 8}, {"payload_cell_headers", parts.cell_headers_bits / 8},
+                        {"payload_directories", parts.directory_bits / 8},
+                        {"payload_positions", parts.positions_bits / 8}, {"payload_codes", parts.codes_bits / 8}};
+  out["null_cell_fraction"] = static_cast<double>(parts.null_cells) / static_cast<double>(parts.cells);
+  if (args.json) {
+    std::printf("%s\n", out.dump(2).c_str());
+  } else {
+    std::printf("random access   %.1f ns vs %.1f ns raw: ratio %.3f\n", out["random_access_ns_compressed"].get<double>(),
+                out["random_access_ns_uncompressed"].get<double>(), rand_c / rand_r);
+    std::printf("cell-wise all   %.1f ns vs %.1f ns raw per cell: ratio %.3f\n",
+                out["cellwise_all_ns_per_cell_compressed"].get<double>(),
+                out["cellwise_all_ns_per_cell_uncompressed"].get<double>(), all_c / all_r);
+    std::printf("cell-wise visible (%zu of %zu cells, value >= %g): ratio %.3f\n", visible.size(), all.size(), cut,
+                out["cellwise_visible_ratio"].get<double>());
+  }
+  return 0;
+}
+
+}  // namespace zc::bench

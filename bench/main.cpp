@@ -1,0 +1,62 @@
+// zerocast-bench: benchmarks that print ratios against a baseline measured in the same run.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+
+#include "bench/bench_commands.h"
+#include "common/util/check.h"
+#include "common/util/strings.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"ZeroCast benchmarks (ratios against a baseline measured in the same run)"};
+  app.require_subcommand(1);
+  zc::bench::CodecBenchArgs codec;
+  std::string target = "7%", dims, type, spacing, endian = "little";
+  double visible_min = NAN;
+  CLI::App* c = app.add_subcommand("codec", "Voxel reconstruction vs uncompressed access (paper Fig. 1)");
+  c->add_option("VOLUME", codec.input, "volume file (any readable input)")->required();
+  c->add_option("--target", target, "target ratio for the access benchmarks")->capture_default_str();
+  c->add_option("--dims", dims, "raw input: X,Y,Z");
+  c->add_option("--type", type, "raw input: u8|u16|i16|f32");
+  c->add_option("--spacing", spacing, "raw input: SX,SY,SZ");
+  c->add_option("--endian", endian, "raw input: little|big");
+  c->add_option("--repeats", codec.repeats, "timed repeats per side (median)")->capture_default_str();
+  c->add_option("--fetches", codec.random_fetches, "random voxel fetches")->capture_default_str();
+  c->add_option("--visible-min", visible_min, "cells with values >= this (data units) are visible "
+                                              "(default: Otsu threshold of the histogram)");
+  c->add_flag("--no-zfp", codec.no_zfp, "skip the zfp peer");
+  c->add_flag("--json", codec.json, "print one JSON object");
+
+  zc::bench::MakeCtArgs ct;
+  std::string ct_dims = "512,512,1440";
+  CLI::App* m = app.add_subcommand("make-ct", "Derive a Visible-Man-sized CT-like u16 volume from a real one");
+  m->add_option("INPUT", ct.input, "source volume (e.g. the Colin27 head)")->required();
+  m->add_option("-o,--output", ct.output, "output .raw (a .raw.json sidecar is written beside it)")->required();
+  m->add_option("--dims", ct_dims, "output X,Y,Z")->capture_default_str();
+  m->add_option("--seed", ct.seed, "noise seed")->capture_default_str();
+  try {
+    app.parse(argc, argv);
+    if (c->parsed()) {
+      codec.target = zc::ParsePercent(target, "--target");
+      if (!dims.empty()) {
+        const auto d = zc::ParseInt3(dims, "--dims");
+        codec.raw.dims = std::array<int64_t, 3>{d[0], d[1], d[2]};
+      }
+      if (!type.empty()) codec.raw.type = zc::volume::ParseVoxelType(type);
+      if (!spacing.empty()) codec.raw.spacing = zc::ParseDouble3(spacing, "--spacing");
+      codec.raw.big_endian = zc::ToLower(endian) == "big";
+      if (!std::isnan(visible_min)) codec.visible_min = visible_min;
+      return zc::bench::RunCodecBench(codec);
+    }
+    if (m->parsed()) {
+      const auto d = zc::ParseInt3(ct_dims, "--dims");
+      ct.dims = {d[0], d[1], d[2]};
+      return zc::bench::RunMakeCt(ct);
+    }
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,62 @@
+#include <cstdio>
+#include <memory>
+
+#include "client/commands.h"
+#include "client/volume_flags.h"
+#include "common/codec/encoder.h"
+#include "common/codec/zcv_file.h"
+#include "common/util/progress.h"
+#include "common/util/strings.h"
+
+namespace zc::client {
+
+void RegisterCompress(CLI::App& app) {
+  struct Args {
+    std::string input, output, target = "7%";
+    int threads = 0;
+    bool quiet = false;
+    VolumeFlags flags;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand("compress", "Encode a volume file as a .zcv (zero-bit encoding)");
+  cmd->add_option("INPUT", args->input,
+                  "volume: .nii[.gz], .nrrd/.nhdr, .raw (+ flags or .json sidecar), a directory of "
+                  "TIFF/PNG slices or a DICOM series directory")
+      ->required();
+  cmd->add_option("-o,--output", args->output, "output .zcv file")->required();
+  cmd->add_option("--target", args->target,
+                  "fraction of wavelet detail coefficients kept, e.g. 7% (100% = lossless)")
+      ->capture_default_str();
+  cmd->add_option("--threads", args->threads, "encoder threads (default: hardware threads)");
+  cmd->add_flag("--quiet", args->quiet, "print nothing on success");
+  args->flags.Add(cmd);
+  cmd->callback([args] {
+    const volume::RawOptions raw = args->flags.ToRawOptions();
+    codec::EncodeOptions options;
+    options.target = ParsePercent(args->target, "--target");
+    options.threads = args->threads;
+    const volume::Volume vol = volume::ReadVolume(args->input, raw);
+    ProgressBar bar("compress", 1000, !args->quiet);
+    options.progress = [&bar](double f) { bar.Set(static_cast<int64_t>(f * 1000)); };
+    const codec::EncodedVolume encoded = codec::Encode(vol, options);
+    bar.Finish();
+    codec::WriteZcv(encoded, args->output);
+    if (!args->quiet) {
+      const auto file = codec::ZcvFile::Open(args->output);
+      const auto& info = file->info();
+      const double ratio = static_cast<double>(info.UncompressedBytes()) /
+                           static_cast<double>(file->file_size());
+      std::printf("%s: %lldx%lldx%lld %s -> %s, %llu bytes, ratio %.2f:1, %.3f bits/voxel, "
+                  "PSNR %.2f dB, max error %g\n",
+                  args->input.c_str(), static_cast<long long>(info.dims[0]),
+                  static_cast<long long>(info.dims[1]), static_cast<long long>(info.dims[2]),
+                  volume::VoxelTypeName(info.voxel_type), args->output.c_str(),
+                  static_cast<unsigned long long>(file->file_size()), ratio,
+                  8.0 * static_cast<double>(file->file_size()) /
+                      static_cast<double>(info.dims[0] * info.dims[1] * info.dims[2]),
+                  info.psnr_db, info.max_abs_error);
+    }
+  });
+}
+
+}  // namespace zc::client

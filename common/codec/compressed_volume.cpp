@@ -1,0 +1,370 @@
+#include "common/codec/compressed_volume.h"
+
+#include <algorithm>
+#include <bit>
+#include <cstring>
+
+#include "common/codec/bits.h"
+#include "common/codec/block_record.h"
+#include "common/codec/haar.h"
+#include "common/util/check.h"
+
+namespace zc::codec {
+namespace {
+
+// Coefficients decoded from a corrupt file are clamped so integer arithmetic never overflows;
+// valid files stay far inside (|sums| < 2^22 for 16-bit data).
+constexpr int64_t kCoefficientLimit = int64_t{1} << 26;
+
+inline int32_t ClampCoefficient(int64_t v) {
+  return static_cast<int32_t>(std::clamp(v, -kCoefficientLimit, kCoefficientLimit));
+}
+
+inline uint64_t LoadU64(const uint8_t* p) {
+  uint64_t v;
+  std::memcpy(&v, p, 8);
+  if constexpr (std::endian::native == std::endian::big) v = __builtin_bswap64(v);
+  return v;
+}
+inline int32_t LoadI32(const uint8_t* p) {
+  uint32_t v;
+  std::memcpy(&v, p, 4);
+  if constexpr (std::endian::native == std::endian::big) v = __builtin_bswap32(v);
+  return static_cast<int32_t>(v);
+}
+
+// Sign (−1)^popcount(k & e) as ±1.
+constexpr int Sign(int k, int e) { return (std::popcount(static_cast<unsigned>(k & e)) & 1) ? -1 : 1; }
+
+}  // namespace
+
+CompressedVolume::CompressedVolume(VolumeInfo info, std::span<const uint8_t> block_table,
+                                   std::span<const uint8_t> octree,
+                                   std::span<const uint8_t> payload, std::string source)
+    : info_(std::move(info)), source_(std::move(source)), payload_(payload) {
+  block_counts_ = info_.BlockCounts();
+  ParseBlocks(block_table);
+  if (!octree.empty()) ParseOctree(octree);
+}
+
+void CompressedVolume::ParseBlocks(std::span<const uint8_t> table) {
+  const int64_t n = info_.BlockCount();
+  auto fail = [&](const std::string& section, int64_t block, const std::string& what) {
+    throw Error(source_ + ": corrupt " + section + " section: block " + std::to_string(block) +
+                ": " + what);
+  };
+  if (table.size() != static_cast<size_t>(n) * kBlockEntryBytes)
+    throw Error(source_ + ": corrupt block table section: " + std::to_string(table.size()) +
+                " bytes, expected " + std::to_string(n * kBlockEntryBytes));
+  if (payload_.size() < 8)
+    throw Error(source_ + ": corrupt payload section: shorter than its 8-byte padding");
+  const uint64_t limit = (payload_.size() - 8) * 8;  // bits usable before the padding
+  const int channels = info_.channels;
+  const uint8_t* p = payload_.data();
+  blocks_.resize(n);
+  for (int64_t bi = 0; bi < n; ++bi) {
+    BlockLayout& b = blocks_[bi];
+    const uint64_t offset = LoadU64(&table[bi * kBlockEntryBytes]);
+    b.nonnull = LoadU64(&table[bi * kBlockEntryBytes + 8]);
+    if (offset > payload_.size() - 8) fail("block table", bi, "payload offset out of range");
+    b.bit_base = offset * 8;
+    uint64_t pos = b.bit_base;
+    if (pos + BlockHeaderBits(channels) > limit) fail("payload", bi, "record header truncated");
+    for (int c = 0; c < channels; ++c) {
+      b.base[c] = SignExtend(GetBits(p, pos, kBaseBits), kBaseBits);
+      pos += kBaseBits;
+    }
+    b.avg_width = static_cast<uint8_t>(GetBits(p, pos, kWidthBits));
+    b.w2 = static_cast<uint8_t>(GetBits(p, pos + 5, kWidthBits));
+    b.w1 = static_cast<uint8_t>(GetBits(p, pos + 10, kWidthBits));
+    b.dir_width = static_cast<uint8_t>(GetBits(p, pos + 15, kWidthBits));
+    pos += 4 * kWidthBits;
+    pos += static_cast<uint64_t>(kCellsPerBlock) * channels * b.avg_width;
+    b.headers_bit = static_cast<uint32_t>(pos - b.bit_base);
+    const int nonnull = std::popcount(b.nonnull);
+    pos += static_cast<uint64_t>(nonnull) * kCellHeaderBits;
+    b.dir_bit = static_cast<uint32_t>(pos - b.bit_base);
+    pos += 8ull * b.dir_width;
+    b.records_bit = static_cast<uint32_t>(pos - b.bit_base);
+    if (pos > limit) fail("payload", bi, "record truncated in its cell headers");
+    uint64_t record = 0;
+    int h = 0;
+    for (int c = 0; c < kCellsPerBlock; ++c) {
+      if ((c & 7) == 0) {
+        const uint64_t dir = GetBits(p, b.bit_base + b.dir_bit + (c >> 3) * b.dir_width, b.dir_width);
+        if (dir != record) fail("payload", bi, "supercell directory does not match cell sizes");
+      }
+      if (!((b.nonnull >> c) & 1)) continue;
+      const uint64_t hdr = GetBits(p, b.bit_base + b.headers_bit + h * kCellHeaderBits,
+                                   kCellHeaderBits);
+      ++h;
+      const int n2 = static_cast<int>(hdr & 7), n1 = static_cast<int>(hdr >> 3);
+      if (n1 > kLevel1Details || n1 + n2 == 0) fail("payload", bi, "invalid cell header");
+      record += static_cast<uint64_t>(RecordBits(n2, n1, channels, b.w2, b.w1));
+      if (pos + record > limit) fail("payload", bi, "cell records run past the payload");
+    }
+    if (pos + record - b.bit_base > UINT32_MAX) fail("payload", bi, "record too large");
+  }
+}
+
+void CompressedVolume::ParseOctree(std::span<const uint8_t> octree) {
+  const int64_t n = info_.BlockCount();
+  if (octree.size() != static_cast<size_t>(n) * kOctreeEntryBytes)
+    throw Error(source_ + ": corrupt octree section: " + std::to_string(octree.size()) +
+                " bytes, expected " + std::to_string(n * kOctreeEntryBytes));
+  octree_.resize(n);
+  for (int64_t bi = 0; bi < n; ++bi) {
+    const uint8_t* e = &octree[bi * kOctreeEntryBytes];
+    OctreeLevels& o = octree_[bi];
+    o.min = LoadI32(e);
+    o.max = LoadI32(e + 4);
+    if (o.min > o.max)
+      throw Error(source_ + ": corrupt octree section: block " + std::to_string(bi) +
+                  " has min > max");
+    std::memcpy(o.codes.data(), e + 8, kCellsPerBlock);
+    for (int s = 0; s < 8; ++s) {
+      SampleRange r{INT32_MAX, INT32_MIN};
+      for (int l = 0; l < 8; ++l) {
+        const SampleRange c = CellRange(bi, 8 * s + l);
+        r.min = std::min(r.min, c.min);
+        r.max = std::max(r.max, c.max);
+      }
+      o.supercells[s] = r;
+    }
+  }
+}
+
+void CompressedVolume::LocateRecord(const BlockLayout& b, int cell, uint64_t* record_bit, int* n2,
+                                    int* n1) const {
+  const uint8_t* p = payload_.data();
+  const int first = cell & ~7;
+  uint64_t rec = b.bit_base + b.records_bit +
+                 GetBits(p, b.bit_base + b.dir_bit + (cell >> 3) * b.dir_width, b.dir_width);
+  int h = std::popcount(b.nonnull & ((1ull << first) - 1));
+  const int channels = info_.channels;
+  for (int c = first; c < cell; ++c) {
+    if (!((b.nonnull >> c) & 1)) continue;
+    const uint64_t hdr = GetBits(p, b.bit_base + b.headers_bit + h * kCellHeaderBits, kCellHeaderBits);
+    ++h;
+    rec += static_cast<uint64_t>(
+        RecordBits(static_cast<int>(hdr & 7), static_cast<int>(hdr >> 3), channels, b.w2, b.w1));
+  }
+  const uint64_t hdr = GetBits(p, b.bit_base + b.headers_bit + h * kCellHeaderBits, kCellHeaderBits);
+  *n2 = static_cast<int>(hdr & 7);
+  *n1 = static_cast<int>(hdr >> 3);
+  *record_bit = rec;
+}
+
+int32_t CompressedVolume::Average(const BlockLayout& b, int cell, int channel) const {
+  const uint64_t pos = b.bit_base + BlockHeaderBits(info_.channels) +
+                       static_cast<uint64_t>(cell * info_.channels + channel) * b.avg_width;
+  const int64_t a = static_cast<int64_t>(GetBits(payload_.data(), pos, b.avg_width)) + b.base[channel];
+  return ClampCoefficient(a * (int64_t{1} << info_.average_shift));
+}
+
+void CompressedVolume::LoadCellCoefficients(const BlockLayout& b, int cell, int32_t (*t)[8],
+                                            int32_t (*s)[8][8]) const {
+  const int channels = info_.channels;
+  for (int ch = 0; ch < channels; ++ch) {
+    t[ch][0] = Average(b, cell, ch);
+    for (int k = 1; k < 8; ++k) t[ch][k] = 0;
+    for (int g = 0; g < 8; ++g)
+      for (int k = 0; k < 8; ++k) s[ch][g][k] = 0;
+  }
+  if (!((b.nonnull >> cell) & 1)) return;
+  const uint8_t* p = payload_.data();
+  uint64_t pos;
+  int n2, n1;
+  LocateRecord(b, cell, &pos, &n2, &n1);
+  // Positions; invalid ones (possible only in a corrupt file) land in a scratch slot.
+  int l2[kLevel2Details];
+  int l1[kLevel1Details];
+  int c2 = 0, c1 = 0;
+  if (n2 <= kLevel2ListMax) {
+    for (int i = 0; i < n2; ++i) l2[c2++] = static_cast<int>(GetBits(p, pos + 3 * i, 3));
+  } else {
+    uint64_t m = GetBits(p, pos, 7);
+    while (m && c2 < n2) {
+      l2[c2++] = std::countr_zero(m);
+      m &= m - 1;
+    }
+  }
+  pos += static_cast<uint64_t>(Level2PositionBits(n2));
+  if (n1 <= kLevel1ListMax) {
+    for (int i = 0; i < n1; ++i) l1[c1++] = static_cast<int>(GetBits(p, pos + 6 * i, 6));
+  } else {
+    uint64_t m = GetBits(p, pos, 56);
+    while (m && c1 < n1) {
+      l1[c1++] = std::countr_zero(m);
+      m &= m - 1;
+    }
+  }
+  pos += static_cast<uint64_t>(Level1PositionBits(n1));
+  int32_t scratch = 0;
+  const int64_t step2 = info_.step_level2, step1 = info_.step_level1;
+  for (int i = 0; i < n2; ++i) {
+    const int k = i < c2 ? l2[i] + 1 : 8;
+    for (int ch = 0; ch < channels; ++ch) {
+      const int32_t code = SignExtend(GetBits(p, pos, b.w2), b.w2);
+      pos += b.w2;
+      int32_t* dst = k < 8 ? &t[ch][k] : &scratch;
+      *dst = ClampCoefficient(code * step2);
+    }
+  }
+  for (int i = 0; i < n1; ++i) {
+    const int q = i < c1 ? l1[i] : kLevel1Details;
+    for (int ch = 0; ch < channels; ++ch) {
+      const int32_t code = SignExtend(GetBits(p, pos, b.w1), b.w1);
+      pos += b.w1;
+      int32_t* dst = q < kLevel1Details ? &s[ch][q / 7][q % 7 + 1] : &scratch;
+      *dst = ClampCoefficient(code * step1);
+    }
+  }
+}
+
+void CompressedVolume::DecodeCell(int64_t block, int cell, int32_t* out) const {
+  const BlockLayout& b = blocks_[block];
+  const int channels = info_.channels;
+  int32_t t[3][8];
+  int32_t s[3][8][8];
+  if (!((b.nonnull >> cell) & 1)) {
+    for (int ch = 0; ch < channels; ++ch) {
+      const int32_t v = std::clamp(RoundDiv8(RoundDiv8(Average(b, cell, ch))),
+                                   info_.sample_min[ch], info_.sample_max[ch]);
+      std::fill(out + ch * 64, out + ch * 64 + 64, v);
+    }
+    return;
+  }
+  LoadCellCoefficients(b, cell, t, s);
+  for (int ch = 0; ch < channels; ++ch) {
+    Hadamard8(t[ch]);
+    const int32_t lo = info_.sample_min[ch], hi = info_.sample_max[ch];
+    for (int g = 0; g < 8; ++g) {
+      int32_t* sg = s[ch][g];
+      sg[0] = RoundDiv8(t[ch][g]);
+      Hadamard8(sg);
+      for (int e = 0; e < 8; ++e)
+        out[ch * 64 + CellVoxelIndex(g, e)] = std::clamp(RoundDiv8(sg[e]), lo, hi);
+    }
+  }
+}
+
+void CompressedVolume::DecodeCellValues(int64_t block, int cell, float* out) const {
+  int32_t v[3 * 64];
+  DecodeCell(block, cell, v);
+  if (!info_.IsRgb()) {
+    for (int i = 0; i < 64; ++i) out[i] = static_cast<float>(v[i]);
+    return;
+  }
+  for (int i = 0; i < 64; ++i) {
+    int32_t r, g, bl;
+    YCoCgToRgb(v[i], v[64 + i], v[128 + i], &r, &g, &bl);
+    out[4 * i] = static_cast<float>(r);
+    out[4 * i + 1] = static_cast<float>(g);
+    out[4 * i + 2] = static_cast<float>(bl);
+    out[4 * i + 3] = static_cast<float>(r + 2 * g + bl);
+  }
+}
+
+int32_t CompressedVolume::DecodeVoxel(int64_t i, int64_t j, int64_t k, int channel) const {
+  const int64_t block = BlockIndex(i >> 4, j >> 4, k >> 4);
+  const BlockLayout& b = blocks_[block];
+  const int li = static_cast<int>(i & 15), lj = static_cast<int>(j & 15),
+            lk = static_cast<int>(k & 15);
+  const int cell = CellIndex(li >> 2, lj >> 2, lk >> 2);
+  const int g = ((li >> 1) & 1) + 2 * ((lj >> 1) & 1) + 4 * ((lk >> 1) & 1);
+  const int e = (li & 1) + 2 * (lj & 1) + 4 * (lk & 1);
+  const int32_t lo = info_.sample_min[channel], hi = info_.sample_max[channel];
+  const int32_t avg = Average(b, cell, channel);
+  if (!((b.nonnull >> cell) & 1)) return std::clamp(RoundDiv8(RoundDiv8(avg)), lo, hi);
+
+  const uint8_t* p = payload_.data();
+  const int channels = info_.channels;
+  uint64_t pos;
+  int n2, n1;
+  LocateRecord(b, cell, &pos, &n2, &n1);
+  // Level 2: S0 of group g = Σ_k sign(k, g) T_k / 8.
+  int64_t s0 = avg;
+  const uint64_t l2_pos = pos;
+  pos += static_cast<uint64_t>(Level2PositionBits(n2) + Level1PositionBits(n1));
+  const uint64_t l2_codes = pos;
+  const uint64_t l1_codes = pos + static_cast<uint64_t>(n2) * channels * b.w2;
+  const int64_t step2 = info_.step_level2, step1 = info_.step_level1;
+  auto l2_term = [&](int idx, int position) {
+    if (position >= kLevel2Details) return;
+    const int32_t code = SignExtend(
+        GetBits(p, l2_codes + static_cast<uint64_t>(idx * channels + channel) * b.w2, b.w2), b.w2);
+    s0 += Sign(position + 1, g) * static_cast<int64_t>(ClampCoefficient(code * step2));
+  };
+  if (n2 <= kLevel2ListMax) {
+    for (int q = 0; q < n2; ++q) l2_term(q, static_cast<int>(GetBits(p, l2_pos + 3 * q, 3)));
+  } else {
+    uint64_t m = GetBits(p, l2_pos, 7);
+    for (int q = 0; m && q < n2; ++q, m &= m - 1) l2_term(q, std::countr_zero(m));
+  }
+  int64_t sum = RoundDiv8(static_cast<int32_t>(s0));
+  // Level 1: the 7 details of group g.
+  const uint64_t l1_pos = l2_pos + Level2PositionBits(n2);
+  auto l1_term = [&](int idx, int position) {
+    const int32_t code = SignExtend(
+        GetBits(p, l1_codes + static_cast<uint64_t>(idx * channels + channel) * b.w1, b.w1), b.w1);
+    sum += Sign(position - 7 * g + 1, e) * static_cast<int64_t>(ClampCoefficient(code * step1));
+  };
+  if (n1 <= kLevel1ListMax) {
+    for (int q = 0; q < n1; ++q) {
+      const int position = static_cast<int>(GetBits(p, l1_pos + 6 * q, 6));
+      if (position >= 7 * g + 7) break;  // ascending: the rest belong to later groups
+      if (position >= 7 * g) l1_term(q, position);
+    }
+  } else {
+    const uint64_t m = GetBits(p, l1_pos, 56);
+    const int before = std::popcount(m & ((1ull << (7 * g)) - 1));
+    uint64_t gm = (m >> (7 * g)) & 127;
+    for (int q = before; gm && q < n1; ++q, gm &= gm - 1) l1_term(q, 7 * g + std::countr_zero(gm));
+  }
+  return std::clamp(RoundDiv8(static_cast<int32_t>(sum)), lo, hi);
+}
+
+CompressedVolume::PartSizes CompressedVolume::MeasureParts() const {
+  PartSizes out;
+  out.block_table = blocks_.size() * kBlockEntryBytes;
+  out.octree = octree_.size() * kOctreeEntryBytes;
+  out.payload = payload_.size();
+  const int channels = info_.channels;
+  for (const BlockLayout& b : blocks_) {
+    out.block_headers_bits += static_cast<uint64_t>(BlockHeaderBits(channels));
+    out.averages_bits += static_cast<uint64_t>(kCellsPerBlock) * channels * b.avg_width;
+    out.cell_headers_bits += b.dir_bit - b.headers_bit;
+    out.directory_bits += b.records_bit - b.dir_bit;
+    out.cells += kCellsPerBlock;
+    out.null_cells += kCellsPerBlock - std::popcount(b.nonnull);
+    int h = 0;
+    for (int c = 0; c < kCellsPerBlock; ++c) {
+      if (!((b.nonnull >> c) & 1)) continue;
+      const uint64_t hdr = GetBits(payload_.data(), b.bit_base + b.headers_bit + h * kCellHeaderBits,
+                                   kCellHeaderBits);
+      ++h;
+      const int n2 = static_cast<int>(hdr & 7), n1 = static_cast<int>(hdr >> 3);
+      out.positions_bits += static_cast<uint64_t>(Level2PositionBits(n2) + Level1PositionBits(n1));
+      out.codes_bits += static_cast<uint64_t>(channels) * (n2 * b.w2 + n1 * b.w1);
+    }
+  }
+  return out;
+}
+
+void RgbToYCoCg(int32_t r, int32_t g, int32_t b, int32_t* y, int32_t* co, int32_t* cg) {
+  *co = r - b;
+  const int32_t t = b + (*co >> 1);
+  *cg = g - t;
+  *y = t + (*cg >> 1);
+}
+
+void YCoCgToRgb(int32_t y, int32_t co, int32_t cg, int32_t* r, int32_t* g, int32_t* b) {
+  const int32_t t = y - (cg >> 1);
+  *g = std::clamp(cg + t, 0, 255);
+  const int32_t bb = t - (co >> 1);
+  *b = std::clamp(bb, 0, 255);
+  *r = std::clamp(bb + co, 0, 255);
+}
+
+}  // namespace zc::codec

@@ -1,0 +1,47 @@
+// 2-D image files through OpenImageIO. This library is the only one that links OpenImageIO.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace zc::image {
+
+// A decoded 2-D image: channels interleaved, rows top to bottom, native endianness.
+struct Image2D {
+  int width = 0, height = 0, channels = 0;
+  int bits = 8;  // 8 or 16 (unsigned integer samples)
+  std::vector<uint8_t> data;  // width*height*channels*(bits/8) bytes
+};
+
+// Reads an 8- or 16-bit gray/RGB(A) image (PNG, TIFF, ...); throws zc::Error naming the file
+// and the problem (unreadable, unsupported bit depth or channel count).
+Image2D ReadImage(const std::string& path);
+
+// A float image, channels interleaved (3 = RGB, 4 = RGBA), rows top to bottom.
+struct FloatImage {
+  int width = 0, height = 0, channels = 4;
+  std::vector<float> pixels;
+};
+
+// Writes by extension: .png and .tif/.tiff as 8-bit (round(clamp(x,0,1)*255)), .exr as float.
+// `metadata` pairs become image attributes (PNG text chunks, TIFF/EXR attributes).
+// Throws zc::Error on an unknown extension or a failed write.
+void WriteImage(const std::string& path, const FloatImage& image,
+                const std::vector<std::pair<std::string, std::string>>& metadata = {});
+
+// Writes an 8- or 16-bit integer image losslessly: .png, .tif or .tiff (for slice stacks and
+// tests). Throws zc::Error on another extension, an inconsistent image or a failed write.
+void WriteImage2D(const std::string& path, const Image2D& image);
+
+// Reads back attributes written by WriteImage (for tests and `inspect`-like tools).
+std::vector<std::pair<std::string, std::string>> ReadImageMetadata(const std::string& path);
+
+// 8-bit quantization used for every 8-bit output.
+inline uint8_t ToByte(float x) {
+  const float c = x < 0.f ? 0.f : (x > 1.f ? 1.f : x);
+  return static_cast<uint8_t>(c * 255.f + 0.5f);
+}
+
+}  // namespace zc::image

@@ -1,0 +1,126 @@
+// Transfer function (DESIGN §3 Classification) and the baked table the sampler reads.
+//
+// File format (JSON):
+//   {"points": [[value, r, g, b, alpha], ...], "shade": false,
+//    "ambient": 0.3, "diffuse": 0.7, "specular": 0.2, "shininess": 20}
+// Values are in data units; r, g, b and alpha lie in [0, 1]; alpha is the opacity of a slab of
+// thickness min(spacing). Only "points" is required. "name" and "comment" (strings) are allowed
+// as documentation; any other key is refused so that a misspelt key is not silently ignored.
+//
+// Evaluation: points are sorted by value, stably, so points with equal values keep file order and
+// make a step. Evaluate(v) is right-continuous: with j the first point whose value is > v,
+//   j == 0 → the first point;  j == n → the last point;  otherwise, with P = points[j−1] and
+//   Q = points[j] (P.value <= v < Q.value), f = (v − P.value) / (Q.value − P.value) and each
+//   channel is P.c + (Q.c − P.c)·f, clamped to [0, 1].
+// So at a step value the later point (in file order) applies, just below it the earlier one;
+// points strictly between the first and the last of an equal-value group are never used.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace zc::render {
+
+struct ControlPoint {
+  double value = 0, r = 0, g = 0, b = 0, a = 0;
+};
+
+struct ShadingParams {
+  bool enabled = false;
+  double ambient = 0.3, diffuse = 0.7, specular = 0.2, shininess = 20;
+};
+
+class TransferFunction {
+ public:
+  TransferFunction() = default;
+  // Sorts (stably) and validates: at least one point, finite values, colours and alpha in
+  // [0, 1], finite non-negative shading coefficients. Throws zc::Error naming `source`.
+  TransferFunction(std::vector<ControlPoint> points, ShadingParams shading,
+                   const std::string& source = "transfer function");
+
+  // Errors name `source` and the offending key or point ("points[3]"): JSON syntax, wrong
+  // types, a point that is not [value, r, g, b, alpha], values out of range or non-finite,
+  // no points, unknown keys.
+  static TransferFunction FromJson(const std::string& text, const std::string& source);
+  // Reads the file (zc::Error naming the path when unreadable), then FromJson.
+  static TransferFunction Load(const std::string& path);
+
+  // {r, g, b, alpha} at `value` (see the header comment); NaN maps to {0, 0, 0, 0}.
+  std::array<double, 4> Evaluate(double value) const;
+  // The same JSON format, numbers written to round-trip exactly.
+  std::string ToJson() const;
+
+  const std::vector<ControlPoint>& points() const { return points_; }
+  const ShadingParams& shading() const { return shading_; }
+  void set_shading(const ShadingParams& s) { shading_ = s; }
+
+ private:
+  std::vector<ControlPoint> points_;
+  ShadingParams shading_;
+};
+
+struct Rgba {
+  float r = 0, g = 0, b = 0, a = 0;
+};
+
+// The table the sampler uses, with opacity corrected for the step. entries + 1 samples at
+// v_i = vmin + ((vmax − vmin)·i) / entries (v_entries = vmax exactly), each
+//   r, g, b = float(Evaluate(v_i)),
+//   a = float(−expm1(step_ratio · log1p(−min(α, 1 − 1e-6)))) = 1 − (1 − α)^step_ratio,
+// with step_ratio = Δ / min(spacing). vmax == vmin makes every entry Evaluate(vmin).
+//
+// Lookup(value), all in float:
+//   p = (value − float(vmin)) · inv_width, inv_width = float(entries / (vmax − vmin)) (0 when
+//   vmax == vmin); p is clamped to [0, entries] (NaN → 0); i = min(int(p), entries − 1);
+//   f = p − float(i); each channel = T[i].c + (T[i+1].c − T[i].c)·f.
+class BakedTransferFunction {
+ public:
+  BakedTransferFunction(const TransferFunction& tf, double value_min, double value_max,
+                        double step_ratio, int entries = 4096);
+
+  // p = (value − float(vmin)) · inv_width clamped to [0, entries], NaN → 0; monotone in value.
+  float Position(float value) const {
+    float p = (value - vmin_f_) * inv_width_;
+    if (!(p >= 0.0f)) p = 0.0f;
+    if (p > entries_f_) p = entries_f_;
+    return p;
+  }
+
+  Rgba Lookup(float value) const {
+    const float p = Position(value);
+    int i = static_cast<int>(p);
+    if (i > entries_ - 1) i = entries_ - 1;
+    const float f = p - static_cast<float>(i);
+    const Rgba& lo = table_[static_cast<size_t>(i)];
+    const Rgba& hi = table_[static_cast<size_t>(i) + 1];
+    return {lo.r + (hi.r - lo.r) * f, lo.g + (hi.g - lo.g) * f, lo.b + (hi.b - lo.b) * f,
+            lo.a + (hi.a - lo.a) * f};
+  }
+
+  // True iff some table entry that Lookup can read for a value in [lo, hi] has a > 0: entries
+  // min(int(p(float(lo))), entries − 1) .. min(int(p(float(hi))) + 1, entries), float() rounding
+  // to nearest (beyond ±FLT_MAX: ±inf). p is monotone and so is rounding, so a false answer
+  // guarantees Lookup(v).a == 0 for every float v in [lo, hi] and for every float(v) of a double
+  // v in [lo, hi]. O(1) through a prefix count. lo > hi (an empty range) is false; a NaN bound
+  // is true.
+  bool AnyVisible(double lo, double hi) const;
+
+  int entries() const { return entries_; }
+  double vmin() const { return vmin_; }
+  double vmax() const { return vmax_; }
+  double step_ratio() const { return step_ratio_; }
+  const std::vector<Rgba>& table() const { return table_; }
+  const ShadingParams& shading() const { return shading_; }
+
+ private:
+  int entries_;
+  double vmin_, vmax_, step_ratio_;
+  float vmin_f_, inv_width_, entries_f_;
+  std::vector<Rgba> table_;
+  std::vector<int32_t> visible_prefix_;  // [k] = entries among [0, k) with a > 0
+  ShadingParams shading_;
+};
+
+}  // namespace zc::render

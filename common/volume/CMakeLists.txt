@@ -1,0 +1,15 @@
+# The volume grid and the readers/writers of input formats (DESIGN §2). GDCM stays private.
+add_library(zc_volume
+  volume.cpp
+  io.cpp
+  byte_stream.cpp
+  samples.cpp
+  raw_io.cpp
+  nrrd_io.cpp
+  nifti_io.cpp
+  slice_stack.cpp
+  dicom_series.cpp)
+add_library(zc::volume ALIAS zc_volume)
+target_link_libraries(zc_volume
+  PUBLIC zc::util zc::image
+  PRIVATE gdcmMSFF ZLIB::ZLIB nlohmann_json::nlohmann_json zc::warnings)

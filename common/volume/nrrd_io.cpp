@@ -1,0 +1,417 @@
+#include "common/volume/nrrd_io.h"
+
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <optional>
+
+#include "common/util/check.h"
+#include "common/util/strings.h"
+#include "common/volume/byte_stream.h"
+#include "common/volume/samples.h"
+
+namespace zc::volume {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr size_t kMaxHeaderBytes = size_t{16} << 20;
+
+struct Header {
+  std::map<std::string, std::string> fields;     // lower-case field name → value
+  std::map<std::string, std::string> key_values;  // "key:=value" pairs
+  uint64_t data_offset = 0;                       // first byte after the blank line
+  bool ended = false;                             // a blank line closed the header
+};
+
+// Reads the header line by line; `ended` tells whether a blank line (attached data) follows.
+Header ReadHeader(const std::string& path, const std::string& where) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw Error("cannot open '" + path + "': " + std::strerror(errno));
+  Header h;
+  std::string line;
+  uint64_t pos = 0;
+  bool first = true;
+  auto finish_line = [&]() {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (first) {
+      first = false;
+      if (line.rfind("NRRD000", 0) != 0) {
+        std::fclose(f);
+        throw Error(where + " is not a NRRD file (first line '" + line.substr(0, 40) +
+                    "', expected 'NRRD000X')");
+      }
+      return true;
+    }
+    if (line.empty()) {
+      h.ended = true;
+      return false;
+    }
+    if (line[0] == '#') return true;
+    const size_t kv = line.find(":=");
+    const size_t field = line.find(": ");
+    if (kv != std::string::npos && (field == std::string::npos || kv < field)) {
+      h.key_values[Trim(line.substr(0, kv))] = line.substr(kv + 2);
+    } else if (field != std::string::npos) {
+      h.fields[ToLower(Trim(line.substr(0, field)))] = Trim(line.substr(field + 2));
+    } else {
+      std::fclose(f);
+      throw Error(where + ": malformed header line '" + line.substr(0, 80) + "'");
+    }
+    return true;
+  };
+  int c;
+  bool more = true;
+  while (more && (c = std::fgetc(f)) != EOF) {
+    ++pos;
+    if (pos > kMaxHeaderBytes) {
+      std::fclose(f);
+      throw Error(where + ": header is longer than 16 MiB (no blank line before the data?)");
+    }
+    if (c == '\n') {
+      more = finish_line();
+      line.clear();
+    } else {
+      line.push_back(static_cast<char>(c));
+    }
+  }
+  if (more && !line.empty()) finish_line();  // last line without a newline
+  std::fclose(f);
+  if (first) throw Error(where + " is empty (expected a 'NRRD000X' header)");
+  h.data_offset = pos;
+  return h;
+}
+
+std::vector<std::string> Words(const std::string& s) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char ch : s) {
+    if (std::isspace(static_cast<unsigned char>(ch))) {
+      if (!cur.empty()) out.push_back(cur);
+      cur.clear();
+    } else {
+      cur.push_back(ch);
+    }
+  }
+  if (!cur.empty()) out.push_back(cur);
+  return out;
+}
+
+std::optional<SampleType> ParseNrrdType(const std::string& text) {
+  std::string t;
+  for (const std::string& w : Words(ToLower(text))) t += (t.empty() ? "" : " ") + w;
+  static const std::map<std::string, SampleType> kTypes = {
+      {"signed char", SampleType::kI8},     {"int8", SampleType::kI8},
+      {"int8_t", SampleType::kI8},          {"uchar", SampleType::kU8},
+      {"unsigned char", SampleType::kU8},   {"uint8", SampleType::kU8},
+      {"uint8_t", SampleType::kU8},         {"short", SampleType::kI16},
+      {"short int", SampleType::kI16},      {"signed short", SampleType::kI16},
+      {"signed short int", SampleType::kI16}, {"int16", SampleType::kI16},
+      {"int16_t", SampleType::kI16},        {"ushort", SampleType::kU16},
+      {"unsigned short", SampleType::kU16}, {"unsigned short int", SampleType::kU16},
+      {"uint16", SampleType::kU16},         {"uint16_t", SampleType::kU16},
+      {"int", SampleType::kI32},            {"signed int", SampleType::kI32},
+      {"int32", SampleType::kI32},          {"int32_t", SampleType::kI32},
+      {"uint", SampleType::kU32},           {"unsigned int", SampleType::kU32},
+      {"uint32", SampleType::kU32},         {"uint32_t", SampleType::kU32},
+      {"float", SampleType::kF32},          {"double", SampleType::kF64},
+  };
+  const auto it = kTypes.find(t);
+  if (it == kTypes.end()) return std::nullopt;
+  return it->second;
+}
+
+// "none (1,0,0) (0,1,0)" → one entry per axis, empty for "none".
+std::vector<std::vector<double>> ParseVectors(const std::string& text, const std::string& where,
+                                              const std::string& field) {
+  std::vector<std::vector<double>> out;
+  size_t i = 0;
+  while (i < text.size()) {
+    if (std::isspace(static_cast<unsigned char>(text[i]))) {
+      ++i;
+    } else if (text.compare(i, 4, "none") == 0) {
+      out.emplace_back();
+      i += 4;
+    } else if (text[i] == '(') {
+      const size_t close = text.find(')', i);
+      if (close == std::string::npos)
+        throw Error(where + ": '" + field + "' has an unclosed '(' in '" + text + "'");
+      std::vector<double> vec;
+      for (const std::string& part : Split(text.substr(i + 1, close - i - 1), ','))
+        vec.push_back(ParseDouble(part, where + ": '" + field + "'"));
+      out.push_back(std::move(vec));
+      i = close + 1;
+    } else {
+      throw Error(where + ": cannot parse '" + field + "' value '" + text + "'");
+    }
+  }
+  return out;
+}
+
+const std::string* Find(const Header& h, const std::string& name) {
+  const auto it = h.fields.find(name);
+  return it == h.fields.end() ? nullptr : &it->second;
+}
+
+const std::string& Require(const Header& h, const std::string& name, const std::string& where) {
+  const std::string* v = Find(h, name);
+  if (!v) throw Error(where + ": missing required field '" + name + "'");
+  return *v;
+}
+
+// Offset just past `lines` newline characters from `offset`.
+uint64_t SkipLines(const std::string& path, uint64_t offset, long long lines) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw Error("cannot open '" + path + "': " + std::strerror(errno));
+  if (::fseeko(f, static_cast<off_t>(offset), SEEK_SET) != 0) {
+    std::fclose(f);
+    throw Error("cannot seek in '" + path + "'");
+  }
+  int c;
+  while (lines > 0 && (c = std::fgetc(f)) != EOF) {
+    ++offset;
+    if (c == '\n') --lines;
+  }
+  std::fclose(f);
+  if (lines > 0) throw Error("'" + path + "' is truncated: it ends inside the 'line skip' lines");
+  return offset;
+}
+
+std::string Fmt(double x) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", x);
+  return buf;
+}
+
+}  // namespace
+
+Volume ReadNrrd(const std::string& path) {
+  const std::string where = "NRRD '" + path + "'";
+  FileSize(path);
+  const Header h = ReadHeader(path, where);
+
+  const std::string& type_text = Require(h, "type", where);
+  const auto sample = ParseNrrdType(type_text);
+  if (!sample)
+    throw Error(where + ": unsupported 'type' field '" + type_text +
+                "' (expected uchar, ushort, short, float or an alias; also signed char, int, "
+                "uint, double)");
+
+  const long long dimension = ParseInt(Require(h, "dimension", where), where + ": 'dimension'");
+  if (dimension < 2 || dimension > 4)
+    throw Error(where + ": 'dimension' " + std::to_string(dimension) +
+                " is not supported (3; 2 for one slice; 4 for RGB)");
+  const std::vector<std::string> size_words = Words(Require(h, "sizes", where));
+  if (static_cast<long long>(size_words.size()) != dimension)
+    throw Error(where + ": 'sizes' has " + std::to_string(size_words.size()) +
+                " values for dimension " + std::to_string(dimension));
+  std::vector<int64_t> sizes;
+  for (const std::string& w : size_words) {
+    const long long n = ParseInt(w, where + ": 'sizes'");
+    if (n <= 0) throw Error(where + ": 'sizes' values must be positive, got '" + w + "'");
+    sizes.push_back(n);
+  }
+  const int first_spatial = dimension == 4 ? 1 : 0;
+  Volume v;
+  v.source = path;
+  if (dimension == 4) {
+    if (sizes[0] != 3 || *sample != SampleType::kU8)
+      throw Error(where + ": a 4-D NRRD must be RGB: a first axis of size 3 and type uchar (got "
+                  "size " + std::to_string(sizes[0]) + ", type '" + type_text + "')");
+    v.channels = 3;
+  }
+  for (int a = 0; a < 3; ++a) {
+    const size_t axis = static_cast<size_t>(first_spatial + a);
+    v.dims[a] = axis < sizes.size() ? sizes[axis] : 1;
+  }
+  const size_t voxel_bytes = SampleBytes(*sample) * static_cast<size_t>(v.channels);
+  CheckDims(v.dims, voxel_bytes, path);
+  const uint64_t bytes = static_cast<uint64_t>(v.VoxelCount()) * voxel_bytes;
+
+  const int spatial = static_cast<int>(dimension) - first_spatial;
+  if (const std::string* dirs = Find(h, "space directions")) {
+    const auto vecs = ParseVectors(*dirs, where, "space directions");
+    if (static_cast<long long>(vecs.size()) != dimension)
+      throw Error(where + ": 'space directions' has " + std::to_string(vecs.size()) +
+                  " entries for dimension " + std::to_string(dimension));
+    bool all3 = true;
+    for (int a = 0; a < spatial; ++a) {
+      const auto& vec = vecs[static_cast<size_t>(first_spatial + a)];
+      double norm2 = 0.0;
+      for (double x : vec) norm2 += x * x;
+      if (vec.empty() || !(norm2 > 0.0) || !std::isfinite(norm2))
+        throw Error(where + ": 'space directions' vector of axis " +
+                    std::to_string(first_spatial + a) + " must be non-zero");
+      v.spacing[a] = std::sqrt(norm2);
+      all3 = all3 && vec.size() == 3;
+    }
+    if (all3 && spatial == 3) {
+      std::array<double, 3> origin{0.0, 0.0, 0.0};
+      if (const std::string* o = Find(h, "space origin")) {
+        const auto ov = ParseVectors(*o, where, "space origin");
+        if (ov.size() != 1 || ov[0].size() != 3)
+          throw Error(where + ": 'space origin' must be one (x,y,z) vector, got '" + *o + "'");
+        for (int r = 0; r < 3; ++r) origin[r] = ov[0][r];
+      }
+      const std::string space = ToLower(Find(h, "space") ? *Find(h, "space") : "");
+      double flip[3] = {1.0, 1.0, 1.0};
+      if (space == "left-posterior-superior" || space == "lps") flip[0] = flip[1] = -1.0;
+      if (space == "left-anterior-superior" || space == "las") flip[0] = -1.0;
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c)
+          v.orientation[r * 4 + c] = flip[r] * vecs[static_cast<size_t>(first_spatial + c)][r];
+        v.orientation[r * 4 + 3] = flip[r] * origin[r];
+      }
+      v.orientation[15] = 1.0;
+      v.has_orientation = true;
+    }
+  } else if (const std::string* sp = Find(h, "spacings")) {
+    const std::vector<std::string> words = Words(*sp);
+    if (static_cast<long long>(words.size()) != dimension)
+      throw Error(where + ": 'spacings' has " + std::to_string(words.size()) +
+                  " values for dimension " + std::to_string(dimension));
+    for (int a = 0; a < spatial; ++a) {
+      const std::string& w = words[static_cast<size_t>(first_spatial + a)];
+      if (ToLower(w) == "nan") continue;  // unknown: keep 1
+      const double s = std::fabs(ParseDouble(w, where + ": 'spacings'"));
+      if (s == 0.0) throw Error(where + ": 'spacings' value '" + w + "' must be non-zero");
+      v.spacing[a] = s;
+    }
+  }
+
+  bool big_endian = false;
+  if (const std::string* e = Find(h, "endian")) {
+    const std::string el = ToLower(*e);
+    if (el == "big") {
+      big_endian = true;
+    } else if (el != "little") {
+      throw Error(where + ": 'endian' must be little or big, got '" + *e + "'");
+    }
+  }
+
+  const std::string encoding = ToLower(Require(h, "encoding", where));
+  const bool gzip = encoding == "gzip" || encoding == "gz";
+  if (!gzip && encoding != "raw")
+    throw Error(where + ": 'encoding' '" + encoding + "' is not supported (raw or gzip)");
+
+  std::string data_path = path;
+  uint64_t offset = h.data_offset;
+  const std::string* data_file = Find(h, "data file");
+  if (!data_file) data_file = Find(h, "datafile");
+  if (data_file) {
+    const std::vector<std::string> words = Words(*data_file);
+    if (words.size() != 1 || words[0] == "LIST")
+      throw Error(where + ": multi-file data ('data file: " + *data_file +
+                  "') is not supported");
+    fs::path p(words[0]);
+    if (p.is_relative()) p = fs::path(path).parent_path() / p;
+    data_path = p.string();
+    offset = 0;
+    FileSize(data_path);
+  } else if (!h.ended) {
+    throw Error(where + ": no blank line ends the header and there is no 'data file' field");
+  }
+
+  if (const std::string* ls = Find(h, "line skip")) {
+    const long long lines = ParseInt(*ls, where + ": 'line skip'");
+    if (lines < 0) throw Error(where + ": 'line skip' must be >= 0, got " + *ls);
+    offset = SkipLines(data_path, offset, lines);
+  }
+  long long byte_skip = 0;
+  if (const std::string* bs = Find(h, "byte skip")) {
+    byte_skip = ParseInt(*bs, where + ": 'byte skip'");
+    if (byte_skip < -1) throw Error(where + ": 'byte skip' must be >= -1, got " + *bs);
+  }
+
+  std::vector<uint8_t> data;
+  if (!gzip) {
+    if (byte_skip == -1) {
+      const uint64_t size = FileSize(data_path);
+      if (size < offset + bytes)
+        throw Error("'" + data_path + "' is truncated: expected " + std::to_string(bytes) +
+                    " bytes of voxel data, the file has " +
+                    std::to_string(size > offset ? size - offset : 0) + " after the header");
+      offset = size - bytes;
+    } else {
+      offset += static_cast<uint64_t>(byte_skip);
+    }
+    data = ReadFileRange(data_path, offset, bytes, "voxel data");
+  } else {
+    if (byte_skip == -1)
+      throw Error(where + ": 'byte skip: -1' is only valid with raw encoding");
+    GzipInput in(data_path, offset);
+    if (!in.compressed())
+      throw Error(where + ": encoding is gzip but the data in '" + data_path +
+                  "' is not gzip-compressed");
+    in.Skip(static_cast<uint64_t>(byte_skip), "'byte skip' bytes");
+    data = in.ReadExactly(bytes, "voxel data");
+  }
+  StoreSamples(std::move(data), *sample, big_endian, v);
+
+  for (const char* key : {"rescale_slope", "rescale_intercept"}) {
+    const auto it = h.key_values.find(key);
+    if (it == h.key_values.end()) continue;
+    const double x = ParseDouble(it->second, where + ": '" + key + "'");
+    (std::strcmp(key, "rescale_slope") == 0 ? v.rescale_slope : v.rescale_intercept) = x;
+  }
+  if (v.rescale_slope == 0.0) throw Error(where + ": 'rescale_slope' must not be 0");
+  CheckFinite(v);
+  return v;
+}
+
+void WriteNrrd(const Volume& v, const std::string& path) {
+  CheckConsistent(v);
+  const bool rgb = v.channels == 3;
+  std::string h = "NRRD0004\n# Complete NRRD file format specification at:\n"
+                  "# http://teem.sourceforge.net/nrrd/format.html\n";
+  switch (v.type) {
+    case VoxelType::kU8: h += "type: uint8\n"; break;
+    case VoxelType::kU16: h += "type: uint16\n"; break;
+    case VoxelType::kI16: h += "type: int16\n"; break;
+    case VoxelType::kF32: h += "type: float\n"; break;
+  }
+  h += std::string("dimension: ") + (rgb ? "4" : "3") + "\n";
+  h += std::string("sizes: ") + (rgb ? "3 " : "") + std::to_string(v.dims[0]) + " " +
+       std::to_string(v.dims[1]) + " " + std::to_string(v.dims[2]) + "\n";
+  h += std::string("kinds: ") + (rgb ? "RGB-color " : "") + "domain domain domain\n";
+  // Space directions carry the spacing too, so each is the orientation's axis direction scaled
+  // to the grid spacing (the grid is authoritative when the two disagree).
+  std::array<double, 3> norms{};
+  bool directions = v.has_orientation;
+  for (int c = 0; c < 3; ++c) {
+    const double* m = v.orientation.data();
+    norms[c] = std::sqrt(m[c] * m[c] + m[4 + c] * m[4 + c] + m[8 + c] * m[8 + c]);
+    directions = directions && norms[c] > 0.0 && std::isfinite(norms[c]);
+  }
+  if (directions) {
+    h += "space: right-anterior-superior\nspace directions:";
+    if (rgb) h += " none";
+    for (int c = 0; c < 3; ++c) {
+      const double k = v.spacing[c] / norms[c];
+      h += " (" + Fmt(v.orientation[c] * k) + "," + Fmt(v.orientation[4 + c] * k) + "," +
+           Fmt(v.orientation[8 + c] * k) + ")";
+    }
+    h += "\nspace origin: (" + Fmt(v.orientation[3]) + "," + Fmt(v.orientation[7]) + "," +
+         Fmt(v.orientation[11]) + ")\n";
+  } else {
+    h += std::string("spacings: ") + (rgb ? "nan " : "") + Fmt(v.spacing[0]) + " " +
+         Fmt(v.spacing[1]) + " " + Fmt(v.spacing[2]) + "\n";
+  }
+  if (VoxelTypeBytes(v.type) > 1) h += "endian: little\n";
+  h += "encoding: raw\n";
+  if (v.rescale_slope != 1.0 || v.rescale_intercept != 0.0)
+    h += "rescale_slope:=" + Fmt(v.rescale_slope) + "\nrescale_intercept:=" +
+         Fmt(v.rescale_intercept) + "\n";
+  h += "\n";
+
+  AtomicOutputFile out(path);
+  out.Write({reinterpret_cast<const uint8_t*>(h.data()), h.size()});
+  WriteSamplesLittleEndian(v, out);
+  out.Commit();
+}
+
+}  // namespace zc::volume

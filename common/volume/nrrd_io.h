@@ -1,0 +1,26 @@
+// NRRD volumes: attached (.nrrd) or detached (.nhdr + data file relative to the header's
+// folder), encodings raw and gzip, either byte order.
+//
+// Types: uchar/ushort/short/float and their aliases (uint8, unsigned short, int16, ...) keep
+// their type; signed char, int, unsigned int and double are converted as samples.h describes.
+// Dimension 3 (2 reads as one slice; 4 with a first axis of size 3 is RGB u8). The spacing
+// comes from "space directions" (length of each vector) or else "spacings" (nan = unknown = 1).
+// "byte skip" (-1 for raw encoding: data at the end of the file) and "line skip" are honoured;
+// a missing "endian" field means little-endian. With space directions and a 3-D space, the
+// orientation is carried as index → RAS+ world (LPS spaces are converted). The rescale is kept
+// in key/value pairs "rescale_slope:=" and "rescale_intercept:=" (NRRD has no standard field).
+//
+// Writing: attached, raw encoding, little-endian; spacings, or space directions + origin in
+// right-anterior-superior space when the volume has an orientation.
+#pragma once
+
+#include <string>
+
+#include "common/volume/volume.h"
+
+namespace zc::volume {
+
+Volume ReadNrrd(const std::string& path);
+void WriteNrrd(const Volume& v, const std::string& path);
+
+}  // namespace zc::volume

@@ -1,0 +1,22 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Tests that use ../shared/data (present in development checkouts only) skip, saying so,
+# when it is absent.
+set(ZC_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data")
+set(ZC_MRICRON_DIR "/usr/share/mricron/templates")
+
+function(zc_add_test_suite name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main zc::warnings)
+  target_compile_definitions(${name} PRIVATE
+    ZC_SHARED_DATA_DIR="${ZC_SHARED_DATA_DIR}" ZC_MRICRON_DIR="${ZC_MRICRON_DIR}"
+    ZC_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_subdirectory(util)
+add_subdirectory(image)
+add_subdirectory(volume)
+add_subdirectory(codec)
+add_subdirectory(cli)

@@ -1,0 +1,198 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "common/codec/compressed_volume.h"
+#include "common/codec/decode.h"
+#include "common/codec/encoder.h"
+#include "common/codec/zcv_file.h"
+#include "common/util/hash.h"
+#include "tests/codec/test_volumes.h"
+
+namespace zc::codec {
+namespace {
+
+using test::MakeVolume;
+using test::Phantom;
+using volume::VoxelType;
+
+std::unique_ptr<ZcvFile> RoundTrip(const volume::Volume& v, double target) {
+  EncodeOptions o;
+  o.target = target;
+  return ZcvFile::FromBytes(SerializeZcv(Encode(v, o)), "test.zcv");
+}
+
+void ExpectBitExact(const volume::Volume& v) {
+  const auto f = RoundTrip(v, 1.0);
+  const volume::Volume d = DecodeToVolume(f->volume());
+  ASSERT_EQ(d.data.size(), v.data.size());
+  EXPECT_TRUE(d.data == v.data) << "lossless round trip differs";
+  EXPECT_EQ(f->info().max_abs_error, 0.0);
+}
+
+TEST(Lossless, U8Phantom) { ExpectBitExact(Phantom({37, 29, 21}, VoxelType::kU8, 255)); }
+TEST(Lossless, U16Phantom) { ExpectBitExact(Phantom({40, 33, 18}, VoxelType::kU16, 4095)); }
+TEST(Lossless, I16Phantom) {
+  ExpectBitExact(MakeVolume({19, 23, 17}, VoxelType::kI16, [](int64_t i, int64_t j, int64_t k, int) {
+    return -1024.0 + double((i * 131 + j * 71 + k * 37) % 3000);
+  }));
+}
+
+TEST(Lossless, U16CheckerboardFullRange) {
+  ExpectBitExact(MakeVolume({32, 32, 32}, VoxelType::kU16, [](int64_t i, int64_t j, int64_t k, int) {
+    return ((i + j + k) & 1) ? 65535.0 : 0.0;
+  }));
+}
+
+TEST(Lossless, I16Extremes) {
+  ExpectBitExact(MakeVolume({17, 16, 18}, VoxelType::kI16, [](int64_t i, int64_t j, int64_t k, int) {
+    return ((i ^ j ^ k) & 1) ? 32767.0 : -32768.0;
+  }));
+}
+
+TEST(Lossless, RgbRandom) {
+  std::mt19937 rng(3);
+  ExpectBitExact(MakeVolume(
+      {21, 18, 19}, VoxelType::kU8, [&](int64_t, int64_t, int64_t, int) { return double(rng() % 256); }, 3));
+}
+
+TEST(Lossless, F32FixedPointAbove80dB) {
+  const auto v = MakeVolume({30, 20, 25}, VoxelType::kF32, [](int64_t i, int64_t j, int64_t k, int) {
+    return std::sin(double(i) * 0.3) * 1000.0 + double(j) * 0.001 - double(k) * 2.5;
+  });
+  const auto f = RoundTrip(v, 1.0);
+  const ErrorStats e = CompareVolumes(v, DecodeToVolume(f->volume()));
+  EXPECT_GE(e.psnr_db, 80.0);
+}
+
+TEST(Lossless, ConstantVolumes) {
+  for (double c : {0.0, 1.0, 255.0}) {
+    const auto v = MakeVolume({20, 20, 20}, VoxelType::kU8, [c](int64_t, int64_t, int64_t, int) { return c; });
+    ExpectBitExact(v);
+    const auto f = RoundTrip(v, 0.07);
+    EXPECT_TRUE(DecodeToVolume(f->volume()).data == v.data);
+  }
+  const auto fc = MakeVolume({9, 9, 9}, VoxelType::kF32, [](int64_t, int64_t, int64_t, int) { return -3.25; });
+  const auto f = RoundTrip(fc, 0.07);
+  EXPECT_EQ(CompareVolumes(fc, DecodeToVolume(f->volume())).max_abs_error, 0.0);
+}
+
+TEST(OddSizes, AllRoundTripLosslessly) {
+  for (auto dims : {std::array<int64_t, 3>{1, 1, 1}, {17, 1, 33}, {1, 40, 1}, {15, 16, 17}, {2, 3, 5}}) {
+    SCOPED_TRACE(::testing::PrintToString(dims));
+    ExpectBitExact(Phantom(dims, VoxelType::kU16, 60000));
+  }
+}
+
+TEST(Lossy, TargetZeroKeepsOnlyCellMeans) {
+  const auto v = Phantom({32, 32, 32}, VoxelType::kU8, 255);
+  const auto f = RoundTrip(v, 0.0);
+  EXPECT_EQ(f->info().details_kept, 0u);
+  const auto& cv = f->volume();
+  int32_t cell[64];
+  for (int64_t b = 0; b < cv.block_count(); ++b)
+    for (int c = 0; c < 64; ++c) {
+      EXPECT_TRUE(cv.CellIsNull(b, c));
+      cv.DecodeCell(b, c, cell);
+      for (int i = 1; i < 64; ++i) ASSERT_EQ(cell[i], cell[0]);
+    }
+}
+
+TEST(Lossy, KeptFractionMatchesTarget) {
+  const auto v = Phantom({64, 48, 40}, VoxelType::kU16, 4095);
+  for (double t : {0.03, 0.07, 0.2}) {
+    const auto f = RoundTrip(v, t);
+    const double kept = double(f->info().details_kept) / double(f->info().details_total);
+    EXPECT_NEAR(kept, t, t * 0.02 + 1e-4) << "target " << t;
+  }
+}
+
+TEST(Lossy, ErrorShrinksAsTargetGrows) {
+  const auto v = Phantom({48, 48, 48}, VoxelType::kU8, 255);
+  double last = 1e9;
+  for (double t : {0.01, 0.05, 0.2, 0.6}) {
+    const auto f = RoundTrip(v, t);
+    const ErrorStats e = CompareVolumes(v, DecodeToVolume(f->volume()));
+    EXPECT_LT(e.rmse, last) << "target " << t;
+    EXPECT_NEAR(e.rmse, f->info().rmse, 1e-9);
+    last = e.rmse;
+  }
+}
+
+TEST(RandomAccess, VoxelEqualsCellEqualsFullDecode) {
+  for (int channels : {1, 3}) {
+    const auto v = channels == 1 ? Phantom({45, 38, 35}, VoxelType::kU16, 4095)
+                                 : MakeVolume({33, 20, 17}, VoxelType::kU8,
+                                              [](int64_t i, int64_t j, int64_t k, int c) {
+                                                return double((i * 7 + j * 3 + k * (c + 1) * 5) % 256);
+                                              }, 3);
+    for (double t : {0.05, 0.3, 1.0}) {
+      const auto f = RoundTrip(v, t);
+      const auto& cv = f->volume();
+      const auto full = DecodeToVolume(cv);
+      int32_t cell[3 * 64];
+      for (int64_t k = 0; k < v.dims[2]; ++k)
+        for (int64_t j = 0; j < v.dims[1]; ++j)
+          for (int64_t i = 0; i < v.dims[0]; ++i) {
+            const int64_t b = cv.BlockIndex(i / 16, j / 16, k / 16);
+            const int c = CellIndex(int(i % 16) / 4, int(j % 16) / 4, int(k % 16) / 4);
+            cv.DecodeCell(b, c, cell);
+            const int local = int(i % 4) + 4 * int(j % 4) + 16 * int(k % 4);
+            for (int ch = 0; ch < channels; ++ch)
+              ASSERT_EQ(cv.DecodeVoxel(i, j, k, ch), cell[ch * 64 + local]) << i << "," << j << "," << k;
+            if (channels == 1) {
+              ASSERT_EQ(cv.DecodeVoxel(i, j, k) * cv.info().SampleScale() + cv.info().SampleOffset(),
+                        full.DataValue(full.Index(i, j, k)));
+            }
+          }
+    }
+  }
+}
+
+TEST(Octree, RangesEncloseReconstructionWithRim) {
+  const auto v = Phantom({40, 36, 20}, VoxelType::kU16, 4095);
+  const auto f = RoundTrip(v, 0.05);
+  const auto& cv = f->volume();
+  const auto d = DecodeToVolume(cv);
+  const auto bc = cv.block_counts();
+  for (int64_t b = 0; b < cv.block_count(); ++b) {
+    const int64_t bx = b % bc[0], by = (b / bc[0]) % bc[1], bz = b / (bc[0] * bc[1]);
+    for (int c = 0; c < 64; ++c) {
+      const auto cc = CellCoords(c);
+      const SampleRange r = cv.CellRange(b, c);
+      const SampleRange s = cv.SupercellRange(b, c / 8);
+      const SampleRange br = cv.BlockRange(b);
+      EXPECT_LE(br.min, s.min);
+      EXPECT_GE(br.max, s.max);
+      EXPECT_LE(s.min, r.min);
+      EXPECT_GE(s.max, r.max);
+      for (int64_t z = bz * 16 + cc[2] * 4 - 1; z <= bz * 16 + cc[2] * 4 + 4; ++z)
+        for (int64_t y = by * 16 + cc[1] * 4 - 1; y <= by * 16 + cc[1] * 4 + 4; ++y)
+          for (int64_t x = bx * 16 + cc[0] * 4 - 1; x <= bx * 16 + cc[0] * 4 + 4; ++x) {
+            const int64_t i = std::clamp<int64_t>(x, 0, v.dims[0] - 1);
+            const int64_t j = std::clamp<int64_t>(y, 0, v.dims[1] - 1);
+            const int64_t k = std::clamp<int64_t>(z, 0, v.dims[2] - 1);
+            const double val = d.StoredValue(d.Index(i, j, k));
+            ASSERT_LE(r.min, val);
+            ASSERT_GE(r.max, val);
+          }
+    }
+  }
+}
+
+// The encoder's output for a fixed volume must not change by accident: a deliberate format
+// change bumps kZcvVersion and updates this checksum.
+TEST(Golden, EncoderOutputChecksum) {
+  const auto v = Phantom({50, 40, 30}, VoxelType::kU16, 4095, 11);
+  EncodeOptions o;
+  o.target = 0.07;
+  o.threads = 2;
+  const auto bytes = SerializeZcv(Encode(v, o));
+  EXPECT_EQ(Sha256Hex(bytes), "5e7ae8dc5a825946f0046896295959c3fdf51f9decce1503cb857cf113a5ee1a");
+  o.threads = 1;
+  EXPECT_EQ(Sha256Hex(SerializeZcv(Encode(v, o))), Sha256Hex(bytes)) << "depends on thread count";
+}
+
+}  // namespace
+}  // namespace zc::codec
