@@ -22,6 +22,12 @@ add_library(zc_warnings INTERFACE)
 add_library(zc::warnings ALIAS zc_warnings)
 target_compile_options(zc_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
   -Wno-sign-conversion -ffp-contract=off -fno-fast-math)
+# x86-64-v2 (SSE4.2, POPCNT: every x86 PC since about 2009) for the codec's bit twiddling;
+# hot kernels add AVX2 clones chosen at run time. Integer decode is exact on every variant.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  set(ZC_ARCH "x86-64-v2" CACHE STRING "-march value for x86-64 builds")
+  target_compile_options(zc_warnings INTERFACE -march=${ZC_ARCH})
+endif()
 if(ZC_SANITIZE)
   target_compile_options(zc_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
   target_link_options(zc_warnings INTERFACE -fsanitize=address,undefined)

@@ -50,6 +50,16 @@ int64_t GatherCells(const T* data, const Volume& v, const std::vector<std::pair<
     const int64_t bx = b % bc[0], by = (b / bc[0]) % bc[1], bz = b / (bc[0] * bc[1]);
     const auto cc = codec::CellCoords(c);
     const int64_t x0 = bx * 16 + cc[0] * 4, y0 = by * 16 + cc[1] * 4, z0 = bz * 16 + cc[2] * 4;
+    if (x0 + 4 <= d[0] && y0 + 4 <= d[1] && z0 + 4 <= d[2]) {  // interior: straight row copies
+      for (int z = 0; z < 4; ++z)
+        for (int y = 0; y < 4; ++y) {
+          const T* row = data + x0 + d[0] * (y0 + y + d[1] * (z0 + z));
+          for (int x = 0; x < 4; ++x) buf[x + 4 * y + 16 * z] = static_cast<int32_t>(row[x]);
+        }
+      DoNotOptimize(buf);
+      sum += buf[(b + c) & 63];
+      continue;
+    }
     for (int z = 0; z < 4; ++z) {
       const int64_t k = std::min(z0 + z, d[2] - 1);
       for (int y = 0; y < 4; ++y) {
@@ -213,6 +223,24 @@ int RunCodecBench(const CodecBenchArgs& args) {
       args.repeats);
   DoNotOptimize(sum_c);
   DoNotOptimize(sum_r);
+  // The same fetches as a dependent chain (each address waits for the previous value), which
+  // measures latency instead of the memory-level parallelism an independent loop enjoys.
+  volatile int64_t zero_source = 0;
+  const int64_t zero = zero_source;
+  const auto [chain_c, chain_r] = CompareInterleaved(
+      [&] {
+        int64_t carry = 0;
+        for (int64_t q = 0; q < n; ++q) carry = cv.DecodeVoxel(xs[q] + (carry & zero), ys[q], zs[q]);
+        sum_c = carry;
+      },
+      [&] {
+        int64_t carry = 0;
+        for (int64_t q = 0; q < n; ++q) carry = raw.At(lin[q] + (carry & zero));
+        sum_r = carry;
+      },
+      args.repeats);
+  DoNotOptimize(sum_c);
+  DoNotOptimize(sum_r);
 
   // Cell-wise: every cell in block order, then only cells a transfer function makes visible.
   std::vector<std::pair<int64_t, int>> all, visible;
@@ -235,6 +263,9 @@ int RunCodecBench(const CodecBenchArgs& args) {
   out["random_access_ns_compressed"] = rand_c / static_cast<double>(n) * 1e9;
   out["random_access_ns_uncompressed"] = rand_r / static_cast<double>(n) * 1e9;
   out["random_access_ratio"] = rand_c / rand_r;
+  out["random_access_dependent_ns_compressed"] = chain_c / static_cast<double>(n) * 1e9;
+  out["random_access_dependent_ns_uncompressed"] = chain_r / static_cast<double>(n) * 1e9;
+  out["random_access_dependent_ratio"] = chain_c / chain_r;
   out["cells_all"] = all.size();
   out["cellwise_all_ns_per_cell_compressed"] = all_c / static_cast<double>(all.size()) * 1e9;
   out["cellwise_all_ns_per_cell_uncompressed"] = all_r / static_cast<double>(all.size()) * 1e9;
@@ -255,6 +286,9 @@ int RunCodecBench(const CodecBenchArgs& args) {
   } else {
     std::printf("random access   %.1f ns vs %.1f ns raw: ratio %.3f\n", out["random_access_ns_compressed"].get<double>(),
                 out["random_access_ns_uncompressed"].get<double>(), rand_c / rand_r);
+    std::printf("random, dependent chain  %.1f ns vs %.1f ns raw: ratio %.3f\n",
+                out["random_access_dependent_ns_compressed"].get<double>(),
+                out["random_access_dependent_ns_uncompressed"].get<double>(), chain_c / chain_r);
     std::printf("cell-wise all   %.1f ns vs %.1f ns raw per cell: ratio %.3f\n",
                 out["cellwise_all_ns_per_cell_compressed"].get<double>(),
                 out["cellwise_all_ns_per_cell_uncompressed"].get<double>(), all_c / all_r);

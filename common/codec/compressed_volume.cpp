@@ -67,8 +67,7 @@ void CompressedVolume::ParseBlocks(std::span<const uint8_t> table) {
     const uint64_t offset = LoadU64(&table[bi * kBlockEntryBytes]);
     b.nonnull = LoadU64(&table[bi * kBlockEntryBytes + 8]);
     if (offset > payload_.size() - 8) fail("block table", bi, "payload offset out of range");
-    b.bit_base = offset * 8;
-    uint64_t pos = b.bit_base;
+    uint64_t pos = offset * 8;
     if (pos + BlockHeaderBits(channels) > limit) fail("payload", bi, "record header truncated");
     for (int c = 0; c < channels; ++c) {
       b.base[c] = SignExtend(GetBits(p, pos, kBaseBits), kBaseBits);
@@ -79,31 +78,30 @@ void CompressedVolume::ParseBlocks(std::span<const uint8_t> table) {
     b.w1 = static_cast<uint8_t>(GetBits(p, pos + 10, kWidthBits));
     b.dir_width = static_cast<uint8_t>(GetBits(p, pos + 15, kWidthBits));
     pos += 4 * kWidthBits;
-    pos += static_cast<uint64_t>(kCellsPerBlock) * channels * b.avg_width;
-    b.headers_bit = static_cast<uint32_t>(pos - b.bit_base);
-    const int nonnull = std::popcount(b.nonnull);
-    pos += static_cast<uint64_t>(nonnull) * kCellHeaderBits;
-    b.dir_bit = static_cast<uint32_t>(pos - b.bit_base);
-    pos += 8ull * b.dir_width;
-    b.records_bit = static_cast<uint32_t>(pos - b.bit_base);
-    if (pos > limit) fail("payload", bi, "record truncated in its cell headers");
-    uint64_t record = 0;
-    int h = 0;
-    for (int c = 0; c < kCellsPerBlock; ++c) {
-      if ((c & 7) == 0) {
-        const uint64_t dir = GetBits(p, b.bit_base + b.dir_bit + (c >> 3) * b.dir_width, b.dir_width);
-        if (dir != record) fail("payload", bi, "supercell directory does not match cell sizes");
+    if (pos + 7ull * b.dir_width > limit) fail("payload", bi, "segment directory truncated");
+    for (int s = 1; s < kSupercells; ++s)
+      b.segment[s] = static_cast<uint32_t>(GetBits(p, pos + (s - 1) * b.dir_width, b.dir_width));
+    pos += 7ull * b.dir_width;
+    b.bit_base = pos;
+    const uint64_t averages = 8ull * channels * b.avg_width;
+    uint64_t run = 0;
+    for (int s = 0; s < kSupercells; ++s) {
+      if (run != b.segment[s]) fail("payload", bi, "segment directory does not match segment sizes");
+      const uint64_t nn = (b.nonnull >> (8 * s)) & 255;
+      const uint64_t headers = b.bit_base + run + averages;
+      const int count = std::popcount(nn);
+      if (headers + static_cast<uint64_t>(count) * kCellHeaderBits > limit)
+        fail("payload", bi, "cell headers run past the payload");
+      run += averages + static_cast<uint64_t>(count) * kCellHeaderBits;
+      for (int h = 0; h < count; ++h) {
+        const uint64_t hdr = GetBits(p, headers + h * kCellHeaderBits, kCellHeaderBits);
+        const int n2 = static_cast<int>(hdr & 7), n1 = static_cast<int>(hdr >> 3);
+        if (n1 > kLevel1Details || n1 + n2 == 0) fail("payload", bi, "invalid cell header");
+        run += static_cast<uint64_t>(RecordBits(n2, n1, channels, b.w2, b.w1));
       }
-      if (!((b.nonnull >> c) & 1)) continue;
-      const uint64_t hdr = GetBits(p, b.bit_base + b.headers_bit + h * kCellHeaderBits,
-                                   kCellHeaderBits);
-      ++h;
-      const int n2 = static_cast<int>(hdr & 7), n1 = static_cast<int>(hdr >> 3);
-      if (n1 > kLevel1Details || n1 + n2 == 0) fail("payload", bi, "invalid cell header");
-      record += static_cast<uint64_t>(RecordBits(n2, n1, channels, b.w2, b.w1));
-      if (pos + record > limit) fail("payload", bi, "cell records run past the payload");
+      if (b.bit_base + run > limit) fail("payload", bi, "cell records run past the payload");
+      if (run > UINT32_MAX) fail("payload", bi, "record too large");
     }
-    if (pos + record - b.bit_base > UINT32_MAX) fail("payload", bi, "record too large");
   }
 }
 
@@ -134,99 +132,122 @@ void CompressedVolume::ParseOctree(std::span<const uint8_t> octree) {
   }
 }
 
+namespace {
+
+// Position-field sizes by count, so locating a record takes no data-dependent branches.
+constexpr auto kL2PositionBits = [] {
+  std::array<uint8_t, 8> t{};
+  for (int n = 0; n < 8; ++n) t[n] = static_cast<uint8_t>(Level2PositionBits(n));
+  return t;
+}();
+constexpr auto kL1PositionBits = [] {
+  std::array<uint8_t, 64> t{};
+  for (int n = 0; n < 64; ++n) t[n] = static_cast<uint8_t>(Level1PositionBits(n));
+  return t;
+}();
+// Level-1 position q (0..55) → band k (1..7) and group g; 56..63 (corrupt) → the scratch row 8.
+constexpr auto kL1Band = [] {
+  std::array<uint8_t, 64> t{};
+  for (int q = 0; q < 64; ++q) t[q] = static_cast<uint8_t>(q < 56 ? q % 7 + 1 : 8);
+  return t;
+}();
+constexpr auto kL1Group = [] {
+  std::array<uint8_t, 64> t{};
+  for (int q = 0; q < 64; ++q) t[q] = static_cast<uint8_t>(q < 56 ? q / 7 : 0);
+  return t;
+}();
+// Level-1 reconstruction of a cell, sparse: each group starts from its S0 (broadcast) and
+// each surviving detail S_k adds ±S_k to the 8 voxels of its group (signs = Hadamard row k).
+// Lanes are the 8 elements of a group. Integer arithmetic, so every instruction set gives the
+// same voxels.
+typedef int32_t Lanes8 __attribute__((vector_size(32)));
+
+alignas(32) constexpr auto kSignMask = [] {
+  std::array<std::array<int32_t, 8>, 8> m{};
+  for (int k = 0; k < 8; ++k)
+    for (int e = 0; e < 8; ++e) m[k][e] = (std::popcount(static_cast<unsigned>(k & e)) & 1) ? -1 : 0;
+  return m;
+}();
+
+struct Level1Term {
+  uint8_t group, band;
+  int32_t value;
+};
+
+// t[0..7]: the level-2 sums (t[0] = cell sum); level 2 is inverted the same sparse way, with
+// lanes = groups, giving every group's S0.
+__attribute__((target_clones("avx2", "default"))) void ReconstructCell(
+    const int32_t* t, const Level1Term* terms, int count, int32_t lo, int32_t hi, int32_t* out) {
+  Lanes8 level2 = t[0] + Lanes8{};
+  for (int k = 1; k < 8; ++k) {
+    if (t[k] == 0) continue;
+    Lanes8 m;
+    std::memcpy(&m, kSignMask[k].data(), sizeof m);
+    const Lanes8 c = t[k] + Lanes8{};
+    level2 += (c ^ m) - m;
+  }
+  alignas(32) int32_t s0[8];
+  level2 = (level2 + 4) >> 3;
+  std::memcpy(s0, &level2, sizeof s0);
+  Lanes8 r[8];
+  for (int g = 0; g < 8; ++g) r[g] = s0[g] + Lanes8{};
+  for (int i = 0; i < count; ++i) {
+    const Lanes8 c = terms[i].value + Lanes8{};
+    Lanes8 m;
+    std::memcpy(&m, kSignMask[terms[i].band].data(), sizeof m);
+    r[terms[i].group] += (c ^ m) - m;
+  }
+  const Lanes8 vlo = lo + Lanes8{}, vhi = hi + Lanes8{};
+  for (int g = 0; g < 8; ++g) {
+    Lanes8 q = (r[g] + 4) >> 3;
+    q = q < vlo ? vlo : q;
+    r[g] = q > vhi ? vhi : q;
+  }
+  // Group-major → x-fastest: output row pair j (y = 2(j&1)..+1, z = j>>1) takes its 8 voxels
+  // from groups gA and gA+1, elements chosen by z's low bit.
+  const Lanes8 mask_z0 = {0, 1, 8, 9, 2, 3, 10, 11}, mask_z1 = {4, 5, 12, 13, 6, 7, 14, 15};
+  for (int j = 0; j < 8; ++j) {
+    const int ga = 2 * (j & 1) + 4 * (j >> 2);
+    const Lanes8 row = __builtin_shuffle(r[ga], r[ga + 1], ((j >> 1) & 1) ? mask_z1 : mask_z0);
+    std::memcpy(out + 8 * j, &row, sizeof row);
+  }
+}
+
+inline uint64_t RecordBitsFast(uint64_t hdr, int channels, int w2, int w1) {
+  const int n2 = static_cast<int>(hdr & 7), n1 = static_cast<int>(hdr >> 3);
+  return static_cast<uint64_t>(kL2PositionBits[n2] + kL1PositionBits[n1 & 63]) +
+         static_cast<uint64_t>(channels * (n2 * w2 + n1 * w1));
+}
+
+}  // namespace
+
 void CompressedVolume::LocateRecord(const BlockLayout& b, int cell, uint64_t* record_bit, int* n2,
                                     int* n1) const {
   const uint8_t* p = payload_.data();
-  const int first = cell & ~7;
-  uint64_t rec = b.bit_base + b.records_bit +
-                 GetBits(p, b.bit_base + b.dir_bit + (cell >> 3) * b.dir_width, b.dir_width);
-  int h = std::popcount(b.nonnull & ((1ull << first) - 1));
+  const int s = cell >> 3, l = cell & 7;
   const int channels = info_.channels;
-  for (int c = first; c < cell; ++c) {
-    if (!((b.nonnull >> c) & 1)) continue;
-    const uint64_t hdr = GetBits(p, b.bit_base + b.headers_bit + h * kCellHeaderBits, kCellHeaderBits);
-    ++h;
-    rec += static_cast<uint64_t>(
-        RecordBits(static_cast<int>(hdr & 7), static_cast<int>(hdr >> 3), channels, b.w2, b.w1));
-  }
-  const uint64_t hdr = GetBits(p, b.bit_base + b.headers_bit + h * kCellHeaderBits, kCellHeaderBits);
+  const uint64_t nn = (b.nonnull >> (8 * s)) & 255;
+  uint64_t hpos = b.bit_base + b.segment[s] + 8ull * channels * b.avg_width;
+  uint64_t rec = hpos + static_cast<uint64_t>(std::popcount(nn)) * kCellHeaderBits;
+  const int before = std::popcount(nn & ((1u << l) - 1));
+  for (int q = 0; q < before; ++q, hpos += kCellHeaderBits)
+    rec += RecordBitsFast(GetBits(p, hpos, kCellHeaderBits), channels, b.w2, b.w1);
+  const uint64_t hdr = GetBits(p, hpos, kCellHeaderBits);
   *n2 = static_cast<int>(hdr & 7);
   *n1 = static_cast<int>(hdr >> 3);
   *record_bit = rec;
 }
 
 int32_t CompressedVolume::Average(const BlockLayout& b, int cell, int channel) const {
-  const uint64_t pos = b.bit_base + BlockHeaderBits(info_.channels) +
-                       static_cast<uint64_t>(cell * info_.channels + channel) * b.avg_width;
+  const uint64_t pos = b.bit_base + b.segment[cell >> 3] +
+                       static_cast<uint64_t>((cell & 7) * info_.channels + channel) * b.avg_width;
   const int64_t a = static_cast<int64_t>(GetBits(payload_.data(), pos, b.avg_width)) + b.base[channel];
   return ClampCoefficient(a * (int64_t{1} << info_.average_shift));
-}
-
-void CompressedVolume::LoadCellCoefficients(const BlockLayout& b, int cell, int32_t (*t)[8],
-                                            int32_t (*s)[8][8]) const {
-  const int channels = info_.channels;
-  for (int ch = 0; ch < channels; ++ch) {
-    t[ch][0] = Average(b, cell, ch);
-    for (int k = 1; k < 8; ++k) t[ch][k] = 0;
-    for (int g = 0; g < 8; ++g)
-      for (int k = 0; k < 8; ++k) s[ch][g][k] = 0;
-  }
-  if (!((b.nonnull >> cell) & 1)) return;
-  const uint8_t* p = payload_.data();
-  uint64_t pos;
-  int n2, n1;
-  LocateRecord(b, cell, &pos, &n2, &n1);
-  // Positions; invalid ones (possible only in a corrupt file) land in a scratch slot.
-  int l2[kLevel2Details];
-  int l1[kLevel1Details];
-  int c2 = 0, c1 = 0;
-  if (n2 <= kLevel2ListMax) {
-    for (int i = 0; i < n2; ++i) l2[c2++] = static_cast<int>(GetBits(p, pos + 3 * i, 3));
-  } else {
-    uint64_t m = GetBits(p, pos, 7);
-    while (m && c2 < n2) {
-      l2[c2++] = std::countr_zero(m);
-      m &= m - 1;
-    }
-  }
-  pos += static_cast<uint64_t>(Level2PositionBits(n2));
-  if (n1 <= kLevel1ListMax) {
-    for (int i = 0; i < n1; ++i) l1[c1++] = static_cast<int>(GetBits(p, pos + 6 * i, 6));
-  } else {
-    uint64_t m = GetBits(p, pos, 56);
-    while (m && c1 < n1) {
-      l1[c1++] = std::countr_zero(m);
-      m &= m - 1;
-    }
-  }
-  pos += static_cast<uint64_t>(Level1PositionBits(n1));
-  int32_t scratch = 0;
-  const int64_t step2 = info_.step_level2, step1 = info_.step_level1;
-  for (int i = 0; i < n2; ++i) {
-    const int k = i < c2 ? l2[i] + 1 : 8;
-    for (int ch = 0; ch < channels; ++ch) {
-      const int32_t code = SignExtend(GetBits(p, pos, b.w2), b.w2);
-      pos += b.w2;
-      int32_t* dst = k < 8 ? &t[ch][k] : &scratch;
-      *dst = ClampCoefficient(code * step2);
-    }
-  }
-  for (int i = 0; i < n1; ++i) {
-    const int q = i < c1 ? l1[i] : kLevel1Details;
-    for (int ch = 0; ch < channels; ++ch) {
-      const int32_t code = SignExtend(GetBits(p, pos, b.w1), b.w1);
-      pos += b.w1;
-      int32_t* dst = q < kLevel1Details ? &s[ch][q / 7][q % 7 + 1] : &scratch;
-      *dst = ClampCoefficient(code * step1);
-    }
-  }
 }
 
 void CompressedVolume::DecodeCell(int64_t block, int cell, int32_t* out) const {
   const BlockLayout& b = blocks_[block];
   const int channels = info_.channels;
-  int32_t t[3][8];
-  int32_t s[3][8][8];
   if (!((b.nonnull >> cell) & 1)) {
     for (int ch = 0; ch < channels; ++ch) {
       const int32_t v = std::clamp(RoundDiv8(RoundDiv8(Average(b, cell, ch))),
@@ -235,18 +256,48 @@ void CompressedVolume::DecodeCell(int64_t block, int cell, int32_t* out) const {
     }
     return;
   }
-  LoadCellCoefficients(b, cell, t, s);
-  for (int ch = 0; ch < channels; ++ch) {
-    Hadamard8(t[ch]);
-    const int32_t lo = info_.sample_min[ch], hi = info_.sample_max[ch];
-    for (int g = 0; g < 8; ++g) {
-      int32_t* sg = s[ch][g];
-      sg[0] = RoundDiv8(t[ch][g]);
-      Hadamard8(sg);
-      for (int e = 0; e < 8; ++e)
-        out[ch * 64 + CellVoxelIndex(g, e)] = std::clamp(RoundDiv8(sg[e]), lo, hi);
-    }
+  int32_t t[3][8] = {};
+  for (int ch = 0; ch < channels; ++ch) t[ch][0] = Average(b, cell, ch);
+  const uint8_t* p = payload_.data();
+  uint64_t pos;
+  int n2, n1;
+  LocateRecord(b, cell, &pos, &n2, &n1);
+  n1 &= 63;
+  // Positions (a corrupt mask may hold fewer bits than its count: the rest are ignored).
+  uint8_t l2[8], l1[64];
+  int c2 = 0, c1 = 0;
+  if (n2 <= kLevel2ListMax) {
+    for (int i = 0; i < n2; ++i) l2[c2++] = static_cast<uint8_t>(GetBits(p, pos + 3 * i, 3));
+  } else {
+    for (uint64_t m = GetBits(p, pos, 7); m && c2 < n2; m &= m - 1)
+      l2[c2++] = static_cast<uint8_t>(std::countr_zero(m));
   }
+  pos += kL2PositionBits[n2];
+  if (n1 <= kLevel1ListMax) {
+    for (int i = 0; i < n1; ++i) l1[c1++] = static_cast<uint8_t>(GetBits(p, pos + 6 * i, 6));
+  } else {
+    for (uint64_t m = GetBits(p, pos, 56); m && c1 < n1; m &= m - 1)
+      l1[c1++] = static_cast<uint8_t>(std::countr_zero(m));
+  }
+  pos += kL1PositionBits[n1];
+  const int64_t step2 = info_.step_level2, step1 = info_.step_level1;
+  for (int i = 0; i < n2; ++i) {
+    const int k = i < c2 ? l2[i] + 1 : 8;
+    for (int ch = 0; ch < channels; ++ch, pos += b.w2)
+      if (k < 8) t[ch][k] = ClampCoefficient(SignExtend(GetBits(p, pos, b.w2), b.w2) * step2);
+  }
+  Level1Term terms[3][kLevel1Details];
+  int count = 0;
+  for (int i = 0; i < c1; ++i, pos += static_cast<uint64_t>(channels) * b.w1) {
+    const int q = l1[i];
+    if (q >= kLevel1Details) continue;
+    for (int ch = 0; ch < channels; ++ch)
+      terms[ch][count] = {kL1Group[q], kL1Band[q],
+                          ClampCoefficient(SignExtend(GetBits(p, pos + ch * b.w1, b.w1), b.w1) * step1)};
+    ++count;
+  }
+  for (int ch = 0; ch < channels; ++ch)
+    ReconstructCell(t[ch], terms[ch], count, info_.sample_min[ch], info_.sample_max[ch], out + ch * 64);
 }
 
 void CompressedVolume::DecodeCellValues(int64_t block, int cell, float* out) const {
@@ -275,6 +326,8 @@ int32_t CompressedVolume::DecodeVoxel(int64_t i, int64_t j, int64_t k, int chann
   const int g = ((li >> 1) & 1) + 2 * ((lj >> 1) & 1) + 4 * ((lk >> 1) & 1);
   const int e = (li & 1) + 2 * (lj & 1) + 4 * (lk & 1);
   const int32_t lo = info_.sample_min[channel], hi = info_.sample_max[channel];
+  // The segment usually spans two cache lines: ask for the second while the first arrives.
+  __builtin_prefetch(payload_.data() + ((b.bit_base + b.segment[cell >> 3]) >> 3) + 64);
   const int32_t avg = Average(b, cell, channel);
   if (!((b.nonnull >> cell) & 1)) return std::clamp(RoundDiv8(RoundDiv8(avg)), lo, hi);
 
@@ -333,20 +386,18 @@ CompressedVolume::PartSizes CompressedVolume::MeasureParts() const {
   const int channels = info_.channels;
   for (const BlockLayout& b : blocks_) {
     out.block_headers_bits += static_cast<uint64_t>(BlockHeaderBits(channels));
+    out.directory_bits += 7ull * b.dir_width;
     out.averages_bits += static_cast<uint64_t>(kCellsPerBlock) * channels * b.avg_width;
-    out.cell_headers_bits += b.dir_bit - b.headers_bit;
-    out.directory_bits += b.records_bit - b.dir_bit;
     out.cells += kCellsPerBlock;
-    out.null_cells += kCellsPerBlock - std::popcount(b.nonnull);
-    int h = 0;
+    out.null_cells += static_cast<uint64_t>(kCellsPerBlock - std::popcount(b.nonnull));
+    out.cell_headers_bits += static_cast<uint64_t>(std::popcount(b.nonnull)) * kCellHeaderBits;
     for (int c = 0; c < kCellsPerBlock; ++c) {
       if (!((b.nonnull >> c) & 1)) continue;
-      const uint64_t hdr = GetBits(payload_.data(), b.bit_base + b.headers_bit + h * kCellHeaderBits,
-                                   kCellHeaderBits);
-      ++h;
-      const int n2 = static_cast<int>(hdr & 7), n1 = static_cast<int>(hdr >> 3);
+      uint64_t record;
+      int n2, n1;
+      LocateRecord(b, c, &record, &n2, &n1);
       out.positions_bits += static_cast<uint64_t>(Level2PositionBits(n2) + Level1PositionBits(n1));
-      out.codes_bits += static_cast<uint64_t>(channels) * (n2 * b.w2 + n1 * b.w1);
+      out.codes_bits += static_cast<uint64_t>(channels) * static_cast<uint64_t>(n2 * b.w2 + n1 * b.w1);
     }
   }
   return out;

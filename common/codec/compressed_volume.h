@@ -73,12 +73,13 @@ class CompressedVolume {
   PartSizes MeasureParts() const;
 
  private:
-  struct BlockLayout {
-    uint64_t bit_base = 0;  // absolute bit offset of the record in the payload
+  // One cache line per block: where its segments start and how wide its fields are.
+  struct alignas(64) BlockLayout {
+    uint64_t bit_base = 0;  // absolute bit offset of segment 0 in the payload
     uint64_t nonnull = 0;
     std::array<int32_t, 3> base{};
     uint8_t avg_width = 0, w2 = 0, w1 = 0, dir_width = 0;
-    uint32_t headers_bit = 0, dir_bit = 0, records_bit = 0;  // relative to bit_base
+    std::array<uint32_t, 8> segment{};  // segment starts, relative to bit_base
   };
   struct OctreeLevels {
     int32_t min = 0, max = 0;
@@ -89,13 +90,9 @@ class CompressedVolume {
   // Bit offset (absolute) of the record of non-null cell `cell`, and its header fields.
   void LocateRecord(const BlockLayout& b, int cell, uint64_t* record_bit, int* n2,
                     int* n1) const;
-  // Fills t[ch][8] (level-2 sums incl. average) and s[ch][group][8]; returns nothing.
-  void LoadCellCoefficients(const BlockLayout& b, int cell, int32_t (*t)[8],
-                            int32_t (*s)[8][8]) const;
   void ParseBlocks(std::span<const uint8_t> block_table);
   void ParseOctree(std::span<const uint8_t> octree);
   int32_t Average(const BlockLayout& b, int cell, int channel) const;
-  void ClampAndStore(int32_t (*s)[8][8], int32_t* out) const;
 
   VolumeInfo info_;
   std::string source_;

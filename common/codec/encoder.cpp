@@ -223,13 +223,15 @@ EncodedBlock EncodeBlock(const BlockCoefficients& bc, int channels, const Encode
   for (int ch = 0; ch < channels; ++ch)
     avg_width = std::max(avg_width, UnsignedWidth(static_cast<uint64_t>(avg_hi[ch] - avg_lo[ch])));
   ZC_CHECK(w2 <= 31 && w1 <= 31 && avg_width <= 31);
-  // Supercell directory.
-  uint64_t dir[8];
-  uint64_t record = 0;
+  // Segment sizes and the directory.
+  uint64_t segment_bits[kSupercells] = {};
   for (int c = 0; c < kCellsPerBlock; ++c) {
-    if ((c & 7) == 0) dir[c >> 3] = record;
-    if (sig[c]) record += static_cast<uint64_t>(RecordBits(n2[c], n1[c], channels, w2, w1));
+    uint64_t& seg = segment_bits[c >> 3];
+    if ((c & 7) == 0) seg += static_cast<uint64_t>(8 * channels * avg_width);
+    if (sig[c]) seg += kCellHeaderBits + static_cast<uint64_t>(RecordBits(n2[c], n1[c], channels, w2, w1));
   }
+  uint64_t dir[kSupercells] = {0};
+  for (int s = 1; s < kSupercells; ++s) dir[s] = dir[s - 1] + segment_bits[s - 1];
   const int dir_width = UnsignedWidth(dir[7]);
   ZC_CHECK(dir_width <= 31);
 
@@ -239,32 +241,35 @@ EncodedBlock EncodeBlock(const BlockCoefficients& bc, int channels, const Encode
   w.Put(static_cast<uint64_t>(w2), kWidthBits);
   w.Put(static_cast<uint64_t>(w1), kWidthBits);
   w.Put(static_cast<uint64_t>(dir_width), kWidthBits);
-  for (int c = 0; c < kCellsPerBlock; ++c)
-    for (int ch = 0; ch < channels; ++ch)
-      w.Put(static_cast<uint64_t>(avg[c][ch] - avg_lo[ch]), avg_width);
-  for (int c = 0; c < kCellsPerBlock; ++c)
-    if (sig[c]) w.Put(static_cast<uint64_t>(n2[c] | (n1[c] << 3)), kCellHeaderBits);
-  for (int s = 0; s < 8; ++s) w.Put(dir[s], dir_width);
-  for (int c = 0; c < kCellsPerBlock; ++c) {
-    const uint64_t m = sig[c];
-    if (!m) continue;
-    const uint64_t m2 = m & 127, m1 = m >> kLevel2Details;
-    if (n2[c] <= kLevel2ListMax) {
-      for (uint64_t r = m2; r; r &= r - 1) w.Put(static_cast<uint64_t>(std::countr_zero(r)), 3);
-    } else {
-      w.Put(m2, 7);
-    }
-    if (n1[c] <= kLevel1ListMax) {
-      for (uint64_t r = m1; r; r &= r - 1) w.Put(static_cast<uint64_t>(std::countr_zero(r)), 6);
-    } else {
-      w.Put(m1, 56);
-    }
-    for (uint64_t r = m2; r; r &= r - 1)
+  for (int s = 1; s < kSupercells; ++s) w.Put(dir[s], dir_width);
+  for (int s = 0; s < kSupercells; ++s) {
+    const int first = 8 * s;
+    for (int c = first; c < first + 8; ++c)
       for (int ch = 0; ch < channels; ++ch)
-        w.PutSigned(Quantize(Detail(bc, ch, c, std::countr_zero(r)), ep.step2), w2);
-    for (uint64_t r = m1; r; r &= r - 1)
-      for (int ch = 0; ch < channels; ++ch)
-        w.PutSigned(Quantize(Detail(bc, ch, c, kLevel2Details + std::countr_zero(r)), ep.step1), w1);
+        w.Put(static_cast<uint64_t>(avg[c][ch] - avg_lo[ch]), avg_width);
+    for (int c = first; c < first + 8; ++c)
+      if (sig[c]) w.Put(static_cast<uint64_t>(n2[c] | (n1[c] << 3)), kCellHeaderBits);
+    for (int c = first; c < first + 8; ++c) {
+      const uint64_t m = sig[c];
+      if (!m) continue;
+      const uint64_t m2 = m & 127, m1 = m >> kLevel2Details;
+      if (n2[c] <= kLevel2ListMax) {
+        for (uint64_t r = m2; r; r &= r - 1) w.Put(static_cast<uint64_t>(std::countr_zero(r)), 3);
+      } else {
+        w.Put(m2, 7);
+      }
+      if (n1[c] <= kLevel1ListMax) {
+        for (uint64_t r = m1; r; r &= r - 1) w.Put(static_cast<uint64_t>(std::countr_zero(r)), 6);
+      } else {
+        w.Put(m1, 56);
+      }
+      for (uint64_t r = m2; r; r &= r - 1)
+        for (int ch = 0; ch < channels; ++ch)
+          w.PutSigned(Quantize(Detail(bc, ch, c, std::countr_zero(r)), ep.step2), w2);
+      for (uint64_t r = m1; r; r &= r - 1)
+        for (int ch = 0; ch < channels; ++ch)
+          w.PutSigned(Quantize(Detail(bc, ch, c, kLevel2Details + std::countr_zero(r)), ep.step1), w1);
+    }
   }
   out.bytes = w.Finish();
   return out;

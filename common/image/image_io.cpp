@@ -51,7 +51,10 @@ std::string LastOiioError(const std::string& specific) {
 std::unique_ptr<OIIO::ImageInput> OpenInput(const std::string& path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw Error("cannot open image '" + path + "': no such file");
-  auto in = OIIO::ImageInput::open(path);
+  // Samples exactly as stored: without this OIIO premultiplies colour by an unassociated alpha.
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);
+  auto in = OIIO::ImageInput::open(path, &config);
   if (!in) throw Error("cannot read image '" + path + "': " + LastOiioError(""));
   return in;
 }
@@ -150,6 +153,9 @@ void WriteImage(const std::string& path, const FloatImage& image,
   OIIO::ImageSpec spec(image.width, image.height, image.channels,
                        kind == OutputKind::kByte ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT);
   if (image.channels == 4) spec.alpha_channel = 3;
+  // PNG has no associated alpha: store the bytes as they are (ToByte of every sample, DESIGN §3)
+  // rather than letting OIIO divide colour by alpha.
+  if (Extension(path) == ".png") spec.attribute("oiio:UnassociatedAlpha", 1);
   for (const auto& [key, value] : metadata) spec.attribute(key, value);
   if (IsTiff(path) && !metadata.empty()) {
     nlohmann::json packed = nlohmann::json::array();
@@ -186,6 +192,8 @@ void WriteImage2D(const std::string& path, const Image2D& image) {
   OIIO::ImageSpec spec(image.width, image.height, image.channels,
                        image.bits == 8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::UINT16);
   if (image.channels == 4) spec.alpha_channel = 3;
+  if (image.channels == 2) spec.alpha_channel = 1;
+  spec.attribute("oiio:UnassociatedAlpha", 1);  // plain samples, never premultiplied
   WritePixels(path, spec, image.data.data());
 }
 

@@ -21,7 +21,9 @@ namespace fs = std::filesystem;
 
 constexpr size_t kChunk = size_t{1} << 26;  // 64 MiB per read call and per growth step
 
-std::string Quoted(const std::string& path) { return "'" + path + "'"; }
+std::string Quoted(const std::string& path) {
+  return "'" + path + "'";
+}
 
 }  // namespace
 
@@ -92,10 +94,14 @@ size_t GzipInput::Read(uint8_t* dst, size_t n) {
       int code = 0;
       const char* msg = gzerror(gz_, &code);
       throw Error(Quoted(path_) + ": corrupt compressed data after " +
-                  std::to_string(consumed_ + done) + " bytes (" + (msg ? msg : "zlib error") +
-                  ")");
+                  std::to_string(consumed_ + done) + " bytes (" + (msg ? msg : "zlib error") + ")");
     }
-    if (got == 0) break;
+    if (got == 0) {
+      int code = Z_OK;
+      gzerror(gz_, &code);
+      if (code == Z_BUF_ERROR) cut_short_ = true;  // "unexpected end of file"
+      break;
+    }
     done += static_cast<size_t>(got);
   }
   consumed_ += done;
@@ -115,8 +121,9 @@ std::vector<uint8_t> GzipInput::ReadExactly(uint64_t n, const std::string& what)
     done += got;
     if (got < step) {
       throw Error(Quoted(path_) + " is truncated: expected " + std::to_string(n) + " bytes of " +
-                  what + " at offset " + std::to_string(start) + (compressed_ ? " (uncompressed)" : "") +
-                  ", but only " + std::to_string(done) + " bytes follow");
+                  what + " at offset " + std::to_string(start) +
+                  (compressed_ ? " (uncompressed)" : "") + ", but only " + std::to_string(done) +
+                  " bytes follow" + (cut_short_ ? " (the compressed stream is cut short)" : ""));
     }
   }
   return out;
@@ -133,6 +140,14 @@ void GzipInput::Skip(uint64_t n, const std::string& what) {
                   std::to_string(n) + " bytes to skip)");
     left -= got;
   }
+}
+
+void GzipInput::ExpectEnd() {
+  uint8_t scratch[1 << 14];
+  while (Read(scratch, sizeof scratch) == sizeof scratch) {
+  }
+  if (cut_short_)
+    throw Error("'" + path_ + "' is truncated: the compressed stream ends before its trailer");
 }
 
 AtomicOutputFile::AtomicOutputFile(const std::string& path) : path_(path) {

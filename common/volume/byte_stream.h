@@ -39,12 +39,16 @@ class GzipInput {
   // as data arrives, so a header that lies about the size cannot force a huge allocation.
   std::vector<uint8_t> ReadExactly(uint64_t n, const std::string& what);
   void Skip(uint64_t n, const std::string& what);
+  // Reads (and discards) the rest of the stream so that a gzip trailer is verified: a stream cut
+  // short or failing its CRC throws zc::Error.
+  void ExpectEnd();
 
  private:
   std::string path_;
   gzFile_s* gz_ = nullptr;
   bool compressed_ = false;
-  uint64_t consumed_ = 0;  // decompressed bytes read so far
+  uint64_t consumed_ = 0;   // decompressed bytes read so far
+  bool cut_short_ = false;  // the compressed stream ended without its trailer
 };
 
 // Destination of written bytes.

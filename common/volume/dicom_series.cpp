@@ -26,7 +26,7 @@ using Vec3 = std::array<double, 3>;
 struct SliceInfo {
   std::string path;
   std::string series_uid;
-  std::optional<Vec3> position;           // ImagePositionPatient
+  std::optional<Vec3> position;              // ImagePositionPatient
   std::optional<std::array<double, 6>> iop;  // ImageOrientationPatient
   double instance = 0.0;
   double slope = 1.0, intercept = 0.0;
@@ -43,10 +43,10 @@ struct PixelLayout {
 };
 
 std::string Describe(const PixelLayout& p) {
-  return std::to_string(p.cols) + "x" + std::to_string(p.rows) + ", " +
-         std::to_string(p.samples) + " sample(s) of " + std::to_string(p.bits_allocated) +
-         " bits (" + std::to_string(p.bits_stored) + " stored, " +
-         (p.signed_repr ? "signed" : "unsigned") + "), " + p.photometric;
+  return std::to_string(p.cols) + "x" + std::to_string(p.rows) + ", " + std::to_string(p.samples) +
+         " sample(s) of " + std::to_string(p.bits_allocated) + " bits (" +
+         std::to_string(p.bits_stored) + " stored, " + (p.signed_repr ? "signed" : "unsigned") +
+         "), " + p.photometric;
 }
 
 std::optional<std::string> TagString(const gdcm::DataSet& ds, uint16_t group, uint16_t element) {
@@ -79,7 +79,9 @@ std::optional<std::vector<double>> TagNumbers(const gdcm::DataSet& ds, uint16_t 
 Vec3 Cross(const Vec3& a, const Vec3& b) {
   return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }
-double Dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+double Dot(const Vec3& a, const Vec3& b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
 
 bool Near(double a, double b, double rel) {
   return std::fabs(a - b) <= rel * std::max({1.0, std::fabs(a), std::fabs(b)});
@@ -91,8 +93,7 @@ std::vector<std::string> ListDicomFiles(const std::string& dir) {
   for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
     const std::string name = it->path().filename().string();
     std::error_code ec2;
-    if (name.empty() || name[0] == '.' || ToLower(name) == "dicomdir" ||
-        !it->is_regular_file(ec2))
+    if (name.empty() || name[0] == '.' || ToLower(name) == "dicomdir" || !it->is_regular_file(ec2))
       continue;
     if (IsDicomFile(it->path().string())) files.push_back(it->path().string());
   }
@@ -113,8 +114,8 @@ void ConvertPixels(const std::vector<char>& raw, const PixelLayout& p, VoxelType
   const unsigned shift = p.high_bit + 1 >= p.bits_stored ? p.high_bit + 1 - p.bits_stored : 0;
   const bool masked = p.bits_stored < p.bits_allocated;
   const uint32_t mask = (p.bits_stored >= 32) ? 0xffffffffu : ((1u << p.bits_stored) - 1u);
+  // BitsStored < BitsAllocated: keep the stored bits (high bits may hold overlays), sign-extend.
   auto fix = [&](uint32_t x) -> int32_t {
-    if (!masked) return p.signed_repr ? static_cast<int32_t>(x) : static_cast<int32_t>(x);
     x = (x >> shift) & mask;
     if (p.signed_repr && (x & (1u << (p.bits_stored - 1))))
       return static_cast<int32_t>(x) - static_cast<int32_t>(1u << p.bits_stored);
@@ -124,16 +125,16 @@ void ConvertPixels(const std::vector<char>& raw, const PixelLayout& p, VoxelType
     int32_t value;
     if (p.bits_allocated == 8) {
       const auto b = static_cast<uint8_t>(raw[i]);
-      value = masked ? fix(b)
-                     : (p.signed_repr ? static_cast<int32_t>(static_cast<int8_t>(b)) : b);
+      value = masked ? fix(b) : (p.signed_repr ? static_cast<int32_t>(static_cast<int8_t>(b)) : b);
     } else {
       uint16_t w;
       std::memcpy(&w, &raw[2 * i], 2);
-      value = masked ? fix(w)
-                     : (p.signed_repr ? static_cast<int32_t>(static_cast<int16_t>(w)) : w);
+      value = masked ? fix(w) : (p.signed_repr ? static_cast<int32_t>(static_cast<int16_t>(w)) : w);
     }
     switch (type) {
-      case VoxelType::kU8: dst[i] = static_cast<uint8_t>(value); break;
+      case VoxelType::kU8:
+        dst[i] = static_cast<uint8_t>(value);
+        break;
       case VoxelType::kU16: {
         const auto x = static_cast<uint16_t>(value);
         std::memcpy(dst + 2 * i, &x, 2);
@@ -144,7 +145,8 @@ void ConvertPixels(const std::vector<char>& raw, const PixelLayout& p, VoxelType
         std::memcpy(dst + 2 * i, &x, 2);
         break;
       }
-      case VoxelType::kF32: ZC_CHECK(false);
+      case VoxelType::kF32:
+        ZC_CHECK(false);
     }
   }
 }
@@ -153,8 +155,8 @@ struct DecodedFile {
   SliceInfo info;
   PixelLayout layout;
   std::vector<char> raw;
-  double spacing_z = 0.0;      // GDCM's, for multi-frame files
-  Vec3 origin{};               // GDCM's, for multi-frame files
+  double spacing_z = 0.0;  // GDCM's, for multi-frame files
+  Vec3 origin{};           // GDCM's, for multi-frame files
   std::array<double, 6> cosines{};
 };
 
@@ -181,13 +183,14 @@ DecodedFile ReadOne(const std::string& path) {
   p.bits_stored = pf.GetBitsStored();
   p.high_bit = pf.GetHighBit();
   p.signed_repr = pf.GetPixelRepresentation();
-  const char* pi = gdcm::PhotometricInterpretation::GetPIString(image.GetPhotometricInterpretation());
+  const char* pi =
+      gdcm::PhotometricInterpretation::GetPIString(image.GetPhotometricInterpretation());
   p.photometric = pi ? Trim(pi) : "unknown";
 
   const std::string where = "DICOM '" + path + "'";
   if (p.cols == 0 || p.rows == 0 || p.frames == 0)
-    throw Error(where + ": empty image (" + std::to_string(p.cols) + "x" +
-                std::to_string(p.rows) + ")");
+    throw Error(where + ": empty image (" + std::to_string(p.cols) + "x" + std::to_string(p.rows) +
+                ")");
   if (p.samples == 3) {
     if (p.photometric != "RGB" || p.bits_allocated != 8)
       throw Error(where + ": colour images must be 8-bit RGB (got " + Describe(p) + ")");
@@ -203,8 +206,8 @@ DecodedFile ReadOne(const std::string& path) {
     throw Error(where + ": BitsStored " + std::to_string(p.bits_stored) + " is invalid for " +
                 std::to_string(p.bits_allocated) + " bits allocated");
 
-  const size_t expected = static_cast<size_t>(p.cols) * p.rows * p.frames * p.samples *
-                          (p.bits_allocated / 8);
+  const size_t expected =
+      static_cast<size_t>(p.cols) * p.rows * p.frames * p.samples * (p.bits_allocated / 8);
   if (image.GetBufferLength() != expected)
     throw Error(where + ": pixel data holds " + std::to_string(image.GetBufferLength()) +
                 " bytes, " + Describe(p) + " needs " + std::to_string(expected));
@@ -303,8 +306,8 @@ Volume ReadDicomSeries(const std::string& path) {
   const bool is_dir = fs::is_directory(path, ec);
   if (!is_dir && !fs::is_regular_file(path, ec))
     throw Error("cannot open '" + path + "': no such file or directory");
-  const std::vector<std::string> files = is_dir ? ListDicomFiles(path)
-                                                : std::vector<std::string>{path};
+  const std::vector<std::string> files =
+      is_dir ? ListDicomFiles(path) : std::vector<std::string>{path};
   if (files.empty()) throw Error("directory '" + path + "' contains no DICOM files");
 
   Volume v;
@@ -335,8 +338,8 @@ Volume ReadDicomSeries(const std::string& path) {
                                              : static_cast<int64_t>(d.layout.frames);
       v.dims = {d.layout.cols, d.layout.rows, depth};
       CheckDims(v.dims, v.BytesPerVoxel(), path);
-      slice_bytes = static_cast<size_t>(d.layout.cols) * d.layout.rows * d.layout.frames *
-                    v.BytesPerVoxel();
+      slice_bytes =
+          static_cast<size_t>(d.layout.cols) * d.layout.rows * d.layout.frames * v.BytesPerVoxel();
       v.data.resize(v.ByteSize());
       first_cosines = d.cosines;
       first_origin = d.origin;
@@ -348,9 +351,8 @@ Volume ReadDicomSeries(const std::string& path) {
                     Describe(first_layout) + "; all slices must match");
       if (!d.info.series_uid.empty() && !f0.series_uid.empty() &&
           d.info.series_uid != f0.series_uid)
-        throw Error(where + " belongs to another series (SeriesInstanceUID " +
-                    d.info.series_uid + ", not " + f0.series_uid +
-                    "); put each series in its own directory");
+        throw Error(where + " belongs to another series (SeriesInstanceUID " + d.info.series_uid +
+                    ", not " + f0.series_uid + "); put each series in its own directory");
       if (!Near(d.info.sx, f0.sx, 1e-4) || !Near(d.info.sy, f0.sy, 1e-4))
         throw Error(where + ": PixelSpacing differs from '" + files[0] + "'");
       if (d.info.iop.has_value() != f0.iop.has_value() ||
@@ -376,8 +378,8 @@ Volume ReadDicomSeries(const std::string& path) {
   const double fallback_z = f0.between.value_or(f0.thickness.value_or(1.0));
 
   if (files.size() == 1) {
-    const double z = first_layout.frames > 1 && first_spacing_z > 0.0 ? first_spacing_z
-                                                                       : fallback_z;
+    const double z =
+        first_layout.frames > 1 && first_spacing_z > 0.0 ? first_spacing_z : fallback_z;
     v.spacing[2] = z > 0.0 ? z : 1.0;
     if (first_layout.frames > 1) {  // GDCM resolved the multi-frame geometry
       const Vec3 n = Cross({first_cosines[0], first_cosines[1], first_cosines[2]},
@@ -387,10 +389,10 @@ Volume ReadDicomSeries(const std::string& path) {
                                   {n[0] * z_step, n[1] * z_step, n[2] * z_step}, first_origin);
       v.has_orientation = true;
     } else if (f0.position) {
-      v.orientation = Orientation(iop, v.spacing,
-                                  {normal[0] * v.spacing[2], normal[1] * v.spacing[2],
-                                   normal[2] * v.spacing[2]},
-                                  *f0.position);
+      v.orientation = Orientation(
+          iop, v.spacing,
+          {normal[0] * v.spacing[2], normal[1] * v.spacing[2], normal[2] * v.spacing[2]},
+          *f0.position);
       v.has_orientation = true;
     }
     return v;
@@ -417,19 +419,18 @@ Volume ReadDicomSeries(const std::string& path) {
     for (size_t k = 1; k < order.size(); ++k) {
       const double gap = infos[order[k]].key - infos[order[k - 1]].key;
       if (std::fabs(gap - mean) > 0.25 * mean)
-        throw Error("DICOM series '" + path + "': slices are not evenly spaced: " +
-                    std::to_string(gap) + " mm between '" + infos[order[k - 1]].path +
-                    "' and '" + infos[order[k]].path + "', mean " + std::to_string(mean) +
-                    " mm (missing slice?)");
+        throw Error("DICOM series '" + path +
+                    "': slices are not evenly spaced: " + std::to_string(gap) + " mm between '" +
+                    infos[order[k - 1]].path + "' and '" + infos[order[k]].path + "', mean " +
+                    std::to_string(mean) + " mm (missing slice?)");
     }
     v.spacing[2] = mean;
     const Vec3& p0 = *infos[order.front()].position;
     const Vec3& pn = *infos[order.back()].position;
     const double steps = static_cast<double>(order.size() - 1);
-    v.orientation = Orientation(iop, v.spacing,
-                                {(pn[0] - p0[0]) / steps, (pn[1] - p0[1]) / steps,
-                                 (pn[2] - p0[2]) / steps},
-                                p0);
+    v.orientation = Orientation(
+        iop, v.spacing, {(pn[0] - p0[0]) / steps, (pn[1] - p0[1]) / steps, (pn[2] - p0[2]) / steps},
+        p0);
     v.has_orientation = f0.iop.has_value();
   } else {
     std::stable_sort(order.begin(), order.end(),

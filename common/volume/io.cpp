@@ -60,7 +60,8 @@ void WriteVolume(const Volume& v, const std::string& path) {
   if (EndsWith(lower, ".raw")) return WriteRaw(v, path);
   if (EndsWith(lower, ".nrrd")) return WriteNrrd(v, path);
   if (EndsWith(lower, ".nii") || EndsWith(lower, ".nii.gz")) return WriteNifti(v, path);
-  throw Error("cannot write '" + path + "': unknown volume extension (use .raw, .nrrd, .nii or "
+  throw Error("cannot write '" + path +
+              "': unknown volume extension (use .raw, .nrrd, .nii or "
               ".nii.gz)");
 }
 

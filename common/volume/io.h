@@ -25,6 +25,8 @@ struct RawOptions {
 //   *.raw (and any other file)   raw with RawOptions, or a JSON sidecar PATH.json
 //   directory of .dcm / DICOM    DICOM series (sorted by position, rescale → data units)
 //   directory of .tif/.tiff/.png 2-D slice stack (natural sort, 8/16-bit, gray or RGB)
+// `raw` describes raw files; its spacing also sets a slice stack's spacing (slices carry none);
+// other formats ignore it. The result passes CheckConsistent and CheckFinite.
 Volume ReadVolume(const std::string& path, const RawOptions& raw = {});
 
 // Writes by extension: .raw (headerless little-endian, original type, x fastest),

@@ -45,17 +45,28 @@ struct VoxelFormat {
 
 std::optional<VoxelFormat> FormatOf(int datatype) {
   switch (datatype) {
-    case kDtUint8: return VoxelFormat{SampleType::kU8, 1};
-    case kDtInt16: return VoxelFormat{SampleType::kI16, 1};
-    case kDtInt32: return VoxelFormat{SampleType::kI32, 1};
-    case kDtFloat32: return VoxelFormat{SampleType::kF32, 1};
-    case kDtFloat64: return VoxelFormat{SampleType::kF64, 1};
-    case kDtRgb24: return VoxelFormat{SampleType::kU8, 3};
-    case kDtInt8: return VoxelFormat{SampleType::kI8, 1};
-    case kDtUint16: return VoxelFormat{SampleType::kU16, 1};
-    case kDtUint32: return VoxelFormat{SampleType::kU32, 1};
-    case kDtRgba32: return VoxelFormat{SampleType::kU8, 4};
-    default: return std::nullopt;
+    case kDtUint8:
+      return VoxelFormat{SampleType::kU8, 1};
+    case kDtInt16:
+      return VoxelFormat{SampleType::kI16, 1};
+    case kDtInt32:
+      return VoxelFormat{SampleType::kI32, 1};
+    case kDtFloat32:
+      return VoxelFormat{SampleType::kF32, 1};
+    case kDtFloat64:
+      return VoxelFormat{SampleType::kF64, 1};
+    case kDtRgb24:
+      return VoxelFormat{SampleType::kU8, 3};
+    case kDtInt8:
+      return VoxelFormat{SampleType::kI8, 1};
+    case kDtUint16:
+      return VoxelFormat{SampleType::kU16, 1};
+    case kDtUint32:
+      return VoxelFormat{SampleType::kU32, 1};
+    case kDtRgba32:
+      return VoxelFormat{SampleType::kU8, 4};
+    default:
+      return std::nullopt;
   }
 }
 
@@ -102,9 +113,10 @@ std::array<double, 16> QformMatrix(const HeaderView& h, const std::array<double,
     a = std::sqrt(a);
   }
   const double qfac = h.F32(kPixdim) < 0.0f ? -1.0 : 1.0;
-  const double r[3][3] = {{a * a + b * b - c * c - d * d, 2 * (b * c - a * d), 2 * (b * d + a * c)},
-                          {2 * (b * c + a * d), a * a + c * c - b * b - d * d, 2 * (c * d - a * b)},
-                          {2 * (b * d - a * c), 2 * (c * d + a * b), a * a + d * d - c * c - b * b}};
+  const double r[3][3] = {
+      {a * a + b * b - c * c - d * d, 2 * (b * c - a * d), 2 * (b * d + a * c)},
+      {2 * (b * c + a * d), a * a + c * c - b * b - d * d, 2 * (c * d - a * b)},
+      {2 * (b * d - a * c), 2 * (c * d + a * b), a * a + d * d - c * c - b * b}};
   const double scale[3] = {spacing[0], spacing[1], qfac * spacing[2]};
   std::array<double, 16> m{};
   for (int row = 0; row < 3; ++row) {
@@ -142,8 +154,9 @@ Volume ReadNifti(const std::string& path) {
 
   const char* magic = reinterpret_cast<const char*>(&hdr[kMagic]);
   if (std::memcmp(magic, "ni1\0", 4) == 0)
-    throw Error(where + ": magic 'ni1' means a separate .hdr/.img pair; only single-file "
-                        "NIfTI-1 (magic 'n+1') is supported");
+    throw Error(where +
+                ": magic 'ni1' means a separate .hdr/.img pair; only single-file "
+                "NIfTI-1 (magic 'n+1') is supported");
   if (std::memcmp(magic, "n+1\0", 4) != 0)
     throw Error(where + ": bad magic (expected 'n+1'); not a single-file NIfTI-1 volume");
 
@@ -192,8 +205,8 @@ Volume ReadNifti(const std::string& path) {
   Volume v;
   v.source = path;
   v.dims = dims;
-  const size_t file_voxel_bytes = SampleBytes(format->sample) *
-                                  static_cast<size_t>(format->file_channels);
+  const size_t file_voxel_bytes =
+      SampleBytes(format->sample) * static_cast<size_t>(format->file_channels);
   CheckDims(dims, file_voxel_bytes, path);
   const uint64_t bytes = static_cast<uint64_t>(dims[0] * dims[1] * dims[2]) * file_voxel_bytes;
 
@@ -201,6 +214,7 @@ Volume ReadNifti(const std::string& path) {
   if (in.compressed()) {
     in.Skip(vox_offset - kHeaderBytes, "header extensions before vox_offset");
     data = in.ReadExactly(bytes, "voxel data");
+    in.ExpectEnd();
   } else {
     data = ReadFileRange(path, vox_offset, bytes, "voxel data");
   }
@@ -225,8 +239,8 @@ Volume ReadNifti(const std::string& path) {
   if (h.I16(kSformCode) > 0) {
     for (int row = 0; row < 3; ++row)
       for (int col = 0; col < 4; ++col)
-        v.orientation[row * 4 + col] = h.F32(kSrowX + 16 * static_cast<size_t>(row) +
-                                             4 * static_cast<size_t>(col));
+        v.orientation[row * 4 + col] =
+            h.F32(kSrowX + 16 * static_cast<size_t>(row) + 4 * static_cast<size_t>(col));
     v.orientation[15] = 1.0;
     v.has_orientation = true;
   } else if (h.I16(kQformCode) > 0) {
@@ -267,10 +281,22 @@ void WriteNifti(const Volume& v, const std::string& path) {
     bitpix = 24;
   } else {
     switch (v.type) {
-      case VoxelType::kU8: datatype = kDtUint8; bitpix = 8; break;
-      case VoxelType::kU16: datatype = kDtUint16; bitpix = 16; break;
-      case VoxelType::kI16: datatype = kDtInt16; bitpix = 16; break;
-      case VoxelType::kF32: datatype = kDtFloat32; bitpix = 32; break;
+      case VoxelType::kU8:
+        datatype = kDtUint8;
+        bitpix = 8;
+        break;
+      case VoxelType::kU16:
+        datatype = kDtUint16;
+        bitpix = 16;
+        break;
+      case VoxelType::kI16:
+        datatype = kDtInt16;
+        bitpix = 16;
+        break;
+      case VoxelType::kF32:
+        datatype = kDtFloat32;
+        bitpix = 32;
+        break;
     }
   }
   put(kDatatype, datatype);

@@ -22,7 +22,7 @@ namespace fs = std::filesystem;
 constexpr size_t kMaxHeaderBytes = size_t{16} << 20;
 
 struct Header {
-  std::map<std::string, std::string> fields;     // lower-case field name → value
+  std::map<std::string, std::string> fields;      // lower-case field name → value
   std::map<std::string, std::string> key_values;  // "key:=value" pairs
   uint64_t data_offset = 0;                       // first byte after the blank line
   bool ended = false;                             // a blank line closed the header
@@ -105,20 +105,34 @@ std::optional<SampleType> ParseNrrdType(const std::string& text) {
   std::string t;
   for (const std::string& w : Words(ToLower(text))) t += (t.empty() ? "" : " ") + w;
   static const std::map<std::string, SampleType> kTypes = {
-      {"signed char", SampleType::kI8},     {"int8", SampleType::kI8},
-      {"int8_t", SampleType::kI8},          {"uchar", SampleType::kU8},
-      {"unsigned char", SampleType::kU8},   {"uint8", SampleType::kU8},
-      {"uint8_t", SampleType::kU8},         {"short", SampleType::kI16},
-      {"short int", SampleType::kI16},      {"signed short", SampleType::kI16},
-      {"signed short int", SampleType::kI16}, {"int16", SampleType::kI16},
-      {"int16_t", SampleType::kI16},        {"ushort", SampleType::kU16},
-      {"unsigned short", SampleType::kU16}, {"unsigned short int", SampleType::kU16},
-      {"uint16", SampleType::kU16},         {"uint16_t", SampleType::kU16},
-      {"int", SampleType::kI32},            {"signed int", SampleType::kI32},
-      {"int32", SampleType::kI32},          {"int32_t", SampleType::kI32},
-      {"uint", SampleType::kU32},           {"unsigned int", SampleType::kU32},
-      {"uint32", SampleType::kU32},         {"uint32_t", SampleType::kU32},
-      {"float", SampleType::kF32},          {"double", SampleType::kF64},
+      {"signed char", SampleType::kI8},
+      {"int8", SampleType::kI8},
+      {"int8_t", SampleType::kI8},
+      {"uchar", SampleType::kU8},
+      {"unsigned char", SampleType::kU8},
+      {"uint8", SampleType::kU8},
+      {"uint8_t", SampleType::kU8},
+      {"short", SampleType::kI16},
+      {"short int", SampleType::kI16},
+      {"signed short", SampleType::kI16},
+      {"signed short int", SampleType::kI16},
+      {"int16", SampleType::kI16},
+      {"int16_t", SampleType::kI16},
+      {"ushort", SampleType::kU16},
+      {"unsigned short", SampleType::kU16},
+      {"unsigned short int", SampleType::kU16},
+      {"uint16", SampleType::kU16},
+      {"uint16_t", SampleType::kU16},
+      {"int", SampleType::kI32},
+      {"signed int", SampleType::kI32},
+      {"int32", SampleType::kI32},
+      {"int32_t", SampleType::kI32},
+      {"uint", SampleType::kU32},
+      {"unsigned int", SampleType::kU32},
+      {"uint32", SampleType::kU32},
+      {"uint32_t", SampleType::kU32},
+      {"float", SampleType::kF32},
+      {"double", SampleType::kF64},
   };
   const auto it = kTypes.find(t);
   if (it == kTypes.end()) return std::nullopt;
@@ -220,8 +234,10 @@ Volume ReadNrrd(const std::string& path) {
   v.source = path;
   if (dimension == 4) {
     if (sizes[0] != 3 || *sample != SampleType::kU8)
-      throw Error(where + ": a 4-D NRRD must be RGB: a first axis of size 3 and type uchar (got "
-                  "size " + std::to_string(sizes[0]) + ", type '" + type_text + "')");
+      throw Error(where +
+                  ": a 4-D NRRD must be RGB: a first axis of size 3 and type uchar (got "
+                  "size " +
+                  std::to_string(sizes[0]) + ", type '" + type_text + "')");
     v.channels = 3;
   }
   for (int a = 0; a < 3; ++a) {
@@ -305,8 +321,7 @@ Volume ReadNrrd(const std::string& path) {
   if (data_file) {
     const std::vector<std::string> words = Words(*data_file);
     if (words.size() != 1 || words[0] == "LIST")
-      throw Error(where + ": multi-file data ('data file: " + *data_file +
-                  "') is not supported");
+      throw Error(where + ": multi-file data ('data file: " + *data_file + "') is not supported");
     fs::path p(words[0]);
     if (p.is_relative()) p = fs::path(path).parent_path() / p;
     data_path = p.string();
@@ -341,14 +356,14 @@ Volume ReadNrrd(const std::string& path) {
     }
     data = ReadFileRange(data_path, offset, bytes, "voxel data");
   } else {
-    if (byte_skip == -1)
-      throw Error(where + ": 'byte skip: -1' is only valid with raw encoding");
+    if (byte_skip == -1) throw Error(where + ": 'byte skip: -1' is only valid with raw encoding");
     GzipInput in(data_path, offset);
     if (!in.compressed())
       throw Error(where + ": encoding is gzip but the data in '" + data_path +
                   "' is not gzip-compressed");
     in.Skip(static_cast<uint64_t>(byte_skip), "'byte skip' bytes");
     data = in.ReadExactly(bytes, "voxel data");
+    in.ExpectEnd();
   }
   StoreSamples(std::move(data), *sample, big_endian, v);
 
@@ -366,13 +381,22 @@ Volume ReadNrrd(const std::string& path) {
 void WriteNrrd(const Volume& v, const std::string& path) {
   CheckConsistent(v);
   const bool rgb = v.channels == 3;
-  std::string h = "NRRD0004\n# Complete NRRD file format specification at:\n"
-                  "# http://teem.sourceforge.net/nrrd/format.html\n";
+  std::string h =
+      "NRRD0004\n# Complete NRRD file format specification at:\n"
+      "# http://teem.sourceforge.net/nrrd/format.html\n";
   switch (v.type) {
-    case VoxelType::kU8: h += "type: uint8\n"; break;
-    case VoxelType::kU16: h += "type: uint16\n"; break;
-    case VoxelType::kI16: h += "type: int16\n"; break;
-    case VoxelType::kF32: h += "type: float\n"; break;
+    case VoxelType::kU8:
+      h += "type: uint8\n";
+      break;
+    case VoxelType::kU16:
+      h += "type: uint16\n";
+      break;
+    case VoxelType::kI16:
+      h += "type: int16\n";
+      break;
+    case VoxelType::kF32:
+      h += "type: float\n";
+      break;
   }
   h += std::string("dimension: ") + (rgb ? "4" : "3") + "\n";
   h += std::string("sizes: ") + (rgb ? "3 " : "") + std::to_string(v.dims[0]) + " " +
@@ -404,8 +428,8 @@ void WriteNrrd(const Volume& v, const std::string& path) {
   if (VoxelTypeBytes(v.type) > 1) h += "endian: little\n";
   h += "encoding: raw\n";
   if (v.rescale_slope != 1.0 || v.rescale_intercept != 0.0)
-    h += "rescale_slope:=" + Fmt(v.rescale_slope) + "\nrescale_intercept:=" +
-         Fmt(v.rescale_intercept) + "\n";
+    h += "rescale_slope:=" + Fmt(v.rescale_slope) +
+         "\nrescale_intercept:=" + Fmt(v.rescale_intercept) + "\n";
   h += "\n";
 
   AtomicOutputFile out(path);

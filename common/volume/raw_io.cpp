@@ -30,14 +30,12 @@ struct RawLayout {
 void CheckSpacing(const std::array<double, 3>& s, const std::string& where) {
   for (double x : s) {
     if (!(std::isfinite(x) && x > 0.0))
-      throw Error(where + ": spacing values must be positive and finite, got " +
-                  std::to_string(x));
+      throw Error(where + ": spacing values must be positive and finite, got " + std::to_string(x));
   }
 }
 
 double JsonNumber(const json& j, const char* key, const std::string& where) {
-  if (!j.is_number())
-    throw Error(where + ": \"" + key + "\" must be a number, got " + j.dump());
+  if (!j.is_number()) throw Error(where + ": \"" + key + "\" must be a number, got " + j.dump());
   const double x = j.get<double>();
   if (!std::isfinite(x)) throw Error(where + ": \"" + key + "\" must be finite");
   return x;
@@ -160,8 +158,8 @@ Volume ReadRaw(const std::string& path, const RawOptions& options) {
   v.channels = l.channels;
   CheckDims(v.dims, v.BytesPerVoxel(), path);
   const uint64_t expected = v.ByteSize();
-  const std::string layout = FormatDims(v.dims) + " " + VoxelTypeName(v.type) +
-                             (v.channels == 3 ? " RGB" : "");
+  const std::string layout =
+      FormatDims(v.dims) + " " + VoxelTypeName(v.type) + (v.channels == 3 ? " RGB" : "");
   if (file_bytes < expected)
     throw Error(where + " is truncated: expected " + std::to_string(expected) + " bytes (" +
                 layout + "), file has " + std::to_string(file_bytes) + " bytes");
@@ -197,8 +195,7 @@ void WriteRaw(const Volume& v, const std::string& path) {
   }
   if (v.has_orientation) side["orientation"] = v.orientation;
   const std::string text = side.dump(2) + "\n";
-  WriteFileAtomic(path + ".json",
-                  {reinterpret_cast<const uint8_t*>(text.data()), text.size()});
+  WriteFileAtomic(path + ".json", {reinterpret_cast<const uint8_t*>(text.data()), text.size()});
 }
 
 }  // namespace zc::volume

@@ -59,37 +59,53 @@ void StoreInt32(const std::vector<uint8_t>& bytes, Volume& v) {
 size_t SampleBytes(SampleType t) {
   switch (t) {
     case SampleType::kU8:
-    case SampleType::kI8: return 1;
+    case SampleType::kI8:
+      return 1;
     case SampleType::kU16:
-    case SampleType::kI16: return 2;
+    case SampleType::kI16:
+      return 2;
     case SampleType::kU32:
     case SampleType::kI32:
-    case SampleType::kF32: return 4;
-    case SampleType::kF64: return 8;
+    case SampleType::kF32:
+      return 4;
+    case SampleType::kF64:
+      return 8;
   }
   return 1;
 }
 
 const char* SampleTypeName(SampleType t) {
   switch (t) {
-    case SampleType::kU8: return "uint8";
-    case SampleType::kI8: return "int8";
-    case SampleType::kU16: return "uint16";
-    case SampleType::kI16: return "int16";
-    case SampleType::kU32: return "uint32";
-    case SampleType::kI32: return "int32";
-    case SampleType::kF32: return "float32";
-    case SampleType::kF64: return "float64";
+    case SampleType::kU8:
+      return "uint8";
+    case SampleType::kI8:
+      return "int8";
+    case SampleType::kU16:
+      return "uint16";
+    case SampleType::kI16:
+      return "int16";
+    case SampleType::kU32:
+      return "uint32";
+    case SampleType::kI32:
+      return "int32";
+    case SampleType::kF32:
+      return "float32";
+    case SampleType::kF64:
+      return "float64";
   }
   return "?";
 }
 
 SampleType SampleTypeOf(VoxelType t) {
   switch (t) {
-    case VoxelType::kU8: return SampleType::kU8;
-    case VoxelType::kU16: return SampleType::kU16;
-    case VoxelType::kI16: return SampleType::kI16;
-    case VoxelType::kF32: return SampleType::kF32;
+    case VoxelType::kU8:
+      return SampleType::kU8;
+    case VoxelType::kU16:
+      return SampleType::kU16;
+    case VoxelType::kI16:
+      return SampleType::kI16;
+    case VoxelType::kF32:
+      return SampleType::kF32;
   }
   return SampleType::kU8;
 }
@@ -107,23 +123,39 @@ void StoreSamples(std::vector<uint8_t> bytes, SampleType type, bool big_endian, 
                 SampleTypeName(type));
   if (big_endian != kHostBigEndian) SwapBytesInPlace(bytes, width);
   switch (type) {
-    case SampleType::kU8: v.type = VoxelType::kU8; v.data = std::move(bytes); return;
-    case SampleType::kU16: v.type = VoxelType::kU16; v.data = std::move(bytes); return;
-    case SampleType::kI16: v.type = VoxelType::kI16; v.data = std::move(bytes); return;
-    case SampleType::kF32: v.type = VoxelType::kF32; v.data = std::move(bytes); return;
+    case SampleType::kU8:
+      v.type = VoxelType::kU8;
+      v.data = std::move(bytes);
+      return;
+    case SampleType::kU16:
+      v.type = VoxelType::kU16;
+      v.data = std::move(bytes);
+      return;
+    case SampleType::kI16:
+      v.type = VoxelType::kI16;
+      v.data = std::move(bytes);
+      return;
+    case SampleType::kF32:
+      v.type = VoxelType::kF32;
+      v.data = std::move(bytes);
+      return;
     case SampleType::kI8:
       v.type = VoxelType::kI16;
       v.data = Convert<int8_t, int16_t>(bytes);
       return;
-    case SampleType::kI32: StoreInt32<int32_t>(bytes, v); return;
-    case SampleType::kU32: StoreInt32<uint32_t>(bytes, v); return;
+    case SampleType::kI32:
+      StoreInt32<int32_t>(bytes, v);
+      return;
+    case SampleType::kU32:
+      StoreInt32<uint32_t>(bytes, v);
+      return;
     case SampleType::kF64: {
       const size_t n = bytes.size() / sizeof(double);
       for (size_t i = 0; i < n; ++i) {
         const double x = Load<double>(&bytes[i * sizeof(double)]);
         if (std::isfinite(x) && std::fabs(x) > std::numeric_limits<float>::max())
-          throw Error("'" + v.source + "': sample " + std::to_string(i) + " (" +
-                      std::to_string(x) + ") is outside the float32 range");
+          throw Error("'" + v.source + "': sample " + std::to_string(i) + " (" + std::to_string(x) +
+                      ") is outside the float32 range");
       }
       v.type = VoxelType::kF32;
       v.data = Convert<double, float>(bytes);

@@ -46,11 +46,9 @@ std::vector<std::string> ListSliceFiles(const std::string& dir) {
   return out;
 }
 
-Volume ReadSliceStack(const std::string& dir,
-                      const std::optional<std::array<double, 3>>& spacing) {
+Volume ReadSliceStack(const std::string& dir, const std::optional<std::array<double, 3>>& spacing) {
   const std::vector<std::string> files = ListSliceFiles(dir);
-  if (files.empty())
-    throw Error("directory '" + dir + "' contains no .tif, .tiff or .png slices");
+  if (files.empty()) throw Error("directory '" + dir + "' contains no .tif, .tiff or .png slices");
 
   Volume v;
   v.source = dir;
@@ -60,19 +58,18 @@ Volume ReadSliceStack(const std::string& dir,
     image::Image2D img = image::ReadImage(files[k]);
     if (k == 0) {
       if (img.bits == 16 && img.channels >= 3)
-        throw Error("slice '" + files[k] +
-                    "' is 16-bit colour; colour volumes must be 8-bit RGB");
+        throw Error("slice '" + files[k] + "' is 16-bit colour; colour volumes must be 8-bit RGB");
       v.type = img.bits == 8 ? VoxelType::kU8 : VoxelType::kU16;
       v.channels = img.channels >= 3 ? 3 : 1;
       v.dims = {img.width, img.height, static_cast<int64_t>(files.size())};
       CheckDims(v.dims, v.BytesPerVoxel(), dir);
-      slice_bytes = static_cast<size_t>(img.width) * static_cast<size_t>(img.height) *
-                    v.BytesPerVoxel();
+      slice_bytes =
+          static_cast<size_t>(img.width) * static_cast<size_t>(img.height) * v.BytesPerVoxel();
       v.data.resize(v.ByteSize());
       first = img;
       first.data.clear();
-    } else if (img.width != first.width || img.height != first.height ||
-               img.bits != first.bits || img.channels != first.channels) {
+    } else if (img.width != first.width || img.height != first.height || img.bits != first.bits ||
+               img.channels != first.channels) {
       throw Error("slice '" + files[k] + "' is " + Describe(img) + ", but the first slice '" +
                   files[0] + "' is " + Describe(first) + "; all slices must match");
     }

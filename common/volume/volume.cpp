@@ -11,10 +11,14 @@ namespace zc::volume {
 
 const char* VoxelTypeName(VoxelType t) {
   switch (t) {
-    case VoxelType::kU8: return "u8";
-    case VoxelType::kU16: return "u16";
-    case VoxelType::kI16: return "i16";
-    case VoxelType::kF32: return "f32";
+    case VoxelType::kU8:
+      return "u8";
+    case VoxelType::kU16:
+      return "u16";
+    case VoxelType::kI16:
+      return "i16";
+    case VoxelType::kF32:
+      return "f32";
   }
   return "?";
 }
@@ -30,10 +34,14 @@ VoxelType ParseVoxelType(const std::string& name) {
 
 size_t VoxelTypeBytes(VoxelType t) {
   switch (t) {
-    case VoxelType::kU8: return 1;
-    case VoxelType::kU16: return 2;
-    case VoxelType::kI16: return 2;
-    case VoxelType::kF32: return 4;
+    case VoxelType::kU8:
+      return 1;
+    case VoxelType::kU16:
+      return 2;
+    case VoxelType::kI16:
+      return 2;
+    case VoxelType::kF32:
+      return 4;
   }
   return 1;
 }
@@ -105,10 +113,18 @@ ValueRange StoredRange(const Volume& v) {
     hi = static_cast<double>(thi);
   };
   switch (v.type) {
-    case VoxelType::kU8: scan(uint8_t{}); break;
-    case VoxelType::kU16: scan(uint16_t{}); break;
-    case VoxelType::kI16: scan(int16_t{}); break;
-    case VoxelType::kF32: scan(float{}); break;
+    case VoxelType::kU8:
+      scan(uint8_t{});
+      break;
+    case VoxelType::kU16:
+      scan(uint16_t{});
+      break;
+    case VoxelType::kI16:
+      scan(int16_t{});
+      break;
+    case VoxelType::kF32:
+      scan(float{});
+      break;
   }
   return {lo, hi};
 }

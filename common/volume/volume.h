@@ -30,23 +30,34 @@ struct Volume {
   // Row-major 4x4 voxel-index → world affine when the file has one (carried, not applied).
   bool has_orientation = false;
   std::array<double, 16> orientation{};
-  std::string source;  // where it was read from, for messages
+  std::string source;         // where it was read from, for messages
   std::vector<uint8_t> data;  // native endianness, size == VoxelCount() * BytesPerVoxel()
 
   int64_t VoxelCount() const { return dims[0] * dims[1] * dims[2]; }
   size_t BytesPerVoxel() const { return VoxelTypeBytes(type) * static_cast<size_t>(channels); }
   size_t ByteSize() const { return static_cast<size_t>(VoxelCount()) * BytesPerVoxel(); }
-  int64_t Index(int64_t i, int64_t j, int64_t k) const {
-    return i + dims[0] * (j + dims[1] * k);
-  }
+  int64_t Index(int64_t i, int64_t j, int64_t k) const { return i + dims[0] * (j + dims[1] * k); }
   // Stored (not rescaled) value of channel c at linear voxel index.
   double StoredValue(int64_t index, int c = 0) const {
     const size_t off = (static_cast<size_t>(index) * channels + c) * VoxelTypeBytes(type);
     switch (type) {
-      case VoxelType::kU8: return data[off];
-      case VoxelType::kU16: { uint16_t v; std::memcpy(&v, &data[off], 2); return v; }
-      case VoxelType::kI16: { int16_t v; std::memcpy(&v, &data[off], 2); return v; }
-      case VoxelType::kF32: { float v; std::memcpy(&v, &data[off], 4); return v; }
+      case VoxelType::kU8:
+        return data[off];
+      case VoxelType::kU16: {
+        uint16_t v;
+        std::memcpy(&v, &data[off], 2);
+        return v;
+      }
+      case VoxelType::kI16: {
+        int16_t v;
+        std::memcpy(&v, &data[off], 2);
+        return v;
+      }
+      case VoxelType::kF32: {
+        float v;
+        std::memcpy(&v, &data[off], 4);
+        return v;
+      }
     }
     return 0.0;
   }

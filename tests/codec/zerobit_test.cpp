@@ -189,7 +189,7 @@ TEST(Golden, EncoderOutputChecksum) {
   o.target = 0.07;
   o.threads = 2;
   const auto bytes = SerializeZcv(Encode(v, o));
-  EXPECT_EQ(Sha256Hex(bytes), "5e7ae8dc5a825946f0046896295959c3fdf51f9decce1503cb857cf113a5ee1a");
+  EXPECT_EQ(Sha256Hex(bytes), "b9288f2132d7aa9fa50d614c37312f92237a242209f36b037151c96a03c77316");
   o.threads = 1;
   EXPECT_EQ(Sha256Hex(SerializeZcv(Encode(v, o))), Sha256Hex(bytes)) << "depends on thread count";
 }

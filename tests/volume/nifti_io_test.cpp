@@ -81,7 +81,8 @@ TEST(NiftiIo, RoundTripEveryTypeNiiAndGz) {
       EXPECT_EQ(back.rescale_slope, v.rescale_slope);
       EXPECT_EQ(back.rescale_intercept, v.rescale_intercept);
       ASSERT_TRUE(back.has_orientation);
-      for (int i = 0; i < 16; ++i) EXPECT_FLOAT_EQ(float(back.orientation[i]), float(v.orientation[i]));
+      for (int i = 0; i < 16; ++i)
+        EXPECT_FLOAT_EQ(float(back.orientation[i]), float(v.orientation[i]));
     }
   }
 }
@@ -185,8 +186,13 @@ TEST(NiftiIo, ConvertsInt8Int32Float64AndRgba) {
       {8, 32, {0xff, 0xff, 0xff, 0xff, 9, 0, 0, 0}, VoxelType::kI16, 1, -1, 9},
       {8, 32, {0, 0, 0x10, 0, 9, 0, 0, 0}, VoxelType::kF32, 1, 1048576, 9},
       {768, 32, {0xff, 0xff, 0, 0, 9, 0, 0, 0}, VoxelType::kU16, 1, 65535, 9},
-      {64, 64, {0, 0, 0, 0, 0, 0, 0xf8, 0x3f, 0, 0, 0, 0, 0, 0, 0x24, 0xc0}, VoxelType::kF32, 1,
-       1.5, -10},
+      {64,
+       64,
+       {0, 0, 0, 0, 0, 0, 0xf8, 0x3f, 0, 0, 0, 0, 0, 0, 0x24, 0xc0},
+       VoxelType::kF32,
+       1,
+       1.5,
+       -10},
       {2304, 32, {1, 2, 3, 255, 4, 5, 6, 255}, VoxelType::kU8, 3, 1, 4},
   };
   for (const Case& c : cases) {
@@ -314,6 +320,31 @@ TEST(NiftiIo, WriterRefusesDimensionsBeyondInt16) {
   const std::string msg = ErrorOf([&] { WriteVolume(v, dir.File("wide.nii")); });
   EXPECT_THAT(msg, HasSubstr("32767"));
   EXPECT_FALSE(fs::exists(dir.File("wide.nii")));
+}
+
+TEST(NiftiIo, CorruptOrCutFilesNeverCrash) {
+  ScratchDir dir;
+  const Volume v = MakeVolume(VoxelType::kI16);
+  NiftiHeader h;
+  h.datatype = 4;
+  h.bitpix = 16;
+  const std::vector<uint8_t> good = Join(Encode(h, false), v.data);
+  const std::string path = dir.File("c.nii");
+  for (size_t n = 0; n < good.size(); n += 7) {  // every cut point (stride 7) is refused
+    WriteBytes(path, std::vector<uint8_t>(good.begin(), good.begin() + static_cast<long>(n)));
+    EXPECT_THROW(ReadVolume(path), Error) << "cut at " << n;
+  }
+  std::mt19937 rng(1234);
+  for (int trial = 0; trial < 300; ++trial) {
+    std::vector<uint8_t> bad = good;
+    for (int k = 0; k < 4; ++k) bad[rng() % 352] = static_cast<uint8_t>(rng());
+    WriteBytes(path, trial % 2 ? Gzip(bad) : bad);
+    try {
+      const Volume back = ReadVolume(path);
+      EXPECT_EQ(back.data.size(), back.ByteSize());
+    } catch (const Error&) {
+    }
+  }
 }
 
 TEST(NiftiIo, RealColinHead) {

@@ -267,7 +267,35 @@ TEST(NrrdIo, MalformedHeadersAreNamed) {
     WriteBytes(path, Concat(c.header, std::vector<uint8_t>(8, 0)));
     const std::string msg = ErrorOf([&] { ReadVolume(path); });
     EXPECT_THAT(msg, HasSubstr(c.expect));
-    if (std::string(c.expect) != "missing.raw") EXPECT_THAT(msg, HasSubstr("bad.nrrd"));
+    if (std::string(c.expect) != "missing.raw") {
+      EXPECT_THAT(msg, HasSubstr("bad.nrrd"));
+    }
+  }
+}
+
+TEST(NrrdIo, CorruptOrCutFilesNeverCrash) {
+  ScratchDir dir;
+  const Volume v = MakeVolume(VoxelType::kU16);
+  const std::string header =
+      "NRRD0004\ntype: ushort\ndimension: 3\nsizes: 5 4 3\nspacings: 1 1 1\n"
+      "endian: little\nencoding: gzip\n\n";
+  const std::vector<uint8_t> good = Concat(header, Gzip(v.data));
+  const std::string path = dir.File("c.nrrd");
+  for (size_t n = 0; n < good.size(); n += 3) {
+    WriteBytes(path, std::vector<uint8_t>(good.begin(), good.begin() + static_cast<long>(n)));
+    EXPECT_THROW(ReadVolume(path), Error) << "cut at " << n;
+  }
+  std::mt19937 rng(99);
+  for (int trial = 0; trial < 300; ++trial) {
+    std::vector<uint8_t> bad = good;
+    for (int k = 0; k < 3; ++k)
+      bad[rng() % bad.size()] = static_cast<uint8_t>("0123456789 :-\n"[rng() % 15]);
+    WriteBytes(path, bad);
+    try {
+      const Volume back = ReadVolume(path);
+      EXPECT_EQ(back.data.size(), back.ByteSize());
+    } catch (const Error&) {
+    }
   }
 }
 

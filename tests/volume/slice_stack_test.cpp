@@ -45,7 +45,7 @@ TEST(SliceStack, EightAndSixteenBitPngAndTiff) {
       std::vector<image::Image2D> slices;
       for (int k = 0; k < 4; ++k) {
         slices.push_back(MakeSlice(6, 5, 1, bits, 10 * k));
-        image::WriteImage2D(dir.File("slice_" + std::to_string(k) + ext), slices.back());
+        image::WriteImage2D(dir.File(Cat("slice_", std::to_string(k), ext)), slices.back());
       }
       const Volume v = ReadVolume(dir.path().string());
       EXPECT_EQ(v.dims, (std::array<int64_t, 3>{6, 5, 4}));
@@ -87,7 +87,7 @@ TEST(SliceStack, RgbKeepsColourAndDropsAlpha) {
     std::vector<image::Image2D> slices;
     for (int k = 0; k < 2; ++k) {
       slices.push_back(MakeSlice(4, 3, channels, 8, 40 * k));
-      image::WriteImage2D(dir.File("c" + std::to_string(k) + ".tiff"), slices.back());
+      image::WriteImage2D(dir.File(Cat("c", std::to_string(k), ".tiff")), slices.back());
     }
     const Volume v = ReadVolume(dir.path().string());
     EXPECT_EQ(v.channels, 3);

@@ -22,6 +22,14 @@ namespace zc::volume::testing {
 
 namespace fs = std::filesystem;
 
+// Concatenates without operator+ chains (GCC 12 warns falsely on "literal" + std::string).
+template <typename... Parts>
+std::string Cat(const Parts&... parts) {
+  std::string s;
+  ((s += parts), ...);
+  return s;
+}
+
 // A fresh directory under the system temp dir, removed with everything in it.
 class ScratchDir {
  public:
@@ -34,7 +42,8 @@ class ScratchDir {
       name += "-";
       name += info->name();
     }
-    name += "-" + std::to_string(rd());
+    name += "-";
+    name += std::to_string(rd());
     for (char& c : name)
       if (c == '/') c = '_';
     path_ = fs::temp_directory_path() / name;
@@ -99,7 +108,9 @@ inline Volume MakeVolume(VoxelType type, int channels = 1,
   for (size_t i = 0; i < n; ++i) {
     const auto k = static_cast<int64_t>(i);
     switch (type) {
-      case VoxelType::kU8: v.data[i] = static_cast<uint8_t>((k * 37 + 11) % 256); break;
+      case VoxelType::kU8:
+        v.data[i] = static_cast<uint8_t>((k * 37 + 11) % 256);
+        break;
       case VoxelType::kU16: {
         const auto x = static_cast<uint16_t>((k * 4099 + 7) % 65536);
         std::memcpy(&v.data[2 * i], &x, 2);
