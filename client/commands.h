@@ -9,5 +9,6 @@ namespace zc::client {
 void RegisterCompress(CLI::App& app);
 void RegisterInspect(CLI::App& app);
 void RegisterDecompress(CLI::App& app);
+void RegisterRender(CLI::App& app);
 
 }  // namespace zc::client

@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   zc::client::RegisterCompress(app);
   zc::client::RegisterInspect(app);
   zc::client::RegisterDecompress(app);
+  zc::client::RegisterRender(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

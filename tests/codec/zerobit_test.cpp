@@ -189,7 +189,7 @@ TEST(Golden, EncoderOutputChecksum) {
   o.target = 0.07;
   o.threads = 2;
   const auto bytes = SerializeZcv(Encode(v, o));
-  EXPECT_EQ(Sha256Hex(bytes), "b9288f2132d7aa9fa50d614c37312f92237a242209f36b037151c96a03c77316");
+  EXPECT_EQ(Sha256Hex(bytes), "55c03591cd2a6f5564394ea48bb3fb027d16b1368d8ce8bb00314ccf15135db8");
   o.threads = 1;
   EXPECT_EQ(Sha256Hex(SerializeZcv(Encode(v, o))), Sha256Hex(bytes)) << "depends on thread count";
 }

@@ -1,0 +1,30 @@
+// Renders a whole frame locally: a dynamic pool of tiles over threads (one TileWorker each).
+#pragma once
+
+#include <functional>
+#include <vector>
+
+#include "common/render/ray_caster.h"
+
+namespace zc::render {
+
+struct FrameOptions {
+  int tile_width = 16, tile_height = 16;
+  int threads = 0;  // 0 = hardware threads
+  // Called after each tile with (tiles done, tiles total), from the rendering threads.
+  std::function<void(int64_t, int64_t)> progress;
+};
+
+struct Frame {
+  int width = 0, height = 0, channels = 3;
+  std::vector<float> pixels;  // rows top to bottom, channels interleaved
+  TileCounters counters;
+  int64_t tiles = 0;
+};
+
+// The tiles of a frame, row-major.
+std::vector<TileRect> SplitIntoTiles(int width, int height, int tile_width, int tile_height);
+
+Frame RenderFrame(const Scene& scene, const FrameOptions& options);
+
+}  // namespace zc::render

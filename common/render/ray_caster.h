@@ -1,0 +1,95 @@
+// The ray caster: DESIGN §3 image formation over a VolumeSource, tile by tile.
+//
+//   Scene scene(source, request);          // immutable: camera, baked TF, visibility masks
+//   TileWorker worker(scene);              // one per thread: caches and counters
+//   worker.RenderTile(rect, pixels);       // deterministic: same pixels for any tiling
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "common/render/camera.h"
+#include "common/render/transfer_function.h"
+#include "common/render/volume_source.h"
+
+namespace zc::render {
+
+struct RenderRequest {
+  int width = 512, height = 512;
+  CameraParams camera;
+  TransferFunction tf;       // shading settings inside
+  double step = 0.5;         // in units of min(spacing)
+  double ert = 0.99;         // early ray termination threshold; >= 1 disables it
+  std::array<float, 3> background{0, 0, 0};
+  bool alpha = false;        // RGBA with associated alpha, no background
+  bool skipping = true;      // empty-space skipping (an optimization: same pixels)
+  size_t cell_cache_bytes = size_t{16} << 20;
+};
+
+// Throws zc::Error naming the flag for steps, sizes, ert or background out of range.
+void ValidateRequest(const RenderRequest& request);
+
+struct TileRect {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // half-open pixel rectangle
+  int width() const { return x1 - x0; }
+  int height() const { return y1 - y0; }
+};
+
+struct TileCounters {
+  uint64_t samples = 0;          // samples evaluated and composited
+  uint64_t samples_skipped = 0;  // samples inside the volume skipped as empty space
+  uint64_t cells_decoded = 0;    // cache misses of the decoded-cell cache
+  uint64_t cache_hits = 0;       // decoded-cell cache hits
+  uint64_t rays_terminated = 0;  // rays stopped early by --ert
+  TileCounters& operator+=(const TileCounters& o) {
+    samples += o.samples;
+    samples_skipped += o.samples_skipped;
+    cells_decoded += o.cells_decoded;
+    cache_hits += o.cache_hits;
+    rays_terminated += o.rays_terminated;
+    return *this;
+  }
+};
+
+class Scene {
+ public:
+  Scene(const VolumeSource& source, const RenderRequest& request);
+  const VolumeSource& source() const { return source_; }
+  const RenderRequest& request() const { return request_; }
+  const Camera& camera() const { return camera_; }
+  const BakedTransferFunction& table() const { return table_; }
+  double delta() const { return delta_; }
+  int channels() const { return request_.alpha ? 4 : 3; }
+  bool BlockVisible(int64_t block) const { return (block_visible_[block >> 6] >> (block & 63)) & 1; }
+  bool SupercellVisible(int64_t block, int s) const { return (supercell_visible_[block] >> s) & 1; }
+  bool CellVisible(int64_t block, int c) const { return (cell_visible_[block] >> c) & 1; }
+
+ private:
+  const VolumeSource& source_;
+  RenderRequest request_;
+  Camera camera_;
+  BakedTransferFunction table_;
+  double delta_;
+  std::vector<uint64_t> block_visible_;
+  std::vector<uint8_t> supercell_visible_;
+  std::vector<uint64_t> cell_visible_;
+};
+
+class TileWorker {
+ public:
+  explicit TileWorker(const Scene& scene);
+  ~TileWorker();
+  // Writes rect.width() × rect.height() × scene.channels() floats, rows top to bottom.
+  void RenderTile(const TileRect& rect, float* pixels);
+  // Counters since construction (or the last TakeCounters).
+  TileCounters TakeCounters();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  uint64_t taken_decoded_ = 0, taken_hits_ = 0;
+};
+
+}  // namespace zc::render

@@ -1,0 +1,101 @@
+// Where the ray caster's voxels come from: a source policy over the same sampling code.
+//
+// A VolumeSource is immutable and shared by all rendering threads; each thread opens its own
+// SourceThread (cheap: its caches) to fetch decoded 4³ cells. Two sources exist:
+//   CompressedSource  a zero-bit encoded volume; cells decoded on demand through a per-thread
+//                     bounded CellCache (the volume stays compressed in memory);
+//   DenseSource       an uncompressed in-memory volume, cell-ordered floats (for comparison).
+// Cell values are floats; the classification value (the only one for scalar volumes, the 4th
+// for RGB: R, G, B in 0..255, then the luma) becomes data units as value · value_scale() +
+// value_offset() (float arithmetic, applied once per voxel when bricks are assembled).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "common/codec/compressed_volume.h"
+#include "common/volume/volume.h"
+
+namespace zc::render {
+
+struct ValueRange {
+  double min = 0, max = 0;
+};
+
+class SourceThread {
+ public:
+  virtual ~SourceThread() = default;
+  // 64 × values_per_voxel floats, x fastest, stored units; valid until the next call.
+  virtual const float* Cell(int64_t block, int cell) = 0;
+  virtual uint64_t cells_decoded() const = 0;
+  virtual uint64_t cell_hits() const = 0;
+};
+
+class VolumeSource {
+ public:
+  virtual ~VolumeSource() = default;
+  const std::array<int64_t, 3>& dims() const { return dims_; }
+  const std::array<double, 3>& spacing() const { return spacing_; }
+  std::array<int64_t, 3> block_counts() const {
+    return {(dims_[0] + 15) / 16, (dims_[1] + 15) / 16, (dims_[2] + 15) / 16};
+  }
+  int values_per_voxel() const { return rgb_ ? 4 : 1; }
+  float value_scale() const { return value_scale_; }
+  float value_offset() const { return value_offset_; }
+  bool rgb() const { return rgb_; }
+  // Range of the classification value (data units) over the whole volume.
+  ValueRange value_range() const { return range_; }
+  // 256-bin histogram of the classification value over value_range().
+  const std::vector<uint64_t>& histogram() const { return histogram_; }
+
+  // Conservative ranges (data units) of reconstructed values of a block, supercell or cell,
+  // each including the one-voxel rim a trilinear sample reads.
+  virtual ValueRange BlockRange(int64_t block) const = 0;
+  virtual ValueRange SupercellRange(int64_t block, int supercell) const = 0;
+  virtual ValueRange CellRange(int64_t block, int cell) const = 0;
+  virtual std::unique_ptr<SourceThread> OpenThread(size_t cache_bytes) const = 0;
+
+ protected:
+  std::array<int64_t, 3> dims_{};
+  std::array<double, 3> spacing_{};
+  bool rgb_ = false;
+  float value_scale_ = 1.0f, value_offset_ = 0.0f;
+  ValueRange range_;
+  std::vector<uint64_t> histogram_;
+};
+
+class CompressedSource : public VolumeSource {
+ public:
+  explicit CompressedSource(const codec::CompressedVolume& volume);
+  ValueRange BlockRange(int64_t block) const override;
+  ValueRange SupercellRange(int64_t block, int supercell) const override;
+  ValueRange CellRange(int64_t block, int cell) const override;
+  std::unique_ptr<SourceThread> OpenThread(size_t cache_bytes) const override;
+
+ private:
+  ValueRange ToData(codec::SampleRange r) const;
+  const codec::CompressedVolume& volume_;
+  double scale_, offset_;
+};
+
+class DenseSource : public VolumeSource {
+ public:
+  explicit DenseSource(const volume::Volume& volume);
+  ValueRange BlockRange(int64_t block) const override { return blocks_[block]; }
+  ValueRange SupercellRange(int64_t block, int supercell) const override {
+    return supercells_[block * 8 + supercell];
+  }
+  ValueRange CellRange(int64_t block, int cell) const override { return cells_[block * 64 + cell]; }
+  std::unique_ptr<SourceThread> OpenThread(size_t cache_bytes) const override;
+  const float* CellValues(int64_t block, int cell) const {
+    return values_.data() + (block * 64 + cell) * 64 * values_per_voxel();
+  }
+
+ private:
+  std::vector<float> values_;  // cell-ordered, data units
+  std::vector<ValueRange> blocks_, supercells_, cells_;
+};
+
+}  // namespace zc::render

@@ -1,0 +1,239 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "common/codec/encoder.h"
+#include "common/codec/zcv_file.h"
+#include "common/render/frame_renderer.h"
+#include "common/render/ray_caster.h"
+#include "common/util/check.h"
+#include "tests/codec/test_volumes.h"
+
+namespace zc::render {
+namespace {
+
+using volume::VoxelType;
+
+TransferFunction Constant(double value_lo, double value_hi, double alpha, double r = 1, double g = 1, double b = 1) {
+  return TransferFunction({{value_lo, r, g, b, alpha}, {value_hi, r, g, b, alpha}}, {});
+}
+
+RenderRequest Request(int w, int h, TransferFunction tf) {
+  RenderRequest r;
+  r.width = w;
+  r.height = h;
+  r.tf = std::move(tf);
+  return r;
+}
+
+Frame Render(const VolumeSource& src, const RenderRequest& req, int tile = 16, int threads = 2) {
+  const Scene scene(src, req);
+  FrameOptions o;
+  o.tile_width = o.tile_height = tile;
+  o.threads = threads;
+  return RenderFrame(scene, o);
+}
+
+std::unique_ptr<codec::ZcvFile> Compress(const volume::Volume& v, double target) {
+  codec::EncodeOptions o;
+  o.target = target;
+  return codec::ZcvFile::FromBytes(codec::SerializeZcv(codec::Encode(v, o)), "t.zcv");
+}
+
+TEST(RayCaster, UniformSlabTransmittanceMatchesCorrectedOpacity) {
+  const auto v = test::MakeVolume({8, 20, 8}, VoxelType::kU8, [](int64_t, int64_t, int64_t, int) { return 100.0; });
+  const DenseSource src(v);
+  for (double step : {0.25, 0.5, 1.0}) {
+    auto req = Request(9, 9, Constant(0, 255, 0.05));
+    req.step = step;
+    req.ert = 1.0;
+    req.alpha = true;
+    const Frame f = Render(src, req);
+    const Scene scene(src, req);
+    // Centre pixel: count its samples exactly, then A = 1 - (1 - α')^N with α' for the step.
+    const Ray ray = scene.camera().PixelRay(4, 4);
+    const auto range = SampleIndexRange(ray, scene.camera().box_min(), scene.camera().box_max(), scene.delta());
+    const double corrected = 1.0 - std::pow(1.0 - 0.05, step);
+    const double expect = 1.0 - std::pow(1.0 - corrected, static_cast<double>(range.count()));
+    const float a = f.pixels[(4 * 9 + 4) * 4 + 3];
+    EXPECT_NEAR(a, expect, 2e-5) << "step " << step;
+    // And the continuous law exp(−τL) over the slab's length L = 20 (τ per unit length).
+    const double tau = -std::log(1.0 - 0.05);
+    EXPECT_NEAR(a, 1.0 - std::exp(-tau * 20.0), 0.05 * step + 1e-3);
+  }
+}
+
+TEST(RayCaster, SphereSilhouette) {
+  const int n = 32;
+  const auto v = test::MakeVolume({n, n, n}, VoxelType::kU8, [&](int64_t i, int64_t j, int64_t k, int) {
+    const double x = double(i) + 0.5 - n / 2.0, y = double(j) + 0.5 - n / 2.0, z = double(k) + 0.5 - n / 2.0;
+    return std::sqrt(x * x + y * y + z * z) < 10.0 ? 200.0 : 0.0;
+  });
+  const DenseSource src(v);
+  auto tf = TransferFunction({{0, 1, 1, 1, 0}, {99, 1, 1, 1, 0}, {100, 1, 1, 1, 1}, {255, 1, 1, 1, 1}}, {});
+  const Frame f = Render(src, Request(64, 64, tf));
+  // Half-extent R/zoom = |n|/2 = 27.7 spans 64 pixels: sphere radius 10 → ~11.5 pixels.
+  const double px_per_unit = 64.0 / (2.0 * std::sqrt(3.0) * n / 2.0);
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x) {
+      const double r = std::hypot(x + 0.5 - 32, y + 0.5 - 32) / px_per_unit;
+      const float g = f.pixels[(y * 64 + x) * 3 + 1];
+      if (r < 8.5) {
+        EXPECT_GT(g, 0.95f) << x << "," << y;
+      }
+      if (r > 11.5) {
+        EXPECT_EQ(g, 0.0f) << x << "," << y;
+      }
+    }
+}
+
+// Azimuth 0, elevation 0 looks along +y with +x to the right and +z up; elevation 90 looks
+// down −z with +x right and +y up (DESIGN §3).
+TEST(RayCaster, OrientationConventions) {
+  const int n = 24;
+  auto marker = [&](int axis) {
+    return test::MakeVolume({n, n, n}, VoxelType::kU8, [&](int64_t i, int64_t j, int64_t k, int) {
+      const int64_t c[3] = {i, j, k};
+      bool near_center = true;
+      for (int a = 0; a < 3; ++a)
+        if (a != axis && std::abs(double(c[a]) - n / 2.0) > 3) near_center = false;
+      return near_center && c[axis] >= n - 5 ? 255.0 : 0.0;
+    });
+  };
+  auto tf = TransferFunction({{0, 1, 1, 1, 0}, {127, 1, 1, 1, 0}, {128, 1, 1, 1, 1}, {255, 1, 1, 1, 1}}, {});
+  auto centroid = [&](const Frame& f) {
+    double sx = 0, sy = 0, w = 0;
+    for (int y = 0; y < f.height; ++y)
+      for (int x = 0; x < f.width; ++x) {
+        const float g = f.pixels[(y * f.width + x) * 3];
+        sx += g * (x + 0.5);
+        sy += g * (y + 0.5);
+        w += g;
+      }
+    EXPECT_GT(w, 0);
+    return std::pair<double, double>{sx / w - f.width / 2.0, sy / w - f.height / 2.0};
+  };
+  auto req = Request(48, 48, tf);
+  {
+    const DenseSource src(marker(0));  // +x marker, front view: right of centre
+    auto [cx, cy] = centroid(Render(src, req));
+    EXPECT_GT(cx, 5);
+    EXPECT_NEAR(cy, 0, 1.5);
+  }
+  {
+    const DenseSource src(marker(2));  // +z marker, front view: above centre (rows grow down)
+    auto [cx, cy] = centroid(Render(src, req));
+    EXPECT_NEAR(cx, 0, 1.5);
+    EXPECT_LT(cy, -5);
+  }
+  {
+    const DenseSource src(marker(1));  // +y marker seen from above: above centre
+    req.camera.elevation_deg = 90;
+    auto [cx, cy] = centroid(Render(src, req));
+    EXPECT_NEAR(cx, 0, 1.5);
+    EXPECT_LT(cy, -5);
+    req.camera.elevation_deg = 0;
+    req.camera.azimuth_deg = 90;  // looking along +x: +y is to the left (r = d × z = (0,-1,0))
+    const DenseSource src0(marker(1));
+    auto [cx2, cy2] = centroid(Render(src0, req));
+    EXPECT_LT(cx2, -5);
+    EXPECT_NEAR(cy2, 0, 1.5);
+  }
+}
+
+TEST(RayCaster, TileSizeAndThreadsDoNotChangeAPixel) {
+  const auto v = test::Phantom({40, 36, 30}, VoxelType::kU16, 4000);
+  const auto file = Compress(v, 0.07);
+  const CompressedSource src(file->volume());
+  auto tf = TransferFunction({{0, 0, 0, 0, 0}, {1500, 1, 0.5, 0.2, 0}, {2600, 1, 0.9, 0.8, 0.3}, {4000, 1, 1, 1, 0.9}}, {});
+  tf.set_shading({true, 0.3, 0.7, 0.2, 20});
+  auto req = Request(61, 47, tf);
+  req.camera.azimuth_deg = 33;
+  req.camera.elevation_deg = 21;
+  const Frame a = Render(src, req, 16, 2);
+  const Frame b = Render(src, req, 7, 1);
+  const Frame c = Render(src, req, 64, 2);
+  ASSERT_EQ(a.pixels.size(), b.pixels.size());
+  EXPECT_EQ(std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * 4), 0);
+  EXPECT_EQ(std::memcmp(a.pixels.data(), c.pixels.data(), a.pixels.size() * 4), 0);
+  // Skipping and early termination are optimizations: without skipping, the same pixels.
+  req.skipping = false;
+  const Frame d = Render(src, req, 16, 2);
+  EXPECT_EQ(std::memcmp(a.pixels.data(), d.pixels.data(), a.pixels.size() * 4), 0);
+  EXPECT_GT(a.counters.samples_skipped, 0u);
+  EXPECT_EQ(d.counters.samples_skipped, 0u);
+  EXPECT_LT(a.counters.samples, d.counters.samples);
+}
+
+TEST(RayCaster, LosslessCompressedRenderEqualsUncompressed) {
+  const auto v = test::Phantom({33, 40, 27}, VoxelType::kU8, 255);
+  const auto file = Compress(v, 1.0);
+  const CompressedSource cs(file->volume());
+  const DenseSource ds(v);
+  auto tf = TransferFunction({{0, 0, 0, 0, 0}, {60, 0.8, 0.6, 0.5, 0.05}, {200, 1, 1, 1, 0.6}}, {});
+  tf.set_shading({true, 0.3, 0.7, 0.2, 20});
+  auto req = Request(50, 40, tf);
+  req.camera.azimuth_deg = 120;
+  req.camera.elevation_deg = -30;
+  const Frame a = Render(cs, req), b = Render(ds, req);
+  EXPECT_EQ(std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * 4), 0);
+  EXPECT_GT(a.counters.cells_decoded, 0u);
+}
+
+TEST(RayCaster, ExtremesRenderFinitePixels) {
+  const auto one = test::MakeVolume({1, 1, 1}, VoxelType::kU16, [](int64_t, int64_t, int64_t, int) { return 7.0; });
+  const auto head = test::Phantom({20, 24, 16}, VoxelType::kI16, 3000);
+  const auto tf = Constant(-40000, 70000, 0.3);
+  struct Case {
+    const char* name;
+    const volume::Volume* v;
+    int w, h;
+    double step, az, el, zoom, fov;
+  };
+  const Case cases[] = {
+      {"one voxel", &one, 8, 8, 0.5, 10, 10, 1, 0},     {"1x1 image", &head, 1, 1, 0.5, 0, 0, 1, 0},
+      {"tiny step", &head, 6, 6, 0.001, 0, 0, 1, 0},    {"huge step", &head, 16, 16, 64, 0, 0, 1, 0},
+      {"straight down", &head, 16, 16, 0.5, 37, 90, 1, 0}, {"straight up", &head, 16, 16, 0.5, 0, -90, 1, 0},
+      {"axis parallel", &head, 16, 16, 0.5, 90, 0, 1, 0}, {"inside, perspective", &head, 16, 16, 0.5, 10, 5, 8, 60},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    const DenseSource ds(*c.v);
+    auto req = Request(c.w, c.h, tf);
+    req.step = c.step;
+    req.camera = {c.az, c.el, c.zoom, c.fov};
+    req.tf.set_shading({true, 0.3, 0.7, 0.2, 20});
+    const Frame f = Render(ds, req);
+    float sum = 0;
+    for (float p : f.pixels) {
+      ASSERT_TRUE(std::isfinite(p));
+      sum += p;
+    }
+    // At step 64 (64 voxel spacings) no sample need land inside this small box.
+    if (c.step < 64) {
+      EXPECT_GT(sum, 0.0f) << "nothing visible";
+    }
+  }
+}
+
+TEST(RayCaster, BadRequestsAreRefused) {
+  const auto v = test::Phantom({8, 8, 8}, VoxelType::kU8, 255);
+  const DenseSource ds(v);
+  auto bad = [&](auto mutate) {
+    auto req = Request(8, 8, Constant(0, 255, 0.1));
+    mutate(req);
+    EXPECT_THROW(Scene(ds, req), zc::Error);
+  };
+  bad([](RenderRequest& r) { r.width = 0; });
+  bad([](RenderRequest& r) { r.height = -3; });
+  bad([](RenderRequest& r) { r.step = 0; });
+  bad([](RenderRequest& r) { r.step = -1; });
+  bad([](RenderRequest& r) { r.ert = 0; });
+  bad([](RenderRequest& r) { r.camera.elevation_deg = 91; });
+  bad([](RenderRequest& r) { r.camera.zoom = 0; });
+  bad([](RenderRequest& r) { r.background = {2, 0, 0}; });
+}
+
+}  // namespace
+}  // namespace zc::render
