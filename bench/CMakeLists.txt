@@ -1,6 +1,6 @@
 find_package(zfp REQUIRED CONFIG)
-add_executable(zerocast-bench main.cpp codec_bench.cpp make_ct.cpp)
-target_link_libraries(zerocast-bench PRIVATE zc::codec zc::volume zc::util zfp::zfp CLI11::CLI11
+add_executable(zerocast-bench main.cpp codec_bench.cpp make_ct.cpp render_bench.cpp)
+target_link_libraries(zerocast-bench PRIVATE zc::render zc::codec zc::volume zc::util zfp::zfp CLI11::CLI11
   nlohmann_json::nlohmann_json zc::warnings)
 
 # Kernel micro-benchmarks (Google Benchmark).

@@ -3,6 +3,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "common/volume/io.h"
 
@@ -30,5 +31,27 @@ struct MakeCtArgs {
   uint64_t seed = 1;
 };
 int RunMakeCt(const MakeCtArgs& args);
+
+struct RenderBenchArgs {
+  std::string input;
+  volume::RawOptions raw;
+  double target = 0.07, step = 0.5, azimuth = 0, elevation = 0;
+  int width = 512, height = 512, threads = 2, repeats = 3, tile = 16;
+  std::string tf = "auto";
+  bool shade = false, json = false;
+};
+int RunRenderBench(const RenderBenchArgs& args);
+
+struct SweepArgs {
+  std::string input, csv = "sweep.csv";
+  volume::RawOptions raw;
+  std::vector<double> targets{0.01, 0.03, 0.05, 0.07, 0.10, 0.20, 1.0};
+  std::vector<double> steps{0.25, 0.5, 1.0, 2.0};
+  int width = 256, height = 256, threads = 2, repeats = 3;
+  double azimuth = 0, elevation = 0;
+  std::string tf = "auto";
+  bool shade = false;
+};
+int RunSweep(const SweepArgs& args);
 
 }  // namespace zc::bench

@@ -33,8 +33,55 @@ int main(int argc, char** argv) {
   m->add_option("-o,--output", ct.output, "output .raw (a .raw.json sidecar is written beside it)")->required();
   m->add_option("--dims", ct_dims, "output X,Y,Z")->capture_default_str();
   m->add_option("--seed", ct.seed, "noise seed")->capture_default_str();
+  zc::bench::RenderBenchArgs rb;
+  std::string rb_target = "7%", rb_size = "512x512";
+  CLI::App* r = app.add_subcommand("render", "Renderer ratios: compressed vs uncompressed, skipping, ERT, threads");
+  r->add_option("VOLUME", rb.input, "volume file (any readable input)")->required();
+  r->add_option("--target", rb_target, "compression target")->capture_default_str();
+  r->add_option("--size", rb_size, "WxH")->capture_default_str();
+  r->add_option("--step", rb.step, "step")->capture_default_str();
+  r->add_option("--tf", rb.tf, "preset or .json")->capture_default_str();
+  r->add_option("--azimuth", rb.azimuth, "degrees");
+  r->add_option("--elevation", rb.elevation, "degrees");
+  r->add_option("--threads", rb.threads, "threads")->capture_default_str();
+  r->add_option("--repeats", rb.repeats, "timed repeats per side (median)")->capture_default_str();
+  r->add_option("--tile", rb.tile, "tile edge")->capture_default_str();
+  r->add_flag("--shade", rb.shade, "shading on");
+  r->add_flag("--json", rb.json, "print one JSON object");
+
+  zc::bench::SweepArgs sw;
+  std::string sw_size = "256x256", sw_targets = "1,3,5,7,10,20,100", sw_steps = "0.25,0.5,1,2";
+  CLI::App* sp = app.add_subcommand("sweep", "Accuracy/speed trade: targets x steps -> image PSNR/SSIM, time (CSV)");
+  sp->add_option("VOLUME", sw.input, "volume file (any readable input)")->required();
+  sp->add_option("--csv", sw.csv, "output CSV")->capture_default_str();
+  sp->add_option("--size", sw_size, "WxH")->capture_default_str();
+  sp->add_option("--targets", sw_targets, "percentages")->capture_default_str();
+  sp->add_option("--steps", sw_steps, "steps")->capture_default_str();
+  sp->add_option("--tf", sw.tf, "preset or .json")->capture_default_str();
+  sp->add_option("--azimuth", sw.azimuth, "degrees");
+  sp->add_option("--elevation", sw.elevation, "degrees");
+  sp->add_option("--threads", sw.threads, "threads")->capture_default_str();
+  sp->add_option("--repeats", sw.repeats, "timed repeats (median)")->capture_default_str();
+  sp->add_flag("--shade", sw.shade, "shading on");
   try {
     app.parse(argc, argv);
+    if (r->parsed()) {
+      rb.target = zc::ParsePercent(rb_target, "--target");
+      const auto s = zc::ParseSize(rb_size, "--size");
+      rb.width = static_cast<int>(s[0]);
+      rb.height = static_cast<int>(s[1]);
+      return zc::bench::RunRenderBench(rb);
+    }
+    if (sp->parsed()) {
+      const auto s = zc::ParseSize(sw_size, "--size");
+      sw.width = static_cast<int>(s[0]);
+      sw.height = static_cast<int>(s[1]);
+      sw.targets.clear();
+      for (const auto& t : zc::Split(sw_targets, ',')) sw.targets.push_back(zc::ParseDouble(t, "--targets") / 100.0);
+      sw.steps.clear();
+      for (const auto& t : zc::Split(sw_steps, ',')) sw.steps.push_back(zc::ParseDouble(t, "--steps"));
+      return zc::bench::RunSweep(sw);
+    }
     if (c->parsed()) {
       codec.target = zc::ParsePercent(target, "--target");
       if (!dims.empty()) {

@@ -13,7 +13,7 @@ CellCache::CellCache(const CompressedVolume& volume, size_t capacity_bytes)
   set_mask_ = sets - 1;
   ways_.resize(2 * sets);
   lru_.assign(sets, 0);
-  values_.resize(2 * sets * stride_);
+  values_.reset(new float[2 * sets * stride_]);
 }
 
 const float* CellCache::Miss(int64_t block, int cell, uint64_t key, size_t set) {

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "common/codec/compressed_volume.h"
@@ -50,7 +51,7 @@ class CellCache {
     k ^= k >> 29;
     return k;
   }
-  float* Slot(size_t way) { return values_.data() + way * stride_; }
+  float* Slot(size_t way) { return values_.get() + way * stride_; }
   const float* Miss(int64_t block, int cell, uint64_t key, size_t set);
 
   const CompressedVolume& volume_;
@@ -58,7 +59,7 @@ class CellCache {
   uint64_t set_mask_;
   std::vector<Way> ways_;
   std::vector<uint8_t> lru_;  // per set: the way to replace next
-  std::vector<float> values_;
+  std::unique_ptr<float[]> values_;  // left uninitialized: pages are touched only when used
   uint64_t hits_ = 0, misses_ = 0;
 };
 

@@ -1,6 +1,7 @@
 #include "common/render/frame_renderer.h"
 
 #include <atomic>
+#include <bit>
 #include <memory>
 #include <mutex>
 
@@ -27,23 +28,55 @@ Frame RenderFrame(const Scene& scene, const FrameOptions& options) {
   frame.pixels.resize(static_cast<size_t>(req.width) * req.height * frame.channels);
   const auto tiles = SplitIntoTiles(req.width, req.height, options.tile_width, options.tile_height);
   frame.tiles = static_cast<int64_t>(tiles.size());
-  const int threads = options.threads > 0 ? options.threads : HardwareThreads();
+  const int threads = static_cast<int>(
+      std::min<int64_t>(options.threads > 0 ? options.threads : HardwareThreads(), std::max<int64_t>(1, frame.tiles)));
+  // Each thread starts on its own contiguous band of tiles (so its private cell cache sees a
+  // compact part of the volume) and, when done, steals tiles from the far end of the largest
+  // remaining band: dynamic balance with few cells decoded twice.
+  struct Band {
+    int64_t front, back;  // remaining tiles [front, back)
+  };
+  std::vector<Band> bands(threads);
+  for (int t = 0; t < threads; ++t) bands[t] = {frame.tiles * t / threads, frame.tiles * (t + 1) / threads};
+  std::mutex band_mutex;
+  auto next_tile = [&](int t) -> int64_t {
+    std::lock_guard lock(band_mutex);
+    if (bands[t].front < bands[t].back) return bands[t].front++;
+    int victim = -1;
+    int64_t most = 0;
+    for (int v = 0; v < threads; ++v)
+      if (bands[v].back - bands[v].front > most) {
+        most = bands[v].back - bands[v].front;
+        victim = v;
+      }
+    return victim < 0 ? -1 : --bands[victim].back;
+  };
   std::vector<std::unique_ptr<TileWorker>> workers(threads);
   std::atomic<int64_t> done{0};
-  ParallelForWithThread(frame.tiles, threads, [&](int64_t t, int thread) {
-    if (!workers[thread]) workers[thread] = std::make_unique<TileWorker>(scene);
-    const TileRect& r = tiles[t];
-    std::vector<float> px(static_cast<size_t>(r.width()) * r.height() * frame.channels);
-    workers[thread]->RenderTile(r, px.data());
-    for (int y = 0; y < r.height(); ++y)
-      std::copy_n(px.data() + static_cast<size_t>(y) * r.width() * frame.channels,
-                  static_cast<size_t>(r.width()) * frame.channels,
-                  frame.pixels.data() + (static_cast<size_t>(r.y0 + y) * req.width + r.x0) * frame.channels);
-    const int64_t d = ++done;
-    if (options.progress) options.progress(d, frame.tiles);
+  ParallelForWithThread(threads, threads, [&](int64_t, int thread) {
+    workers[thread] = std::make_unique<TileWorker>(scene);
+    std::vector<float> px;
+    for (int64_t t = next_tile(thread); t >= 0; t = next_tile(thread)) {
+      const TileRect& r = tiles[t];
+      px.resize(static_cast<size_t>(r.width()) * r.height() * frame.channels);
+      workers[thread]->RenderTile(r, px.data());
+      for (int y = 0; y < r.height(); ++y)
+        std::copy_n(px.data() + static_cast<size_t>(y) * r.width() * frame.channels,
+                    static_cast<size_t>(r.width()) * frame.channels,
+                    frame.pixels.data() + (static_cast<size_t>(r.y0 + y) * req.width + r.x0) * frame.channels);
+      const int64_t d = ++done;
+      if (options.progress) options.progress(d, frame.tiles);
+    }
   });
-  for (auto& w : workers)
-    if (w) frame.counters += w->TakeCounters();
+  std::vector<uint64_t> visible;
+  for (auto& w : workers) {
+    if (!w) continue;
+    frame.counters += w->TakeCounters();
+    const auto& v = w->visible_cells();
+    if (visible.size() < v.size()) visible.resize(v.size(), 0);
+    for (size_t i = 0; i < v.size(); ++i) visible[i] |= v[i];
+  }
+  for (uint64_t bits : visible) frame.cells_with_visible_samples += static_cast<uint64_t>(std::popcount(bits));
   return frame;
 }
 

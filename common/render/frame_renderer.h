@@ -20,6 +20,7 @@ struct Frame {
   std::vector<float> pixels;  // rows top to bottom, channels interleaved
   TileCounters counters;
   int64_t tiles = 0;
+  uint64_t cells_with_visible_samples = 0;  // with RenderRequest::track_visible_cells
 };
 
 // The tiles of a frame, row-major.

@@ -86,9 +86,11 @@ struct TileWorker::Impl {
     box_hi = camera().box_max();
     const size_t slots = 4096;
     keys.assign(slots, -1);
-    bricks.resize(slots * kBrickVoxels * vpv);
+    bricks.reset(new float[slots * kBrickVoxels * vpv]);  // uninitialized until assembled
     mask = slots - 1;
     ert_enabled = sc.request().ert < 1.0;
+    if (sc.request().track_visible_cells)
+      visible.assign(static_cast<size_t>(bc[0] * bc[1] * bc[2]), 0);
     shading = sc.request().tf.shading();
   }
 
@@ -112,7 +114,7 @@ struct TileWorker::Impl {
     if (key == last_key) return last_brick;
     uint64_t h = static_cast<uint64_t>(key) * 0x9E3779B97F4A7C15ull;
     const size_t slot = static_cast<size_t>(h >> 40) & mask;
-    float* brick = bricks.data() + slot * kBrickVoxels * vpv;
+    float* brick = bricks.get() + slot * kBrickVoxels * vpv;
     if (keys[slot] != key) {
       Assemble(cx, cy, cz, brick);
       keys[slot] = key;
@@ -264,6 +266,7 @@ struct TileWorker::Impl {
       const float value = Interpolate(base, f, vpv - 1);
       const Rgba c = table.Lookup(value);
       if (!(c.a > 0.0f)) continue;
+      if (!visible.empty()) visible[block] |= 1ull << cell;
       float r, g, b;
       if (vpv == 4) {
         r = Interpolate(base, f, 0) * (1.0f / 255.0f);
@@ -327,13 +330,14 @@ struct TileWorker::Impl {
   std::array<int64_t, 3> cell_grid{};
   Vec3d box_hi;
   std::vector<int64_t> keys;
-  std::vector<float> bricks;
+  std::unique_ptr<float[]> bricks;
   size_t mask = 0;
   int64_t last_key = -1;
   const float* last_brick = nullptr;
   bool ert_enabled = true;
   ShadingParams shading;
   TileCounters counters;
+  std::vector<uint64_t> visible;
 };
 
 TileWorker::TileWorker(const Scene& scene) : impl_(std::make_unique<Impl>(scene)) {}
@@ -349,6 +353,8 @@ void TileWorker::RenderTile(const TileRect& rect, float* pixels) {
       for (int c = 0; c < ch; ++c) out[c] = px[c];
     }
 }
+
+const std::vector<uint64_t>& TileWorker::visible_cells() const { return impl_->visible; }
 
 TileCounters TileWorker::TakeCounters() {
   TileCounters c = impl_->counters;

@@ -26,6 +26,8 @@ struct RenderRequest {
   bool alpha = false;        // RGBA with associated alpha, no background
   bool skipping = true;      // empty-space skipping (an optimization: same pixels)
   size_t cell_cache_bytes = size_t{16} << 20;
+  // Benchmarks: remember which cells hold a sample with α′ > 0 (TileWorker::visible_cells).
+  bool track_visible_cells = false;
 };
 
 // Throws zc::Error naming the flag for steps, sizes, ert or background out of range.
@@ -85,6 +87,9 @@ class TileWorker {
   void RenderTile(const TileRect& rect, float* pixels);
   // Counters since construction (or the last TakeCounters).
   TileCounters TakeCounters();
+  // With RenderRequest::track_visible_cells: bit (block · 64 + cell) set for every cell that
+  // held the base voxel of a sample with α′ > 0.
+  const std::vector<uint64_t>& visible_cells() const;
 
  private:
   struct Impl;

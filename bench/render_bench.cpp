@@ -1,0 +1,168 @@
+// zerocast-bench render / sweep: renderer speed ratios in one run, and the accuracy/speed trade
+// (target ratio × step → image PSNR/SSIM and time).
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "bench/bench_commands.h"
+#include "bench/image_metrics.h"
+#include "bench/timing.h"
+#include "common/codec/zcv_file.h"
+#include "common/render/frame_renderer.h"
+#include "common/render/presets.h"
+#include "common/util/check.h"
+#include "common/util/strings.h"
+
+namespace zc::bench {
+namespace {
+
+std::unique_ptr<codec::ZcvFile> EncodeInMemory(const volume::Volume& v, double target) {
+  codec::EncodeOptions o;
+  o.target = target;
+  return codec::ZcvFile::FromBytes(codec::SerializeZcv(codec::Encode(v, o)), v.source + ".zcv");
+}
+
+render::TransferFunction ResolveTf(const std::string& spec, const render::VolumeSource& src, bool shade) {
+  render::TransferFunction tf =
+      EndsWith(ToLower(spec), ".json")
+          ? render::TransferFunction::Load(spec)
+          : render::Preset(spec, {src.value_range().min, src.value_range().max, src.histogram()});
+  auto s = tf.shading();
+  if (shade) s.enabled = true;
+  tf.set_shading(s);
+  return tf;
+}
+
+render::Frame RenderOnce(const render::VolumeSource& src, const render::RenderRequest& req, int threads,
+                         int tile) {
+  const render::Scene scene(src, req);
+  render::FrameOptions o;
+  o.threads = threads;
+  o.tile_width = o.tile_height = tile;
+  return render::RenderFrame(scene, o);
+}
+
+}  // namespace
+
+int RunRenderBench(const RenderBenchArgs& a) {
+  const volume::Volume vol = volume::ReadVolume(a.input, a.raw);
+  const auto file = EncodeInMemory(vol, a.target);
+  const render::DenseSource dense(vol);
+  const render::CompressedSource compressed(file->volume());
+  nlohmann::json out;
+  out["volume"] = a.input;
+  out["dims"] = {vol.dims[0], vol.dims[1], vol.dims[2]};
+  out["target"] = a.target;
+  out["compressed_bytes"] = file->file_size();
+  out["threads"] = a.threads;
+  render::RenderRequest req;
+  req.width = a.width;
+  req.height = a.height;
+  req.step = a.step;
+  req.camera = {a.azimuth, a.elevation, 1, 0};
+  req.tf = ResolveTf(a.tf, compressed, a.shade);
+  out["width"] = a.width;
+  out["height"] = a.height;
+  out["step"] = a.step;
+
+  auto pair = [&](const char* name, const render::VolumeSource& sa, const render::RenderRequest& ra, int ta,
+                  const render::VolumeSource& sb, const render::RenderRequest& rb, int tb) {
+    render::Frame fa, fb;
+    const auto [t_a, t_b] = CompareInterleaved([&] { fa = RenderOnce(sa, ra, ta, a.tile); },
+                                               [&] { fb = RenderOnce(sb, rb, tb, a.tile); }, a.repeats);
+    out[name] = {{"seconds_a", t_a},
+                 {"seconds_b", t_b},
+                 {"ratio", t_a / t_b},
+                 {"samples_a", fa.counters.samples},
+                 {"samples_b", fb.counters.samples},
+                 {"ns_per_sample_a", t_a * ta / static_cast<double>(std::max<uint64_t>(1, fa.counters.samples)) * 1e9},
+                 {"ns_per_sample_b", t_b * tb / static_cast<double>(std::max<uint64_t>(1, fb.counters.samples)) * 1e9}};
+    std::fprintf(stderr, "%-34s %8.3f s vs %8.3f s  ratio %.3f\n", name, t_a, t_b, t_a / t_b);
+    return std::pair{fa, fb};
+  };
+  // a = the thing measured, b = its baseline.
+  auto [fc, fd] = pair("compressed_vs_uncompressed", compressed, req, a.threads, dense, req, a.threads);
+  out["compressed_vs_uncompressed"]["identical_pixels"] = fc.pixels == fd.pixels;
+  out["compressed_vs_uncompressed"]["image_psnr_db"] = ImagePsnr(fc.pixels, fd.pixels);
+  auto no_skip = req;
+  no_skip.skipping = false;
+  pair("skipping_on_vs_off", compressed, req, a.threads, compressed, no_skip, a.threads);
+  auto no_ert = req;
+  no_ert.ert = 1.0;
+  pair("ert_on_vs_off", compressed, req, a.threads, compressed, no_ert, a.threads);
+  pair("two_threads_vs_one", compressed, req, 2, compressed, req, 1);
+
+  auto tracked = req;
+  tracked.track_visible_cells = true;
+  const render::Frame ft = RenderOnce(compressed, tracked, a.threads, a.tile);
+  out["cells_decoded"] = ft.counters.cells_decoded;
+  out["cells_with_visible_samples"] = ft.cells_with_visible_samples;
+  out["cells_decoded_per_visible_cell"] =
+      static_cast<double>(ft.counters.cells_decoded) / static_cast<double>(std::max<uint64_t>(1, ft.cells_with_visible_samples));
+  out["samples"] = ft.counters.samples;
+  out["samples_skipped"] = ft.counters.samples_skipped;
+  std::fprintf(stderr, "cells decoded %llu for %llu cells holding a visible sample: %.3f x\n",
+               static_cast<unsigned long long>(ft.counters.cells_decoded),
+               static_cast<unsigned long long>(ft.cells_with_visible_samples),
+               out["cells_decoded_per_visible_cell"].get<double>());
+  if (a.json) std::printf("%s\n", out.dump(2).c_str());
+  return 0;
+}
+
+int RunSweep(const SweepArgs& a) {
+  const volume::Volume vol = volume::ReadVolume(a.input, a.raw);
+  const render::DenseSource dense(vol);
+  render::RenderRequest base;
+  base.width = a.width;
+  base.height = a.height;
+  base.camera = {a.azimuth, a.elevation, 1, 0};
+  base.tf = ResolveTf(a.tf, dense, a.shade);
+  // The reference: uncompressed, step 0.25, no early termination.
+  auto ref_req = base;
+  ref_req.step = 0.25;
+  ref_req.ert = 1.0;
+  const render::Frame reference = RenderOnce(dense, ref_req, a.threads, 16);
+  std::map<double, render::Frame> dense_at_step;
+  for (double step : a.steps) {
+    auto r = base;
+    r.step = step;
+    dense_at_step[step] = RenderOnce(dense, r, a.threads, 16);
+  }
+  std::ofstream csv(a.csv);
+  if (!csv) throw Error("cannot write '" + a.csv + "'");
+  csv << "target,step,compressed_bytes,ratio,render_seconds,volume_psnr_db,image_psnr_db,image_ssim,"
+         "image_psnr_vs_same_step_db,image_ssim_vs_same_step\n";
+  nlohmann::json rows = nlohmann::json::array();
+  for (double target : a.targets) {
+    const auto file = EncodeInMemory(vol, target);
+    const render::CompressedSource src(file->volume());
+    for (double step : a.steps) {
+      auto r = base;
+      r.step = step;
+      render::Frame f;
+      std::vector<double> times;
+      for (int i = 0; i < a.repeats; ++i) times.push_back(Seconds([&] { f = RenderOnce(src, r, a.threads, 16); }));
+      const double t = Median(times);
+      const auto& same = dense_at_step[step];
+      const double psnr = ImagePsnr(f.pixels, reference.pixels);
+      const double ssim = ImageSsim(f.pixels, reference.pixels, a.width, a.height, f.channels);
+      const double psnr_same = ImagePsnr(f.pixels, same.pixels);
+      const double ssim_same = ImageSsim(f.pixels, same.pixels, a.width, a.height, f.channels);
+      const double ratio = static_cast<double>(vol.ByteSize()) / static_cast<double>(file->file_size());
+      auto num = [](double x) { return std::isfinite(x) ? std::to_string(x) : std::string("inf"); };
+      csv << target << "," << step << "," << file->file_size() << "," << ratio << "," << t << ","
+          << num(file->info().psnr_db) << "," << num(psnr) << "," << ssim << "," << num(psnr_same) << ","
+          << ssim_same << "\n";
+      std::fprintf(stderr, "target %5.1f%% step %-5g: %8llu bytes, %.3f s, volume %6.2f dB, image %6.2f dB "
+                   "(SSIM %.4f), vs same step %6.2f dB\n",
+                   target * 100, step, static_cast<unsigned long long>(file->file_size()), t,
+                   file->info().psnr_db, psnr, ssim, psnr_same);
+    }
+  }
+  return 0;
+}
+
+}  // namespace zc::bench

@@ -1,0 +1,118 @@
+#include "common/net/framing.h"
+
+#include <algorithm>
+#include <array>
+
+namespace zc::net {
+namespace {
+
+// The first read of a body allocates at most this much; later reads double what has arrived.
+constexpr size_t kFirstBodyChunk = size_t{64} << 10;
+
+std::string Bytes(uint64_t n) { return std::to_string(n) + " bytes"; }
+
+// A transport failure while `doing` (e.g. "reading a frame header"), with how far it got.
+ProtocolError TransportError(const error_code& ec, const std::string& doing) {
+  if (ec == asio::error::eof) {
+    return ProtocolError(ProtocolError::Kind::kEof, "connection closed by peer " + doing, ec);
+  }
+  return ProtocolError(ProtocolError::Kind::kSocket, "connection failed " + doing + ": " +
+                                                         ec.message(), ec);
+}
+
+}  // namespace
+
+const char* KindName(ProtocolError::Kind kind) {
+  switch (kind) {
+    case ProtocolError::Kind::kEof:
+      return "eof";
+    case ProtocolError::Kind::kOversize:
+      return "oversize";
+    case ProtocolError::Kind::kBadMessage:
+      return "bad message";
+    case ProtocolError::Kind::kSocket:
+      return "socket";
+  }
+  return "unknown";
+}
+
+std::vector<uint8_t> EncodeFrame(const proto::Envelope& envelope, uint32_t max_frame) {
+  ZC_CHECK(max_frame <= kMaxFrameLimit);
+  if (envelope.body_case() == proto::Envelope::BODY_NOT_SET) {
+    throw ProtocolError(ProtocolError::Kind::kBadMessage, "refusing to send an empty Envelope");
+  }
+  const size_t size = envelope.ByteSizeLong();
+  if (size > max_frame) {
+    throw ProtocolError(ProtocolError::Kind::kOversize,
+                        "message of " + Bytes(size) + " exceeds the maximum frame of " +
+                            Bytes(max_frame));
+  }
+  std::vector<uint8_t> frame(kFrameHeaderBytes + size);
+  const auto length = static_cast<uint32_t>(size);
+  frame[0] = static_cast<uint8_t>(length >> 24);
+  frame[1] = static_cast<uint8_t>(length >> 16);
+  frame[2] = static_cast<uint8_t>(length >> 8);
+  frame[3] = static_cast<uint8_t>(length);
+  ZC_CHECK(envelope.SerializeWithCachedSizesToArray(frame.data() + kFrameHeaderBytes) ==
+           frame.data() + frame.size());
+  return frame;
+}
+
+asio::awaitable<proto::Envelope> ReadFrame(tcp::socket& socket, uint32_t max_frame) {
+  ZC_CHECK(max_frame <= kMaxFrameLimit);
+  std::array<uint8_t, kFrameHeaderBytes> header{};
+  error_code ec;
+  const size_t got_header = co_await asio::async_read(
+      socket, asio::buffer(header), asio::redirect_error(asio::use_awaitable, ec));
+  if (ec) {
+    throw TransportError(ec, got_header == 0 ? "between frames"
+                                             : "in a frame header (" + Bytes(got_header) +
+                                                   " of " + Bytes(kFrameHeaderBytes) + ")");
+  }
+  const uint32_t length = uint32_t{header[0]} << 24 | uint32_t{header[1]} << 16 |
+                          uint32_t{header[2]} << 8 | uint32_t{header[3]};
+  if (length == 0) {
+    throw ProtocolError(ProtocolError::Kind::kBadMessage, "received an empty frame");
+  }
+  if (length > max_frame) {
+    throw ProtocolError(ProtocolError::Kind::kOversize,
+                        "frame length " + Bytes(length) + " exceeds the maximum of " +
+                            Bytes(max_frame));
+  }
+
+  // Memory follows the bytes that arrive, not the length the peer claims.
+  std::vector<uint8_t> body;
+  size_t have = 0;
+  while (have < length) {
+    const size_t chunk = std::min<size_t>(length - have, std::max(kFirstBodyChunk, have));
+    body.resize(have + chunk);
+    have += co_await asio::async_read(socket, asio::buffer(body.data() + have, chunk),
+                                      asio::redirect_error(asio::use_awaitable, ec));
+    if (ec) {
+      throw TransportError(ec, "in a frame body (" + Bytes(have) + " of " + Bytes(length) + ")");
+    }
+  }
+
+  proto::Envelope envelope;
+  if (!envelope.ParseFromArray(body.data(), static_cast<int>(length))) {
+    throw ProtocolError(ProtocolError::Kind::kBadMessage,
+                        "frame of " + Bytes(length) + " is not a valid Envelope");
+  }
+  if (envelope.body_case() == proto::Envelope::BODY_NOT_SET) {
+    throw ProtocolError(ProtocolError::Kind::kBadMessage,
+                        "frame of " + Bytes(length) +
+                            " holds no known message (another protocol version?)");
+  }
+  co_return envelope;
+}
+
+asio::awaitable<void> WriteFrame(tcp::socket& socket, const proto::Envelope& envelope,
+                                 uint32_t max_frame) {
+  const std::vector<uint8_t> frame = EncodeFrame(envelope, max_frame);
+  error_code ec;
+  co_await asio::async_write(socket, asio::buffer(frame),
+                             asio::redirect_error(asio::use_awaitable, ec));
+  if (ec) throw TransportError(ec, "while writing a frame");
+}
+
+}  // namespace zc::net

@@ -1,0 +1,63 @@
+// Length-prefixed protobuf framing (DESIGN §6): a 4-byte big-endian length, then one serialized
+// zc::proto::Envelope of exactly that many bytes.
+//
+// The reader checks the length against a maximum before it allocates anything, and even then
+// grows its buffer only as bytes actually arrive, so a peer that claims 64 MiB and sends ten
+// bytes costs ten bytes. Zero-length frames are refused: they can only encode an Envelope with
+// no body, which means nothing (a message type a newer peer knows and we do not parses the same
+// way; protocol versions are checked at Hello, so that is a bug or an attack either way).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "common/net/asio.h"
+#include "common/util/check.h"
+#include "proto/zerocast.pb.h"
+
+namespace zc::net {
+
+inline constexpr uint32_t kFrameHeaderBytes = 4;
+inline constexpr uint32_t kDefaultMaxFrame = uint32_t{64} << 20;  // 64 MiB of Envelope
+// Protobuf cannot parse more than 2 GiB; max_frame arguments are checked against this.
+inline constexpr uint32_t kMaxFrameLimit = 0x7fffffff;
+inline constexpr uint32_t kProtocolVersion = proto::PROTOCOL_VERSION;
+
+// A peer broke the framing or the connection failed. Expected on a network: the owner closes
+// that one connection and logs `what()`, which says which of these happened.
+class ProtocolError : public Error {
+ public:
+  enum class Kind {
+    kEof,         // the connection ended: cleanly between frames, or mid-frame (truncated)
+    kOversize,    // a length prefix above the maximum frame size
+    kBadMessage,  // bytes that are not an Envelope, or an Envelope without a body
+    kSocket,      // any other transport failure (reset, aborted, ...): see code()
+  };
+  ProtocolError(Kind kind, const std::string& message, error_code code = {})
+      : Error(message), kind_(kind), code_(code) {}
+  Kind kind() const { return kind_; }
+  error_code code() const { return code_; }
+
+ private:
+  Kind kind_;
+  error_code code_;
+};
+
+const char* KindName(ProtocolError::Kind kind);
+
+// The frame for `envelope`: length prefix and body. Throws ProtocolError kOversize if the
+// Envelope is larger than max_frame (the peer would refuse it) and kBadMessage if it has no body.
+std::vector<uint8_t> EncodeFrame(const proto::Envelope& envelope,
+                                 uint32_t max_frame = kDefaultMaxFrame);
+
+// Reads exactly one frame. Throws ProtocolError (kEof, kOversize, kBadMessage, kSocket).
+asio::awaitable<proto::Envelope> ReadFrame(tcp::socket& socket,
+                                           uint32_t max_frame = kDefaultMaxFrame);
+
+// Writes one frame (for linear code such as a handshake; sessions queue through Session).
+// Throws ProtocolError kSocket on a transport failure, or as EncodeFrame does.
+asio::awaitable<void> WriteFrame(tcp::socket& socket, const proto::Envelope& envelope,
+                                 uint32_t max_frame = kDefaultMaxFrame);
+
+}  // namespace zc::net
