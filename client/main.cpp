@@ -8,6 +8,8 @@
 int main(int argc, char** argv) {
   CLI::App app{"ZeroCast: compressed-volume ray casting on ordinary machines"};
   app.require_subcommand(1);
+  // A repeated flag takes its last value, as in most Unix tools.
+  app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   app.set_version_flag("--version", std::string("zerocast ") + ZC_VERSION);
   zc::client::RegisterCompress(app);
   zc::client::RegisterInspect(app);

@@ -1,8 +1,6 @@
 # The wire messages (DESIGN §6), generated into the build tree; include "proto/zerocast.pb.h".
 # Debian ships no protobuf CMake package, so this uses CMake's own FindProtobuf.
 find_package(Protobuf REQUIRED)
-# Imported targets are directory-scoped; every target that links zc::proto must see them.
-set_target_properties(protobuf::libprotobuf PROPERTIES IMPORTED_GLOBAL TRUE)
 
 add_library(zc_proto zerocast.proto)
 add_library(zc::proto ALIAS zc_proto)

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "common/image/image_io.h"
 #include "common/volume/io.h"
 #include "tests/codec/test_volumes.h"
 
@@ -131,6 +132,74 @@ TEST_F(Cli, RealHeadRoundTrip) {
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["dims"], nlohmann::json({181, 217, 181}));
   EXPECT_EQ(j["max_abs_error"], 0.0);
+}
+
+}  // namespace
+
+namespace {
+
+TEST_F(Cli, RenderWritesImageJsonAndProvenance) {
+  const auto v = zc::test::Phantom({30, 28, 26}, zc::volume::VoxelType::kU16, 4000);
+  zc::volume::WriteVolume(v, P("vol.nrrd"));
+  ASSERT_EQ(RunCli("compress " + P("vol.nrrd") + " -o " + P("vol.zcv") + " --quiet").status, 0);
+  auto r = RunCli("render " + P("vol.zcv") + " -o " + P("img.png") + " --size 40x30 --azimuth 30 --elevation 15 --json");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  for (const char* key : {"seconds", "samples", "samples_skipped", "cells_decoded", "image"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_GT(j["samples"].get<int64_t>(), 0);
+  EXPECT_GT(j["cells_decoded"].get<int64_t>(), 0);
+  EXPECT_EQ(j["image"], P("img.png"));
+  const auto img = zc::image::ReadImage(P("img.png"));
+  EXPECT_EQ(img.width, 40);
+  EXPECT_EQ(img.height, 30);
+  bool has_sha = false, has_camera = false;
+  for (const auto& [k, val] : zc::image::ReadImageMetadata(P("img.png"))) {
+    if (k == "zerocast:volume_sha256") has_sha = val.size() == 64;
+    if (k == "zerocast:camera") has_camera = val.find("\"azimuth\":30") != std::string::npos;
+  }
+  EXPECT_TRUE(has_sha);
+  EXPECT_TRUE(has_camera);
+  // The uncompressed input renders too, and a lossless .zcv renders the same pixels.
+  ASSERT_EQ(RunCli("compress " + P("vol.nrrd") + " -o " + P("lossless.zcv") + " --target 100% --quiet").status, 0);
+  ASSERT_EQ(RunCli("render " + P("vol.nrrd") + " -o " + P("a.png") + " --size 40x30 --alpha").status, 0);
+  ASSERT_EQ(RunCli("render " + P("lossless.zcv") + " -o " + P("b.png") + " --size 40x30 --alpha").status, 0);
+  EXPECT_TRUE(zc::image::ReadImage(P("a.png")).data == zc::image::ReadImage(P("b.png")).data);
+}
+
+TEST_F(Cli, RenderRefusesBadArguments) {
+  const auto v = zc::test::Phantom({12, 12, 12}, zc::volume::VoxelType::kU8, 255);
+  zc::volume::WriteVolume(v, P("vol.nii"));
+  ASSERT_EQ(RunCli("compress " + P("vol.nii") + " -o " + P("vol.zcv") + " --quiet").status, 0);
+  { std::ofstream(P("bad_tf.json")) << R"({"points": [[0, 0, 0, 0, 0], [255, 1, 1, 1, 2.0]]})"; }
+  const std::string base = "render " + P("vol.zcv") + " -o " + P("x.png") + " --size 8x8 ";
+  for (const std::string& flags : std::vector<std::string>{"--elevation 91", "--elevation -90.5", "--size 0x5", "--step 0", "--step -1",
+                                  "--zoom 0", "--ert 0", "--ert 1.5", "--background 2,0,0", "--tf nosuchpreset",
+                                  "--tf " + P("bad_tf.json"), "--tf " + P("missing.json")}) {
+    const auto r = RunCli(base + flags);
+    EXPECT_EQ(r.status, 1) << flags << ": " << r.out;
+    EXPECT_NE(r.out.find("error:"), std::string::npos) << flags;
+  }
+  // A truncated .zcv is refused by name.
+  std::ifstream in(P("vol.zcv"), std::ios::binary);
+  std::vector<char> bytes((std::istreambuf_iterator<char>(in)), {});
+  std::ofstream(P("cut.zcv"), std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
+  const auto r = RunCli("render " + P("cut.zcv") + " -o " + P("x.png"));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.out.find("truncated"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(P("x.png")));
+}
+
+TEST_F(Cli, RenderExtremes) {
+  const auto one = zc::test::MakeVolume({1, 1, 1}, zc::volume::VoxelType::kU8, [](int64_t, int64_t, int64_t, int) { return 9.0; });
+  zc::volume::WriteVolume(one, P("one.nii"));
+  EXPECT_EQ(RunCli("render " + P("one.nii") + " -o " + P("one.png") + " --size 1x1").status, 0);
+  const auto v = zc::test::Phantom({16, 16, 16}, zc::volume::VoxelType::kU8, 255);
+  zc::volume::WriteVolume(v, P("v.nii"));
+  EXPECT_EQ(RunCli("render " + P("v.nii") + " -o " + P("big.exr") + " --size 4096x4096 --step 64").status, 0);
+  EXPECT_EQ(RunCli("render " + P("v.nii") + " -o " + P("down.tif") + " --elevation 90 --size 32x32").status, 0);
+  EXPECT_EQ(RunCli("render " + P("v.nii") + " -o " + P("in.png") + " --perspective 60 --zoom 10 --size 32x32 --shade").status, 0);
+  EXPECT_EQ(RunCli("render " + P("v.nii") + " -o " + P("tiny.png") + " --step 0.001 --size 8x8").status, 0);
 }
 
 }  // namespace
