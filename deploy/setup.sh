@@ -13,7 +13,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   zlib1g-dev libgdcm-dev libzstd-dev libcli11-dev nlohmann-json3-dev libssl-dev
   libzfp-dev
-  mricron-data python3-pydicom
+  mricron-data python3-pydicom gnuplot-nox
 )
 
 missing=()

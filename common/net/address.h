@@ -10,7 +10,7 @@
 namespace zc::net {
 
 struct HostPort {
-  std::string host;  // a host name, an IPv4 literal, or an IPv6 literal without brackets
+  std::string host;   // a host name, an IPv4 literal, or an IPv6 literal without brackets
   uint16_t port = 0;  // 0 = any free port (for listening)
   std::string ToString() const;  // "host:port", IPv6 in brackets
 };

@@ -71,8 +71,8 @@ class Session : public std::enable_shared_from_this<Session> {
 
   // Frames larger than this are refused from now on (e.g. small before authentication).
   void set_max_frame(uint32_t max_frame);
-  bool accepting() const;           // false once closing or closed
-  size_t queued_frames() const;     // queued or being written
+  bool accepting() const;                            // false once closing or closed
+  size_t queued_frames() const;                      // queued or being written
   const std::string& peer() const { return peer_; }  // "address:port", fixed at creation
 
  private:

@@ -39,7 +39,10 @@ TEST(Address, RefusesWithErrorsNamingFlagAndText) {
                           "host:7000 ", "a/b:7000"}) {
     const std::string error = ErrorOf(bad);
     EXPECT_NE(error.find("--master"), std::string::npos) << bad << ": " << error;
-    EXPECT_NE(error.find("'" + std::string(bad) + "'"), std::string::npos) << error;
+    std::string quoted = "'";
+    quoted += bad;
+    quoted += '\'';
+    EXPECT_NE(error.find(quoted), std::string::npos) << error;
   }
   EXPECT_NE(ErrorOf("::1:7000").find("brackets"), std::string::npos);
   EXPECT_NE(ErrorOf("localhost").find("missing ':PORT'"), std::string::npos);

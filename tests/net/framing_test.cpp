@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 #include <string>
 #include <vector>
@@ -40,8 +41,10 @@ std::vector<uint8_t> Header(uint32_t length) {
 }
 
 std::vector<uint8_t> Framed(const std::string& body) {
-  std::vector<uint8_t> frame = Header(static_cast<uint32_t>(body.size()));
-  frame.insert(frame.end(), body.begin(), body.end());
+  const std::vector<uint8_t> header = Header(static_cast<uint32_t>(body.size()));
+  std::vector<uint8_t> frame(header.size() + body.size());
+  std::copy(header.begin(), header.end(), frame.begin());
+  std::copy(body.begin(), body.end(), frame.begin() + header.size());
   return frame;
 }
 
@@ -134,6 +137,7 @@ TEST(Framing, FourGigabyteLengthIsRefusedWithoutAllocating) {
     EXPECT_EQ(e.kind(), ProtocolError::Kind::kOversize);
     EXPECT_NE(std::string(e.what()).find("4294967295"), std::string::npos) << e.what();
   }
+  EXPECT_GT(probe.largest(), 0u);  // the probe sees the coroutine's own small allocations
   EXPECT_LT(probe.largest(), size_t{64} << 10);
 }
 

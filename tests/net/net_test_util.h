@@ -42,23 +42,7 @@ inline bool RunUntil(asio::io_context& io, const std::function<bool()>& done,
   return done();
 }
 
-// Runs `task` to completion (or fails the test after `limit`) and returns its result or
-// rethrows its exception.
-template <class T>
-T RunTask(asio::io_context& io, asio::awaitable<T> task, std::chrono::milliseconds limit = 10s) {
-  std::optional<T> result;
-  std::exception_ptr error;
-  bool done = false;
-  asio::co_spawn(io, std::move(task), [&](std::exception_ptr e, T value) {
-    error = e;
-    if (!e) result.emplace(std::move(value));
-    done = true;
-  });
-  if (!RunUntil(io, [&] { return done; }, limit)) throw std::runtime_error("task timed out");
-  if (error) std::rethrow_exception(error);
-  return std::move(*result);
-}
-
+// Runs `task` to completion (or throws after `limit`) and rethrows its exception.
 inline void RunTask(asio::io_context& io, asio::awaitable<void> task,
                     std::chrono::milliseconds limit = 10s) {
   std::exception_ptr error;
@@ -69,6 +53,20 @@ inline void RunTask(asio::io_context& io, asio::awaitable<void> task,
   });
   if (!RunUntil(io, [&] { return done; }, limit)) throw std::runtime_error("task timed out");
   if (error) std::rethrow_exception(error);
+}
+
+template <class T>
+asio::awaitable<void> StoreResult(asio::awaitable<T> task, std::optional<T>* result) {
+  result->emplace(co_await std::move(task));
+}
+
+// As above, returning the task's result (T need not be default-constructible, as Asio 1.18's
+// co_spawn would require).
+template <class T>
+T RunTask(asio::io_context& io, asio::awaitable<T> task, std::chrono::milliseconds limit = 10s) {
+  std::optional<T> result;
+  RunTask(io, StoreResult(std::move(task), &result), limit);
+  return std::move(*result);
 }
 
 }  // namespace zc::net::testing

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "tests/net/net_test_util.h"
@@ -73,6 +74,33 @@ TEST(Session, ThousandMessagesEchoedInOrder) {
   ASSERT_TRUE(RunUntil(io, [&] { return at_a.closes == 1 && at_b.closes == 1; }));
   EXPECT_EQ(at_a.reason, "closed locally");
   EXPECT_NE(at_b.reason.find("closed by peer"), std::string::npos) << at_b.reason;
+}
+
+TEST(Session, DeliverFromManyThreads) {
+  asio::io_context io;
+  auto [a_socket, b_socket] = ConnectedPair(io);
+  auto a = Session::Create(std::move(a_socket), Quiet());
+  auto b = Session::Create(std::move(b_socket), Quiet());
+  Observer at_a, at_b;
+  a->Start(at_a.OnMessage(), at_a.OnClose());
+  b->Start(at_b.OnMessage(), at_b.OnClose());
+  constexpr int kThreads = 4, kEach = 250;
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kThreads; ++t) {
+    threads.emplace_back([&a, t] {
+      for (int i = 0; i < kEach; ++i) EXPECT_TRUE(a->Deliver(Beat(t * 1000 + i)));
+    });
+  }
+  ASSERT_TRUE(RunUntil(io, [&] { return at_b.beats.size() == kThreads * kEach; }));
+  for (auto& thread : threads) thread.join();
+  std::vector<int> next(kThreads, 0);  // each thread's messages arrive in its order
+  for (const int64_t beat : at_b.beats) {
+    const auto t = static_cast<size_t>(beat / 1000);
+    ASSERT_LT(t, next.size());
+    EXPECT_EQ(beat % 1000, next[t]++);
+  }
+  a->Close();
+  ASSERT_TRUE(RunUntil(io, [&] { return at_a.closes == 1 && at_b.closes == 1; }));
 }
 
 TEST(Session, CloseFlushesWhatIsQueued) {
