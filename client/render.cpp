@@ -137,6 +137,7 @@ void RegisterRender(CLI::App& app) {
                           {"cells_decoded", c.cells_decoded},
                           {"cache_hits", c.cache_hits},
                           {"rays_terminated", c.rays_terminated},
+                          {"bricks_assembled", c.bricks_assembled},
                           {"image", args->output},
                           {"width", req.width},
                           {"height", req.height},

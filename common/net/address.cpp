@@ -35,7 +35,8 @@ HostPort ParseHostPort(std::string_view text, std::string_view what) {
     port = rest.substr(1);
     error_code ec;
     asio::ip::make_address_v6(std::string(host), ec);
-    if (host.empty() || ec) Refuse(what, text, "'" + std::string(host) + "' is not an IPv6 address");
+    if (host.empty() || ec)
+      Refuse(what, text, "'" + std::string(host) + "' is not an IPv6 address");
   } else {
     const size_t colon = text.rfind(':');
     if (colon == std::string_view::npos) Refuse(what, text, "missing ':PORT'");
@@ -74,9 +75,9 @@ std::string FormatEndpoint(const tcp::endpoint& endpoint) {
 tcp::acceptor Listen(const asio::any_io_executor& executor, const HostPort& address) {
   tcp::resolver resolver(executor);
   error_code ec;
-  const auto endpoints = resolver.resolve(address.host, std::to_string(address.port),
-                                          tcp::resolver::passive | tcp::resolver::numeric_service,
-                                          ec);
+  const auto endpoints =
+      resolver.resolve(address.host, std::to_string(address.port),
+                       tcp::resolver::passive | tcp::resolver::numeric_service, ec);
   if (ec) throw Error("cannot listen on " + address.ToString() + ": " + ec.message());
   std::string last_error = "the host has no addresses";
   for (const auto& entry : endpoints) {

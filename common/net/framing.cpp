@@ -9,15 +9,17 @@ namespace {
 // The first read of a body allocates at most this much; later reads double what has arrived.
 constexpr size_t kFirstBodyChunk = size_t{64} << 10;
 
-std::string Bytes(uint64_t n) { return std::to_string(n) + " bytes"; }
+std::string Bytes(uint64_t n) {
+  return std::to_string(n) + " bytes";
+}
 
 // A transport failure while `doing` (e.g. "reading a frame header"), with how far it got.
 ProtocolError TransportError(const error_code& ec, const std::string& doing) {
   if (ec == asio::error::eof) {
     return ProtocolError(ProtocolError::Kind::kEof, "connection closed by peer " + doing, ec);
   }
-  return ProtocolError(ProtocolError::Kind::kSocket, "connection failed " + doing + ": " +
-                                                         ec.message(), ec);
+  return ProtocolError(ProtocolError::Kind::kSocket,
+                       "connection failed " + doing + ": " + ec.message(), ec);
 }
 
 }  // namespace
@@ -43,9 +45,9 @@ std::vector<uint8_t> EncodeFrame(const proto::Envelope& envelope, uint32_t max_f
   }
   const size_t size = envelope.ByteSizeLong();
   if (size > max_frame) {
-    throw ProtocolError(ProtocolError::Kind::kOversize,
-                        "message of " + Bytes(size) + " exceeds the maximum frame of " +
-                            Bytes(max_frame));
+    throw ProtocolError(
+        ProtocolError::Kind::kOversize,
+        "message of " + Bytes(size) + " exceeds the maximum frame of " + Bytes(max_frame));
   }
   std::vector<uint8_t> frame(kFrameHeaderBytes + size);
   const auto length = static_cast<uint32_t>(size);
@@ -66,8 +68,8 @@ asio::awaitable<proto::Envelope> ReadFrame(tcp::socket& socket, uint32_t max_fra
       socket, asio::buffer(header), asio::redirect_error(asio::use_awaitable, ec));
   if (ec) {
     throw TransportError(ec, got_header == 0 ? "between frames"
-                                             : "in a frame header (" + Bytes(got_header) +
-                                                   " of " + Bytes(kFrameHeaderBytes) + ")");
+                                             : "in a frame header (" + Bytes(got_header) + " of " +
+                                                   Bytes(kFrameHeaderBytes) + ")");
   }
   const uint32_t length = uint32_t{header[0]} << 24 | uint32_t{header[1]} << 16 |
                           uint32_t{header[2]} << 8 | uint32_t{header[3]};
@@ -75,9 +77,9 @@ asio::awaitable<proto::Envelope> ReadFrame(tcp::socket& socket, uint32_t max_fra
     throw ProtocolError(ProtocolError::Kind::kBadMessage, "received an empty frame");
   }
   if (length > max_frame) {
-    throw ProtocolError(ProtocolError::Kind::kOversize,
-                        "frame length " + Bytes(length) + " exceeds the maximum of " +
-                            Bytes(max_frame));
+    throw ProtocolError(
+        ProtocolError::Kind::kOversize,
+        "frame length " + Bytes(length) + " exceeds the maximum of " + Bytes(max_frame));
   }
 
   // Memory follows the bytes that arrive, not the length the peer claims.
@@ -99,9 +101,9 @@ asio::awaitable<proto::Envelope> ReadFrame(tcp::socket& socket, uint32_t max_fra
                         "frame of " + Bytes(length) + " is not a valid Envelope");
   }
   if (envelope.body_case() == proto::Envelope::BODY_NOT_SET) {
-    throw ProtocolError(ProtocolError::Kind::kBadMessage,
-                        "frame of " + Bytes(length) +
-                            " holds no known message (another protocol version?)");
+    throw ProtocolError(
+        ProtocolError::Kind::kBadMessage,
+        "frame of " + Bytes(length) + " holds no known message (another protocol version?)");
   }
   co_return envelope;
 }

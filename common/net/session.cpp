@@ -48,10 +48,13 @@ void Session::Start(MessageHandler on_message, CloseHandler on_close) {
       self->Stop("internal error: unknown exception", true);
     }
   };
-  asio::co_spawn(executor_, [self] { return self->Reader(); }, on_escape);
-  asio::co_spawn(executor_, [self] { return self->Writer(); }, on_escape);
+  asio::co_spawn(
+      executor_, [self] { return self->Reader(); }, on_escape);
+  asio::co_spawn(
+      executor_, [self] { return self->Writer(); }, on_escape);
   if (options_.read_timeout.count() > 0) {
-    asio::co_spawn(executor_, [self] { return self->Watchdog(); }, on_escape);
+    asio::co_spawn(
+        executor_, [self] { return self->Watchdog(); }, on_escape);
   }
 }
 
@@ -112,7 +115,8 @@ asio::awaitable<void> Session::Reader() {
     while (!stopped_) {
       proto::Envelope message = co_await ReadFrame(socket_, max_frame_.load());
       last_receive_ = std::chrono::steady_clock::now();
-      if (stopped_ || closing_ || !on_message_) continue;
+      // After Close or Abort (even before they reach the executor) messages are dropped.
+      if (stopped_ || closing_ || !on_message_ || !accepting()) continue;
       try {
         on_message_(*this, std::move(message));
       } catch (const std::exception& e) {
@@ -180,7 +184,7 @@ asio::awaitable<void> Session::Watchdog() {
     co_await read_deadline_.async_wait(asio::redirect_error(asio::use_awaitable, ec));
     if (stopped_) co_return;
     if (std::chrono::steady_clock::now() >= last_receive_ + timeout) {
-      Stop("nothing received for " + std::to_string(timeout.count()) + " ms", true);
+      Stop("no message received for " + std::to_string(timeout.count()) + " ms", true);
       co_return;
     }
   }

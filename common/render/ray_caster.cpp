@@ -109,13 +109,40 @@ struct TileWorker::Impl {
     }
   }
 
-  const float* Brick(int64_t cx, int64_t cy, int64_t cz) {
+  // Per ray, voxel coordinates of sample k are q0 + k·dq (q = p/s − ½ with p = o + k·Δ·ω,
+  // rearranged to avoid a division per sample; equal to DESIGN §3 up to rounding).
+  struct RayCoords {
+    double q0[3], dq[3];
+  };
+  RayCoords CoordsOf(const Ray& ray) const {
+    RayCoords rc;
+    for (int a = 0; a < 3; ++a) {
+      rc.q0[a] = ray.origin[a] / s[a] - 0.5;
+      rc.dq[a] = ray.dir[a] * scene.delta() / s[a];
+    }
+    return rc;
+  }
+  void SampleCoords(const RayCoords& rc, int64_t k, int64_t* base, float* frac) const {
+    const double kd = static_cast<double>(k);
+    for (int a = 0; a < 3; ++a) {
+      double q = rc.q0[a] + kd * rc.dq[a];
+      const double top = static_cast<double>(n[a] - 1);
+      q = q < 0.0 ? 0.0 : (q > top ? top : q);
+      int64_t i = static_cast<int64_t>(q);
+      if (i > n[a] - 1) i = n[a] - 1;
+      base[a] = i;
+      frac[a] = static_cast<float>(q - static_cast<double>(i));
+    }
+  }
+
+  __attribute__((always_inline)) const float* Brick(int64_t cx, int64_t cy, int64_t cz) {
     const int64_t key = cx + cell_grid[0] * (cy + cell_grid[1] * cz);
     if (key == last_key) return last_brick;
     uint64_t h = static_cast<uint64_t>(key) * 0x9E3779B97F4A7C15ull;
     const size_t slot = static_cast<size_t>(h >> 40) & mask;
     float* brick = bricks.get() + slot * kBrickVoxels * vpv;
     if (keys[slot] != key) {
+      ++counters.bricks_assembled;
       Assemble(cx, cy, cz, brick);
       keys[slot] = key;
     }
@@ -125,7 +152,7 @@ struct TileWorker::Impl {
   }
 
   // Fills a 5³ brick of voxels (4cx..4cx+4, ...) clamped to the volume, from ≤ 8 cells.
-  void Assemble(int64_t cx, int64_t cy, int64_t cz, float* brick) {
+  __attribute__((noinline)) void Assemble(int64_t cx, int64_t cy, int64_t cz, float* brick) {
     const int64_t c[3] = {cx, cy, cz};
     int64_t voxel[3][kBrickEdge];
     for (int a = 0; a < 3; ++a)
@@ -168,7 +195,7 @@ struct TileWorker::Impl {
   int64_t n_blocks_y() const { return cell_grid[1] / 4; }
 
   // Trilinear interpolation of channel `ch` at a base voxel and fractions.
-  float Interpolate(const int64_t* base, const float* f, int ch) {
+  __attribute__((always_inline)) float Interpolate(const int64_t* base, const float* f, int ch) {
     const float* b = Brick(base[0] >> 2, base[1] >> 2, base[2] >> 2);
     const int lx = static_cast<int>(base[0] & 3), ly = static_cast<int>(base[1] & 3), lz = static_cast<int>(base[2] & 3);
     const float* p = b + (lx + kBrickEdge * (ly + kBrickEdge * lz)) * vpv + ch;
@@ -192,12 +219,11 @@ struct TileWorker::Impl {
   // Largest k' ≥ k (≤ last) whose base voxel stays in [lo, hi) on every axis, given that k's
   // does. Base voxels move monotonically along a ray, so a galloping + binary search on the
   // very coordinates the sampler computes is exact.
-  int64_t RegionEnd(const Ray& ray, int64_t k, int64_t last, const int64_t* lo, const int64_t* hi) const {
-    const double delta = scene.delta();
+  int64_t RegionEnd(const RayCoords& rc, int64_t k, int64_t last, const int64_t* lo, const int64_t* hi) const {
     auto inside = [&](int64_t kk) {
       int64_t base[3];
       float f[3];
-      VoxelCoords(SamplePoint(ray, kk, delta), base, f);
+      SampleCoords(rc, kk, base, f);
       return base[0] >= lo[0] && base[0] < hi[0] && base[1] >= lo[1] && base[1] < hi[1] &&
              base[2] >= lo[2] && base[2] < hi[2];
     };
@@ -225,11 +251,11 @@ struct TileWorker::Impl {
     const float ert = static_cast<float>(scene.request().ert);
     float cr = 0, cg = 0, cb = 0, ca = 0;
     const auto bc = source.block_counts();
+    const RayCoords rc = CoordsOf(ray);
     for (int64_t k = range.first; k <= range.last; ++k) {
-      const Vec3d p = SamplePoint(ray, k, delta);
       int64_t base[3];
       float f[3];
-      VoxelCoords(p, base, f);
+      SampleCoords(rc, k, base, f);
       const int64_t bx = base[0] >> 4, by = base[1] >> 4, bz = base[2] >> 4;
       const int64_t block = bx + bc[0] * (by + bc[1] * bz);
       const int cxl = static_cast<int>((base[0] >> 2) & 3), cyl = static_cast<int>((base[1] >> 2) & 3),
@@ -257,7 +283,7 @@ struct TileWorker::Impl {
         }
       }
       if (skip) {
-        const int64_t end = RegionEnd(ray, k, range.last, lo, hi);
+        const int64_t end = RegionEnd(rc, k, range.last, lo, hi);
         counters.samples_skipped += static_cast<uint64_t>(end - k + 1);
         k = end;
         continue;
@@ -277,7 +303,7 @@ struct TileWorker::Impl {
         g = c.g;
         b = c.b;
       }
-      if (shading.enabled) Shade(p, ray.dir, &r, &g, &b);
+      if (shading.enabled) Shade(SamplePoint(ray, k, delta), ray.dir, &r, &g, &b);
       const float w = (1.0f - ca) * c.a;
       cr += w * r;
       cg += w * g;

@@ -45,7 +45,9 @@ struct TileCounters {
   uint64_t cells_decoded = 0;    // cache misses of the decoded-cell cache
   uint64_t cache_hits = 0;       // decoded-cell cache hits
   uint64_t rays_terminated = 0;  // rays stopped early by --ert
+  uint64_t bricks_assembled = 0; // 5³ sample bricks built from decoded cells
   TileCounters& operator+=(const TileCounters& o) {
+    bricks_assembled += o.bricks_assembled;
     samples += o.samples;
     samples_skipped += o.samples_skipped;
     cells_decoded += o.cells_decoded;

@@ -33,10 +33,10 @@ TEST(Address, ParsesHostsAndPorts) {
 }
 
 TEST(Address, RefusesWithErrorsNamingFlagAndText) {
-  for (const char* bad : {"", "localhost", "localhost:", ":7000", "host:port", "host:-1",
-                          "host:65536", "host:123456", "::1:7000", "[::1]", "[::1]7000",
-                          "[::1:7000", "[]:7000", "[nothost]:7000", "ho st:7000",
-                          "host:7000 ", "a/b:7000"}) {
+  for (const char* bad :
+       {"", "localhost", "localhost:", ":7000", "host:port", "host:-1", "host:65536", "host:123456",
+        "::1:7000", "[::1]", "[::1]7000", "[::1:7000", "[]:7000", "[nothost]:7000", "ho st:7000",
+        "host:7000 ", "a/b:7000"}) {
     const std::string error = ErrorOf(bad);
     EXPECT_NE(error.find("--master"), std::string::npos) << bad << ": " << error;
     std::string quoted = "'";

@@ -18,12 +18,20 @@ void* operator new(size_t size) {
   throw std::bad_alloc();
 }
 
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, size_t) noexcept { std::free(p); }
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, size_t) noexcept {
+  std::free(p);
+}
 
 namespace zc::net::testing {
 
-AllocationProbe::AllocationProbe() { largest_allocation.store(0); }
-size_t AllocationProbe::largest() const { return largest_allocation.load(); }
+AllocationProbe::AllocationProbe() {
+  largest_allocation.store(0);
+}
+size_t AllocationProbe::largest() const {
+  return largest_allocation.load();
+}
 
 }  // namespace zc::net::testing

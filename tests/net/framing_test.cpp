@@ -97,7 +97,8 @@ TEST(Framing, RoundTripOverRealSocket) {
   hello.mutable_hello()->add_cached_volumes(std::string(64, 'b'));
   hello.mutable_hello()->set_measured_speed(1.5e8);
   // 5 MiB exercises the reader's growing buffer.
-  const std::vector<proto::Envelope> sent = {hello, SampleTileResult(17), SampleTileResult(5 << 20)};
+  const std::vector<proto::Envelope> sent = {hello, SampleTileResult(17),
+                                             SampleTileResult(5 << 20)};
 
   asio::co_spawn(
       io,
@@ -144,7 +145,7 @@ TEST(Framing, FourGigabyteLengthIsRefusedWithoutAllocating) {
 TEST(Framing, MemoryFollowsBytesReceivedNotBytesClaimed) {
   asio::io_context io;
   auto [a, b] = ConnectedPair(io);
-  WriteRaw(a, Header(60u << 20));  // allowed by the 64 MiB maximum...
+  WriteRaw(a, Header(60u << 20));                // allowed by the 64 MiB maximum...
   WriteRaw(a, std::vector<uint8_t>(100, 0x0a));  // ...but only 100 bytes come
   a.shutdown(tcp::socket::shutdown_send);
   AllocationProbe probe;

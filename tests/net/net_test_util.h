@@ -51,7 +51,9 @@ inline void RunTask(asio::io_context& io, asio::awaitable<void> task,
     error = e;
     done = true;
   });
-  if (!RunUntil(io, [&] { return done; }, limit)) throw std::runtime_error("task timed out");
+  if (!RunUntil(
+          io, [&] { return done; }, limit))
+    throw std::runtime_error("task timed out");
   if (error) std::rethrow_exception(error);
 }
 

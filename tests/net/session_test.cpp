@@ -151,7 +151,8 @@ TEST(Session, SlowPeerFillsTheQueue) {
   int delivered = 0;
   while (delivered < 2000 && a->Deliver(Chunk(256 << 10))) {
     ++delivered;
-    RunUntil(io, [] { return false; }, 2ms);  // let the writer fill the kernel buffers
+    RunUntil(
+        io, [] { return false; }, 2ms);  // let the writer fill the kernel buffers
   }
   EXPECT_LT(delivered, 2000) << "Deliver never reported a full queue";
   a->Abort("peer too slow");
@@ -173,7 +174,8 @@ TEST(Session, OnCloseExactlyOnceWhenPeerDisconnects) {
   EXPECT_FALSE(a->Deliver(Beat(1)));
   a->Close();
   a->Abort("again");
-  RunUntil(io, [] { return false; }, 50ms);
+  RunUntil(
+      io, [] { return false; }, 50ms);
   EXPECT_EQ(at_a.closes, 1);
 }
 
@@ -188,7 +190,8 @@ TEST(Session, OversizeFrameClosesTheSession) {
   asio::write(peer, asio::buffer(std::string("\xff\xff\xff\xff", 4)));
   ASSERT_TRUE(RunUntil(io, [&] { return at_a.closes > 0; }));
   EXPECT_NE(at_a.reason.find("exceeds"), std::string::npos) << at_a.reason;
-  RunUntil(io, [] { return false; }, 20ms);
+  RunUntil(
+      io, [] { return false; }, 20ms);
   EXPECT_EQ(at_a.closes, 1);
 }
 
@@ -210,8 +213,7 @@ TEST(Session, HandlerExceptionClosesTheSession) {
   auto b = Session::Create(std::move(b_socket), Quiet());
   Observer at_a, at_b;
   a->Start(at_a.OnMessage(), at_a.OnClose());
-  b->Start([](Session&, proto::Envelope) { throw Error("job 3: unknown volume"); },
-           at_b.OnClose());
+  b->Start([](Session&, proto::Envelope) { throw Error("job 3: unknown volume"); }, at_b.OnClose());
   ASSERT_TRUE(a->Deliver(Beat(1)));
   ASSERT_TRUE(RunUntil(io, [&] { return at_a.closes == 1 && at_b.closes == 1; }));
   EXPECT_NE(at_b.reason.find("unknown volume"), std::string::npos) << at_b.reason;
@@ -225,8 +227,9 @@ TEST(Session, ReadTimeoutClosesASilentPeer) {
   auto a = Session::Create(std::move(a_socket), options);
   Observer at_a;
   a->Start(at_a.OnMessage(), at_a.OnClose());
-  ASSERT_TRUE(RunUntil(io, [&] { return at_a.closes > 0; }, 5s));
-  EXPECT_NE(at_a.reason.find("nothing received"), std::string::npos) << at_a.reason;
+  ASSERT_TRUE(RunUntil(
+      io, [&] { return at_a.closes > 0; }, 5s));
+  EXPECT_NE(at_a.reason.find("no message received"), std::string::npos) << at_a.reason;
 }
 
 TEST(Session, CloseGivesUpOnAPeerThatNeverHangsUp) {
@@ -238,7 +241,8 @@ TEST(Session, CloseGivesUpOnAPeerThatNeverHangsUp) {
   Observer at_a;
   a->Start(at_a.OnMessage(), at_a.OnClose());
   a->Close();
-  ASSERT_TRUE(RunUntil(io, [&] { return at_a.closes > 0; }, 5s));
+  ASSERT_TRUE(RunUntil(
+      io, [&] { return at_a.closes > 0; }, 5s));
   EXPECT_NE(at_a.reason.find("timed out"), std::string::npos) << at_a.reason;
 }
 
