@@ -10,5 +10,6 @@ void RegisterCompress(CLI::App& app);
 void RegisterInspect(CLI::App& app);
 void RegisterDecompress(CLI::App& app);
 void RegisterRender(CLI::App& app);
+void RegisterFarmCommands(CLI::App& app);
 
 }  // namespace zc::client

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   zc::client::RegisterInspect(app);
   zc::client::RegisterDecompress(app);
   zc::client::RegisterRender(app);
+  zc::client::RegisterFarmCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

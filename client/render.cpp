@@ -1,10 +1,13 @@
 #include <chrono>
+#include <cstring>
 #include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
 
 #include "client/commands.h"
+#include "client/farm_connection.h"
 #include "client/volume_flags.h"
+#include "common/farm/job_spec.h"
 #include "common/codec/zcv_file.h"
 #include "common/image/image_io.h"
 #include "common/render/frame_renderer.h"
@@ -17,11 +20,13 @@
 namespace zc::client {
 namespace {
 
-render::TransferFunction ResolveTransferFunction(const std::string& spec, const render::VolumeSource& src) {
-  if (EndsWith(ToLower(spec), ".json")) return render::TransferFunction::Load(spec);
-  render::VolumeStats stats{src.value_range().min, src.value_range().max, src.histogram()};
-  return render::Preset(spec, stats);
-}
+// What a local or a farm render hands to the output stage.
+struct Rendered {
+  render::Frame frame;
+  double seconds = 0;
+  std::string volume_sha256;
+  std::vector<std::pair<std::string, uint32_t>> workers;  // farm only
+};
 
 }  // namespace
 
@@ -31,6 +36,7 @@ void RegisterRender(CLI::App& app) {
     double azimuth = 0, elevation = 0, zoom = 1, fov = 0, step = 0.5, ert = 0.99;
     bool shade = false, no_shade = false, alpha = false, stats = false, json = false, no_skip = false;
     int threads = 0;
+    std::string master, token_file;
     VolumeFlags flags;
   };
   auto args = std::make_shared<Args>();
@@ -57,6 +63,8 @@ void RegisterRender(CLI::App& app) {
   cmd->add_flag("--no-skip", args->no_skip, "disable empty-space skipping (same image, slower)");
   cmd->add_flag("--stats", args->stats, "print render counters to stderr");
   cmd->add_flag("--json", args->json, "print one JSON object on stdout");
+  cmd->add_option("--master", args->master, "render on a farm: HOST:PORT of zerocast-master (VOLUME names a volume it serves)");
+  cmd->add_option("--token-file", args->token_file, "the farm's shared secret");
   args->flags.Add(cmd);
   cmd->callback([args] {
     if (args->shade && args->no_shade) throw Error("--shade and --no-shade contradict each other");
@@ -80,33 +88,97 @@ void RegisterRender(CLI::App& app) {
     const auto tile = ParseSize(args->tile, "--tile");
     render::ValidateRequest(req);  // before the (possibly long) volume load
 
-    // Open the volume; `seconds` counts everything after this point.
-    std::unique_ptr<codec::ZcvFile> zcv;
-    std::unique_ptr<volume::Volume> dense_volume;
-    const bool is_zcv = EndsWith(ToLower(args->volume), ".zcv");
-    if (is_zcv) zcv = codec::ZcvFile::Open(args->volume);
-    else dense_volume = std::make_unique<volume::Volume>(volume::ReadVolume(args->volume, args->flags.ToRawOptions()));
-    const auto t0 = std::chrono::steady_clock::now();
-    std::unique_ptr<render::VolumeSource> source;
-    if (is_zcv) source = std::make_unique<render::CompressedSource>(zcv->volume());
-    else source = std::make_unique<render::DenseSource>(*dense_volume);
-    req.tf = ResolveTransferFunction(args->tf, *source);
-    auto shading = req.tf.shading();
-    if (args->shade) shading.enabled = true;
-    if (args->no_shade) shading.enabled = false;
-    req.tf.set_shading(shading);
-    const render::Scene scene(*source, req);
-    render::FrameOptions fo;
-    fo.tile_width = static_cast<int>(tile[0]);
-    fo.tile_height = static_cast<int>(tile[1]);
-    fo.threads = args->threads;
-    const int64_t tiles = static_cast<int64_t>(
-        render::SplitIntoTiles(req.width, req.height, fo.tile_width, fo.tile_height).size());
-    ProgressBar bar("render", tiles, !args->json);
-    fo.progress = [&bar](int64_t, int64_t) { bar.Advance(); };
-    const render::Frame frame = render::RenderFrame(scene, fo);
-    bar.Finish();
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const proto::Shade shade = args->shade ? proto::SHADE_ON : (args->no_shade ? proto::SHADE_OFF : proto::SHADE_DEFAULT);
+    Rendered out;
+    if (!args->master.empty()) {
+      // Farm render: the master hands our tiles to its workers; the image is written here.
+      proto::JobSubmit job;
+      job.set_volume(args->volume);
+      job.set_width(static_cast<uint32_t>(req.width));
+      job.set_height(static_cast<uint32_t>(req.height));
+      job.set_azimuth(args->azimuth);
+      job.set_elevation(args->elevation);
+      job.set_zoom(args->zoom);
+      job.set_perspective_fov(args->fov);
+      job.set_transfer_function_json(EndsWith(ToLower(args->tf), ".json")
+                                         ? render::TransferFunction::Load(args->tf).ToJson()
+                                         : std::string(farm::kPresetPrefix) + args->tf);
+      job.set_step(req.step);
+      job.set_ert(req.ert);
+      job.set_background_r(req.background[0]);
+      job.set_background_g(req.background[1]);
+      job.set_background_b(req.background[2]);
+      job.set_alpha(req.alpha);
+      job.set_shade(shade);
+      job.set_tile_width(static_cast<uint32_t>(tile[0]));
+      job.set_tile_height(static_cast<uint32_t>(tile[1]));
+      farm::ValidateJob(job);
+      FarmConnection conn(args->master, args->token_file);
+      const auto t0 = std::chrono::steady_clock::now();
+      proto::Envelope submit;
+      *submit.mutable_job_submit() = job;
+      conn.Send(submit);
+      proto::Envelope m = conn.ReceiveOrThrow();
+      if (!m.has_job_accepted()) throw Error("the master did not accept the job");
+      out.volume_sha256 = m.job_accepted().volume_sha256();
+      std::unique_ptr<ProgressBar> bar;
+      while (true) {
+        m = conn.ReceiveOrThrow();
+        if (m.has_progress()) {
+          if (!bar) bar = std::make_unique<ProgressBar>("farm render", m.progress().tiles_total(), !args->json);
+          bar->Set(m.progress().tiles_done());
+          continue;
+        }
+        if (m.has_frame_result()) break;
+      }
+      if (bar) bar->Finish();
+      const auto& f = m.frame_result();
+      out.frame.width = static_cast<int>(f.width());
+      out.frame.height = static_cast<int>(f.height());
+      out.frame.channels = static_cast<int>(f.channels());
+      const size_t n = static_cast<size_t>(f.width()) * f.height() * f.channels();
+      if (f.pixels().size() != n * sizeof(float)) throw Error("the master sent a frame of the wrong size");
+      out.frame.pixels.resize(n);
+      std::memcpy(out.frame.pixels.data(), f.pixels().data(), f.pixels().size());
+      out.frame.counters.samples = f.samples();
+      out.frame.counters.samples_skipped = f.samples_skipped();
+      out.frame.counters.cells_decoded = f.cells_decoded();
+      out.frame.counters.cache_hits = f.cache_hits();
+      out.frame.counters.rays_terminated = f.rays_terminated();
+      out.frame.tiles = static_cast<int64_t>(
+          render::SplitIntoTiles(req.width, req.height, static_cast<int>(tile[0]), static_cast<int>(tile[1])).size());
+      for (const auto& w : f.workers()) out.workers.emplace_back(w.name(), w.tiles());
+      out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    } else {
+      // Open the volume; `seconds` counts everything after this point.
+      std::unique_ptr<codec::ZcvFile> zcv;
+      std::unique_ptr<volume::Volume> dense_volume;
+      const bool is_zcv = EndsWith(ToLower(args->volume), ".zcv");
+      if (is_zcv) zcv = codec::ZcvFile::Open(args->volume);
+      else dense_volume = std::make_unique<volume::Volume>(volume::ReadVolume(args->volume, args->flags.ToRawOptions()));
+      const auto t0 = std::chrono::steady_clock::now();
+      std::unique_ptr<render::VolumeSource> source;
+      if (is_zcv) source = std::make_unique<render::CompressedSource>(zcv->volume());
+      else source = std::make_unique<render::DenseSource>(*dense_volume);
+      req.tf = farm::ResolveTransferFunction(args->tf, *source, shade);
+      const render::Scene scene(*source, req);
+      render::FrameOptions fo;
+      fo.tile_width = static_cast<int>(tile[0]);
+      fo.tile_height = static_cast<int>(tile[1]);
+      fo.threads = args->threads;
+      const int64_t tiles = static_cast<int64_t>(
+          render::SplitIntoTiles(req.width, req.height, fo.tile_width, fo.tile_height).size());
+      ProgressBar bar("render", tiles, !args->json);
+      fo.progress = [&bar](int64_t, int64_t) { bar.Advance(); };
+      out.frame = render::RenderFrame(scene, fo);
+      bar.Finish();
+      out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (zcv) out.volume_sha256 = zcv->Sha256();
+    }
+    const render::Frame& frame = out.frame;
+    const double seconds = out.seconds;
+    const bool is_zcv = !out.volume_sha256.empty();
+    const std::string tf_json = args->master.empty() ? req.tf.ToJson() : args->tf;
 
     image::FloatImage img{frame.width, frame.height, frame.channels, frame.pixels};
     nlohmann::json camera = {{"azimuth", args->azimuth}, {"elevation", args->elevation}, {"zoom", args->zoom},
@@ -115,11 +187,12 @@ void RegisterRender(CLI::App& app) {
         {"zerocast:version", ZC_VERSION},
         {"zerocast:volume", args->volume},
         {"zerocast:camera", camera.dump()},
-        {"zerocast:transfer_function", req.tf.ToJson()},
+        {"zerocast:transfer_function", tf_json},
         {"zerocast:step", std::to_string(req.step)},
         {"zerocast:ert", std::to_string(req.ert)},
     };
-    if (zcv) meta.emplace_back("zerocast:volume_sha256", zcv->Sha256());
+    if (!out.volume_sha256.empty()) meta.emplace_back("zerocast:volume_sha256", out.volume_sha256);
+    if (!args->master.empty()) meta.emplace_back("zerocast:master", args->master);
     image::WriteImage(args->output, img, meta);
 
     const auto& c = frame.counters;
@@ -144,6 +217,11 @@ void RegisterRender(CLI::App& app) {
                           {"tiles", frame.tiles},
                           {"volume", args->volume},
                           {"compressed", is_zcv}};
+      if (!args->master.empty()) {
+        j["master"] = args->master;
+        j["workers"] = nlohmann::json::array();
+        for (const auto& [name, n] : out.workers) j["workers"].push_back({{"name", name}, {"tiles", n}});
+      }
       std::printf("%s\n", j.dump(2).c_str());
     }
   });

@@ -256,37 +256,36 @@ struct TileWorker::Impl {
       int64_t base[3];
       float f[3];
       SampleCoords(rc, k, base, f);
-      const int64_t bx = base[0] >> 4, by = base[1] >> 4, bz = base[2] >> 4;
-      const int64_t block = bx + bc[0] * (by + bc[1] * bz);
-      const int cxl = static_cast<int>((base[0] >> 2) & 3), cyl = static_cast<int>((base[1] >> 2) & 3),
-                czl = static_cast<int>((base[2] >> 2) & 3);
-      const int cell = codec::CellIndex(cxl, cyl, czl);
-      int64_t lo[3], hi[3];
-      bool skip = false;
-      if (!scene.BlockVisible(block)) {
-        skip = true;
-        for (int a = 0; a < 3; ++a) {
-          lo[a] = (base[a] >> 4) << 4;
-          hi[a] = lo[a] + 16;
+      // Consecutive samples mostly stay in one cell: its visibility is checked once.
+      const int64_t cell_key = (base[0] >> 2) + cell_grid[0] * ((base[1] >> 2) + cell_grid[1] * (base[2] >> 2));
+      int64_t block = 0;
+      int cell = 0;
+      if (cell_key != last_visible_cell) {
+        const int64_t bx = base[0] >> 4, by = base[1] >> 4, bz = base[2] >> 4;
+        block = bx + bc[0] * (by + bc[1] * bz);
+        cell = codec::CellIndex(static_cast<int>((base[0] >> 2) & 3), static_cast<int>((base[1] >> 2) & 3),
+                                static_cast<int>((base[2] >> 2) & 3));
+        int64_t lo[3], hi[3];
+        int shift = 0;
+        if (!scene.BlockVisible(block)) shift = 4;
+        else if (!scene.SupercellVisible(block, cell >> 3)) shift = 3;
+        else if (!scene.CellVisible(block, cell)) shift = 2;
+        if (shift) {
+          for (int a = 0; a < 3; ++a) {
+            lo[a] = (base[a] >> shift) << shift;
+            hi[a] = lo[a] + (int64_t{1} << shift);
+          }
+          const int64_t end = RegionEnd(rc, k, range.last, lo, hi);
+          counters.samples_skipped += static_cast<uint64_t>(end - k + 1);
+          k = end;
+          continue;
         }
-      } else if (!scene.SupercellVisible(block, cell >> 3)) {
-        skip = true;
-        for (int a = 0; a < 3; ++a) {
-          lo[a] = (base[a] >> 3) << 3;
-          hi[a] = lo[a] + 8;
-        }
-      } else if (!scene.CellVisible(block, cell)) {
-        skip = true;
-        for (int a = 0; a < 3; ++a) {
-          lo[a] = (base[a] >> 2) << 2;
-          hi[a] = lo[a] + 4;
-        }
-      }
-      if (skip) {
-        const int64_t end = RegionEnd(rc, k, range.last, lo, hi);
-        counters.samples_skipped += static_cast<uint64_t>(end - k + 1);
-        k = end;
-        continue;
+        last_visible_cell = cell_key;
+        last_block = block;
+        last_cell = cell;
+      } else {
+        block = last_block;
+        cell = last_cell;
       }
       ++counters.samples;
       const float value = Interpolate(base, f, vpv - 1);
@@ -360,6 +359,8 @@ struct TileWorker::Impl {
   size_t mask = 0;
   int64_t last_key = -1;
   const float* last_brick = nullptr;
+  int64_t last_visible_cell = -1, last_block = 0;
+  int last_cell = 0;
   bool ert_enabled = true;
   ShadingParams shading;
   TileCounters counters;

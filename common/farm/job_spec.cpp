@@ -1,0 +1,62 @@
+#include "common/farm/job_spec.h"
+
+#include <cmath>
+
+#include "common/render/presets.h"
+#include "common/util/check.h"
+#include "common/util/strings.h"
+
+namespace zc::farm {
+
+void ValidateJob(const proto::JobSubmit& j) {
+  if (j.volume().empty()) throw Error("the job names no volume");
+  if (j.width() == 0 || j.height() == 0 || j.width() > 16384 || j.height() > 16384)
+    throw Error("--size: a farm frame must be within 1..16384 pixels per side, got " + std::to_string(j.width()) +
+                "x" + std::to_string(j.height()));
+  if (j.tile_width() == 0 || j.tile_height() == 0 || j.tile_width() > 4096 || j.tile_height() > 4096)
+    throw Error("--tile: tile sides must be within 1..4096 pixels");
+  render::RenderRequest r;
+  r.width = static_cast<int>(j.width());
+  r.height = static_cast<int>(j.height());
+  r.camera = {j.azimuth(), j.elevation(), j.zoom(), j.perspective_fov()};
+  r.step = j.step();
+  r.ert = j.ert();
+  r.background = {j.background_r(), j.background_g(), j.background_b()};
+  render::ValidateRequest(r);
+  if (j.transfer_function_json().empty()) throw Error("the job carries no transfer function");
+}
+
+render::TransferFunction ResolveTransferFunction(const std::string& spec, const render::VolumeSource& source,
+                                                 proto::Shade shade) {
+  render::TransferFunction tf;
+  if (spec.rfind(kPresetPrefix, 0) == 0) {
+    tf = render::Preset(spec.substr(std::string(kPresetPrefix).size()),
+                        {source.value_range().min, source.value_range().max, source.histogram()});
+  } else if (!spec.empty() && spec.front() == '{') {
+    tf = render::TransferFunction::FromJson(spec, "transfer function");
+  } else if (EndsWith(ToLower(spec), ".json")) {
+    tf = render::TransferFunction::Load(spec);
+  } else {
+    tf = render::Preset(spec, {source.value_range().min, source.value_range().max, source.histogram()});
+  }
+  auto s = tf.shading();
+  if (shade == proto::SHADE_ON) s.enabled = true;
+  if (shade == proto::SHADE_OFF) s.enabled = false;
+  tf.set_shading(s);
+  return tf;
+}
+
+render::RenderRequest ToRenderRequest(const proto::JobSubmit& j, const render::VolumeSource& source) {
+  render::RenderRequest r;
+  r.width = static_cast<int>(j.width());
+  r.height = static_cast<int>(j.height());
+  r.camera = {j.azimuth(), j.elevation(), j.zoom(), j.perspective_fov()};
+  r.step = j.step();
+  r.ert = j.ert();
+  r.background = {j.background_r(), j.background_g(), j.background_b()};
+  r.alpha = j.alpha();
+  r.tf = ResolveTransferFunction(j.transfer_function_json(), source, j.shade());
+  return r;
+}
+
+}  // namespace zc::farm

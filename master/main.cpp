@@ -1,0 +1,49 @@
+// zerocast-master --listen HOST:PORT --volumes DIR [--token-file F]
+#include <CLI/CLI.hpp>
+#include <cstdio>
+
+#include "common/net/auth.h"
+#include "common/util/check.h"
+#include "master/master.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"ZeroCast master: serves compressed volumes and a tile pool to workers and clients"};
+  std::string listen = "127.0.0.1:7700", volumes, token_file;
+  app.add_option("--listen", listen, "HOST:PORT to listen on (port 0 = any free port)")->capture_default_str();
+  app.add_option("--volumes", volumes, "directory of .zcv files to serve")->required();
+  app.add_option("--token-file", token_file, "shared secret; without it only loopback is allowed");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  try {
+    zc::master::MasterOptions o;
+    o.listen = zc::net::ParseHostPort(listen, "--listen");
+    o.volumes_dir = volumes;
+    if (!token_file.empty()) {
+      o.token = zc::net::ReadTokenFile(token_file);
+    } else {
+      const auto addr = zc::net::asio::ip::make_address(o.listen.host == "localhost" ? "127.0.0.1" : o.listen.host);
+      if (!addr.is_loopback())
+        throw zc::Error("--listen " + listen + ": without --token-file the master listens on loopback only");
+      std::fprintf(stderr, "zerocast-master: no --token-file: accepting unauthenticated peers on loopback only\n");
+    }
+    zc::net::asio::io_context io;
+    zc::master::Master master(io, o);
+    master.Start();
+    const auto ep = master.endpoint();
+    std::printf("Listening on zc://%s\n", zc::net::FormatEndpoint(ep).c_str());
+    std::fflush(stdout);
+    zc::net::asio::signal_set signals(io, SIGINT, SIGTERM);
+    signals.async_wait([&](zc::net::error_code, int) {
+      master.Stop();
+      io.stop();
+    });
+    io.run();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "zerocast-master: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

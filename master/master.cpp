@@ -1,0 +1,518 @@
+#include "master/master.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <vector>
+
+#include "common/farm/job_spec.h"
+#include "common/net/auth.h"
+#include "common/net/framing.h"
+#include "common/net/session.h"
+#include "common/render/frame_renderer.h"
+#include "common/util/check.h"
+#include "common/util/hash.h"
+
+namespace zc::master {
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+constexpr uint32_t kPreAuthMaxFrame = 64 * 1024;
+
+proto::Envelope ErrorMessage(proto::ErrorCode code, const std::string& message, uint64_t job = 0) {
+  proto::Envelope e;
+  e.mutable_error()->set_code(code);
+  e.mutable_error()->set_message(message);
+  e.mutable_error()->set_job_id(job);
+  return e;
+}
+
+struct VolumeEntry {
+  std::string path, name, stem, sha256;
+  uint64_t size = 0;
+};
+
+}  // namespace
+
+struct Master::State {
+  struct Peer {
+    std::shared_ptr<net::Session> session;
+    enum class Stage { kAuth, kHello, kReady } stage = Stage::kAuth;
+    net::Nonce nonce{};
+    proto::Role role = proto::ROLE_UNSPECIFIED;
+    std::string name, host;
+    int threads = 1;
+    int credit = 0;
+    std::set<std::pair<uint64_t, uint32_t>> in_flight;  // (job, tile)
+    std::set<uint64_t> jobs_sent;                        // jobs whose request it has
+    uint64_t tiles_done = 0;
+    double busy_seconds = 0;
+    Clock::time_point last_heard = Clock::now(), connected = Clock::now();
+  };
+  struct Job {
+    uint64_t id = 0;
+    Peer* client = nullptr;
+    proto::JobSubmit request;
+    VolumeEntry volume;
+    std::vector<render::TileRect> tiles;
+    std::vector<uint8_t> done;
+    std::vector<uint64_t> attempt;  // latest attempt token per tile
+    std::vector<uint8_t> issued;    // times a tile was handed out
+    std::deque<uint32_t> pending;
+    int channels = 3;
+    std::vector<float> pixels;
+    uint32_t tiles_done = 0;
+    std::map<std::string, uint32_t> per_worker;
+    proto::FrameResult totals;
+    Clock::time_point started = Clock::now(), last_progress{};
+  };
+
+  State(asio::io_context& io_context, MasterOptions o)
+      : io(io_context), options(std::move(o)), acceptor(io), heartbeat_timer(io) {}
+
+  asio::io_context& io;
+  MasterOptions options;
+  tcp::acceptor acceptor;
+  asio::steady_timer heartbeat_timer;
+  std::map<net::Session*, std::unique_ptr<Peer>> peers;
+  std::deque<std::unique_ptr<Job>> jobs;  // FIFO
+  uint64_t next_job = 1, next_attempt = 1;
+  bool stopping = false;
+
+  // ---- volumes ----
+  std::vector<VolumeEntry> volumes;
+  void ScanVolumes() {
+    std::vector<VolumeEntry> found;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(options.volumes_dir, ec)) {
+      if (!e.is_regular_file() || e.path().extension() != ".zcv") continue;
+      VolumeEntry v;
+      v.path = e.path().string();
+      v.name = e.path().filename().string();
+      v.stem = e.path().stem().string();
+      v.size = e.file_size();
+      auto old = std::find_if(volumes.begin(), volumes.end(),
+                              [&](const VolumeEntry& x) { return x.path == v.path && x.size == v.size; });
+      try {
+        v.sha256 = old != volumes.end() ? old->sha256 : Sha256FileHex(v.path);
+      } catch (const Error& err) {
+        std::fprintf(stderr, "zerocast-master: skipping %s: %s\n", v.path.c_str(), err.what());
+        continue;
+      }
+      found.push_back(v);
+    }
+    volumes = std::move(found);
+  }
+  const VolumeEntry* FindVolume(const std::string& key) {
+    for (int pass = 0; pass < 2; ++pass) {
+      for (const auto& v : volumes)
+        if (v.name == key || v.stem == key || v.sha256 == key) return &v;
+      ScanVolumes();
+    }
+    return nullptr;
+  }
+
+  // ---- connections ----
+  asio::awaitable<void> AcceptLoop() {
+    while (!stopping) {
+      error_code ec;
+      tcp::socket socket = co_await acceptor.async_accept(asio::redirect_error(asio::use_awaitable, ec));
+      if (ec) {
+        if (stopping) co_return;
+        continue;
+      }
+      net::SessionOptions so;
+      so.max_frame = kPreAuthMaxFrame;  // until the peer proves the secret
+      auto session = net::Session::Create(std::move(socket), so);
+      auto peer = std::make_unique<Peer>();
+      peer->session = session;
+      peer->nonce = net::MakeNonce();
+      Peer* p = peer.get();
+      peers[session.get()] = std::move(peer);
+      session->Start([this](net::Session& s, proto::Envelope m) { OnMessage(s, std::move(m)); },
+                     [this](net::Session& s, const std::string& why) { OnClose(s, why); });
+      proto::Envelope challenge;
+      *challenge.mutable_challenge() = net::MakeChallenge(p->nonce);
+      session->Deliver(challenge);
+    }
+  }
+
+  void Refuse(Peer& p, proto::ErrorCode code, const std::string& message) {
+    p.session->Deliver(ErrorMessage(code, message));
+    p.session->Close();
+  }
+
+  void OnMessage(net::Session& s, proto::Envelope m) {
+    auto it = peers.find(&s);
+    if (it == peers.end()) return;
+    Peer& p = *it->second;
+    p.last_heard = Clock::now();
+    switch (p.stage) {
+      case Peer::Stage::kAuth: {
+        if (!m.has_auth_response()) return Refuse(p, proto::ERROR_UNAUTHENTICATED, "expected an authentication response");
+        const bool ok = options.token.empty() || net::VerifyAuthResponse(options.token, p.nonce, m.auth_response());
+        proto::Envelope r;
+        r.mutable_auth_result()->set_ok(ok);
+        if (!ok) {
+          r.mutable_auth_result()->set_message("wrong token: the shared secret does not match the master's");
+          s.Deliver(r);
+          s.Close();
+          return;
+        }
+        s.Deliver(r);
+        p.role = m.auth_response().role();
+        p.stage = Peer::Stage::kHello;
+        return;
+      }
+      case Peer::Stage::kHello: {
+        if (!m.has_hello()) return Refuse(p, proto::ERROR_BAD_REQUEST, "expected a hello");
+        const auto& h = m.hello();
+        if (h.protocol_version() != net::kProtocolVersion)
+          return Refuse(p, proto::ERROR_VERSION_MISMATCH,
+                        "protocol version " + std::to_string(h.protocol_version()) + " is not this master's " +
+                            std::to_string(net::kProtocolVersion) + ": run the same ZeroCast release everywhere");
+        if (h.role() != p.role || (p.role != proto::ROLE_WORKER && p.role != proto::ROLE_CLIENT))
+          return Refuse(p, proto::ERROR_BAD_REQUEST, "hello role does not match the authenticated role");
+        p.name = h.name().empty() ? s.peer() : h.name();
+        p.host = h.host();
+        p.threads = static_cast<int>(std::clamp<uint32_t>(h.threads(), 1, 1024));
+        p.credit = p.role == proto::ROLE_WORKER ? options.credits_per_thread * p.threads : 0;
+        p.stage = Peer::Stage::kReady;
+        s.set_max_frame(net::kDefaultMaxFrame);
+        if (p.role == proto::ROLE_WORKER) {
+          std::fprintf(stderr, "zerocast-master: worker %s (%d threads) joined from %s\n", p.name.c_str(), p.threads,
+                       s.peer().c_str());
+          Dispatch();
+        }
+        return;
+      }
+      case Peer::Stage::kReady:
+        break;
+    }
+    if (p.role == proto::ROLE_WORKER) {
+      if (m.has_tile_result()) return OnTileResult(p, m.tile_result());
+      if (m.has_volume_request()) return OnVolumeRequest(p, m.volume_request());
+      if (m.has_heartbeat()) return;
+    } else {
+      if (m.has_job_submit()) return OnSubmit(p, m.job_submit());
+      if (m.has_cancel()) return OnCancel(p, m.cancel().job_id());
+      if (m.has_list_request()) return OnList(p, m.list_request().what());
+      if (m.has_heartbeat()) return;
+    }
+    Refuse(p, proto::ERROR_BAD_REQUEST, "unexpected message");
+  }
+
+  void OnClose(net::Session& s, const std::string&) {
+    auto it = peers.find(&s);
+    if (it == peers.end()) return;
+    std::unique_ptr<Peer> p = std::move(it->second);
+    peers.erase(it);
+    if (p->role == proto::ROLE_WORKER && p->stage == Peer::Stage::kReady) {
+      std::fprintf(stderr, "zerocast-master: worker %s left; %zu tiles back to the pool\n", p->name.c_str(),
+                   p->in_flight.size());
+      for (const auto& [job_id, tile] : p->in_flight)
+        if (Job* j = FindJob(job_id); j && !j->done[tile]) j->pending.push_front(tile);
+    }
+    for (auto jt = jobs.begin(); jt != jobs.end();) {
+      if ((*jt)->client == p.get()) jt = jobs.erase(jt);  // its client is gone: nobody wants it
+      else ++jt;
+    }
+    if (!stopping) asio::post(io, [this] { Dispatch(); });
+  }
+
+  Job* FindJob(uint64_t id) {
+    for (auto& j : jobs)
+      if (j->id == id) return j.get();
+    return nullptr;
+  }
+
+  // ---- volumes to workers ----
+  void OnVolumeRequest(Peer& p, const proto::VolumeRequest& r) {
+    const VolumeEntry* v = FindVolume(r.sha256());
+    if (!v || v->sha256 != r.sha256())
+      return void(p.session->Deliver(ErrorMessage(proto::ERROR_NOT_FOUND, "no volume with SHA-256 " + r.sha256())));
+    std::ifstream in(v->path, std::ios::binary);
+    if (!in || r.offset() > v->size)
+      return void(p.session->Deliver(ErrorMessage(proto::ERROR_NOT_FOUND, "cannot read volume " + v->name)));
+    uint64_t end = r.length() == 0 ? v->size : std::min<uint64_t>(v->size, r.offset() + r.length());
+    in.seekg(static_cast<std::streamoff>(r.offset()));
+    for (uint64_t at = r.offset(); at < end;) {
+      const uint64_t n = std::min<uint64_t>(options.chunk_bytes, end - at);
+      proto::Envelope e;
+      auto* c = e.mutable_volume_chunk();
+      c->set_sha256(v->sha256);
+      c->set_offset(at);
+      c->set_total_size(v->size);
+      std::string data(n, '\0');
+      in.read(data.data(), static_cast<std::streamsize>(n));
+      if (static_cast<uint64_t>(in.gcount()) != n)
+        return void(p.session->Deliver(ErrorMessage(proto::ERROR_INTERNAL, "read error on " + v->name)));
+      c->set_data(std::move(data));
+      if (!p.session->Deliver(e)) {  // the worker asked for more than its queue holds
+        p.session->Abort("volume request larger than the write queue");
+        return;
+      }
+      at += n;
+    }
+  }
+
+  // ---- jobs ----
+  void OnSubmit(Peer& p, const proto::JobSubmit& req) {
+    try {
+      farm::ValidateJob(req);
+    } catch (const Error& e) {
+      return void(p.session->Deliver(ErrorMessage(proto::ERROR_BAD_REQUEST, e.what())));
+    }
+    const VolumeEntry* v = FindVolume(req.volume());
+    if (!v)
+      return void(p.session->Deliver(ErrorMessage(
+          proto::ERROR_NOT_FOUND, "unknown volume '" + req.volume() + "': the master serves " + VolumeNames())));
+    auto job = std::make_unique<Job>();
+    job->id = next_job++;
+    job->client = &p;
+    job->request = req;
+    job->volume = *v;
+    job->tiles = render::SplitIntoTiles(static_cast<int>(req.width()), static_cast<int>(req.height()),
+                                        static_cast<int>(req.tile_width()), static_cast<int>(req.tile_height()));
+    const size_t n = job->tiles.size();
+    job->done.assign(n, 0);
+    job->attempt.assign(n, 0);
+    job->issued.assign(n, 0);
+    for (uint32_t t = 0; t < n; ++t) job->pending.push_back(t);
+    job->channels = req.alpha() ? 4 : 3;
+    job->pixels.assign(static_cast<size_t>(req.width()) * req.height() * job->channels, 0.0f);
+    proto::Envelope a;
+    a.mutable_job_accepted()->set_job_id(job->id);
+    a.mutable_job_accepted()->set_volume_sha256(v->sha256);
+    p.session->Deliver(a);
+    jobs.push_back(std::move(job));
+    Dispatch();
+  }
+
+  std::string VolumeNames() {
+    std::string s;
+    for (const auto& v : volumes) s += (s.empty() ? "" : ", ") + v.name;
+    return s.empty() ? "no volumes" : s;
+  }
+
+  void OnCancel(Peer& p, uint64_t id) {
+    for (auto jt = jobs.begin(); jt != jobs.end(); ++jt) {
+      if ((*jt)->id != id) continue;
+      if ((*jt)->client && (*jt)->client != &p)
+        (*jt)->client->session->Deliver(ErrorMessage(proto::ERROR_CANCELLED, "job " + std::to_string(id) + " was cancelled", id));
+      jobs.erase(jt);
+      proto::Envelope ok;
+      ok.mutable_list_reply()->set_json(nlohmann::json{{"cancelled", id}}.dump());
+      p.session->Deliver(ok);
+      Dispatch();
+      return;
+    }
+    p.session->Deliver(ErrorMessage(proto::ERROR_NOT_FOUND, "no job " + std::to_string(id), id));
+  }
+
+  void OnList(Peer& p, proto::ListWhat what) {
+    nlohmann::json j;
+    const auto now = Clock::now();
+    if (what == proto::LIST_WORKERS) {
+      j["workers"] = nlohmann::json::array();
+      for (const auto& [s, w] : peers) {
+        if (w->role != proto::ROLE_WORKER || w->stage != Peer::Stage::kReady) continue;
+        j["workers"].push_back({{"name", w->name},
+                                {"host", w->host},
+                                {"address", w->session->peer()},
+                                {"threads", w->threads},
+                                {"tiles_done", w->tiles_done},
+                                {"tiles_in_flight", w->in_flight.size()},
+                                {"busy_seconds", w->busy_seconds},
+                                {"connected_seconds", std::chrono::duration<double>(now - w->connected).count()}});
+      }
+    } else if (what == proto::LIST_JOBS) {
+      j["jobs"] = nlohmann::json::array();
+      for (const auto& job : jobs)
+        j["jobs"].push_back({{"id", job->id},
+                             {"volume", job->volume.name},
+                             {"tiles_done", job->tiles_done},
+                             {"tiles_total", job->tiles.size()},
+                             {"client", job->client ? job->client->name : ""}});
+    } else {
+      ScanVolumes();
+      j["volumes"] = nlohmann::json::array();
+      for (const auto& v : volumes) j["volumes"].push_back({{"name", v.name}, {"sha256", v.sha256}, {"bytes", v.size}});
+    }
+    proto::Envelope r;
+    r.mutable_list_reply()->set_json(j.dump());
+    p.session->Deliver(r);
+  }
+
+  // Hands tiles to every worker with credit: FIFO over jobs; when a job has nothing pending
+  // but tiles in flight (the end of a frame), a tile may be issued once more to an idle
+  // worker, and the first result wins.
+  void Dispatch() {
+    if (stopping) return;
+    for (auto& [s, w] : peers) {
+      Peer& p = *w;
+      if (p.role != proto::ROLE_WORKER || p.stage != Peer::Stage::kReady) continue;
+      while (p.credit > 0) {
+        Job* job = nullptr;
+        uint32_t tile = 0;
+        for (auto& j : jobs) {
+          while (!j->pending.empty() && j->done[j->pending.front()]) j->pending.pop_front();
+          if (!j->pending.empty()) {
+            job = j.get();
+            tile = j->pending.front();
+            j->pending.pop_front();
+            break;
+          }
+        }
+        if (!job) {  // end of frames: duplicate a straggler once, never to its holder
+          for (auto& j : jobs) {
+            for (uint32_t t = 0; t < j->tiles.size() && !job; ++t)
+              if (!j->done[t] && j->issued[t] == 1 && !p.in_flight.count({j->id, t})) {
+                job = j.get();
+                tile = t;
+              }
+            if (job) break;
+          }
+        }
+        if (!job) break;
+        Assign(p, *job, tile);
+      }
+    }
+  }
+
+  void Assign(Peer& p, Job& job, uint32_t tile) {
+    const auto& r = job.tiles[tile];
+    proto::Envelope e;
+    auto* a = e.mutable_tile_assignment();
+    a->set_job_id(job.id);
+    a->set_tile_index(tile);
+    a->set_x0(static_cast<uint32_t>(r.x0));
+    a->set_y0(static_cast<uint32_t>(r.y0));
+    a->set_x1(static_cast<uint32_t>(r.x1));
+    a->set_y1(static_cast<uint32_t>(r.y1));
+    a->set_attempt(job.attempt[tile] = next_attempt++);
+    a->set_volume_sha256(job.volume.sha256);
+    if (!p.jobs_sent.count(job.id)) {
+      *a->mutable_request() = job.request;
+      p.jobs_sent.insert(job.id);
+    }
+    ++job.issued[tile];
+    p.in_flight.insert({job.id, tile});
+    --p.credit;
+    p.session->Deliver(e);
+  }
+
+  void OnTileResult(Peer& p, const proto::TileResult& r) {
+    p.in_flight.erase({r.job_id(), r.tile_index()});
+    ++p.credit;
+    p.busy_seconds += r.busy_seconds();
+    Job* job = FindJob(r.job_id());
+    if (job && r.tile_index() < job->tiles.size() && !job->done[r.tile_index()]) {
+      const auto& t = job->tiles[r.tile_index()];
+      const size_t expect = static_cast<size_t>(t.width()) * t.height() * job->channels * sizeof(float);
+      if (r.pixels().size() != expect) {
+        p.session->Deliver(ErrorMessage(proto::ERROR_BAD_REQUEST, "tile result has the wrong size"));
+        p.session->Close();
+        return;
+      }
+      const float* src = reinterpret_cast<const float*>(r.pixels().data());
+      const int w = static_cast<int>(job->request.width());
+      for (int y = 0; y < t.height(); ++y)
+        std::memcpy(job->pixels.data() + (static_cast<size_t>(t.y0 + y) * w + t.x0) * job->channels,
+                    src + static_cast<size_t>(y) * t.width() * job->channels,
+                    static_cast<size_t>(t.width()) * job->channels * sizeof(float));
+      job->done[r.tile_index()] = 1;
+      ++job->tiles_done;
+      ++p.tiles_done;
+      ++job->per_worker[p.name];
+      auto& tot = job->totals;
+      tot.set_samples(tot.samples() + r.samples());
+      tot.set_samples_skipped(tot.samples_skipped() + r.samples_skipped());
+      tot.set_cells_decoded(tot.cells_decoded() + r.cells_decoded());
+      tot.set_cache_hits(tot.cache_hits() + r.cache_hits());
+      tot.set_rays_terminated(tot.rays_terminated() + r.rays_terminated());
+      const auto now = Clock::now();
+      const bool finished = job->tiles_done == job->tiles.size();
+      if (job->client && (finished || now - job->last_progress > std::chrono::milliseconds(100))) {
+        job->last_progress = now;
+        const double elapsed = std::chrono::duration<double>(now - job->started).count();
+        proto::Envelope pe;
+        auto* pr = pe.mutable_progress();
+        pr->set_job_id(job->id);
+        pr->set_tiles_done(job->tiles_done);
+        pr->set_tiles_total(static_cast<uint32_t>(job->tiles.size()));
+        pr->set_eta_seconds(elapsed * (static_cast<double>(job->tiles.size()) / job->tiles_done - 1.0));
+        job->client->session->Deliver(pe);
+      }
+      if (finished) Finish(*job);
+    }
+    Dispatch();
+  }
+
+  void Finish(Job& job) {
+    if (job.client) {
+      proto::Envelope e;
+      auto* f = e.mutable_frame_result();
+      *f = job.totals;
+      f->set_job_id(job.id);
+      f->set_width(job.request.width());
+      f->set_height(job.request.height());
+      f->set_channels(static_cast<uint32_t>(job.channels));
+      f->set_pixels(std::string(reinterpret_cast<const char*>(job.pixels.data()), job.pixels.size() * sizeof(float)));
+      f->set_seconds(std::chrono::duration<double>(Clock::now() - job.started).count());
+      for (const auto& [name, n] : job.per_worker) {
+        auto* w = f->add_workers();
+        w->set_name(name);
+        w->set_tiles(n);
+      }
+      job.client->session->Deliver(e);
+    }
+    const uint64_t id = job.id;
+    jobs.erase(std::remove_if(jobs.begin(), jobs.end(), [id](const auto& j) { return j->id == id; }), jobs.end());
+  }
+
+  void ScheduleHeartbeatCheck() {
+    heartbeat_timer.expires_after(std::chrono::seconds(1));
+    heartbeat_timer.async_wait([this](error_code ec) {
+      if (ec || stopping) return;
+      const auto now = Clock::now();
+      for (auto& [s, p] : peers)
+        if (p->stage != Peer::Stage::kReady ? now - p->connected > options.dead_after : now - p->last_heard > options.dead_after)
+          p->session->Abort("silent for more than " + std::to_string(options.dead_after.count() / 1000) + " s");
+      ScheduleHeartbeatCheck();
+    });
+  }
+};
+
+Master::Master(asio::io_context& io, MasterOptions options)
+    : state_(std::make_unique<State>(io, std::move(options))) {}
+Master::~Master() = default;
+
+void Master::Start() {
+  State& s = *state_;
+  if (!fs::is_directory(s.options.volumes_dir))
+    throw Error("--volumes '" + s.options.volumes_dir + "' is not a directory");
+  s.ScanVolumes();
+  s.acceptor = net::Listen(s.io.get_executor(), s.options.listen);
+  asio::co_spawn(s.io, s.AcceptLoop(), asio::detached);
+  s.ScheduleHeartbeatCheck();
+}
+
+tcp::endpoint Master::endpoint() const { return state_->acceptor.local_endpoint(); }
+
+void Master::Stop() {
+  State& s = *state_;
+  s.stopping = true;
+  error_code ec;
+  s.acceptor.close(ec);
+  s.heartbeat_timer.cancel();
+  for (auto& [session, p] : s.peers) p->session->Close();
+}
+
+}  // namespace zc::master

@@ -1,0 +1,43 @@
+// zerocast-master: serves the .zcv files of a directory and a dynamic tile pool (DESIGN §6).
+// Runs on one io_context thread; all state below is touched only from that thread.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "common/net/address.h"
+#include "common/net/asio.h"
+
+namespace zc::master {
+
+namespace asio = net::asio;
+using net::error_code;
+using net::tcp;
+
+struct MasterOptions {
+  net::HostPort listen;
+  std::string volumes_dir;
+  std::string token;  // empty: no authentication (only allowed on loopback)
+  std::chrono::milliseconds dead_after{10000};
+  int credits_per_thread = 3;  // tiles in flight per worker thread
+  uint32_t chunk_bytes = 1u << 20;
+};
+
+class Master {
+ public:
+  Master(asio::io_context& io, MasterOptions options);
+  ~Master();
+  // Binds and starts accepting; throws zc::Error when the address cannot be used.
+  void Start();
+  tcp::endpoint endpoint() const;
+  void Stop();
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
+}  // namespace zc::master

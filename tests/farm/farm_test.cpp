@@ -1,0 +1,270 @@
+// The farm with real processes on loopback (ephemeral ports): zerocast-master, workers and the
+// zerocast client, exactly as a user runs them. No mocks.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <OpenImageIO/imageio.h>
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/codec/encoder.h"
+#include "common/codec/zcv_file.h"
+#include "tests/codec/test_volumes.h"
+
+extern char** environ;
+namespace fs = std::filesystem;
+
+namespace {
+
+// A child process with its stdout+stderr in a log file.
+class Process {
+ public:
+  Process(std::vector<std::string> args, const std::string& log) {
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_adddup2(&fa, 1, 2);
+    if (posix_spawn(&pid_, argv[0], &fa, nullptr, argv.data(), environ) != 0) pid_ = -1;
+    posix_spawn_file_actions_destroy(&fa);
+  }
+  ~Process() { Kill(SIGTERM); }
+  void Kill(int sig) {
+    if (pid_ <= 0) return;
+    ::kill(pid_, sig);
+    int st;
+    for (int i = 0; i < 100 && ::waitpid(pid_, &st, WNOHANG) == 0; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (::waitpid(pid_, &st, WNOHANG) == 0) {
+      ::kill(pid_, SIGKILL);
+      ::waitpid(pid_, &st, 0);
+    }
+    pid_ = -1;
+  }
+  pid_t pid() const { return pid_; }
+
+ private:
+  pid_t pid_ = -1;
+};
+
+struct Result {
+  int status = -1;
+  std::string out;
+};
+
+Result RunCmd(const std::string& cmd) {
+  Result r;
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf{};
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+  return r;
+}
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  return std::string((std::istreambuf_iterator<char>(in)), {});
+}
+
+std::vector<float> ExrPixels(const std::string& path) {
+  auto in = OIIO::ImageInput::open(path);
+  if (!in) return {};
+  const auto& spec = in->spec();
+  std::vector<float> px(static_cast<size_t>(spec.width) * spec.height * spec.nchannels);
+  in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data());
+  return px;
+}
+
+class Farm : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("zc_farm_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_ / "vols");
+    zc::codec::EncodeOptions o;
+    o.target = 0.07;
+    const auto v = zc::test::Phantom({60, 52, 44}, zc::volume::VoxelType::kU16, 4000);
+    zc::codec::WriteZcv(zc::codec::Encode(v, o), P("vols/phantom.zcv"));
+  }
+  void TearDown() override {
+    workers_.clear();
+    master_.reset();
+    fs::remove_all(dir_);
+  }
+  std::string P(const std::string& n) const { return (dir_ / n).string(); }
+
+  // Starts a master on an ephemeral loopback port and returns HOST:PORT.
+  std::string StartMaster(const std::string& extra = "") {
+    std::vector<std::string> args = {ZC_MASTER_PATH, "--listen", "127.0.0.1:0", "--volumes", P("vols")};
+    if (!extra.empty()) {
+      args.push_back("--token-file");
+      args.push_back(extra);
+    }
+    master_ = std::make_unique<Process>(args, P("master.log"));
+    for (int i = 0; i < 200; ++i) {
+      const std::string log = ReadText(P("master.log"));
+      const auto at = log.find("Listening on zc://");
+      if (at != std::string::npos && log.find('\n', at) != std::string::npos) {
+        address_ = log.substr(at + 18, log.find('\n', at) - at - 18);
+        return address_;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(25));
+    }
+    ADD_FAILURE() << "master did not start: " << ReadText(P("master.log"));
+    return "";
+  }
+  void StartWorker(const std::string& name, int threads = 1, const std::string& token = "") {
+    std::vector<std::string> args = {ZC_WORKER_PATH, "--master", address_, "--cache", P("cache_" + name),
+                                      "--threads", std::to_string(threads), "--name", name};
+    if (!token.empty()) {
+      args.push_back("--token-file");
+      args.push_back(token);
+    }
+    workers_.push_back(std::make_unique<Process>(args, P("worker_" + name + ".log")));
+  }
+  void WaitForWorkers(size_t n) {
+    for (int i = 0; i < 200; ++i) {
+      const auto r = RunCmd(std::string(ZC_CLI_PATH) + " workers --json --master " + address_);
+      if (r.status == 0 && std::count(r.out.begin(), r.out.end(), '{') >= static_cast<long>(n + 1)) return;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    ADD_FAILURE() << "workers did not join";
+  }
+  Result FarmRender(const std::string& out, const std::string& flags) {
+    return RunCmd(std::string(ZC_CLI_PATH) + " render phantom --master " + address_ + " -o " + P(out) + " " + flags);
+  }
+  Result LocalRender(const std::string& out, const std::string& flags) {
+    return RunCmd(std::string(ZC_CLI_PATH) + " render " + P("vols/phantom.zcv") + " -o " + P(out) + " " + flags);
+  }
+
+  fs::path dir_;
+  std::string address_;
+  std::unique_ptr<Process> master_;
+  std::vector<std::unique_ptr<Process>> workers_;
+};
+
+TEST_F(Farm, FrameIsBitIdenticalToLocalRenderForSeveralTileSizes) {
+  StartMaster();
+  StartWorker("a");
+  StartWorker("b");
+  WaitForWorkers(2);
+  const std::string view = "--size 96x80 --azimuth 35 --elevation 20 --shade --alpha";
+  ASSERT_EQ(LocalRender("local.exr", view).status, 0);
+  const auto local = ExrPixels(P("local.exr"));
+  ASSERT_FALSE(local.empty());
+  for (const char* tile : {"16x16", "7x5", "96x80", "1x1"}) {
+    const auto r = FarmRender(std::string("farm_") + tile + ".exr", view + " --json --tile " + tile);
+    ASSERT_EQ(r.status, 0) << r.out << ReadText(P("master.log"));
+    EXPECT_TRUE(ExrPixels(P(std::string("farm_") + tile + ".exr")) == local) << "tile " << tile;
+    if (std::string(tile) == "7x5") {
+      EXPECT_NE(r.out.find("\"workers\""), std::string::npos);
+      EXPECT_NE(r.out.find("\"tiles\""), std::string::npos);
+    }
+  }
+}
+
+TEST_F(Farm, KilledWorkerMidFrameStillGivesTheSameFrame) {
+  StartMaster();
+  StartWorker("steady");
+  StartWorker("doomed");
+  WaitForWorkers(2);
+  const std::string view = "--size 256x256 --tile 4x4 --azimuth 10 --step 0.1 --alpha";
+  ASSERT_EQ(LocalRender("local.exr", view).status, 0);
+  std::thread killer([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(400));
+    workers_[1]->Kill(SIGKILL);
+  });
+  const auto r = FarmRender("farm.exr", view);
+  killer.join();
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_TRUE(ExrPixels(P("farm.exr")) == ExrPixels(P("local.exr")));
+  // The kill really happened mid-frame: the master took tiles back from the lost worker.
+  EXPECT_NE(ReadText(P("master.log")).find("worker doomed left"), std::string::npos) << ReadText(P("master.log"));
+}
+
+TEST_F(Farm, RefusesBadTokensAndJunkButKeepsServing) {
+  { std::ofstream(P("token")) << "  s3cret-token \n"; }
+  { std::ofstream(P("wrong")) << "guess"; }
+  StartMaster(P("token"));
+  StartWorker("w", 1, P("token"));
+  // A wrong token is refused with a message, and exit status 1.
+  auto r = RunCmd(std::string(ZC_CLI_PATH) + " workers --master " + address_ + " --token-file " + P("wrong"));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.out.find("refused the token"), std::string::npos) << r.out;
+  // Junk from the same address: random bytes, a 4 GiB length prefix, a well-framed junk protobuf.
+  const auto port = static_cast<uint16_t>(std::stoi(address_.substr(address_.rfind(':') + 1)));
+  for (const std::string& junk : {std::string("\x17\x03\x01garbage that is not a frame at all"),
+                                  std::string("\xff\xff\xff\xff", 4), std::string("\x00\x00\x00\x05\xff\xff\xff\xff\xff", 9)}) {
+    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(port);
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    ASSERT_EQ(::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+    ASSERT_EQ(::send(fd, junk.data(), junk.size(), MSG_NOSIGNAL), static_cast<ssize_t>(junk.size()));
+    ::close(fd);
+  }
+  // The honest worker and client, from the same address, are still served.
+  std::string token_flag = " --token-file " + P("token");
+  for (int i = 0; i < 100; ++i) {
+    r = RunCmd(std::string(ZC_CLI_PATH) + " workers --json --master " + address_ + token_flag);
+    if (r.out.find("\"w\"") != std::string::npos) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_NE(r.out.find("\"w\""), std::string::npos) << r.out;
+  r = FarmRender("ok.png", "--size 32x32" + token_flag);
+  EXPECT_EQ(r.status, 0) << r.out;
+  // Unknown volume: a message naming it.
+  r = RunCmd(std::string(ZC_CLI_PATH) + " render nosuch --master " + address_ + " -o " + P("x.png") + token_flag);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.out.find("nosuch"), std::string::npos) << r.out;
+}
+
+TEST_F(Farm, UnreachableMasterIsAClearError) {
+  const auto r = RunCmd(std::string(ZC_CLI_PATH) + " render phantom --master 127.0.0.1:1 -o " + P("x.png"));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.out.find("cannot reach the master"), std::string::npos) << r.out;
+}
+
+TEST_F(Farm, CorruptCachedVolumeIsFetchedAgain) {
+  StartMaster();
+  StartWorker("w");
+  WaitForWorkers(1);
+  ASSERT_EQ(FarmRender("first.png", "--size 24x24").status, 0);
+  workers_.clear();  // stop the worker, then damage its cached copy
+  bool damaged = false;
+  for (const auto& e : fs::directory_iterator(P("cache_w")))
+    if (e.path().extension() == ".zcv") {
+      std::fstream f(e.path(), std::ios::in | std::ios::out | std::ios::binary);
+      f.seekp(200);
+      f.put('\x5a');
+      damaged = true;
+    }
+  ASSERT_TRUE(damaged);
+  StartWorker("w");
+  WaitForWorkers(1);
+  const auto r = FarmRender("second.png", "--size 24x24");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(ReadText(P("worker_w.log")).find("fetching it again"), std::string::npos);
+}
+
+}  // namespace

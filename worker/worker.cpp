@@ -1,0 +1,409 @@
+#include "worker/worker.h"
+
+#include <unistd.h>
+
+#include <condition_variable>
+#include <cstdio>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <set>
+#include <thread>
+#include <vector>
+
+#include "common/codec/zcv_file.h"
+#include "common/farm/job_spec.h"
+#include "common/net/auth.h"
+#include "common/net/framing.h"
+#include "common/net/session.h"
+#include "common/render/ray_caster.h"
+#include "common/util/check.h"
+#include "common/util/hash.h"
+#include "common/util/parallel.h"
+
+namespace zc::worker {
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+struct LoadedVolume {
+  std::unique_ptr<codec::ZcvFile> file;
+  std::unique_ptr<render::CompressedSource> source;
+};
+
+struct JobRender {
+  uint64_t id = 0;
+  std::shared_ptr<LoadedVolume> volume;
+  std::unique_ptr<render::Scene> scene;
+};
+
+struct Task {
+  std::shared_ptr<JobRender> job;
+  uint32_t tile = 0;
+  uint64_t attempt = 0;
+  render::TileRect rect;
+  uint64_t generation = 0;  // connection the task belongs to
+};
+
+std::string HostName() {
+  char buf[256] = {};
+  ::gethostname(buf, sizeof buf - 1);
+  return buf;
+}
+
+}  // namespace
+
+struct Worker::State {
+  explicit State(WorkerOptions o) : options(std::move(o)), heartbeat_timer(io), closed_signal(io) {}
+
+  WorkerOptions options;
+  asio::io_context io;
+  asio::steady_timer heartbeat_timer, closed_signal;
+  std::shared_ptr<net::Session> session;
+  uint64_t generation = 0;
+  bool stopping = false;
+  int exit_status = 0;
+
+  // Volumes and jobs (io thread only).
+  std::map<std::string, std::shared_ptr<LoadedVolume>> volumes;
+  struct Fetch {
+    std::string sha;
+    uint64_t total = 0, have = 0, window_end = 0;
+    std::ofstream out;
+  };
+  std::map<std::string, Fetch> fetches;
+  std::map<uint64_t, std::shared_ptr<JobRender>> jobs;
+  std::map<uint64_t, proto::JobSubmit> job_requests;
+  std::map<std::string, std::vector<Task>> waiting;  // tiles waiting for a volume
+
+  // Render pool.
+  std::mutex mutex;
+  std::condition_variable cv;
+  std::deque<Task> tasks;
+  std::vector<std::thread> threads;
+  bool pool_stop = false;
+
+  std::string Path(const std::string& sha) const { return (fs::path(options.cache_dir) / (sha + ".zcv")).string(); }
+
+  void Log(const std::string& s) { std::fprintf(stderr, "zerocast-worker %s: %s\n", options.name.c_str(), s.c_str()); }
+
+  // ---- render threads ----
+  void RenderLoop() {
+    std::map<uint64_t, std::unique_ptr<render::TileWorker>> workers;  // per job, this thread
+    std::vector<float> pixels;
+    while (true) {
+      Task t;
+      {
+        std::unique_lock lock(mutex);
+        cv.wait(lock, [&] { return pool_stop || !tasks.empty(); });
+        if (pool_stop) return;
+        t = std::move(tasks.front());
+        tasks.pop_front();
+      }
+      auto& w = workers[t.job->id];
+      if (!w) {
+        if (workers.size() > 4) workers.erase(workers.begin());  // oldest job ids first
+        w = std::make_unique<render::TileWorker>(*t.job->scene);
+      }
+      const int ch = t.job->scene->channels();
+      pixels.resize(static_cast<size_t>(t.rect.width()) * t.rect.height() * ch);
+      const auto t0 = Clock::now();
+      w->RenderTile(t.rect, pixels.data());
+      const double busy = std::chrono::duration<double>(Clock::now() - t0).count();
+      const render::TileCounters c = w->TakeCounters();
+      proto::Envelope e;
+      auto* r = e.mutable_tile_result();
+      r->set_job_id(t.job->id);
+      r->set_tile_index(t.tile);
+      r->set_attempt(t.attempt);
+      r->set_pixels(std::string(reinterpret_cast<const char*>(pixels.data()), pixels.size() * sizeof(float)));
+      r->set_samples(c.samples);
+      r->set_samples_skipped(c.samples_skipped);
+      r->set_cells_decoded(c.cells_decoded);
+      r->set_cache_hits(c.cache_hits);
+      r->set_rays_terminated(c.rays_terminated);
+      r->set_busy_seconds(busy);
+      asio::post(io, [this, e = std::move(e), gen = t.generation] {
+        if (session && gen == generation) session->Deliver(e);
+      });
+    }
+  }
+
+  void Enqueue(Task t) {
+    {
+      std::lock_guard lock(mutex);
+      tasks.push_back(std::move(t));
+    }
+    cv.notify_one();
+  }
+
+  // ---- volumes ----
+  std::shared_ptr<LoadedVolume> LoadCached(const std::string& sha) {
+    if (auto it = volumes.find(sha); it != volumes.end()) return it->second;
+    const std::string path = Path(sha);
+    if (!fs::exists(path)) return nullptr;
+    if (Sha256FileHex(path) != sha) {  // a damaged cache file: fetch it again
+      Log("cached " + path + " does not match its SHA-256; fetching it again");
+      fs::remove(path);
+      return nullptr;
+    }
+    auto v = std::make_shared<LoadedVolume>();
+    v->file = codec::ZcvFile::Open(path);
+    v->source = std::make_unique<render::CompressedSource>(v->file->volume());
+    volumes[sha] = v;
+    return v;
+  }
+
+  void RequestWindow(Fetch& f) {
+    proto::Envelope e;
+    auto* r = e.mutable_volume_request();
+    r->set_sha256(f.sha);
+    r->set_offset(f.have);
+    r->set_length(options.fetch_window);
+    f.window_end = f.have + options.fetch_window;
+    session->Deliver(e);
+  }
+
+  void StartFetch(const std::string& sha) {
+    if (fetches.count(sha)) return;
+    Fetch& f = fetches[sha];
+    f.sha = sha;
+    const std::string part = Path(sha) + ".part";
+    std::error_code ec;
+    f.have = fs::exists(part) ? fs::file_size(part, ec) : 0;  // resume a partial fetch
+    f.out.open(part, std::ios::binary | std::ios::app);
+    if (!f.out) {
+      Log("cannot write the cache file " + part);
+      fetches.erase(sha);
+      return;
+    }
+    Log("fetching volume " + sha.substr(0, 12) + (f.have ? " (resuming at " + std::to_string(f.have) + " bytes)" : ""));
+    RequestWindow(f);
+  }
+
+  void OnChunk(const proto::VolumeChunk& c) {
+    auto it = fetches.find(c.sha256());
+    if (it == fetches.end()) return;
+    Fetch& f = it->second;
+    if (c.offset() != f.have) {  // out of step (e.g. after a resume): start over cleanly
+      Log("volume chunk at an unexpected offset; restarting the fetch");
+      f.out.close();
+      fs::remove(Path(f.sha) + ".part");
+      const std::string sha = f.sha;
+      fetches.erase(it);
+      StartFetch(sha);
+      return;
+    }
+    f.out.write(c.data().data(), static_cast<std::streamsize>(c.data().size()));
+    f.have += c.data().size();
+    f.total = c.total_size();
+    if (f.have < f.total) {
+      if (f.have >= f.window_end) RequestWindow(f);
+      return;
+    }
+    f.out.close();
+    const std::string sha = f.sha, part = Path(sha) + ".part";
+    fetches.erase(it);
+    if (Sha256FileHex(part) != sha) {
+      Log("fetched volume does not match its SHA-256; fetching again");
+      fs::remove(part);
+      StartFetch(sha);
+      return;
+    }
+    fs::rename(part, Path(sha));
+    Log("volume " + sha.substr(0, 12) + " cached");
+    ReleaseWaiting(sha);
+  }
+
+  void ReleaseWaiting(const std::string& sha) {
+    auto tasks_for = std::move(waiting[sha]);
+    waiting.erase(sha);
+    for (auto& t : tasks_for) Submit(std::move(t.job), t.tile, t.attempt, t.rect, sha);
+  }
+
+  // ---- tiles ----
+  void OnTile(const proto::TileAssignment& a) {
+    if (a.has_request()) job_requests[a.job_id()] = a.request();
+    render::TileRect rect{static_cast<int>(a.x0()), static_cast<int>(a.y0()), static_cast<int>(a.x1()),
+                          static_cast<int>(a.y1())};
+    auto& job = jobs[a.job_id()];
+    if (!job) {
+      job = std::make_shared<JobRender>();
+      job->id = a.job_id();
+    }
+    Submit(job, a.tile_index(), a.attempt(), rect, a.volume_sha256());
+  }
+
+  void Submit(std::shared_ptr<JobRender> job, uint32_t tile, uint64_t attempt, render::TileRect rect,
+              const std::string& sha) {
+    if (!job->scene) {
+      std::shared_ptr<LoadedVolume> v;
+      try {
+        v = LoadCached(sha);
+      } catch (const Error& e) {
+        Log(e.what());
+      }
+      if (!v) {
+        waiting[sha].push_back({job, tile, attempt, rect, generation});
+        StartFetch(sha);
+        return;
+      }
+      auto req = job_requests.find(job->id);
+      if (req == job_requests.end()) {
+        Log("tile of unknown job " + std::to_string(job->id) + " ignored");
+        return;
+      }
+      try {
+        job->volume = v;
+        job->scene = std::make_unique<render::Scene>(*v->source, farm::ToRenderRequest(req->second, *v->source));
+      } catch (const Error& e) {
+        proto::Envelope err;
+        err.mutable_error()->set_code(proto::ERROR_BAD_REQUEST);
+        err.mutable_error()->set_message(e.what());
+        err.mutable_error()->set_job_id(job->id);
+        session->Deliver(err);
+        return;
+      }
+    }
+    Enqueue({std::move(job), tile, attempt, rect, generation});
+  }
+
+  // ---- connection ----
+  void OnMessage(net::Session& s, proto::Envelope m) {
+    if (m.has_challenge()) {
+      proto::Envelope r;
+      *r.mutable_auth_response() = net::AnswerChallenge(options.token, m.challenge(), proto::ROLE_WORKER, options.name);
+      s.Deliver(r);
+    } else if (m.has_auth_result()) {
+      if (!m.auth_result().ok()) {
+        Log("refused by the master: " + m.auth_result().message());
+        exit_status = 1;
+        stopping = true;
+        s.Close();
+        return;
+      }
+      proto::Envelope h;
+      auto* hello = h.mutable_hello();
+      hello->set_protocol_version(net::kProtocolVersion);
+      hello->set_role(proto::ROLE_WORKER);
+      hello->set_name(options.name);
+      hello->set_host(HostName());
+      hello->set_cores(static_cast<uint32_t>(HardwareThreads()));
+      hello->set_threads(static_cast<uint32_t>(options.threads));
+      hello->set_build(std::string("zerocast ") + ZC_VERSION);
+      std::error_code ec;
+      for (const auto& e : fs::directory_iterator(options.cache_dir, ec))
+        if (e.path().extension() == ".zcv") hello->add_cached_volumes(e.path().stem().string());
+      s.Deliver(h);
+      Log("connected to " + options.master.ToString());
+    } else if (m.has_tile_assignment()) {
+      OnTile(m.tile_assignment());
+    } else if (m.has_volume_chunk()) {
+      OnChunk(m.volume_chunk());
+    } else if (m.has_error()) {
+      Log("master says: " + m.error().message());
+      if (m.error().code() == proto::ERROR_VERSION_MISMATCH) {
+        exit_status = 1;
+        stopping = true;
+      }
+    }
+  }
+
+  void Heartbeat() {
+    heartbeat_timer.expires_after(options.heartbeat);
+    heartbeat_timer.async_wait([this](error_code ec) {
+      if (ec || stopping) return;
+      if (session) {
+        proto::Envelope e;
+        e.mutable_heartbeat()->set_sent_unix_ms(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                                    std::chrono::system_clock::now().time_since_epoch())
+                                                    .count());
+        session->Deliver(e);
+      }
+      Heartbeat();
+    });
+  }
+
+  asio::awaitable<void> ConnectLoop() {
+    auto backoff = std::chrono::milliseconds(200);
+    while (!stopping) {
+      tcp::socket socket(io);
+      bool connected = false;
+      try {
+        socket = co_await net::Connect(options.master);
+        connected = true;
+      } catch (const std::exception& e) {
+        Log(std::string("cannot reach the master: ") + e.what() + "; retrying");
+      }
+      if (!connected) {
+        asio::steady_timer t(io);
+        t.expires_after(backoff);
+        co_await t.async_wait(asio::use_awaitable);
+        backoff = std::min(backoff * 2, std::chrono::milliseconds(5000));
+        continue;
+      }
+      backoff = std::chrono::milliseconds(200);
+      ++generation;
+      session = net::Session::Create(std::move(socket));
+      closed_signal.expires_at(asio::steady_timer::time_point::max());
+      session->Start([this](net::Session& s, proto::Envelope m) { OnMessage(s, std::move(m)); },
+                     [this](net::Session&, const std::string& why) {
+                       if (!stopping) Log("connection closed (" + why + "); reconnecting");
+                       closed_signal.cancel();
+                     });
+      error_code ec;
+      co_await closed_signal.async_wait(asio::redirect_error(asio::use_awaitable, ec));
+      session.reset();
+      // Forget this connection's work: the master re-issues tiles of a lost worker.
+      {
+        std::lock_guard lock(mutex);
+        tasks.clear();
+      }
+      jobs.clear();
+      job_requests.clear();
+      waiting.clear();
+      for (auto& [sha, f] : fetches) f.out.close();  // the .part files stay for resuming
+      fetches.clear();
+    }
+  }
+};
+
+Worker::Worker(WorkerOptions options) : state_(std::make_unique<State>(std::move(options))) {}
+Worker::~Worker() { Stop(); }
+
+int Worker::Run() {
+  State& s = *state_;
+  fs::create_directories(s.options.cache_dir);
+  if (s.options.threads <= 0) s.options.threads = HardwareThreads();
+  if (s.options.name.empty()) s.options.name = HostName() + "-" + std::to_string(::getpid());
+  for (const auto& e : fs::directory_iterator(s.options.cache_dir))  // leftovers of a crash
+    if (e.path().extension() == ".part" && fs::file_size(e.path()) == 0) fs::remove(e.path());
+  for (int t = 0; t < s.options.threads; ++t) s.threads.emplace_back([&s] { s.RenderLoop(); });
+  asio::co_spawn(s.io, s.ConnectLoop(), asio::detached);
+  s.Heartbeat();
+  s.io.run();
+  {
+    std::lock_guard lock(s.mutex);
+    s.pool_stop = true;
+  }
+  s.cv.notify_all();
+  for (auto& t : s.threads) t.join();
+  s.threads.clear();
+  return s.exit_status;
+}
+
+void Worker::Stop() {
+  State& s = *state_;
+  asio::post(s.io, [&s] {
+    s.stopping = true;
+    s.heartbeat_timer.cancel();
+    s.closed_signal.cancel();
+    if (s.session) s.session->Close();
+    s.io.stop();
+  });
+}
+
+}  // namespace zc::worker
