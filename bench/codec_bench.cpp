@@ -31,17 +31,22 @@ struct RawArray {
   int32_t At(int64_t index) const {
     const uint8_t* p = v.data.data();
     switch (v.type) {
-      case VoxelType::kU8: return p[index];
-      case VoxelType::kU16: return reinterpret_cast<const uint16_t*>(p)[index];
-      case VoxelType::kI16: return reinterpret_cast<const int16_t*>(p)[index];
-      case VoxelType::kF32: return static_cast<int32_t>(reinterpret_cast<const float*>(p)[index]);
+      case VoxelType::kU8:
+        return p[index];
+      case VoxelType::kU16:
+        return reinterpret_cast<const uint16_t*>(p)[index];
+      case VoxelType::kI16:
+        return reinterpret_cast<const int16_t*>(p)[index];
+      case VoxelType::kF32:
+        return static_cast<int32_t>(reinterpret_cast<const float*>(p)[index]);
     }
     return 0;
   }
 };
 
 template <typename T>
-int64_t GatherCells(const T* data, const Volume& v, const std::vector<std::pair<int64_t, int>>& cells,
+int64_t GatherCells(const T* data, const Volume& v,
+                    const std::vector<std::pair<int64_t, int>>& cells,
                     const std::array<int64_t, 3>& bc) {
   int64_t sum = 0;
   int32_t buf[64];
@@ -65,7 +70,8 @@ int64_t GatherCells(const T* data, const Volume& v, const std::vector<std::pair<
       for (int y = 0; y < 4; ++y) {
         const int64_t j = std::min(y0 + y, d[1] - 1);
         const T* row = data + d[0] * (j + d[1] * k);
-        for (int x = 0; x < 4; ++x) buf[x + 4 * y + 16 * z] = static_cast<int32_t>(row[std::min(x0 + x, d[0] - 1)]);
+        for (int x = 0; x < 4; ++x)
+          buf[x + 4 * y + 16 * z] = static_cast<int32_t>(row[std::min(x0 + x, d[0] - 1)]);
       }
     }
     DoNotOptimize(buf);
@@ -77,10 +83,14 @@ int64_t GatherCells(const T* data, const Volume& v, const std::vector<std::pair<
 int64_t GatherRaw(const Volume& v, const std::vector<std::pair<int64_t, int>>& cells,
                   const std::array<int64_t, 3>& bc) {
   switch (v.type) {
-    case VoxelType::kU8: return GatherCells(v.data.data(), v, cells, bc);
-    case VoxelType::kU16: return GatherCells(reinterpret_cast<const uint16_t*>(v.data.data()), v, cells, bc);
-    case VoxelType::kI16: return GatherCells(reinterpret_cast<const int16_t*>(v.data.data()), v, cells, bc);
-    case VoxelType::kF32: return GatherCells(reinterpret_cast<const float*>(v.data.data()), v, cells, bc);
+    case VoxelType::kU8:
+      return GatherCells(v.data.data(), v, cells, bc);
+    case VoxelType::kU16:
+      return GatherCells(reinterpret_cast<const uint16_t*>(v.data.data()), v, cells, bc);
+    case VoxelType::kI16:
+      return GatherCells(reinterpret_cast<const int16_t*>(v.data.data()), v, cells, bc);
+    case VoxelType::kF32:
+      return GatherCells(reinterpret_cast<const float*>(v.data.data()), v, cells, bc);
   }
   return 0;
 }
@@ -145,7 +155,8 @@ int RunCodecBench(const CodecBenchArgs& args) {
 
   // Ratio, PSNR and speeds per target, with zfp fixed-rate at the same whole-file size.
   std::vector<double> targets = {0.03, 0.05, 0.07, 0.10};
-  if (std::find(targets.begin(), targets.end(), args.target) == targets.end()) targets.push_back(args.target);
+  if (std::find(targets.begin(), targets.end(), args.target) == targets.end())
+    targets.push_back(args.target);
   std::unique_ptr<codec::ZcvFile> main_file;
   nlohmann::json per_target = nlohmann::json::array();
   const double peak = [&] {
@@ -165,16 +176,18 @@ int RunCodecBench(const CodecBenchArgs& args) {
     Volume decoded;
     const double t_dec = Seconds([&] { decoded = codec::DecodeToVolume(file->volume()); });
     const codec::ErrorStats err = codec::CompareVolumes(vol, decoded);
-    const double bpv = 8.0 * static_cast<double>(file->file_size()) / static_cast<double>(vol.VoxelCount());
-    nlohmann::json row{{"target", t},
-                       {"compressed_bytes", file->file_size()},
-                       {"ratio", static_cast<double>(vol.ByteSize()) / static_cast<double>(file->file_size())},
-                       {"bits_per_voxel", bpv},
-                       {"psnr_db", err.psnr_db},
-                       {"rmse", err.rmse},
-                       {"max_abs_error", err.max_abs_error},
-                       {"compress_mb_per_s", mb / t_enc},
-                       {"decompress_mb_per_s", mb / t_dec}};
+    const double bpv =
+        8.0 * static_cast<double>(file->file_size()) / static_cast<double>(vol.VoxelCount());
+    nlohmann::json row{
+        {"target", t},
+        {"compressed_bytes", file->file_size()},
+        {"ratio", static_cast<double>(vol.ByteSize()) / static_cast<double>(file->file_size())},
+        {"bits_per_voxel", bpv},
+        {"psnr_db", err.psnr_db},
+        {"rmse", err.rmse},
+        {"max_abs_error", err.max_abs_error},
+        {"compress_mb_per_s", mb / t_enc},
+        {"decompress_mb_per_s", mb / t_dec}};
     if (!args.no_zfp) {
       // zfp fixed rate, same bits per voxel as the whole .zcv file.
       std::vector<float> f(static_cast<size_t>(vol.VoxelCount()));
@@ -187,10 +200,14 @@ int RunCodecBench(const CodecBenchArgs& args) {
       row["zfp_rate_bits_per_voxel"] = za.rate();
       row["zfp_psnr_db"] = PsnrOf(vol, back, peak);
     }
-    std::fprintf(stderr, "target %5.1f%%: ratio %6.2f:1, %.3f bpv, PSNR %.2f dB%s, %.0f MB/s in, %.0f MB/s out\n",
-                 t * 100, row["ratio"].get<double>(), bpv, err.psnr_db,
-                 args.no_zfp ? "" : (" (zfp " + std::to_string(row["zfp_psnr_db"].get<double>()) + " dB)").c_str(),
-                 mb / t_enc, mb / t_dec);
+    std::fprintf(
+        stderr,
+        "target %5.1f%%: ratio %6.2f:1, %.3f bpv, PSNR %.2f dB%s, %.0f MB/s in, %.0f MB/s out\n",
+        t * 100, row["ratio"].get<double>(), bpv, err.psnr_db,
+        args.no_zfp
+            ? ""
+            : (" (zfp " + std::to_string(row["zfp_psnr_db"].get<double>()) + " dB)").c_str(),
+        mb / t_enc, mb / t_dec);
     per_target.push_back(row);
     if (t == args.target) main_file = std::move(file);
   }
@@ -230,7 +247,8 @@ int RunCodecBench(const CodecBenchArgs& args) {
   const auto [chain_c, chain_r] = CompareInterleaved(
       [&] {
         int64_t carry = 0;
-        for (int64_t q = 0; q < n; ++q) carry = cv.DecodeVoxel(xs[q] + (carry & zero), ys[q], zs[q]);
+        for (int64_t q = 0; q < n; ++q)
+          carry = cv.DecodeVoxel(xs[q] + (carry & zero), ys[q], zs[q]);
         sum_c = carry;
       },
       [&] {
@@ -253,10 +271,12 @@ int RunCodecBench(const CodecBenchArgs& args) {
       if (std::max(r.min * a + b0, r.max * a + b0) >= cut) visible.emplace_back(b, c);
     }
   const auto bc = cv.block_counts();
-  const auto [all_c, all_r] = CompareInterleaved([&] { DoNotOptimize(DecodeCells(cv, all)); },
-                                                 [&] { DoNotOptimize(GatherRaw(vol, all, bc)); }, args.repeats);
-  const auto [vis_c, vis_r] = CompareInterleaved([&] { DoNotOptimize(DecodeCells(cv, visible)); },
-                                                 [&] { DoNotOptimize(GatherRaw(vol, visible, bc)); }, args.repeats);
+  const auto [all_c, all_r] =
+      CompareInterleaved([&] { DoNotOptimize(DecodeCells(cv, all)); },
+                         [&] { DoNotOptimize(GatherRaw(vol, all, bc)); }, args.repeats);
+  const auto [vis_c, vis_r] =
+      CompareInterleaved([&] { DoNotOptimize(DecodeCells(cv, visible)); },
+                         [&] { DoNotOptimize(GatherRaw(vol, visible, bc)); }, args.repeats);
 
   out["target"] = args.target;
   out["random_fetches"] = n;
@@ -276,15 +296,21 @@ int RunCodecBench(const CodecBenchArgs& args) {
   out["cellwise_visible_seconds_compressed"] = vis_c;
   out["cellwise_visible_seconds_uncompressed"] = vis_r;
   const auto parts = cv.MeasureParts();
-  out["parts_bytes"] = {{"block_table", parts.block_table}, {"octree", parts.octree}, {"payload", parts.payload},
-                        {"payload_averages", parts.averages_bits / 8}, {"payload_cell_headers", parts.cell_headers_bits / 8},
+  out["parts_bytes"] = {{"block_table", parts.block_table},
+                        {"octree", parts.octree},
+                        {"payload", parts.payload},
+                        {"payload_averages", parts.averages_bits / 8},
+                        {"payload_cell_headers", parts.cell_headers_bits / 8},
                         {"payload_directories", parts.directory_bits / 8},
-                        {"payload_positions", parts.positions_bits / 8}, {"payload_codes", parts.codes_bits / 8}};
-  out["null_cell_fraction"] = static_cast<double>(parts.null_cells) / static_cast<double>(parts.cells);
+                        {"payload_positions", parts.positions_bits / 8},
+                        {"payload_codes", parts.codes_bits / 8}};
+  out["null_cell_fraction"] =
+      static_cast<double>(parts.null_cells) / static_cast<double>(parts.cells);
   if (args.json) {
     std::printf("%s\n", out.dump(2).c_str());
   } else {
-    std::printf("random access   %.1f ns vs %.1f ns raw: ratio %.3f\n", out["random_access_ns_compressed"].get<double>(),
+    std::printf("random access   %.1f ns vs %.1f ns raw: ratio %.3f\n",
+                out["random_access_ns_compressed"].get<double>(),
                 out["random_access_ns_uncompressed"].get<double>(), rand_c / rand_r);
     std::printf("random, dependent chain  %.1f ns vs %.1f ns raw: ratio %.3f\n",
                 out["random_access_dependent_ns_compressed"].get<double>(),
@@ -292,8 +318,8 @@ int RunCodecBench(const CodecBenchArgs& args) {
     std::printf("cell-wise all   %.1f ns vs %.1f ns raw per cell: ratio %.3f\n",
                 out["cellwise_all_ns_per_cell_compressed"].get<double>(),
                 out["cellwise_all_ns_per_cell_uncompressed"].get<double>(), all_c / all_r);
-    std::printf("cell-wise visible (%zu of %zu cells, value >= %g): ratio %.3f\n", visible.size(), all.size(), cut,
-                out["cellwise_visible_ratio"].get<double>());
+    std::printf("cell-wise visible (%zu of %zu cells, value >= %g): ratio %.3f\n", visible.size(),
+                all.size(), cut, out["cellwise_visible_ratio"].get<double>());
   }
   return 0;
 }

@@ -19,12 +19,14 @@ inline double ImagePsnr(const std::vector<float>& a, const std::vector<float>& b
 }
 
 // Mean SSIM of the luma (Rec. 601) over 8×8 windows with stride 4, C1 = 0.01², C2 = 0.03².
-inline double ImageSsim(const std::vector<float>& a, const std::vector<float>& b, int w, int h, int channels) {
+inline double ImageSsim(const std::vector<float>& a, const std::vector<float>& b, int w, int h,
+                        int channels) {
   auto luma = [&](const std::vector<float>& img) {
     std::vector<double> y(static_cast<size_t>(w) * h);
     for (int i = 0; i < w * h; ++i) {
       const float* p = &img[static_cast<size_t>(i) * channels];
-      y[i] = 0.299 * std::clamp(p[0], 0.f, 1.f) + 0.587 * std::clamp(p[1], 0.f, 1.f) + 0.114 * std::clamp(p[2], 0.f, 1.f);
+      y[i] = 0.299 * std::clamp(p[0], 0.f, 1.f) + 0.587 * std::clamp(p[1], 0.f, 1.f) +
+             0.114 * std::clamp(p[2], 0.f, 1.f);
     }
     return y;
   };

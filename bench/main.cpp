@@ -12,30 +12,37 @@ int main(int argc, char** argv) {
   zc::bench::CodecBenchArgs codec;
   std::string target = "7%", dims, type, spacing, endian = "little";
   double visible_min = NAN;
-  CLI::App* c = app.add_subcommand("codec", "Voxel reconstruction vs uncompressed access (paper Fig. 1)");
+  CLI::App* c =
+      app.add_subcommand("codec", "Voxel reconstruction vs uncompressed access (paper Fig. 1)");
   c->add_option("VOLUME", codec.input, "volume file (any readable input)")->required();
-  c->add_option("--target", target, "target ratio for the access benchmarks")->capture_default_str();
+  c->add_option("--target", target, "target ratio for the access benchmarks")
+      ->capture_default_str();
   c->add_option("--dims", dims, "raw input: X,Y,Z");
   c->add_option("--type", type, "raw input: u8|u16|i16|f32");
   c->add_option("--spacing", spacing, "raw input: SX,SY,SZ");
   c->add_option("--endian", endian, "raw input: little|big");
-  c->add_option("--repeats", codec.repeats, "timed repeats per side (median)")->capture_default_str();
+  c->add_option("--repeats", codec.repeats, "timed repeats per side (median)")
+      ->capture_default_str();
   c->add_option("--fetches", codec.random_fetches, "random voxel fetches")->capture_default_str();
-  c->add_option("--visible-min", visible_min, "cells with values >= this (data units) are visible "
-                                              "(default: Otsu threshold of the histogram)");
+  c->add_option("--visible-min", visible_min,
+                "cells with values >= this (data units) are visible "
+                "(default: Otsu threshold of the histogram)");
   c->add_flag("--no-zfp", codec.no_zfp, "skip the zfp peer");
   c->add_flag("--json", codec.json, "print one JSON object");
 
   zc::bench::MakeCtArgs ct;
   std::string ct_dims = "512,512,1440";
-  CLI::App* m = app.add_subcommand("make-ct", "Derive a Visible-Man-sized CT-like u16 volume from a real one");
+  CLI::App* m = app.add_subcommand("make-ct",
+                                   "Derive a Visible-Man-sized CT-like u16 volume from a real one");
   m->add_option("INPUT", ct.input, "source volume (e.g. the Colin27 head)")->required();
-  m->add_option("-o,--output", ct.output, "output .raw (a .raw.json sidecar is written beside it)")->required();
+  m->add_option("-o,--output", ct.output, "output .raw (a .raw.json sidecar is written beside it)")
+      ->required();
   m->add_option("--dims", ct_dims, "output X,Y,Z")->capture_default_str();
   m->add_option("--seed", ct.seed, "noise seed")->capture_default_str();
   zc::bench::RenderBenchArgs rb;
   std::string rb_target = "7%", rb_size = "512x512";
-  CLI::App* r = app.add_subcommand("render", "Renderer ratios: compressed vs uncompressed, skipping, ERT, threads");
+  CLI::App* r = app.add_subcommand(
+      "render", "Renderer ratios: compressed vs uncompressed, skipping, ERT, threads");
   r->add_option("VOLUME", rb.input, "volume file (any readable input)")->required();
   r->add_option("--target", rb_target, "compression target")->capture_default_str();
   r->add_option("--size", rb_size, "WxH")->capture_default_str();
@@ -51,7 +58,8 @@ int main(int argc, char** argv) {
 
   zc::bench::SweepArgs sw;
   std::string sw_size = "256x256", sw_targets = "1,3,5,7,10,20,100", sw_steps = "0.25,0.5,1,2";
-  CLI::App* sp = app.add_subcommand("sweep", "Accuracy/speed trade: targets x steps -> image PSNR/SSIM, time (CSV)");
+  CLI::App* sp = app.add_subcommand(
+      "sweep", "Accuracy/speed trade: targets x steps -> image PSNR/SSIM, time (CSV)");
   sp->add_option("VOLUME", sw.input, "volume file (any readable input)")->required();
   sp->add_option("--csv", sw.csv, "output CSV")->capture_default_str();
   sp->add_option("--size", sw_size, "WxH")->capture_default_str();
@@ -77,9 +85,11 @@ int main(int argc, char** argv) {
       sw.width = static_cast<int>(s[0]);
       sw.height = static_cast<int>(s[1]);
       sw.targets.clear();
-      for (const auto& t : zc::Split(sw_targets, ',')) sw.targets.push_back(zc::ParseDouble(t, "--targets") / 100.0);
+      for (const auto& t : zc::Split(sw_targets, ','))
+        sw.targets.push_back(zc::ParseDouble(t, "--targets") / 100.0);
       sw.steps.clear();
-      for (const auto& t : zc::Split(sw_steps, ',')) sw.steps.push_back(zc::ParseDouble(t, "--steps"));
+      for (const auto& t : zc::Split(sw_steps, ','))
+        sw.steps.push_back(zc::ParseDouble(t, "--steps"));
       return zc::bench::RunSweep(sw);
     }
     if (c->parsed()) {

@@ -24,8 +24,9 @@ int RunMakeCt(const MakeCtArgs& a) {
   ProgressBar bar("make-ct", m[2]);
   // Voxel centers map onto voxel centers: q = (i + 0.5) * n / m - 0.5, clamped.
   auto coord = [](int64_t i, int64_t from, int64_t to, int64_t* i0, double* w) {
-    const double q = std::clamp((static_cast<double>(i) + 0.5) * static_cast<double>(from) / static_cast<double>(to) - 0.5, 0.0,
-                                static_cast<double>(from - 1));
+    const double q = std::clamp(
+        (static_cast<double>(i) + 0.5) * static_cast<double>(from) / static_cast<double>(to) - 0.5,
+        0.0, static_cast<double>(from - 1));
     *i0 = std::min<int64_t>(static_cast<int64_t>(q), from - 2 < 0 ? 0 : from - 2);
     *w = from == 1 ? 0.0 : q - static_cast<double>(*i0);
   };
@@ -34,7 +35,8 @@ int RunMakeCt(const MakeCtArgs& a) {
   for (int64_t i = 0; i < m[0]; ++i) coord(i, n[0], m[0], &xi[i], &xw[i]);
   for (int64_t j = 0; j < m[1]; ++j) coord(j, n[1], m[1], &yi[j], &yw[j]);
   auto at = [&](int64_t i, int64_t j, int64_t k) {
-    return src.StoredValue(src.Index(std::min(i, n[0] - 1), std::min(j, n[1] - 1), std::min(k, n[2] - 1)));
+    return src.StoredValue(
+        src.Index(std::min(i, n[0] - 1), std::min(j, n[1] - 1), std::min(k, n[2] - 1)));
   };
   for (int64_t k = 0; k < m[2]; ++k) {
     int64_t k0;
@@ -48,7 +50,8 @@ int RunMakeCt(const MakeCtArgs& a) {
         for (int dz = 0; dz < 2; ++dz)
           for (int dy = 0; dy < 2; ++dy)
             for (int dx = 0; dx < 2; ++dx)
-              v += (dx ? wx : 1 - wx) * (dy ? wy : 1 - wy) * (dz ? wz : 1 - wz) * at(i0 + dx, j0 + dy, k0 + dz);
+              v += (dx ? wx : 1 - wx) * (dy ? wy : 1 - wy) * (dz ? wz : 1 - wz) *
+                   at(i0 + dx, j0 + dy, k0 + dz);
         v = std::clamp(std::round(v * a.scale + noise(rng)), 0.0, a.clip);
         slice[static_cast<size_t>(i + m[0] * j)] = static_cast<uint16_t>(v);
       }
@@ -60,13 +63,14 @@ int RunMakeCt(const MakeCtArgs& a) {
   }
   std::fclose(f);
   bar.Finish();
-  std::ofstream(a.output + ".json") << "{\"dims\": [" << m[0] << ", " << m[1] << ", " << m[2]
-                                    << "], \"type\": \"u16\", \"spacing\": [" << src.spacing[0] * double(n[0]) / double(m[0])
-                                    << ", " << src.spacing[1] * double(n[1]) / double(m[1]) << ", " << src.spacing[2] * double(n[2]) / double(m[2])
-                                    << "], \"endian\": \"little\"}\n";
-  std::printf("%s: %lldx%lldx%lld u16, synthetic CT-like volume derived from real MRI %s\n", a.output.c_str(),
-              static_cast<long long>(m[0]), static_cast<long long>(m[1]), static_cast<long long>(m[2]),
-              a.input.c_str());
+  std::ofstream(a.output + ".json")
+      << "{\"dims\": [" << m[0] << ", " << m[1] << ", " << m[2]
+      << "], \"type\": \"u16\", \"spacing\": [" << src.spacing[0] * double(n[0]) / double(m[0])
+      << ", " << src.spacing[1] * double(n[1]) / double(m[1]) << ", "
+      << src.spacing[2] * double(n[2]) / double(m[2]) << "], \"endian\": \"little\"}\n";
+  std::printf("%s: %lldx%lldx%lld u16, synthetic CT-like volume derived from real MRI %s\n",
+              a.output.c_str(), static_cast<long long>(m[0]), static_cast<long long>(m[1]),
+              static_cast<long long>(m[2]), a.input.c_str());
   return 0;
 }
 

@@ -21,7 +21,8 @@ zc::volume::Volume Procedural() {
     for (int64_t j = 0; j < 128; ++j)
       for (int64_t i = 0; i < 128; ++i) {
         const double r = std::hypot(double(i) - 64.0, double(j) - 64.0, double(k) - 64.0);
-        p[v.Index(i, j, k)] = static_cast<uint16_t>(std::clamp((r < 40 ? 2000.0 : 300.0) + noise(rng), 0.0, 4095.0));
+        p[v.Index(i, j, k)] =
+            static_cast<uint16_t>(std::clamp((r < 40 ? 2000.0 : 300.0) + noise(rng), 0.0, 4095.0));
       }
   return v;
 }
@@ -29,7 +30,8 @@ zc::volume::Volume Procedural() {
 const zc::codec::ZcvFile& File() {
   static auto f = [] {
     const auto v = Procedural();
-    return zc::codec::ZcvFile::FromBytes(zc::codec::SerializeZcv(zc::codec::Encode(v)), "micro.zcv");
+    return zc::codec::ZcvFile::FromBytes(zc::codec::SerializeZcv(zc::codec::Encode(v)),
+                                         "micro.zcv");
   }();
   return *f;
 }

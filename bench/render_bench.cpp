@@ -25,7 +25,8 @@ std::unique_ptr<codec::ZcvFile> EncodeInMemory(const volume::Volume& v, double t
   return codec::ZcvFile::FromBytes(codec::SerializeZcv(codec::Encode(v, o)), v.source + ".zcv");
 }
 
-render::TransferFunction ResolveTf(const std::string& spec, const render::VolumeSource& src, bool shade) {
+render::TransferFunction ResolveTf(const std::string& spec, const render::VolumeSource& src,
+                                   bool shade) {
   render::TransferFunction tf =
       EndsWith(ToLower(spec), ".json")
           ? render::TransferFunction::Load(spec)
@@ -36,8 +37,8 @@ render::TransferFunction ResolveTf(const std::string& spec, const render::Volume
   return tf;
 }
 
-render::Frame RenderOnce(const render::VolumeSource& src, const render::RenderRequest& req, int threads,
-                         int tile) {
+render::Frame RenderOnce(const render::VolumeSource& src, const render::RenderRequest& req,
+                         int threads, int tile) {
   const render::Scene scene(src, req);
   render::FrameOptions o;
   o.threads = threads;
@@ -68,23 +69,28 @@ int RunRenderBench(const RenderBenchArgs& a) {
   out["height"] = a.height;
   out["step"] = a.step;
 
-  auto pair = [&](const char* name, const render::VolumeSource& sa, const render::RenderRequest& ra, int ta,
-                  const render::VolumeSource& sb, const render::RenderRequest& rb, int tb) {
+  auto pair = [&](const char* name, const render::VolumeSource& sa, const render::RenderRequest& ra,
+                  int ta, const render::VolumeSource& sb, const render::RenderRequest& rb, int tb) {
     render::Frame fa, fb;
-    const auto [t_a, t_b] = CompareInterleaved([&] { fa = RenderOnce(sa, ra, ta, a.tile); },
-                                               [&] { fb = RenderOnce(sb, rb, tb, a.tile); }, a.repeats);
-    out[name] = {{"seconds_a", t_a},
-                 {"seconds_b", t_b},
-                 {"ratio", t_a / t_b},
-                 {"samples_a", fa.counters.samples},
-                 {"samples_b", fb.counters.samples},
-                 {"ns_per_sample_a", t_a * ta / static_cast<double>(std::max<uint64_t>(1, fa.counters.samples)) * 1e9},
-                 {"ns_per_sample_b", t_b * tb / static_cast<double>(std::max<uint64_t>(1, fb.counters.samples)) * 1e9}};
+    const auto [t_a, t_b] =
+        CompareInterleaved([&] { fa = RenderOnce(sa, ra, ta, a.tile); },
+                           [&] { fb = RenderOnce(sb, rb, tb, a.tile); }, a.repeats);
+    out[name] = {
+        {"seconds_a", t_a},
+        {"seconds_b", t_b},
+        {"ratio", t_a / t_b},
+        {"samples_a", fa.counters.samples},
+        {"samples_b", fb.counters.samples},
+        {"ns_per_sample_a",
+         t_a * ta / static_cast<double>(std::max<uint64_t>(1, fa.counters.samples)) * 1e9},
+        {"ns_per_sample_b",
+         t_b * tb / static_cast<double>(std::max<uint64_t>(1, fb.counters.samples)) * 1e9}};
     std::fprintf(stderr, "%-34s %8.3f s vs %8.3f s  ratio %.3f\n", name, t_a, t_b, t_a / t_b);
     return std::pair{fa, fb};
   };
   // a = the thing measured, b = its baseline.
-  auto [fc, fd] = pair("compressed_vs_uncompressed", compressed, req, a.threads, dense, req, a.threads);
+  auto [fc, fd] =
+      pair("compressed_vs_uncompressed", compressed, req, a.threads, dense, req, a.threads);
   out["compressed_vs_uncompressed"]["identical_pixels"] = fc.pixels == fd.pixels;
   out["compressed_vs_uncompressed"]["image_psnr_db"] = ImagePsnr(fc.pixels, fd.pixels);
   auto no_skip = req;
@@ -101,7 +107,8 @@ int RunRenderBench(const RenderBenchArgs& a) {
   out["cells_decoded"] = ft.counters.cells_decoded;
   out["cells_with_visible_samples"] = ft.cells_with_visible_samples;
   out["cells_decoded_per_visible_cell"] =
-      static_cast<double>(ft.counters.cells_decoded) / static_cast<double>(std::max<uint64_t>(1, ft.cells_with_visible_samples));
+      static_cast<double>(ft.counters.cells_decoded) /
+      static_cast<double>(std::max<uint64_t>(1, ft.cells_with_visible_samples));
   out["samples"] = ft.counters.samples;
   out["samples_skipped"] = ft.counters.samples_skipped;
   std::fprintf(stderr, "cells decoded %llu for %llu cells holding a visible sample: %.3f x\n",
@@ -133,7 +140,8 @@ int RunSweep(const SweepArgs& a) {
   }
   std::ofstream csv(a.csv);
   if (!csv) throw Error("cannot write '" + a.csv + "'");
-  csv << "target,step,compressed_bytes,ratio,render_seconds,volume_psnr_db,image_psnr_db,image_ssim,"
+  csv << "target,step,compressed_bytes,ratio,render_seconds,volume_psnr_db,image_psnr_db,image_"
+         "ssim,"
          "image_psnr_vs_same_step_db,image_ssim_vs_same_step\n";
   nlohmann::json rows = nlohmann::json::array();
   for (double target : a.targets) {
@@ -144,19 +152,22 @@ int RunSweep(const SweepArgs& a) {
       r.step = step;
       render::Frame f;
       std::vector<double> times;
-      for (int i = 0; i < a.repeats; ++i) times.push_back(Seconds([&] { f = RenderOnce(src, r, a.threads, 16); }));
+      for (int i = 0; i < a.repeats; ++i)
+        times.push_back(Seconds([&] { f = RenderOnce(src, r, a.threads, 16); }));
       const double t = Median(times);
       const auto& same = dense_at_step[step];
       const double psnr = ImagePsnr(f.pixels, reference.pixels);
       const double ssim = ImageSsim(f.pixels, reference.pixels, a.width, a.height, f.channels);
       const double psnr_same = ImagePsnr(f.pixels, same.pixels);
       const double ssim_same = ImageSsim(f.pixels, same.pixels, a.width, a.height, f.channels);
-      const double ratio = static_cast<double>(vol.ByteSize()) / static_cast<double>(file->file_size());
+      const double ratio =
+          static_cast<double>(vol.ByteSize()) / static_cast<double>(file->file_size());
       auto num = [](double x) { return std::isfinite(x) ? std::to_string(x) : std::string("inf"); };
       csv << target << "," << step << "," << file->file_size() << "," << ratio << "," << t << ","
-          << num(file->info().psnr_db) << "," << num(psnr) << "," << ssim << "," << num(psnr_same) << ","
-          << ssim_same << "\n";
-      std::fprintf(stderr, "target %5.1f%% step %-5g: %8llu bytes, %.3f s, volume %6.2f dB, image %6.2f dB "
+          << num(file->info().psnr_db) << "," << num(psnr) << "," << ssim << "," << num(psnr_same)
+          << "," << ssim_same << "\n";
+      std::fprintf(stderr,
+                   "target %5.1f%% step %-5g: %8llu bytes, %.3f s, volume %6.2f dB, image %6.2f dB "
                    "(SSIM %.4f), vs same step %6.2f dB\n",
                    target * 100, step, static_cast<unsigned long long>(file->file_size()), t,
                    file->info().psnr_db, psnr, ssim, psnr_same);

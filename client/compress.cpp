@@ -18,7 +18,8 @@ void RegisterCompress(CLI::App& app) {
     VolumeFlags flags;
   };
   auto args = std::make_shared<Args>();
-  CLI::App* cmd = app.add_subcommand("compress", "Encode a volume file as a .zcv (zero-bit encoding)");
+  CLI::App* cmd =
+      app.add_subcommand("compress", "Encode a volume file as a .zcv (zero-bit encoding)");
   cmd->add_option("INPUT", args->input,
                   "volume: .nii[.gz], .nrrd/.nhdr, .raw (+ flags or .json sidecar), a directory of "
                   "TIFF/PNG slices or a DICOM series directory")
@@ -44,17 +45,18 @@ void RegisterCompress(CLI::App& app) {
     if (!args->quiet) {
       const auto file = codec::ZcvFile::Open(args->output);
       const auto& info = file->info();
-      const double ratio = static_cast<double>(info.UncompressedBytes()) /
-                           static_cast<double>(file->file_size());
-      std::printf("%s: %lldx%lldx%lld %s -> %s, %llu bytes, ratio %.2f:1, %.3f bits/voxel, "
-                  "PSNR %.2f dB, max error %g\n",
-                  args->input.c_str(), static_cast<long long>(info.dims[0]),
-                  static_cast<long long>(info.dims[1]), static_cast<long long>(info.dims[2]),
-                  volume::VoxelTypeName(info.voxel_type), args->output.c_str(),
-                  static_cast<unsigned long long>(file->file_size()), ratio,
-                  8.0 * static_cast<double>(file->file_size()) /
-                      static_cast<double>(info.dims[0] * info.dims[1] * info.dims[2]),
-                  info.psnr_db, info.max_abs_error);
+      const double ratio =
+          static_cast<double>(info.UncompressedBytes()) / static_cast<double>(file->file_size());
+      std::printf(
+          "%s: %lldx%lldx%lld %s -> %s, %llu bytes, ratio %.2f:1, %.3f bits/voxel, "
+          "PSNR %.2f dB, max error %g\n",
+          args->input.c_str(), static_cast<long long>(info.dims[0]),
+          static_cast<long long>(info.dims[1]), static_cast<long long>(info.dims[2]),
+          volume::VoxelTypeName(info.voxel_type), args->output.c_str(),
+          static_cast<unsigned long long>(file->file_size()), ratio,
+          8.0 * static_cast<double>(file->file_size()) /
+              static_cast<double>(info.dims[0] * info.dims[1] * info.dims[2]),
+          info.psnr_db, info.max_abs_error);
     }
   });
 }

@@ -31,14 +31,17 @@ FarmConnection::FarmConnection(const std::string& master, const std::string& tok
   const std::string secret = token_file.empty() ? std::string() : net::ReadTokenFile(token_file);
   try {
     Impl* impl = impl_.get();
-    impl->Run([impl, hp]() -> net::asio::awaitable<void> { impl->socket = co_await net::Connect(hp); }());
+    impl->Run(
+        [impl, hp]() -> net::asio::awaitable<void> { impl->socket = co_await net::Connect(hp); }());
   } catch (const std::exception& e) {
     throw Error("cannot reach the master at " + master + ": " + e.what());
   }
   const proto::Envelope challenge = Receive();
-  if (!challenge.has_challenge()) throw Error("the master at " + master + " did not send a challenge");
+  if (!challenge.has_challenge())
+    throw Error("the master at " + master + " did not send a challenge");
   proto::Envelope answer;
-  *answer.mutable_auth_response() = net::AnswerChallenge(secret, challenge.challenge(), proto::ROLE_CLIENT, "zerocast");
+  *answer.mutable_auth_response() =
+      net::AnswerChallenge(secret, challenge.challenge(), proto::ROLE_CLIENT, "zerocast");
   Send(answer);
   const proto::Envelope result = Receive();
   if (!result.has_auth_result() || !result.auth_result().ok())

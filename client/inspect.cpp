@@ -13,7 +13,9 @@ namespace zc::client {
 namespace {
 
 // JSON has no infinity: an exact reconstruction reports psnr_db as null.
-nlohmann::json Finite(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+nlohmann::json Finite(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
+}
 
 }  // namespace
 
@@ -25,7 +27,8 @@ void RegisterInspect(CLI::App& app) {
     VolumeFlags flags;
   };
   auto args = std::make_shared<Args>();
-  CLI::App* cmd = app.add_subcommand("inspect", "Describe a .zcv file; --against measures its error");
+  CLI::App* cmd =
+      app.add_subcommand("inspect", "Describe a .zcv file; --against measures its error");
   cmd->add_option("FILE", args->input, ".zcv file")->required();
   cmd->add_option("--against", args->against,
                   "original volume to compare with (any readable input; raw flags apply to it)");
@@ -37,7 +40,8 @@ void RegisterInspect(CLI::App& app) {
     const codec::VolumeInfo& info = file->info();
     const auto parts = file->volume().MeasureParts();
     const double voxels = static_cast<double>(info.dims[0] * info.dims[1] * info.dims[2]);
-    const double ratio = static_cast<double>(info.UncompressedBytes()) / static_cast<double>(file->file_size());
+    const double ratio =
+        static_cast<double>(info.UncompressedBytes()) / static_cast<double>(file->file_size());
     nlohmann::json j;
     j["file"] = args->input;
     j["sha256"] = file->Sha256();
@@ -51,15 +55,18 @@ void RegisterInspect(CLI::App& app) {
     j["bits_per_voxel"] = 8.0 * static_cast<double>(file->file_size()) / voxels;
     j["target"] = info.target;
     j["lossless"] = info.lossless;
-    j["details_kept_fraction"] =
-        info.details_total ? static_cast<double>(info.details_kept) / static_cast<double>(info.details_total) : 0.0;
+    j["details_kept_fraction"] = info.details_total ? static_cast<double>(info.details_kept) /
+                                                          static_cast<double>(info.details_total)
+                                                    : 0.0;
     j["threshold"] = Finite(info.threshold);
     j["value_range"] = {info.data_min, info.data_max};
-    j["encoding_error"] = {{"rmse", info.rmse}, {"psnr_db", Finite(info.psnr_db)},
+    j["encoding_error"] = {{"rmse", info.rmse},
+                           {"psnr_db", Finite(info.psnr_db)},
                            {"max_abs_error", info.max_abs_error}};
     const double b8 = 1.0 / 8.0;
     j["parts_bytes"] = {
-        {"header_and_trailer", file->file_size() - parts.block_table - parts.octree - parts.payload},
+        {"header_and_trailer",
+         file->file_size() - parts.block_table - parts.octree - parts.payload},
         {"block_table", parts.block_table},
         {"octree", parts.octree},
         {"payload", parts.payload},
@@ -69,7 +76,8 @@ void RegisterInspect(CLI::App& app) {
         {"payload_directories", static_cast<double>(parts.directory_bits) * b8},
         {"payload_positions", static_cast<double>(parts.positions_bits) * b8},
         {"payload_codes", static_cast<double>(parts.codes_bits) * b8}};
-    j["null_cell_fraction"] = static_cast<double>(parts.null_cells) / static_cast<double>(parts.cells);
+    j["null_cell_fraction"] =
+        static_cast<double>(parts.null_cells) / static_cast<double>(parts.cells);
     if (!args->against.empty()) {
       const volume::Volume original = volume::ReadVolume(args->against, args->flags.ToRawOptions());
       const volume::Volume decoded = codec::DecodeToVolume(file->volume(), args->threads);
@@ -91,28 +99,33 @@ void RegisterInspect(CLI::App& app) {
                 static_cast<long long>(info.dims[2]), volume::VoxelTypeName(info.voxel_type),
                 info.channels, info.spacing[0], info.spacing[1], info.spacing[2]);
     std::printf("value range       %g .. %g (data units)\n", info.data_min, info.data_max);
-    std::printf("size              %llu bytes of %lld uncompressed: ratio %.2f:1, %.3f bits/voxel\n",
-                static_cast<unsigned long long>(file->file_size()),
-                static_cast<long long>(info.UncompressedBytes()), ratio,
-                8.0 * static_cast<double>(file->file_size()) / voxels);
+    std::printf(
+        "size              %llu bytes of %lld uncompressed: ratio %.2f:1, %.3f bits/voxel\n",
+        static_cast<unsigned long long>(file->file_size()),
+        static_cast<long long>(info.UncompressedBytes()), ratio,
+        8.0 * static_cast<double>(file->file_size()) / voxels);
     std::printf("target            %.4g%%%s, kept %.4g%% of %llu details\n", info.target * 100,
                 info.lossless ? " (lossless)" : "", j["details_kept_fraction"].get<double>() * 100,
                 static_cast<unsigned long long>(info.details_total));
     std::printf("encoding error    rmse %g, psnr %s dB, max %g\n", info.rmse,
                 std::isfinite(info.psnr_db) ? std::to_string(info.psnr_db).c_str() : "inf",
                 info.max_abs_error);
-    std::printf("parts (bytes)     table %llu, octree %llu, payload %llu (averages %.0f, cell headers %.0f, "
-                "positions %.0f, codes %.0f)\n",
-                static_cast<unsigned long long>(parts.block_table),
-                static_cast<unsigned long long>(parts.octree),
-                static_cast<unsigned long long>(parts.payload), static_cast<double>(parts.averages_bits) * b8,
-                static_cast<double>(parts.cell_headers_bits) * b8,
-                static_cast<double>(parts.positions_bits) * b8, static_cast<double>(parts.codes_bits) * b8);
+    std::printf(
+        "parts (bytes)     table %llu, octree %llu, payload %llu (averages %.0f, cell headers "
+        "%.0f, "
+        "positions %.0f, codes %.0f)\n",
+        static_cast<unsigned long long>(parts.block_table),
+        static_cast<unsigned long long>(parts.octree),
+        static_cast<unsigned long long>(parts.payload),
+        static_cast<double>(parts.averages_bits) * b8,
+        static_cast<double>(parts.cell_headers_bits) * b8,
+        static_cast<double>(parts.positions_bits) * b8, static_cast<double>(parts.codes_bits) * b8);
     if (!args->against.empty())
-      std::printf("against %s   rmse %g, psnr %s dB, peak %g, max abs error %g\n",
-                  args->against.c_str(), j["rmse"].get<double>(),
-                  j["psnr_db"].is_null() ? "inf" : std::to_string(j["psnr_db"].get<double>()).c_str(),
-                  j["peak"].get<double>(), j["max_abs_error"].get<double>());
+      std::printf(
+          "against %s   rmse %g, psnr %s dB, peak %g, max abs error %g\n", args->against.c_str(),
+          j["rmse"].get<double>(),
+          j["psnr_db"].is_null() ? "inf" : std::to_string(j["psnr_db"].get<double>()).c_str(),
+          j["peak"].get<double>(), j["max_abs_error"].get<double>());
   });
 }
 

@@ -1,14 +1,14 @@
 #include <chrono>
-#include <cstring>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <nlohmann/json.hpp>
 
 #include "client/commands.h"
 #include "client/farm_connection.h"
 #include "client/volume_flags.h"
-#include "common/farm/job_spec.h"
 #include "common/codec/zcv_file.h"
+#include "common/farm/job_spec.h"
 #include "common/image/image_io.h"
 #include "common/render/frame_renderer.h"
 #include "common/render/presets.h"
@@ -34,26 +34,33 @@ void RegisterRender(CLI::App& app) {
   struct Args {
     std::string volume, output, size = "512x512", tf = "auto", background = "0,0,0", tile = "16x16";
     double azimuth = 0, elevation = 0, zoom = 1, fov = 0, step = 0.5, ert = 0.99;
-    bool shade = false, no_shade = false, alpha = false, stats = false, json = false, no_skip = false;
+    bool shade = false, no_shade = false, alpha = false, stats = false, json = false,
+         no_skip = false;
     int threads = 0;
     std::string master, token_file;
     VolumeFlags flags;
   };
   auto args = std::make_shared<Args>();
-  CLI::App* cmd = app.add_subcommand("render", "Ray-cast a volume (.zcv or any readable input) to an image");
-  cmd->add_option("VOLUME", args->volume, ".zcv file, or any input `compress` reads (rendered uncompressed)")
+  CLI::App* cmd =
+      app.add_subcommand("render", "Ray-cast a volume (.zcv or any readable input) to an image");
+  cmd->add_option("VOLUME", args->volume,
+                  ".zcv file, or any input `compress` reads (rendered uncompressed)")
       ->required();
   cmd->add_option("-o,--output", args->output, "image: .png, .exr, .tif")->required();
   cmd->add_option("--size", args->size, "WxH pixels")->capture_default_str();
   cmd->add_option("--azimuth", args->azimuth, "degrees; 0 looks along +y")->capture_default_str();
-  cmd->add_option("--elevation", args->elevation, "degrees in [-90, 90]; positive looks down")->capture_default_str();
+  cmd->add_option("--elevation", args->elevation, "degrees in [-90, 90]; positive looks down")
+      ->capture_default_str();
   cmd->add_option("--zoom", args->zoom, "magnification")->capture_default_str();
-  cmd->add_option("--perspective", args->fov, "perspective camera with this field of view (degrees)");
-  cmd->add_option("--tf", args->tf, "transfer function: a preset (auto, ct-skin, ct-bone, mri) or a .json file")
+  cmd->add_option("--perspective", args->fov,
+                  "perspective camera with this field of view (degrees)");
+  cmd->add_option("--tf", args->tf,
+                  "transfer function: a preset (auto, ct-skin, ct-bone, mri) or a .json file")
       ->capture_default_str();
   cmd->add_option("--step", args->step, "sample spacing in units of the smallest voxel spacing")
       ->capture_default_str();
-  cmd->add_option("--ert", args->ert, "early ray termination opacity (1 = never)")->capture_default_str();
+  cmd->add_option("--ert", args->ert, "early ray termination opacity (1 = never)")
+      ->capture_default_str();
   cmd->add_flag("--shade", args->shade, "Blinn-Phong shading");
   cmd->add_flag("--no-shade", args->no_shade, "no shading, even if the TF file asks for it");
   cmd->add_option("--background", args->background, "R,G,B in 0..1")->capture_default_str();
@@ -63,14 +70,16 @@ void RegisterRender(CLI::App& app) {
   cmd->add_flag("--no-skip", args->no_skip, "disable empty-space skipping (same image, slower)");
   cmd->add_flag("--stats", args->stats, "print render counters to stderr");
   cmd->add_flag("--json", args->json, "print one JSON object on stdout");
-  cmd->add_option("--master", args->master, "render on a farm: HOST:PORT of zerocast-master (VOLUME names a volume it serves)");
+  cmd->add_option(
+      "--master", args->master,
+      "render on a farm: HOST:PORT of zerocast-master (VOLUME names a volume it serves)");
   cmd->add_option("--token-file", args->token_file, "the farm's shared secret");
   args->flags.Add(cmd);
   cmd->callback([args] {
     if (args->shade && args->no_shade) throw Error("--shade and --no-shade contradict each other");
     const std::string out_lower = ToLower(args->output);
-    if (!(EndsWith(out_lower, ".png") || EndsWith(out_lower, ".exr") || EndsWith(out_lower, ".tif") ||
-          EndsWith(out_lower, ".tiff")))
+    if (!(EndsWith(out_lower, ".png") || EndsWith(out_lower, ".exr") ||
+          EndsWith(out_lower, ".tif") || EndsWith(out_lower, ".tiff")))
       throw Error("--output '" + args->output + "': expected a .png, .exr or .tif file");
     render::RenderRequest req;
     const auto size = ParseSize(args->size, "--size");
@@ -82,13 +91,15 @@ void RegisterRender(CLI::App& app) {
     req.step = args->step;
     req.ert = args->ert;
     const auto bg = ParseDouble3(args->background, "--background");
-    req.background = {static_cast<float>(bg[0]), static_cast<float>(bg[1]), static_cast<float>(bg[2])};
+    req.background = {static_cast<float>(bg[0]), static_cast<float>(bg[1]),
+                      static_cast<float>(bg[2])};
     req.alpha = args->alpha;
     req.skipping = !args->no_skip;
     const auto tile = ParseSize(args->tile, "--tile");
     render::ValidateRequest(req);  // before the (possibly long) volume load
 
-    const proto::Shade shade = args->shade ? proto::SHADE_ON : (args->no_shade ? proto::SHADE_OFF : proto::SHADE_DEFAULT);
+    const proto::Shade shade =
+        args->shade ? proto::SHADE_ON : (args->no_shade ? proto::SHADE_OFF : proto::SHADE_DEFAULT);
     Rendered out;
     if (!args->master.empty()) {
       // Farm render: the master hands our tiles to its workers; the image is written here.
@@ -125,7 +136,9 @@ void RegisterRender(CLI::App& app) {
       while (true) {
         m = conn.ReceiveOrThrow();
         if (m.has_progress()) {
-          if (!bar) bar = std::make_unique<ProgressBar>("farm render", m.progress().tiles_total(), !args->json);
+          if (!bar)
+            bar = std::make_unique<ProgressBar>("farm render", m.progress().tiles_total(),
+                                                !args->json);
           bar->Set(m.progress().tiles_done());
           continue;
         }
@@ -137,7 +150,8 @@ void RegisterRender(CLI::App& app) {
       out.frame.height = static_cast<int>(f.height());
       out.frame.channels = static_cast<int>(f.channels());
       const size_t n = static_cast<size_t>(f.width()) * f.height() * f.channels();
-      if (f.pixels().size() != n * sizeof(float)) throw Error("the master sent a frame of the wrong size");
+      if (f.pixels().size() != n * sizeof(float))
+        throw Error("the master sent a frame of the wrong size");
       out.frame.pixels.resize(n);
       std::memcpy(out.frame.pixels.data(), f.pixels().data(), f.pixels().size());
       out.frame.counters.samples = f.samples();
@@ -145,8 +159,10 @@ void RegisterRender(CLI::App& app) {
       out.frame.counters.cells_decoded = f.cells_decoded();
       out.frame.counters.cache_hits = f.cache_hits();
       out.frame.counters.rays_terminated = f.rays_terminated();
-      out.frame.tiles = static_cast<int64_t>(
-          render::SplitIntoTiles(req.width, req.height, static_cast<int>(tile[0]), static_cast<int>(tile[1])).size());
+      out.frame.tiles = static_cast<int64_t>(render::SplitIntoTiles(req.width, req.height,
+                                                                    static_cast<int>(tile[0]),
+                                                                    static_cast<int>(tile[1]))
+                                                 .size());
       for (const auto& w : f.workers()) out.workers.emplace_back(w.name(), w.tiles());
       out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     } else {
@@ -154,12 +170,17 @@ void RegisterRender(CLI::App& app) {
       std::unique_ptr<codec::ZcvFile> zcv;
       std::unique_ptr<volume::Volume> dense_volume;
       const bool is_zcv = EndsWith(ToLower(args->volume), ".zcv");
-      if (is_zcv) zcv = codec::ZcvFile::Open(args->volume);
-      else dense_volume = std::make_unique<volume::Volume>(volume::ReadVolume(args->volume, args->flags.ToRawOptions()));
+      if (is_zcv)
+        zcv = codec::ZcvFile::Open(args->volume);
+      else
+        dense_volume = std::make_unique<volume::Volume>(
+            volume::ReadVolume(args->volume, args->flags.ToRawOptions()));
       const auto t0 = std::chrono::steady_clock::now();
       std::unique_ptr<render::VolumeSource> source;
-      if (is_zcv) source = std::make_unique<render::CompressedSource>(zcv->volume());
-      else source = std::make_unique<render::DenseSource>(*dense_volume);
+      if (is_zcv)
+        source = std::make_unique<render::CompressedSource>(zcv->volume());
+      else
+        source = std::make_unique<render::DenseSource>(*dense_volume);
       req.tf = farm::ResolveTransferFunction(args->tf, *source, shade);
       const render::Scene scene(*source, req);
       render::FrameOptions fo;
@@ -181,7 +202,9 @@ void RegisterRender(CLI::App& app) {
     const std::string tf_json = args->master.empty() ? req.tf.ToJson() : args->tf;
 
     image::FloatImage img{frame.width, frame.height, frame.channels, frame.pixels};
-    nlohmann::json camera = {{"azimuth", args->azimuth}, {"elevation", args->elevation}, {"zoom", args->zoom},
+    nlohmann::json camera = {{"azimuth", args->azimuth},
+                             {"elevation", args->elevation},
+                             {"zoom", args->zoom},
                              {"perspective_fov", args->fov}};
     std::vector<std::pair<std::string, std::string>> meta = {
         {"zerocast:version", ZC_VERSION},
@@ -198,11 +221,15 @@ void RegisterRender(CLI::App& app) {
     const auto& c = frame.counters;
     if (args->stats)
       std::fprintf(stderr,
-                   "render: %.3f s, %d tiles, %llu samples, %llu skipped, %llu cells decoded, %llu cache hits, "
+                   "render: %.3f s, %d tiles, %llu samples, %llu skipped, %llu cells decoded, %llu "
+                   "cache hits, "
                    "%llu rays terminated early\n",
-                   seconds, static_cast<int>(frame.tiles), static_cast<unsigned long long>(c.samples),
-                   static_cast<unsigned long long>(c.samples_skipped), static_cast<unsigned long long>(c.cells_decoded),
-                   static_cast<unsigned long long>(c.cache_hits), static_cast<unsigned long long>(c.rays_terminated));
+                   seconds, static_cast<int>(frame.tiles),
+                   static_cast<unsigned long long>(c.samples),
+                   static_cast<unsigned long long>(c.samples_skipped),
+                   static_cast<unsigned long long>(c.cells_decoded),
+                   static_cast<unsigned long long>(c.cache_hits),
+                   static_cast<unsigned long long>(c.rays_terminated));
     if (args->json) {
       nlohmann::json j = {{"seconds", seconds},
                           {"samples", c.samples},
@@ -220,7 +247,8 @@ void RegisterRender(CLI::App& app) {
       if (!args->master.empty()) {
         j["master"] = args->master;
         j["workers"] = nlohmann::json::array();
-        for (const auto& [name, n] : out.workers) j["workers"].push_back({{"name", name}, {"tiles", n}});
+        for (const auto& [name, n] : out.workers)
+          j["workers"].push_back({{"name", name}, {"tiles", n}});
       }
       std::printf("%s\n", j.dump(2).c_str());
     }

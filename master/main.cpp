@@ -9,7 +9,8 @@
 int main(int argc, char** argv) {
   CLI::App app{"ZeroCast master: serves compressed volumes and a tile pool to workers and clients"};
   std::string listen = "127.0.0.1:7700", volumes, token_file;
-  app.add_option("--listen", listen, "HOST:PORT to listen on (port 0 = any free port)")->capture_default_str();
+  app.add_option("--listen", listen, "HOST:PORT to listen on (port 0 = any free port)")
+      ->capture_default_str();
   app.add_option("--volumes", volumes, "directory of .zcv files to serve")->required();
   app.add_option("--token-file", token_file, "shared secret; without it only loopback is allowed");
   try {
@@ -24,10 +25,14 @@ int main(int argc, char** argv) {
     if (!token_file.empty()) {
       o.token = zc::net::ReadTokenFile(token_file);
     } else {
-      const auto addr = zc::net::asio::ip::make_address(o.listen.host == "localhost" ? "127.0.0.1" : o.listen.host);
+      const auto addr = zc::net::asio::ip::make_address(
+          o.listen.host == "localhost" ? "127.0.0.1" : o.listen.host);
       if (!addr.is_loopback())
-        throw zc::Error("--listen " + listen + ": without --token-file the master listens on loopback only");
-      std::fprintf(stderr, "zerocast-master: no --token-file: accepting unauthenticated peers on loopback only\n");
+        throw zc::Error("--listen " + listen +
+                        ": without --token-file the master listens on loopback only");
+      std::fprintf(
+          stderr,
+          "zerocast-master: no --token-file: accepting unauthenticated peers on loopback only\n");
     }
     zc::net::asio::io_context io;
     zc::master::Master master(io, o);

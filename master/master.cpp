@@ -50,7 +50,7 @@ struct Master::State {
     int threads = 1;
     int credit = 0;
     std::set<std::pair<uint64_t, uint32_t>> in_flight;  // (job, tile)
-    std::set<uint64_t> jobs_sent;                        // jobs whose request it has
+    std::set<uint64_t> jobs_sent;                       // jobs whose request it has
     uint64_t tiles_done = 0;
     double busy_seconds = 0;
     Clock::time_point last_heard = Clock::now(), connected = Clock::now();
@@ -97,8 +97,9 @@ struct Master::State {
       v.name = e.path().filename().string();
       v.stem = e.path().stem().string();
       v.size = e.file_size();
-      auto old = std::find_if(volumes.begin(), volumes.end(),
-                              [&](const VolumeEntry& x) { return x.path == v.path && x.size == v.size; });
+      auto old = std::find_if(volumes.begin(), volumes.end(), [&](const VolumeEntry& x) {
+        return x.path == v.path && x.size == v.size;
+      });
       try {
         v.sha256 = old != volumes.end() ? old->sha256 : Sha256FileHex(v.path);
       } catch (const Error& err) {
@@ -122,7 +123,8 @@ struct Master::State {
   asio::awaitable<void> AcceptLoop() {
     while (!stopping) {
       error_code ec;
-      tcp::socket socket = co_await acceptor.async_accept(asio::redirect_error(asio::use_awaitable, ec));
+      tcp::socket socket =
+          co_await acceptor.async_accept(asio::redirect_error(asio::use_awaitable, ec));
       if (ec) {
         if (stopping) co_return;
         continue;
@@ -155,12 +157,15 @@ struct Master::State {
     p.last_heard = Clock::now();
     switch (p.stage) {
       case Peer::Stage::kAuth: {
-        if (!m.has_auth_response()) return Refuse(p, proto::ERROR_UNAUTHENTICATED, "expected an authentication response");
-        const bool ok = options.token.empty() || net::VerifyAuthResponse(options.token, p.nonce, m.auth_response());
+        if (!m.has_auth_response())
+          return Refuse(p, proto::ERROR_UNAUTHENTICATED, "expected an authentication response");
+        const bool ok = options.token.empty() ||
+                        net::VerifyAuthResponse(options.token, p.nonce, m.auth_response());
         proto::Envelope r;
         r.mutable_auth_result()->set_ok(ok);
         if (!ok) {
-          r.mutable_auth_result()->set_message("wrong token: the shared secret does not match the master's");
+          r.mutable_auth_result()->set_message(
+              "wrong token: the shared secret does not match the master's");
           s.Deliver(r);
           s.Close();
           return;
@@ -175,10 +180,12 @@ struct Master::State {
         const auto& h = m.hello();
         if (h.protocol_version() != net::kProtocolVersion)
           return Refuse(p, proto::ERROR_VERSION_MISMATCH,
-                        "protocol version " + std::to_string(h.protocol_version()) + " is not this master's " +
-                            std::to_string(net::kProtocolVersion) + ": run the same ZeroCast release everywhere");
+                        "protocol version " + std::to_string(h.protocol_version()) +
+                            " is not this master's " + std::to_string(net::kProtocolVersion) +
+                            ": run the same ZeroCast release everywhere");
         if (h.role() != p.role || (p.role != proto::ROLE_WORKER && p.role != proto::ROLE_CLIENT))
-          return Refuse(p, proto::ERROR_BAD_REQUEST, "hello role does not match the authenticated role");
+          return Refuse(p, proto::ERROR_BAD_REQUEST,
+                        "hello role does not match the authenticated role");
         p.name = h.name().empty() ? s.peer() : h.name();
         p.host = h.host();
         p.threads = static_cast<int>(std::clamp<uint32_t>(h.threads(), 1, 1024));
@@ -186,8 +193,8 @@ struct Master::State {
         p.stage = Peer::Stage::kReady;
         s.set_max_frame(net::kDefaultMaxFrame);
         if (p.role == proto::ROLE_WORKER) {
-          std::fprintf(stderr, "zerocast-master: worker %s (%d threads) joined from %s\n", p.name.c_str(), p.threads,
-                       s.peer().c_str());
+          std::fprintf(stderr, "zerocast-master: worker %s (%d threads) joined from %s\n",
+                       p.name.c_str(), p.threads, s.peer().c_str());
           Dispatch();
         }
         return;
@@ -214,14 +221,16 @@ struct Master::State {
     std::unique_ptr<Peer> p = std::move(it->second);
     peers.erase(it);
     if (p->role == proto::ROLE_WORKER && p->stage == Peer::Stage::kReady) {
-      std::fprintf(stderr, "zerocast-master: worker %s left; %zu tiles back to the pool\n", p->name.c_str(),
-                   p->in_flight.size());
+      std::fprintf(stderr, "zerocast-master: worker %s left; %zu tiles back to the pool\n",
+                   p->name.c_str(), p->in_flight.size());
       for (const auto& [job_id, tile] : p->in_flight)
         if (Job* j = FindJob(job_id); j && !j->done[tile]) j->pending.push_front(tile);
     }
     for (auto jt = jobs.begin(); jt != jobs.end();) {
-      if ((*jt)->client == p.get()) jt = jobs.erase(jt);  // its client is gone: nobody wants it
-      else ++jt;
+      if ((*jt)->client == p.get())
+        jt = jobs.erase(jt);  // its client is gone: nobody wants it
+      else
+        ++jt;
     }
     if (!stopping) asio::post(io, [this] { Dispatch(); });
   }
@@ -236,10 +245,12 @@ struct Master::State {
   void OnVolumeRequest(Peer& p, const proto::VolumeRequest& r) {
     const VolumeEntry* v = FindVolume(r.sha256());
     if (!v || v->sha256 != r.sha256())
-      return void(p.session->Deliver(ErrorMessage(proto::ERROR_NOT_FOUND, "no volume with SHA-256 " + r.sha256())));
+      return void(p.session->Deliver(
+          ErrorMessage(proto::ERROR_NOT_FOUND, "no volume with SHA-256 " + r.sha256())));
     std::ifstream in(v->path, std::ios::binary);
     if (!in || r.offset() > v->size)
-      return void(p.session->Deliver(ErrorMessage(proto::ERROR_NOT_FOUND, "cannot read volume " + v->name)));
+      return void(p.session->Deliver(
+          ErrorMessage(proto::ERROR_NOT_FOUND, "cannot read volume " + v->name)));
     uint64_t end = r.length() == 0 ? v->size : std::min<uint64_t>(v->size, r.offset() + r.length());
     in.seekg(static_cast<std::streamoff>(r.offset()));
     for (uint64_t at = r.offset(); at < end;) {
@@ -252,7 +263,8 @@ struct Master::State {
       std::string data(n, '\0');
       in.read(data.data(), static_cast<std::streamsize>(n));
       if (static_cast<uint64_t>(in.gcount()) != n)
-        return void(p.session->Deliver(ErrorMessage(proto::ERROR_INTERNAL, "read error on " + v->name)));
+        return void(
+            p.session->Deliver(ErrorMessage(proto::ERROR_INTERNAL, "read error on " + v->name)));
       c->set_data(std::move(data));
       if (!p.session->Deliver(e)) {  // the worker asked for more than its queue holds
         p.session->Abort("volume request larger than the write queue");
@@ -272,14 +284,16 @@ struct Master::State {
     const VolumeEntry* v = FindVolume(req.volume());
     if (!v)
       return void(p.session->Deliver(ErrorMessage(
-          proto::ERROR_NOT_FOUND, "unknown volume '" + req.volume() + "': the master serves " + VolumeNames())));
+          proto::ERROR_NOT_FOUND,
+          "unknown volume '" + req.volume() + "': the master serves " + VolumeNames())));
     auto job = std::make_unique<Job>();
     job->id = next_job++;
     job->client = &p;
     job->request = req;
     job->volume = *v;
-    job->tiles = render::SplitIntoTiles(static_cast<int>(req.width()), static_cast<int>(req.height()),
-                                        static_cast<int>(req.tile_width()), static_cast<int>(req.tile_height()));
+    job->tiles = render::SplitIntoTiles(
+        static_cast<int>(req.width()), static_cast<int>(req.height()),
+        static_cast<int>(req.tile_width()), static_cast<int>(req.tile_height()));
     const size_t n = job->tiles.size();
     job->done.assign(n, 0);
     job->attempt.assign(n, 0);
@@ -305,7 +319,8 @@ struct Master::State {
     for (auto jt = jobs.begin(); jt != jobs.end(); ++jt) {
       if ((*jt)->id != id) continue;
       if ((*jt)->client && (*jt)->client != &p)
-        (*jt)->client->session->Deliver(ErrorMessage(proto::ERROR_CANCELLED, "job " + std::to_string(id) + " was cancelled", id));
+        (*jt)->client->session->Deliver(ErrorMessage(
+            proto::ERROR_CANCELLED, "job " + std::to_string(id) + " was cancelled", id));
       jobs.erase(jt);
       proto::Envelope ok;
       ok.mutable_list_reply()->set_json(nlohmann::json{{"cancelled", id}}.dump());
@@ -323,14 +338,15 @@ struct Master::State {
       j["workers"] = nlohmann::json::array();
       for (const auto& [s, w] : peers) {
         if (w->role != proto::ROLE_WORKER || w->stage != Peer::Stage::kReady) continue;
-        j["workers"].push_back({{"name", w->name},
-                                {"host", w->host},
-                                {"address", w->session->peer()},
-                                {"threads", w->threads},
-                                {"tiles_done", w->tiles_done},
-                                {"tiles_in_flight", w->in_flight.size()},
-                                {"busy_seconds", w->busy_seconds},
-                                {"connected_seconds", std::chrono::duration<double>(now - w->connected).count()}});
+        j["workers"].push_back(
+            {{"name", w->name},
+             {"host", w->host},
+             {"address", w->session->peer()},
+             {"threads", w->threads},
+             {"tiles_done", w->tiles_done},
+             {"tiles_in_flight", w->in_flight.size()},
+             {"busy_seconds", w->busy_seconds},
+             {"connected_seconds", std::chrono::duration<double>(now - w->connected).count()}});
       }
     } else if (what == proto::LIST_JOBS) {
       j["jobs"] = nlohmann::json::array();
@@ -343,7 +359,8 @@ struct Master::State {
     } else {
       ScanVolumes();
       j["volumes"] = nlohmann::json::array();
-      for (const auto& v : volumes) j["volumes"].push_back({{"name", v.name}, {"sha256", v.sha256}, {"bytes", v.size}});
+      for (const auto& v : volumes)
+        j["volumes"].push_back({{"name", v.name}, {"sha256", v.sha256}, {"bytes", v.size}});
     }
     proto::Envelope r;
     r.mutable_list_reply()->set_json(j.dump());
@@ -415,9 +432,11 @@ struct Master::State {
     Job* job = FindJob(r.job_id());
     if (job && r.tile_index() < job->tiles.size() && !job->done[r.tile_index()]) {
       const auto& t = job->tiles[r.tile_index()];
-      const size_t expect = static_cast<size_t>(t.width()) * t.height() * job->channels * sizeof(float);
+      const size_t expect =
+          static_cast<size_t>(t.width()) * t.height() * job->channels * sizeof(float);
       if (r.pixels().size() != expect) {
-        p.session->Deliver(ErrorMessage(proto::ERROR_BAD_REQUEST, "tile result has the wrong size"));
+        p.session->Deliver(
+            ErrorMessage(proto::ERROR_BAD_REQUEST, "tile result has the wrong size"));
         p.session->Close();
         return;
       }
@@ -447,7 +466,8 @@ struct Master::State {
         pr->set_job_id(job->id);
         pr->set_tiles_done(job->tiles_done);
         pr->set_tiles_total(static_cast<uint32_t>(job->tiles.size()));
-        pr->set_eta_seconds(elapsed * (static_cast<double>(job->tiles.size()) / job->tiles_done - 1.0));
+        pr->set_eta_seconds(elapsed *
+                            (static_cast<double>(job->tiles.size()) / job->tiles_done - 1.0));
         job->client->session->Deliver(pe);
       }
       if (finished) Finish(*job);
@@ -464,7 +484,8 @@ struct Master::State {
       f->set_width(job.request.width());
       f->set_height(job.request.height());
       f->set_channels(static_cast<uint32_t>(job.channels));
-      f->set_pixels(std::string(reinterpret_cast<const char*>(job.pixels.data()), job.pixels.size() * sizeof(float)));
+      f->set_pixels(std::string(reinterpret_cast<const char*>(job.pixels.data()),
+                                job.pixels.size() * sizeof(float)));
       f->set_seconds(std::chrono::duration<double>(Clock::now() - job.started).count());
       for (const auto& [name, n] : job.per_worker) {
         auto* w = f->add_workers();
@@ -474,7 +495,9 @@ struct Master::State {
       job.client->session->Deliver(e);
     }
     const uint64_t id = job.id;
-    jobs.erase(std::remove_if(jobs.begin(), jobs.end(), [id](const auto& j) { return j->id == id; }), jobs.end());
+    jobs.erase(
+        std::remove_if(jobs.begin(), jobs.end(), [id](const auto& j) { return j->id == id; }),
+        jobs.end());
   }
 
   void ScheduleHeartbeatCheck() {
@@ -483,8 +506,10 @@ struct Master::State {
       if (ec || stopping) return;
       const auto now = Clock::now();
       for (auto& [s, p] : peers)
-        if (p->stage != Peer::Stage::kReady ? now - p->connected > options.dead_after : now - p->last_heard > options.dead_after)
-          p->session->Abort("silent for more than " + std::to_string(options.dead_after.count() / 1000) + " s");
+        if (p->stage != Peer::Stage::kReady ? now - p->connected > options.dead_after
+                                            : now - p->last_heard > options.dead_after)
+          p->session->Abort("silent for more than " +
+                            std::to_string(options.dead_after.count() / 1000) + " s");
       ScheduleHeartbeatCheck();
     });
   }
@@ -504,7 +529,9 @@ void Master::Start() {
   s.ScheduleHeartbeatCheck();
 }
 
-tcp::endpoint Master::endpoint() const { return state_->acceptor.local_endpoint(); }
+tcp::endpoint Master::endpoint() const {
+  return state_->acceptor.local_endpoint();
+}
 
 void Master::Stop() {
   State& s = *state_;

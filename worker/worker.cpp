@@ -86,9 +86,13 @@ struct Worker::State {
   std::vector<std::thread> threads;
   bool pool_stop = false;
 
-  std::string Path(const std::string& sha) const { return (fs::path(options.cache_dir) / (sha + ".zcv")).string(); }
+  std::string Path(const std::string& sha) const {
+    return (fs::path(options.cache_dir) / (sha + ".zcv")).string();
+  }
 
-  void Log(const std::string& s) { std::fprintf(stderr, "zerocast-worker %s: %s\n", options.name.c_str(), s.c_str()); }
+  void Log(const std::string& s) {
+    std::fprintf(stderr, "zerocast-worker %s: %s\n", options.name.c_str(), s.c_str());
+  }
 
   // ---- render threads ----
   void RenderLoop() {
@@ -119,7 +123,8 @@ struct Worker::State {
       r->set_job_id(t.job->id);
       r->set_tile_index(t.tile);
       r->set_attempt(t.attempt);
-      r->set_pixels(std::string(reinterpret_cast<const char*>(pixels.data()), pixels.size() * sizeof(float)));
+      r->set_pixels(
+          std::string(reinterpret_cast<const char*>(pixels.data()), pixels.size() * sizeof(float)));
       r->set_samples(c.samples);
       r->set_samples_skipped(c.samples_skipped);
       r->set_cells_decoded(c.cells_decoded);
@@ -180,7 +185,8 @@ struct Worker::State {
       fetches.erase(sha);
       return;
     }
-    Log("fetching volume " + sha.substr(0, 12) + (f.have ? " (resuming at " + std::to_string(f.have) + " bytes)" : ""));
+    Log("fetching volume " + sha.substr(0, 12) +
+        (f.have ? " (resuming at " + std::to_string(f.have) + " bytes)" : ""));
     RequestWindow(f);
   }
 
@@ -227,8 +233,8 @@ struct Worker::State {
   // ---- tiles ----
   void OnTile(const proto::TileAssignment& a) {
     if (a.has_request()) job_requests[a.job_id()] = a.request();
-    render::TileRect rect{static_cast<int>(a.x0()), static_cast<int>(a.y0()), static_cast<int>(a.x1()),
-                          static_cast<int>(a.y1())};
+    render::TileRect rect{static_cast<int>(a.x0()), static_cast<int>(a.y0()),
+                          static_cast<int>(a.x1()), static_cast<int>(a.y1())};
     auto& job = jobs[a.job_id()];
     if (!job) {
       job = std::make_shared<JobRender>();
@@ -237,8 +243,8 @@ struct Worker::State {
     Submit(job, a.tile_index(), a.attempt(), rect, a.volume_sha256());
   }
 
-  void Submit(std::shared_ptr<JobRender> job, uint32_t tile, uint64_t attempt, render::TileRect rect,
-              const std::string& sha) {
+  void Submit(std::shared_ptr<JobRender> job, uint32_t tile, uint64_t attempt,
+              render::TileRect rect, const std::string& sha) {
     if (!job->scene) {
       std::shared_ptr<LoadedVolume> v;
       try {
@@ -258,7 +264,8 @@ struct Worker::State {
       }
       try {
         job->volume = v;
-        job->scene = std::make_unique<render::Scene>(*v->source, farm::ToRenderRequest(req->second, *v->source));
+        job->scene = std::make_unique<render::Scene>(
+            *v->source, farm::ToRenderRequest(req->second, *v->source));
       } catch (const Error& e) {
         proto::Envelope err;
         err.mutable_error()->set_code(proto::ERROR_BAD_REQUEST);
@@ -275,7 +282,8 @@ struct Worker::State {
   void OnMessage(net::Session& s, proto::Envelope m) {
     if (m.has_challenge()) {
       proto::Envelope r;
-      *r.mutable_auth_response() = net::AnswerChallenge(options.token, m.challenge(), proto::ROLE_WORKER, options.name);
+      *r.mutable_auth_response() =
+          net::AnswerChallenge(options.token, m.challenge(), proto::ROLE_WORKER, options.name);
       s.Deliver(r);
     } else if (m.has_auth_result()) {
       if (!m.auth_result().ok()) {
@@ -318,9 +326,10 @@ struct Worker::State {
       if (ec || stopping) return;
       if (session) {
         proto::Envelope e;
-        e.mutable_heartbeat()->set_sent_unix_ms(std::chrono::duration_cast<std::chrono::milliseconds>(
-                                                    std::chrono::system_clock::now().time_since_epoch())
-                                                    .count());
+        e.mutable_heartbeat()->set_sent_unix_ms(
+            std::chrono::duration_cast<std::chrono::milliseconds>(
+                std::chrono::system_clock::now().time_since_epoch())
+                .count());
         session->Deliver(e);
       }
       Heartbeat();
@@ -372,7 +381,9 @@ struct Worker::State {
 };
 
 Worker::Worker(WorkerOptions options) : state_(std::make_unique<State>(std::move(options))) {}
-Worker::~Worker() { Stop(); }
+Worker::~Worker() {
+  Stop();
+}
 
 int Worker::Run() {
   State& s = *state_;

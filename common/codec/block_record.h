@@ -28,12 +28,19 @@ inline constexpr int kLevel2ListMax = 2;
 inline constexpr int kLevel1ListMax = 9;
 inline constexpr int kSupercells = 8;
 
-constexpr int Level2PositionBits(int n2) { return n2 <= kLevel2ListMax ? 3 * n2 : 7; }
-constexpr int Level1PositionBits(int n1) { return n1 <= kLevel1ListMax ? 6 * n1 : 56; }
+constexpr int Level2PositionBits(int n2) {
+  return n2 <= kLevel2ListMax ? 3 * n2 : 7;
+}
+constexpr int Level1PositionBits(int n1) {
+  return n1 <= kLevel1ListMax ? 6 * n1 : 56;
+}
 inline int64_t RecordBits(int n2, int n1, int channels, int w2, int w1) {
   return Level2PositionBits(n2) + Level1PositionBits(n1) +
-         static_cast<int64_t>(channels) * (static_cast<int64_t>(n2) * w2 + static_cast<int64_t>(n1) * w1);
+         static_cast<int64_t>(channels) *
+             (static_cast<int64_t>(n2) * w2 + static_cast<int64_t>(n1) * w1);
 }
-inline int64_t BlockHeaderBits(int channels) { return kBaseBits * channels + 4 * kWidthBits; }
+inline int64_t BlockHeaderBits(int channels) {
+  return kBaseBits * channels + 4 * kWidthBits;
+}
 
 }  // namespace zc::codec

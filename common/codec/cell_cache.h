@@ -20,7 +20,8 @@ class CellCache {
   // Decoded values of the cell (CompressedVolume::DecodeCellValues layout); the pointer stays
   // valid until the next Get.
   const float* Get(int64_t block, int cell) {
-    const uint64_t key = static_cast<uint64_t>(block) * kCellsPerBlock + static_cast<uint64_t>(cell);
+    const uint64_t key =
+        static_cast<uint64_t>(block) * kCellsPerBlock + static_cast<uint64_t>(cell);
     const size_t set = static_cast<size_t>(Hash(key) & set_mask_);
     Way* w = &ways_[2 * set];
     if (w[0].key == key) {
@@ -58,7 +59,7 @@ class CellCache {
   size_t stride_;
   uint64_t set_mask_;
   std::vector<Way> ways_;
-  std::vector<uint8_t> lru_;  // per set: the way to replace next
+  std::vector<uint8_t> lru_;         // per set: the way to replace next
   std::unique_ptr<float[]> values_;  // left uninitialized: pages are touched only when used
   uint64_t hits_ = 0, misses_ = 0;
 };

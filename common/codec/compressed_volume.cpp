@@ -34,7 +34,9 @@ inline int32_t LoadI32(const uint8_t* p) {
 }
 
 // Sign (−1)^popcount(k & e) as ±1.
-constexpr int Sign(int k, int e) { return (std::popcount(static_cast<unsigned>(k & e)) & 1) ? -1 : 1; }
+constexpr int Sign(int k, int e) {
+  return (std::popcount(static_cast<unsigned>(k & e)) & 1) ? -1 : 1;
+}
 
 }  // namespace
 
@@ -86,7 +88,8 @@ void CompressedVolume::ParseBlocks(std::span<const uint8_t> table) {
     const uint64_t averages = 8ull * channels * b.avg_width;
     uint64_t run = 0;
     for (int s = 0; s < kSupercells; ++s) {
-      if (run != b.segment[s]) fail("payload", bi, "segment directory does not match segment sizes");
+      if (run != b.segment[s])
+        fail("payload", bi, "segment directory does not match segment sizes");
       const uint64_t nn = (b.nonnull >> (8 * s)) & 255;
       const uint64_t headers = b.bit_base + run + averages;
       const int count = std::popcount(nn);
@@ -165,7 +168,8 @@ typedef int32_t Lanes8 __attribute__((vector_size(32)));
 alignas(32) constexpr auto kSignMask = [] {
   std::array<std::array<int32_t, 8>, 8> m{};
   for (int k = 0; k < 8; ++k)
-    for (int e = 0; e < 8; ++e) m[k][e] = (std::popcount(static_cast<unsigned>(k & e)) & 1) ? -1 : 0;
+    for (int e = 0; e < 8; ++e)
+      m[k][e] = (std::popcount(static_cast<unsigned>(k & e)) & 1) ? -1 : 0;
   return m;
 }();
 
@@ -176,8 +180,10 @@ struct Level1Term {
 
 // t[0..7]: the level-2 sums (t[0] = cell sum); level 2 is inverted the same sparse way, with
 // lanes = groups, giving every group's S0.
-__attribute__((target_clones("avx2", "default"))) void ReconstructCell(
-    const int32_t* t, const Level1Term* terms, int count, int32_t lo, int32_t hi, int32_t* out) {
+__attribute__((target_clones("avx2", "default"))) void ReconstructCell(const int32_t* t,
+                                                                       const Level1Term* terms,
+                                                                       int count, int32_t lo,
+                                                                       int32_t hi, int32_t* out) {
   Lanes8 level2 = t[0] + Lanes8{};
   for (int k = 1; k < 8; ++k) {
     if (t[k] == 0) continue;
@@ -241,7 +247,8 @@ void CompressedVolume::LocateRecord(const BlockLayout& b, int cell, uint64_t* re
 int32_t CompressedVolume::Average(const BlockLayout& b, int cell, int channel) const {
   const uint64_t pos = b.bit_base + b.segment[cell >> 3] +
                        static_cast<uint64_t>((cell & 7) * info_.channels + channel) * b.avg_width;
-  const int64_t a = static_cast<int64_t>(GetBits(payload_.data(), pos, b.avg_width)) + b.base[channel];
+  const int64_t a =
+      static_cast<int64_t>(GetBits(payload_.data(), pos, b.avg_width)) + b.base[channel];
   return ClampCoefficient(a * (int64_t{1} << info_.average_shift));
 }
 
@@ -250,8 +257,8 @@ void CompressedVolume::DecodeCell(int64_t block, int cell, int32_t* out) const {
   const int channels = info_.channels;
   if (!((b.nonnull >> cell) & 1)) {
     for (int ch = 0; ch < channels; ++ch) {
-      const int32_t v = std::clamp(RoundDiv8(RoundDiv8(Average(b, cell, ch))),
-                                   info_.sample_min[ch], info_.sample_max[ch]);
+      const int32_t v = std::clamp(RoundDiv8(RoundDiv8(Average(b, cell, ch))), info_.sample_min[ch],
+                                   info_.sample_max[ch]);
       std::fill(out + ch * 64, out + ch * 64 + 64, v);
     }
     return;
@@ -292,12 +299,14 @@ void CompressedVolume::DecodeCell(int64_t block, int cell, int32_t* out) const {
     const int q = l1[i];
     if (q >= kLevel1Details) continue;
     for (int ch = 0; ch < channels; ++ch)
-      terms[ch][count] = {kL1Group[q], kL1Band[q],
-                          ClampCoefficient(SignExtend(GetBits(p, pos + ch * b.w1, b.w1), b.w1) * step1)};
+      terms[ch][count] = {
+          kL1Group[q], kL1Band[q],
+          ClampCoefficient(SignExtend(GetBits(p, pos + ch * b.w1, b.w1), b.w1) * step1)};
     ++count;
   }
   for (int ch = 0; ch < channels; ++ch)
-    ReconstructCell(t[ch], terms[ch], count, info_.sample_min[ch], info_.sample_max[ch], out + ch * 64);
+    ReconstructCell(t[ch], terms[ch], count, info_.sample_min[ch], info_.sample_max[ch],
+                    out + ch * 64);
 }
 
 void CompressedVolume::DecodeCellValues(int64_t block, int cell, float* out) const {
@@ -397,7 +406,8 @@ CompressedVolume::PartSizes CompressedVolume::MeasureParts() const {
       int n2, n1;
       LocateRecord(b, c, &record, &n2, &n1);
       out.positions_bits += static_cast<uint64_t>(Level2PositionBits(n2) + Level1PositionBits(n1));
-      out.codes_bits += static_cast<uint64_t>(channels) * static_cast<uint64_t>(n2 * b.w2 + n1 * b.w1);
+      out.codes_bits +=
+          static_cast<uint64_t>(channels) * static_cast<uint64_t>(n2 * b.w2 + n1 * b.w1);
     }
   }
   return out;

@@ -51,9 +51,7 @@ class CompressedVolume {
   }
 
   // Conservative ranges of reconstructed scalar samples (luma4 for RGB), rim included.
-  SampleRange BlockRange(int64_t block) const {
-    return {octree_[block].min, octree_[block].max};
-  }
+  SampleRange BlockRange(int64_t block) const { return {octree_[block].min, octree_[block].max}; }
   SampleRange SupercellRange(int64_t block, int supercell) const {
     return octree_[block].supercells[supercell];
   }
@@ -66,8 +64,8 @@ class CompressedVolume {
   // Sizes of the parts of the encoding, for `inspect` and benchmarks.
   struct PartSizes {
     uint64_t block_table = 0, octree = 0, payload = 0;
-    uint64_t block_headers_bits = 0, averages_bits = 0, cell_headers_bits = 0,
-             directory_bits = 0, positions_bits = 0, codes_bits = 0;
+    uint64_t block_headers_bits = 0, averages_bits = 0, cell_headers_bits = 0, directory_bits = 0,
+             positions_bits = 0, codes_bits = 0;
     uint64_t null_cells = 0, cells = 0;
   };
   PartSizes MeasureParts() const;
@@ -88,8 +86,7 @@ class CompressedVolume {
   };
 
   // Bit offset (absolute) of the record of non-null cell `cell`, and its header fields.
-  void LocateRecord(const BlockLayout& b, int cell, uint64_t* record_bit, int* n2,
-                    int* n1) const;
+  void LocateRecord(const BlockLayout& b, int cell, uint64_t* record_bit, int* n2, int* n1) const;
   void ParseBlocks(std::span<const uint8_t> block_table);
   void ParseOctree(std::span<const uint8_t> octree);
   int32_t Average(const BlockLayout& b, int cell, int channel) const;

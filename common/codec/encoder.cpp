@@ -157,8 +157,9 @@ inline uint32_t MagnitudeBits(const BlockCoefficients& bc, int channels, int c, 
 inline int32_t Quantize(int32_t coefficient, int32_t step) {
   if (step == 1) return coefficient;
   const int64_t half = step / 2;
-  return coefficient >= 0 ? static_cast<int32_t>((coefficient + half) / step)
-                          : -static_cast<int32_t>((-static_cast<int64_t>(coefficient) + half) / step);
+  return coefficient >= 0
+             ? static_cast<int32_t>((coefficient + half) / step)
+             : -static_cast<int32_t>((-static_cast<int64_t>(coefficient) + half) / step);
 }
 
 struct EncodeParams {
@@ -201,8 +202,10 @@ EncodedBlock EncodeBlock(const BlockCoefficients& bc, int channels, const Encode
       for (int ch = 0; ch < channels; ++ch) {
         const int64_t code = std::abs(static_cast<int64_t>(
             Quantize(Detail(bc, ch, c, p), p < kLevel2Details ? ep.step2 : ep.step1)));
-        if (p < kLevel2Details) max2 = std::max(max2, code);
-        else max1 = std::max(max1, code);
+        if (p < kLevel2Details)
+          max2 = std::max(max2, code);
+        else
+          max1 = std::max(max1, code);
       }
     }
     sig[c] = m;
@@ -228,7 +231,8 @@ EncodedBlock EncodeBlock(const BlockCoefficients& bc, int channels, const Encode
   for (int c = 0; c < kCellsPerBlock; ++c) {
     uint64_t& seg = segment_bits[c >> 3];
     if ((c & 7) == 0) seg += static_cast<uint64_t>(8 * channels * avg_width);
-    if (sig[c]) seg += kCellHeaderBits + static_cast<uint64_t>(RecordBits(n2[c], n1[c], channels, w2, w1));
+    if (sig[c])
+      seg += kCellHeaderBits + static_cast<uint64_t>(RecordBits(n2[c], n1[c], channels, w2, w1));
   }
   uint64_t dir[kSupercells] = {0};
   for (int s = 1; s < kSupercells; ++s) dir[s] = dir[s - 1] + segment_bits[s - 1];
@@ -268,7 +272,8 @@ EncodedBlock EncodeBlock(const BlockCoefficients& bc, int channels, const Encode
           w.PutSigned(Quantize(Detail(bc, ch, c, std::countr_zero(r)), ep.step2), w2);
       for (uint64_t r = m1; r; r &= r - 1)
         for (int ch = 0; ch < channels; ++ch)
-          w.PutSigned(Quantize(Detail(bc, ch, c, kLevel2Details + std::countr_zero(r)), ep.step1), w1);
+          w.PutSigned(Quantize(Detail(bc, ch, c, kLevel2Details + std::countr_zero(r)), ep.step1),
+                      w1);
     }
   }
   out.bytes = w.Finish();
@@ -354,7 +359,8 @@ EncodedVolume Encode(const Volume& vol, const EncodeOptions& options) {
       } else {
         d = vol.DataValue(i);
       }
-      const int bin = width > 0 ? std::clamp(static_cast<int>((d - info.data_min) / width * 256), 0, 255) : 0;
+      const int bin =
+          width > 0 ? std::clamp(static_cast<int>((d - info.data_min) / width * 256), 0, 255) : 0;
       ++info.histogram[bin];
     }
   }
@@ -376,7 +382,8 @@ EncodedVolume Encode(const Volume& vol, const EncodeOptions& options) {
   std::vector<Scratch> scratch(threads);
   auto transform = [&](int64_t b, int thread) -> const BlockCoefficients& {
     Scratch& s = scratch[thread];
-    const int64_t bx = b % blocks[0], by = (b / blocks[0]) % blocks[1], bz = b / (blocks[0] * blocks[1]);
+    const int64_t bx = b % blocks[0], by = (b / blocks[0]) % blocks[1],
+                  bz = b / (blocks[0] * blocks[1]);
     source.GatherBlock(bx, by, bz, s.samples.data());
     TransformBlock(s.samples.data(), channels, s.coeffs.get());
     return *s.coeffs;
@@ -482,7 +489,8 @@ EncodedVolume Encode(const Volume& vol, const EncodeOptions& options) {
   std::vector<ErrorSums> errors(threads);
   const double sample_scale = info.SampleScale(), sample_offset = info.SampleOffset();
   ParallelForWithThread(n_blocks, threads, [&](int64_t b, int thread) {
-    const int64_t bx = b % blocks[0], by = (b / blocks[0]) % blocks[1], bz = b / (blocks[0] * blocks[1]);
+    const int64_t bx = b % blocks[0], by = (b / blocks[0]) % blocks[1],
+                  bz = b / (blocks[0] * blocks[1]);
     int32_t cell[3 * 64];
     ErrorSums& es = errors[thread];
     for (int c = 0; c < kCellsPerBlock; ++c) {
@@ -506,7 +514,8 @@ EncodedVolume Encode(const Volume& vol, const EncodeOptions& options) {
           }
           recon[index] = static_cast<uint16_t>(rgb[0] + 2 * rgb[1] + rgb[2]);
         } else {
-          const double e = std::abs((cell[v] * sample_scale + sample_offset) - vol.DataValue(index));
+          const double e =
+              std::abs((cell[v] * sample_scale + sample_offset) - vol.DataValue(index));
           es.sq += e * e;
           es.max_abs = std::max(es.max_abs, e);
           ++es.n;
@@ -535,15 +544,19 @@ EncodedVolume Encode(const Volume& vol, const EncodeOptions& options) {
   // volume), per block the union of its cells, cells coded on 4 bits within the block range.
   out.octree.resize(n_blocks * kOctreeEntryBytes);
   ParallelFor(n_blocks, threads, [&](int64_t b) {
-    const int64_t bx = b % blocks[0], by = (b / blocks[0]) % blocks[1], bz = b / (blocks[0] * blocks[1]);
+    const int64_t bx = b % blocks[0], by = (b / blocks[0]) % blocks[1],
+                  bz = b / (blocks[0] * blocks[1]);
     int32_t cmin[kCellsPerBlock], cmax[kCellsPerBlock];
     int32_t bmin = INT32_MAX, bmax = INT32_MIN;
     for (int c = 0; c < kCellsPerBlock; ++c) {
       const auto cc = CellCoords(c);
       const int64_t x0 = bx * 16 + cc[0] * 4, y0 = by * 16 + cc[1] * 4, z0 = bz * 16 + cc[2] * 4;
-      const int64_t xa = std::clamp<int64_t>(x0 - 1, 0, d[0] - 1), xb = std::clamp<int64_t>(x0 + 4, 0, d[0] - 1);
-      const int64_t ya = std::clamp<int64_t>(y0 - 1, 0, d[1] - 1), yb = std::clamp<int64_t>(y0 + 4, 0, d[1] - 1);
-      const int64_t za = std::clamp<int64_t>(z0 - 1, 0, d[2] - 1), zb = std::clamp<int64_t>(z0 + 4, 0, d[2] - 1);
+      const int64_t xa = std::clamp<int64_t>(x0 - 1, 0, d[0] - 1),
+                    xb = std::clamp<int64_t>(x0 + 4, 0, d[0] - 1);
+      const int64_t ya = std::clamp<int64_t>(y0 - 1, 0, d[1] - 1),
+                    yb = std::clamp<int64_t>(y0 + 4, 0, d[1] - 1);
+      const int64_t za = std::clamp<int64_t>(z0 - 1, 0, d[2] - 1),
+                    zb = std::clamp<int64_t>(z0 + 4, 0, d[2] - 1);
       int32_t lo = INT32_MAX, hi = INT32_MIN;
       for (int64_t k = za; k <= zb; ++k)
         for (int64_t j = ya; j <= yb; ++j) {

@@ -6,7 +6,8 @@
 //   u8, u16, i16   the stored values themselves;
 //   f32            16-bit fixed point: q = round((v − vmin) / (vmax − vmin) · 65535), and back
 //                  v = vmin + q · (vmax − vmin) / 65535 (≥ 96 dB PSNR over the value range);
-//   RGB (3 × u8)   YCoCg-R (reversible): Co = R − B, t = B + (Co >> 1), Cg = G − t, Y = t + (Cg >> 1).
+//   RGB (3 × u8)   YCoCg-R (reversible): Co = R − B, t = B + (Co >> 1), Cg = G − t, Y = t + (Cg >>
+//   1).
 // Data units of a scalar sample q: q · sample_scale + sample_offset (which folds in the file's
 // rescale slope/intercept and the f32 mapping). RGB volumes classify by luma4 = R + 2G + B
 // (0..1020, data value = luma4 / 4).
@@ -59,13 +60,13 @@ struct VolumeInfo {
   bool has_orientation = false;
   std::array<double, 16> orientation{};
   // Codec parameters.
-  double target = 0.07;       // requested fraction of detail coefficients kept
-  bool lossless = false;      // target 100%: every coefficient exact
-  double threshold = 0.0;     // orthonormal magnitude; details with magnitude > threshold kept
-  int32_t step_level1 = 1;    // quantization step of level-1 detail sums
-  int32_t step_level2 = 1;    // quantization step of level-2 detail sums
-  int average_shift = 0;      // cell sums T_0 are stored as round(T_0 / 2^shift)
-  uint64_t details_total = 0; // detail coefficients of the real voxels (voxels · 63/64)
+  double target = 0.07;        // requested fraction of detail coefficients kept
+  bool lossless = false;       // target 100%: every coefficient exact
+  double threshold = 0.0;      // orthonormal magnitude; details with magnitude > threshold kept
+  int32_t step_level1 = 1;     // quantization step of level-1 detail sums
+  int32_t step_level2 = 1;     // quantization step of level-2 detail sums
+  int average_shift = 0;       // cell sums T_0 are stored as round(T_0 / 2^shift)
+  uint64_t details_total = 0;  // detail coefficients of the real voxels (voxels · 63/64)
   uint64_t details_kept = 0;
   // Measured error of the encoding against the original, in data units (scalar or luma).
   double rmse = 0.0, psnr_db = 0.0, max_abs_error = 0.0;
@@ -82,9 +83,7 @@ struct VolumeInfo {
   int CodecChannels() const { return channels; }
   bool IsRgb() const { return channels == 3; }
   // Scalar sample (or luma4 for RGB) → data units.
-  double SampleScale() const {
-    return IsRgb() ? 0.25 : fixed_scale * rescale_slope;
-  }
+  double SampleScale() const { return IsRgb() ? 0.25 : fixed_scale * rescale_slope; }
   double SampleOffset() const {
     return IsRgb() ? 0.0 : fixed_offset * rescale_slope + rescale_intercept;
   }
@@ -96,8 +95,8 @@ struct VolumeInfo {
 
 // Per-block table entry (16 bytes on disk).
 struct BlockEntry {
-  uint64_t offset = 0;        // byte offset of the block record in the payload
-  uint64_t nonnull_cells = 0; // bit c set: cell c has at least one surviving detail
+  uint64_t offset = 0;         // byte offset of the block record in the payload
+  uint64_t nonnull_cells = 0;  // bit c set: cell c has at least one surviving detail
 };
 
 // Per-block min–max octree of reconstructed scalar values (luma4 for RGB), each range covering

@@ -23,7 +23,9 @@ inline void Hadamard8(T* v) {
 }
 
 // Division by 8 rounding half up; exact when x is a multiple of 8 (the lossless case).
-inline int32_t RoundDiv8(int32_t x) { return (x + 4) >> 3; }
+inline int32_t RoundDiv8(int32_t x) {
+  return (x + 4) >> 3;
+}
 
 // Cell-local voxel index (x fastest, 4×4×4) of element e of group g.
 constexpr int CellVoxelIndex(int g, int e) {

@@ -229,16 +229,18 @@ std::unique_ptr<ZcvFile> ZcvFile::FromBytes(std::vector<uint8_t> bytes, const st
 void ZcvFile::Load() {
   const auto b = bytes_;
   const std::string& n = name_;
-  if (b.size() < 16) throw Error(n + ": header section truncated (file is " + std::to_string(b.size()) + " bytes)");
-  if (std::memcmp(b.data(), kMagic, 8) != 0) throw Error(n + ": not a .zcv file (bad magic in header section)");
+  if (b.size() < 16)
+    throw Error(n + ": header section truncated (file is " + std::to_string(b.size()) + " bytes)");
+  if (std::memcmp(b.data(), kMagic, 8) != 0)
+    throw Error(n + ": not a .zcv file (bad magic in header section)");
   const uint32_t version = Load32(b, 8);
   if (version != kZcvVersion)
-    throw Error(n + ": unsupported .zcv version " + std::to_string(version) + " (this build reads version " +
-                std::to_string(kZcvVersion) + ")");
+    throw Error(n + ": unsupported .zcv version " + std::to_string(version) +
+                " (this build reads version " + std::to_string(kZcvVersion) + ")");
   header_length_ = Load32(b, 12);
   if (header_length_ < 16 + kDirectoryBytes || header_length_ > b.size())
-    throw Error(n + ": header section truncated or corrupt (header length " + std::to_string(header_length_) +
-                ", file " + std::to_string(b.size()) + " bytes)");
+    throw Error(n + ": header section truncated or corrupt (header length " +
+                std::to_string(header_length_) + ", file " + std::to_string(b.size()) + " bytes)");
   // The directory sits at the end of the header fields; find it by parsing the fields.
   ByteReader r(b.subspan(0, header_length_), n);
   r.Skip(16);
@@ -257,11 +259,12 @@ void ZcvFile::Load() {
   uint64_t expect = header_length_;
   for (int s = 0; s < 3; ++s) {
     if (offsets_[s] != expect)
-      throw Error(n + ": corrupt header section: " + kSectionNames[s] + " offset " + std::to_string(offsets_[s]) +
-                  " does not follow the previous section");
+      throw Error(n + ": corrupt header section: " + kSectionNames[s] + " offset " +
+                  std::to_string(offsets_[s]) + " does not follow the previous section");
     if (lengths_[s] > b.size() || offsets_[s] + lengths_[s] > b.size())
       throw Error(n + ": " + kSectionNames[s] + " section truncated (it needs bytes up to " +
-                  std::to_string(offsets_[s] + lengths_[s]) + ", the file has " + std::to_string(b.size()) + ")");
+                  std::to_string(offsets_[s] + lengths_[s]) + ", the file has " +
+                  std::to_string(b.size()) + ")");
     expect = offsets_[s] + lengths_[s];
   }
   if (b.size() < expect + kZcvTrailerBytes)
@@ -271,9 +274,12 @@ void ZcvFile::Load() {
     throw Error(n + ": " + std::to_string(b.size() - expect - kZcvTrailerBytes) +
                 " unexpected bytes after the trailer section");
   const size_t t = expect;
-  if (std::memcmp(b.data() + t, kTrailerMagic, 8) != 0) throw Error(n + ": corrupt trailer section (bad magic)");
-  if (Crc32(b.subspan(t, 32)) != Load32(b, t + 32)) throw Error(n + ": corrupt trailer section (checksum mismatch)");
-  if (Load64(b, t + 24) != b.size()) throw Error(n + ": corrupt trailer section (file length mismatch)");
+  if (std::memcmp(b.data() + t, kTrailerMagic, 8) != 0)
+    throw Error(n + ": corrupt trailer section (bad magic)");
+  if (Crc32(b.subspan(t, 32)) != Load32(b, t + 32))
+    throw Error(n + ": corrupt trailer section (checksum mismatch)");
+  if (Load64(b, t + 24) != b.size())
+    throw Error(n + ": corrupt trailer section (file length mismatch)");
   if (Crc32(b.subspan(0, header_length_)) != Load32(b, t + 8))
     throw Error(n + ": header section checksum mismatch (the file is corrupt)");
   for (int s = 0; s < 3; ++s)
@@ -297,6 +303,8 @@ std::vector<ZcvFile::Section> ZcvFile::sections() const {
   return out;
 }
 
-VolumeInfo ReadZcvInfo(const std::string& path) { return ZcvFile::Open(path)->info(); }
+VolumeInfo ReadZcvInfo(const std::string& path) {
+  return ZcvFile::Open(path)->info();
+}
 
 }  // namespace zc::codec

@@ -11,9 +11,10 @@ namespace zc::farm {
 void ValidateJob(const proto::JobSubmit& j) {
   if (j.volume().empty()) throw Error("the job names no volume");
   if (j.width() == 0 || j.height() == 0 || j.width() > 16384 || j.height() > 16384)
-    throw Error("--size: a farm frame must be within 1..16384 pixels per side, got " + std::to_string(j.width()) +
-                "x" + std::to_string(j.height()));
-  if (j.tile_width() == 0 || j.tile_height() == 0 || j.tile_width() > 4096 || j.tile_height() > 4096)
+    throw Error("--size: a farm frame must be within 1..16384 pixels per side, got " +
+                std::to_string(j.width()) + "x" + std::to_string(j.height()));
+  if (j.tile_width() == 0 || j.tile_height() == 0 || j.tile_width() > 4096 ||
+      j.tile_height() > 4096)
     throw Error("--tile: tile sides must be within 1..4096 pixels");
   render::RenderRequest r;
   r.width = static_cast<int>(j.width());
@@ -26,7 +27,8 @@ void ValidateJob(const proto::JobSubmit& j) {
   if (j.transfer_function_json().empty()) throw Error("the job carries no transfer function");
 }
 
-render::TransferFunction ResolveTransferFunction(const std::string& spec, const render::VolumeSource& source,
+render::TransferFunction ResolveTransferFunction(const std::string& spec,
+                                                 const render::VolumeSource& source,
                                                  proto::Shade shade) {
   render::TransferFunction tf;
   if (spec.rfind(kPresetPrefix, 0) == 0) {
@@ -37,7 +39,8 @@ render::TransferFunction ResolveTransferFunction(const std::string& spec, const 
   } else if (EndsWith(ToLower(spec), ".json")) {
     tf = render::TransferFunction::Load(spec);
   } else {
-    tf = render::Preset(spec, {source.value_range().min, source.value_range().max, source.histogram()});
+    tf = render::Preset(spec,
+                        {source.value_range().min, source.value_range().max, source.histogram()});
   }
   auto s = tf.shading();
   if (shade == proto::SHADE_ON) s.enabled = true;
@@ -46,7 +49,8 @@ render::TransferFunction ResolveTransferFunction(const std::string& spec, const 
   return tf;
 }
 
-render::RenderRequest ToRenderRequest(const proto::JobSubmit& j, const render::VolumeSource& source) {
+render::RenderRequest ToRenderRequest(const proto::JobSubmit& j,
+                                      const render::VolumeSource& source) {
   render::RenderRequest r;
   r.width = static_cast<int>(j.width());
   r.height = static_cast<int>(j.height());

@@ -19,11 +19,13 @@ inline constexpr const char* kPresetPrefix = "preset:";
 void ValidateJob(const proto::JobSubmit& job);
 
 // Resolves the transfer function (preset or JSON) against `source` and builds the request.
-render::RenderRequest ToRenderRequest(const proto::JobSubmit& job, const render::VolumeSource& source);
+render::RenderRequest ToRenderRequest(const proto::JobSubmit& job,
+                                      const render::VolumeSource& source);
 
 // Resolves a --tf argument (preset name or .json file) and shading flags into a TF the
 // same way for local and farm renders.
-render::TransferFunction ResolveTransferFunction(const std::string& spec, const render::VolumeSource& source,
+render::TransferFunction ResolveTransferFunction(const std::string& spec,
+                                                 const render::VolumeSource& source,
                                                  proto::Shade shade);
 
 }  // namespace zc::farm

@@ -28,8 +28,9 @@ Frame RenderFrame(const Scene& scene, const FrameOptions& options) {
   frame.pixels.resize(static_cast<size_t>(req.width) * req.height * frame.channels);
   const auto tiles = SplitIntoTiles(req.width, req.height, options.tile_width, options.tile_height);
   frame.tiles = static_cast<int64_t>(tiles.size());
-  const int threads = static_cast<int>(
-      std::min<int64_t>(options.threads > 0 ? options.threads : HardwareThreads(), std::max<int64_t>(1, frame.tiles)));
+  const int threads =
+      static_cast<int>(std::min<int64_t>(options.threads > 0 ? options.threads : HardwareThreads(),
+                                         std::max<int64_t>(1, frame.tiles)));
   // Each thread starts on its own contiguous band of tiles (so its private cell cache sees a
   // compact part of the volume) and, when done, steals tiles from the far end of the largest
   // remaining band: dynamic balance with few cells decoded twice.
@@ -37,7 +38,8 @@ Frame RenderFrame(const Scene& scene, const FrameOptions& options) {
     int64_t front, back;  // remaining tiles [front, back)
   };
   std::vector<Band> bands(threads);
-  for (int t = 0; t < threads; ++t) bands[t] = {frame.tiles * t / threads, frame.tiles * (t + 1) / threads};
+  for (int t = 0; t < threads; ++t)
+    bands[t] = {frame.tiles * t / threads, frame.tiles * (t + 1) / threads};
   std::mutex band_mutex;
   auto next_tile = [&](int t) -> int64_t {
     std::lock_guard lock(band_mutex);
@@ -63,7 +65,8 @@ Frame RenderFrame(const Scene& scene, const FrameOptions& options) {
       for (int y = 0; y < r.height(); ++y)
         std::copy_n(px.data() + static_cast<size_t>(y) * r.width() * frame.channels,
                     static_cast<size_t>(r.width()) * frame.channels,
-                    frame.pixels.data() + (static_cast<size_t>(r.y0 + y) * req.width + r.x0) * frame.channels);
+                    frame.pixels.data() +
+                        (static_cast<size_t>(r.y0 + y) * req.width + r.x0) * frame.channels);
       const int64_t d = ++done;
       if (options.progress) options.progress(d, frame.tiles);
     }
@@ -76,7 +79,8 @@ Frame RenderFrame(const Scene& scene, const FrameOptions& options) {
     if (visible.size() < v.size()) visible.resize(v.size(), 0);
     for (size_t i = 0; i < v.size(); ++i) visible[i] |= v[i];
   }
-  for (uint64_t bits : visible) frame.cells_with_visible_samples += static_cast<uint64_t>(std::popcount(bits));
+  for (uint64_t bits : visible)
+    frame.cells_with_visible_samples += static_cast<uint64_t>(std::popcount(bits));
   return frame;
 }
 

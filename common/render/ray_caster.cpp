@@ -32,10 +32,11 @@ float PowShininess(float x, double p) {
 
 void ValidateRequest(const RenderRequest& r) {
   if (r.width <= 0 || r.height <= 0 || r.width > 65536 || r.height > 65536)
-    throw Error("--size: width and height must be within 1..65536, got " + std::to_string(r.width) + "x" +
-                std::to_string(r.height));
+    throw Error("--size: width and height must be within 1..65536, got " + std::to_string(r.width) +
+                "x" + std::to_string(r.height));
   if (!std::isfinite(r.step) || r.step < 1e-4)
-    throw Error("--step must be a finite number >= 0.0001 (in voxel spacings), got " + std::to_string(r.step));
+    throw Error("--step must be a finite number >= 0.0001 (in voxel spacings), got " +
+                std::to_string(r.step));
   if (!std::isfinite(r.ert) || r.ert <= 0 || r.ert > 1)
     throw Error("--ert must lie in (0, 1], got " + std::to_string(r.ert));
   for (float c : r.background)
@@ -48,7 +49,8 @@ Scene::Scene(const VolumeSource& source, const RenderRequest& request)
       request_((ValidateRequest(request), request)),
       camera_(request.camera, source.dims(), source.spacing(), request.width, request.height),
       table_(request.tf, source.value_range().min, source.value_range().max, request.step),
-      delta_(request.step * std::min({source.spacing()[0], source.spacing()[1], source.spacing()[2]})) {
+      delta_(request.step *
+             std::min({source.spacing()[0], source.spacing()[1], source.spacing()[2]})) {
   const auto bc = source.block_counts();
   const int64_t nb = bc[0] * bc[1] * bc[2];
   block_visible_.assign(static_cast<size_t>((nb + 63) / 64), 0);
@@ -177,13 +179,15 @@ struct TileWorker::Impl {
           if (bx0 >= bx1 || by0 >= by1 || bz0 >= bz1) continue;
           const int64_t vx = voxel[0][bx0], vy = voxel[1][by0], vz = voxel[2][bz0];
           const int64_t block = (vx >> 4) + (n_blocks_x()) * ((vy >> 4) + n_blocks_y() * (vz >> 4));
-          const int cell = codec::CellIndex(static_cast<int>((vx >> 2) & 3), static_cast<int>((vy >> 2) & 3),
-                                            static_cast<int>((vz >> 2) & 3));
+          const int cell =
+              codec::CellIndex(static_cast<int>((vx >> 2) & 3), static_cast<int>((vy >> 2) & 3),
+                               static_cast<int>((vz >> 2) & 3));
           const float* values = thread->Cell(block, cell);
           for (int bz = bz0; bz < bz1; ++bz)
             for (int by = by0; by < by1; ++by)
               for (int bx = bx0; bx < bx1; ++bx) {
-                const int local = static_cast<int>((voxel[0][bx] & 3) + 4 * (voxel[1][by] & 3) + 16 * (voxel[2][bz] & 3));
+                const int local = static_cast<int>((voxel[0][bx] & 3) + 4 * (voxel[1][by] & 3) +
+                                                   16 * (voxel[2][bz] & 3));
                 float* out = brick + (bx + kBrickEdge * (by + kBrickEdge * bz)) * vpv;
                 const float* in = values + local * vpv;
                 for (int ch = 0; ch + 1 < vpv; ++ch) out[ch] = in[ch];
@@ -197,7 +201,8 @@ struct TileWorker::Impl {
   // Trilinear interpolation of channel `ch` at a base voxel and fractions.
   __attribute__((always_inline)) float Interpolate(const int64_t* base, const float* f, int ch) {
     const float* b = Brick(base[0] >> 2, base[1] >> 2, base[2] >> 2);
-    const int lx = static_cast<int>(base[0] & 3), ly = static_cast<int>(base[1] & 3), lz = static_cast<int>(base[2] & 3);
+    const int lx = static_cast<int>(base[0] & 3), ly = static_cast<int>(base[1] & 3),
+              lz = static_cast<int>(base[2] & 3);
     const float* p = b + (lx + kBrickEdge * (ly + kBrickEdge * lz)) * vpv + ch;
     const int sx = vpv, sy = kBrickEdge * vpv, sz = kBrickEdge * kBrickEdge * vpv;
     const float c00 = p[0] + (p[sx] - p[0]) * f[0];
@@ -219,7 +224,8 @@ struct TileWorker::Impl {
   // Largest k' ≥ k (≤ last) whose base voxel stays in [lo, hi) on every axis, given that k's
   // does. Base voxels move monotonically along a ray, so a galloping + binary search on the
   // very coordinates the sampler computes is exact.
-  int64_t RegionEnd(const RayCoords& rc, int64_t k, int64_t last, const int64_t* lo, const int64_t* hi) const {
+  int64_t RegionEnd(const RayCoords& rc, int64_t k, int64_t last, const int64_t* lo,
+                    const int64_t* hi) const {
     auto inside = [&](int64_t kk) {
       int64_t base[3];
       float f[3];
@@ -237,8 +243,10 @@ struct TileWorker::Impl {
     int64_t bad = std::min(good + step, last + 1);
     while (bad - good > 1) {
       const int64_t mid = good + (bad - good) / 2;
-      if (inside(mid)) good = mid;
-      else bad = mid;
+      if (inside(mid))
+        good = mid;
+      else
+        bad = mid;
     }
     return good;
   }
@@ -257,19 +265,24 @@ struct TileWorker::Impl {
       float f[3];
       SampleCoords(rc, k, base, f);
       // Consecutive samples mostly stay in one cell: its visibility is checked once.
-      const int64_t cell_key = (base[0] >> 2) + cell_grid[0] * ((base[1] >> 2) + cell_grid[1] * (base[2] >> 2));
+      const int64_t cell_key =
+          (base[0] >> 2) + cell_grid[0] * ((base[1] >> 2) + cell_grid[1] * (base[2] >> 2));
       int64_t block = 0;
       int cell = 0;
       if (cell_key != last_visible_cell) {
         const int64_t bx = base[0] >> 4, by = base[1] >> 4, bz = base[2] >> 4;
         block = bx + bc[0] * (by + bc[1] * bz);
-        cell = codec::CellIndex(static_cast<int>((base[0] >> 2) & 3), static_cast<int>((base[1] >> 2) & 3),
+        cell = codec::CellIndex(static_cast<int>((base[0] >> 2) & 3),
+                                static_cast<int>((base[1] >> 2) & 3),
                                 static_cast<int>((base[2] >> 2) & 3));
         int64_t lo[3], hi[3];
         int shift = 0;
-        if (!scene.BlockVisible(block)) shift = 4;
-        else if (!scene.SupercellVisible(block, cell >> 3)) shift = 3;
-        else if (!scene.CellVisible(block, cell)) shift = 2;
+        if (!scene.BlockVisible(block))
+          shift = 4;
+        else if (!scene.SupercellVisible(block, cell >> 3))
+          shift = 3;
+        else if (!scene.CellVisible(block, cell))
+          shift = 2;
         if (shift) {
           for (int a = 0; a < 3; ++a) {
             lo[a] = (base[a] >> shift) << shift;
@@ -333,14 +346,19 @@ struct TileWorker::Impl {
       Vec3d plus = p, minus = p;
       plus[a] += s[a];
       minus[a] -= s[a];
-      grad[a] = static_cast<float>((static_cast<double>(ValueAt(plus)) - ValueAt(minus)) / (2.0 * s[a]));
+      grad[a] =
+          static_cast<float>((static_cast<double>(ValueAt(plus)) - ValueAt(minus)) / (2.0 * s[a]));
     }
     const float len = std::sqrt(grad[0] * grad[0] + grad[1] * grad[1] + grad[2] * grad[2]);
     if (!(len > 0.0f) || !std::isfinite(len)) return;  // zero gradient: unshaded
-    const float ndotl = std::abs((grad[0] * static_cast<float>(dir.x) + grad[1] * static_cast<float>(dir.y) +
-                                  grad[2] * static_cast<float>(dir.z)) / len);
-    const float diffuse = static_cast<float>(shading.ambient) + static_cast<float>(shading.diffuse) * ndotl;
-    const float spec = static_cast<float>(shading.specular) * PowShininess(ndotl, shading.shininess);
+    const float ndotl =
+        std::abs((grad[0] * static_cast<float>(dir.x) + grad[1] * static_cast<float>(dir.y) +
+                  grad[2] * static_cast<float>(dir.z)) /
+                 len);
+    const float diffuse =
+        static_cast<float>(shading.ambient) + static_cast<float>(shading.diffuse) * ndotl;
+    const float spec =
+        static_cast<float>(shading.specular) * PowShininess(ndotl, shading.shininess);
     *r = std::clamp(*r * diffuse + spec, 0.0f, 1.0f);
     *g = std::clamp(*g * diffuse + spec, 0.0f, 1.0f);
     *b = std::clamp(*b * diffuse + spec, 0.0f, 1.0f);
@@ -381,7 +399,9 @@ void TileWorker::RenderTile(const TileRect& rect, float* pixels) {
     }
 }
 
-const std::vector<uint64_t>& TileWorker::visible_cells() const { return impl_->visible; }
+const std::vector<uint64_t>& TileWorker::visible_cells() const {
+  return impl_->visible;
+}
 
 TileCounters TileWorker::TakeCounters() {
   TileCounters c = impl_->counters;

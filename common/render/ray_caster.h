@@ -19,12 +19,12 @@ namespace zc::render {
 struct RenderRequest {
   int width = 512, height = 512;
   CameraParams camera;
-  TransferFunction tf;       // shading settings inside
-  double step = 0.5;         // in units of min(spacing)
-  double ert = 0.99;         // early ray termination threshold; >= 1 disables it
+  TransferFunction tf;  // shading settings inside
+  double step = 0.5;    // in units of min(spacing)
+  double ert = 0.99;    // early ray termination threshold; >= 1 disables it
   std::array<float, 3> background{0, 0, 0};
-  bool alpha = false;        // RGBA with associated alpha, no background
-  bool skipping = true;      // empty-space skipping (an optimization: same pixels)
+  bool alpha = false;    // RGBA with associated alpha, no background
+  bool skipping = true;  // empty-space skipping (an optimization: same pixels)
   size_t cell_cache_bytes = size_t{16} << 20;
   // Benchmarks: remember which cells hold a sample with α′ > 0 (TileWorker::visible_cells).
   bool track_visible_cells = false;
@@ -40,12 +40,12 @@ struct TileRect {
 };
 
 struct TileCounters {
-  uint64_t samples = 0;          // samples evaluated and composited
-  uint64_t samples_skipped = 0;  // samples inside the volume skipped as empty space
-  uint64_t cells_decoded = 0;    // cache misses of the decoded-cell cache
-  uint64_t cache_hits = 0;       // decoded-cell cache hits
-  uint64_t rays_terminated = 0;  // rays stopped early by --ert
-  uint64_t bricks_assembled = 0; // 5³ sample bricks built from decoded cells
+  uint64_t samples = 0;           // samples evaluated and composited
+  uint64_t samples_skipped = 0;   // samples inside the volume skipped as empty space
+  uint64_t cells_decoded = 0;     // cache misses of the decoded-cell cache
+  uint64_t cache_hits = 0;        // decoded-cell cache hits
+  uint64_t rays_terminated = 0;   // rays stopped early by --ert
+  uint64_t bricks_assembled = 0;  // 5³ sample bricks built from decoded cells
   TileCounters& operator+=(const TileCounters& o) {
     bricks_assembled += o.bricks_assembled;
     samples += o.samples;
@@ -66,7 +66,9 @@ class Scene {
   const BakedTransferFunction& table() const { return table_; }
   double delta() const { return delta_; }
   int channels() const { return request_.alpha ? 4 : 3; }
-  bool BlockVisible(int64_t block) const { return (block_visible_[block >> 6] >> (block & 63)) & 1; }
+  bool BlockVisible(int64_t block) const {
+    return (block_visible_[block >> 6] >> (block & 63)) & 1;
+  }
   bool SupercellVisible(int64_t block, int s) const { return (supercell_visible_[block] >> s) & 1; }
   bool CellVisible(int64_t block, int c) const { return (cell_visible_[block] >> c) & 1; }
 

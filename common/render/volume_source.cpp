@@ -52,7 +52,9 @@ ValueRange CompressedSource::ToData(codec::SampleRange r) const {
   const double a = r.min * scale_ + offset_, b = r.max * scale_ + offset_;
   return {std::min(a, b), std::max(a, b)};
 }
-ValueRange CompressedSource::BlockRange(int64_t block) const { return ToData(volume_.BlockRange(block)); }
+ValueRange CompressedSource::BlockRange(int64_t block) const {
+  return ToData(volume_.BlockRange(block));
+}
 ValueRange CompressedSource::SupercellRange(int64_t block, int s) const {
   return ToData(volume_.SupercellRange(block, s));
 }
@@ -75,10 +77,12 @@ DenseSource::DenseSource(const volume::Volume& v) {
   values_.resize(static_cast<size_t>(nb) * 64 * 64 * vpv);
   const auto& d = dims_;
   auto value_at = [&](int64_t i, int64_t j, int64_t k, int c) -> float {
-    const int64_t idx = v.Index(std::min(i, d[0] - 1), std::min(j, d[1] - 1), std::min(k, d[2] - 1));
+    const int64_t idx =
+        v.Index(std::min(i, d[0] - 1), std::min(j, d[1] - 1), std::min(k, d[2] - 1));
     if (!rgb_) return static_cast<float>(v.DataValue(idx));
     if (c < 3) return static_cast<float>(v.StoredValue(idx, c));
-    return static_cast<float>((v.StoredValue(idx, 0) + 2 * v.StoredValue(idx, 1) + v.StoredValue(idx, 2)) * 0.25);
+    return static_cast<float>(
+        (v.StoredValue(idx, 0) + 2 * v.StoredValue(idx, 1) + v.StoredValue(idx, 2)) * 0.25);
   };
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (int64_t b = 0; b < nb; ++b) {
@@ -88,8 +92,9 @@ DenseSource::DenseSource(const volume::Volume& v) {
       float* out = values_.data() + (b * 64 + c) * 64 * vpv;
       for (int q = 0; q < 64; ++q)
         for (int ch = 0; ch < vpv; ++ch) {
-          const float x = value_at(bx * 16 + cc[0] * 4 + (q & 3), by * 16 + cc[1] * 4 + ((q >> 2) & 3),
-                                   bz * 16 + cc[2] * 4 + (q >> 4), ch);
+          const float x =
+              value_at(bx * 16 + cc[0] * 4 + (q & 3), by * 16 + cc[1] * 4 + ((q >> 2) & 3),
+                       bz * 16 + cc[2] * 4 + (q >> 4), ch);
           out[q * vpv + ch] = x;
           if (ch == vpv - 1) {
             lo = std::min(lo, static_cast<double>(x));
@@ -134,8 +139,9 @@ DenseSource::DenseSource(const volume::Volume& v) {
   histogram_.assign(256, 0);
   const double width = hi - lo;
   for (int64_t i = 0; i < v.VoxelCount(); ++i) {
-    const double x = rgb_ ? (v.StoredValue(i, 0) + 2 * v.StoredValue(i, 1) + v.StoredValue(i, 2)) * 0.25
-                          : v.DataValue(i);
+    const double x =
+        rgb_ ? (v.StoredValue(i, 0) + 2 * v.StoredValue(i, 1) + v.StoredValue(i, 2)) * 0.25
+             : v.DataValue(i);
     const int bin = width > 0 ? std::clamp(static_cast<int>((x - lo) / width * 256), 0, 255) : 0;
     ++histogram_[bin];
   }

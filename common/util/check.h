@@ -19,7 +19,7 @@ class Error : public std::runtime_error {
 
 }  // namespace zc
 
-#define ZC_CHECK(cond) \
-  do {                 \
+#define ZC_CHECK(cond)                                         \
+  do {                                                         \
     if (!(cond)) ::zc::CheckFailed(#cond, __FILE__, __LINE__); \
   } while (0)

@@ -26,11 +26,17 @@ using Vec3d = Vec3T<double>;
 using Vec3f = Vec3T<float>;
 using Vec3i = Vec3T<int64_t>;
 
-inline double Dot(const Vec3d& a, const Vec3d& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+inline double Dot(const Vec3d& a, const Vec3d& b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
 inline Vec3d Cross(const Vec3d& a, const Vec3d& b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
-inline double Length(const Vec3d& a) { return std::sqrt(Dot(a, a)); }
-inline Vec3d Normalize(const Vec3d& a) { return a / Length(a); }
+inline double Length(const Vec3d& a) {
+  return std::sqrt(Dot(a, a));
+}
+inline Vec3d Normalize(const Vec3d& a) {
+  return a / Length(a);
+}
 
 }  // namespace zc

@@ -9,7 +9,9 @@
 
 namespace zc {
 
-int HardwareThreads() { return std::max(1u, std::thread::hardware_concurrency()); }
+int HardwareThreads() {
+  return std::max(1u, std::thread::hardware_concurrency());
+}
 
 void ParallelForWithThread(int64_t count, int threads,
                            const std::function<void(int64_t, int)>& body, int64_t grain) {

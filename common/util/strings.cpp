@@ -79,8 +79,8 @@ std::array<long long, 3> ParseInt3(std::string_view text, std::string_view what)
   for (int i = 0; i < 3; ++i) {
     out[i] = ParseInt(parts[i], what);
     if (out[i] <= 0)
-      throw Error(std::string(what) + ": every value must be positive, got '" +
-                  std::string(text) + "'");
+      throw Error(std::string(what) + ": every value must be positive, got '" + std::string(text) +
+                  "'");
   }
   return out;
 }

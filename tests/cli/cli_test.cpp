@@ -37,8 +37,9 @@ Result RunCli(const std::string& args) {
 class Cli : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("zc_cli_" + std::to_string(::getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() /
+           ("zc_cli_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
@@ -50,7 +51,8 @@ TEST_F(Cli, CompressInspectDecompressRawLossless) {
   const auto v = zc::test::Phantom({33, 20, 18}, zc::volume::VoxelType::kU16, 4000);
   {
     std::ofstream f(P("vol.raw"), std::ios::binary);
-    f.write(reinterpret_cast<const char*>(v.data.data()), static_cast<std::streamsize>(v.data.size()));
+    f.write(reinterpret_cast<const char*>(v.data.data()),
+            static_cast<std::streamsize>(v.data.size()));
   }
   const std::string flags = " --dims 33,20,18 --type u16";
   auto r = RunCli("compress " + P("vol.raw") + flags + " -o " + P("vol.zcv") + " --target 100%");
@@ -67,7 +69,8 @@ TEST_F(Cli, CompressInspectDecompressRawLossless) {
   EXPECT_TRUE(j["psnr_db"].is_null());
   EXPECT_GT(j["peak"].get<double>(), 3000);
   EXPECT_NEAR(j["ratio"].get<double>(),
-              double(j["uncompressed_bytes"].get<int64_t>()) / j["compressed_bytes"].get<double>(), 1e-9);
+              double(j["uncompressed_bytes"].get<int64_t>()) / j["compressed_bytes"].get<double>(),
+              1e-9);
   r = RunCli("decompress " + P("vol.zcv") + " -o " + P("back.raw"));
   ASSERT_EQ(r.status, 0) << r.out;
   std::ifstream back(P("back.raw"), std::ios::binary);
@@ -101,12 +104,14 @@ TEST_F(Cli, BadInputsExitOneWithAMessage) {
   r = RunCli("compress " + P("short.raw") + " --dims 4,4,4 --type u8 -o " + P("x.zcv"));
   EXPECT_EQ(r.status, 1) << r.out;
   EXPECT_FALSE(fs::exists(P("x.zcv")));
-  r = RunCli("compress " + P("short.raw") + " --dims 4,4,4 --type u8 --target 150% -o " + P("x.zcv"));
+  r = RunCli("compress " + P("short.raw") + " --dims 4,4,4 --type u8 --target 150% -o " +
+             P("x.zcv"));
   EXPECT_EQ(r.status, 1) << r.out;
   EXPECT_NE(r.out.find("--target"), std::string::npos);
   r = RunCli("compress " + P("short.raw") + " --dims 4,0,4 --type u8 -o " + P("x.zcv"));
   EXPECT_EQ(r.status, 1) << r.out;
-  r = RunCli("compress " + P("short.raw") + " --dims 2147483648,2147483648,2147483648 --type u16 -o " + P("x.zcv"));
+  r = RunCli("compress " + P("short.raw") +
+             " --dims 2147483648,2147483648,2147483648 --type u16 -o " + P("x.zcv"));
   EXPECT_EQ(r.status, 1) << r.out;
 }
 
@@ -142,7 +147,8 @@ TEST_F(Cli, RenderWritesImageJsonAndProvenance) {
   const auto v = zc::test::Phantom({30, 28, 26}, zc::volume::VoxelType::kU16, 4000);
   zc::volume::WriteVolume(v, P("vol.nrrd"));
   ASSERT_EQ(RunCli("compress " + P("vol.nrrd") + " -o " + P("vol.zcv") + " --quiet").status, 0);
-  auto r = RunCli("render " + P("vol.zcv") + " -o " + P("img.png") + " --size 40x30 --azimuth 30 --elevation 15 --json");
+  auto r = RunCli("render " + P("vol.zcv") + " -o " + P("img.png") +
+                  " --size 40x30 --azimuth 30 --elevation 15 --json");
   ASSERT_EQ(r.status, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   for (const char* key : {"seconds", "samples", "samples_skipped", "cells_decoded", "image"})
@@ -161,9 +167,15 @@ TEST_F(Cli, RenderWritesImageJsonAndProvenance) {
   EXPECT_TRUE(has_sha);
   EXPECT_TRUE(has_camera);
   // The uncompressed input renders too, and a lossless .zcv renders the same pixels.
-  ASSERT_EQ(RunCli("compress " + P("vol.nrrd") + " -o " + P("lossless.zcv") + " --target 100% --quiet").status, 0);
-  ASSERT_EQ(RunCli("render " + P("vol.nrrd") + " -o " + P("a.png") + " --size 40x30 --alpha").status, 0);
-  ASSERT_EQ(RunCli("render " + P("lossless.zcv") + " -o " + P("b.png") + " --size 40x30 --alpha").status, 0);
+  ASSERT_EQ(
+      RunCli("compress " + P("vol.nrrd") + " -o " + P("lossless.zcv") + " --target 100% --quiet")
+          .status,
+      0);
+  ASSERT_EQ(
+      RunCli("render " + P("vol.nrrd") + " -o " + P("a.png") + " --size 40x30 --alpha").status, 0);
+  ASSERT_EQ(
+      RunCli("render " + P("lossless.zcv") + " -o " + P("b.png") + " --size 40x30 --alpha").status,
+      0);
   EXPECT_TRUE(zc::image::ReadImage(P("a.png")).data == zc::image::ReadImage(P("b.png")).data);
 }
 
@@ -173,9 +185,10 @@ TEST_F(Cli, RenderRefusesBadArguments) {
   ASSERT_EQ(RunCli("compress " + P("vol.nii") + " -o " + P("vol.zcv") + " --quiet").status, 0);
   { std::ofstream(P("bad_tf.json")) << R"({"points": [[0, 0, 0, 0, 0], [255, 1, 1, 1, 2.0]]})"; }
   const std::string base = "render " + P("vol.zcv") + " -o " + P("x.png") + " --size 8x8 ";
-  for (const std::string& flags : std::vector<std::string>{"--elevation 91", "--elevation -90.5", "--size 0x5", "--step 0", "--step -1",
-                                  "--zoom 0", "--ert 0", "--ert 1.5", "--background 2,0,0", "--tf nosuchpreset",
-                                  "--tf " + P("bad_tf.json"), "--tf " + P("missing.json")}) {
+  for (const std::string& flags : std::vector<std::string>{
+           "--elevation 91", "--elevation -90.5", "--size 0x5", "--step 0", "--step -1", "--zoom 0",
+           "--ert 0", "--ert 1.5", "--background 2,0,0", "--tf nosuchpreset",
+           "--tf " + P("bad_tf.json"), "--tf " + P("missing.json")}) {
     const auto r = RunCli(base + flags);
     EXPECT_EQ(r.status, 1) << flags << ": " << r.out;
     EXPECT_NE(r.out.find("error:"), std::string::npos) << flags;
@@ -183,7 +196,8 @@ TEST_F(Cli, RenderRefusesBadArguments) {
   // A truncated .zcv is refused by name.
   std::ifstream in(P("vol.zcv"), std::ios::binary);
   std::vector<char> bytes((std::istreambuf_iterator<char>(in)), {});
-  std::ofstream(P("cut.zcv"), std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
+  std::ofstream(P("cut.zcv"), std::ios::binary)
+      .write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
   const auto r = RunCli("render " + P("cut.zcv") + " -o " + P("x.png"));
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.out.find("truncated"), std::string::npos) << r.out;
@@ -191,15 +205,25 @@ TEST_F(Cli, RenderRefusesBadArguments) {
 }
 
 TEST_F(Cli, RenderExtremes) {
-  const auto one = zc::test::MakeVolume({1, 1, 1}, zc::volume::VoxelType::kU8, [](int64_t, int64_t, int64_t, int) { return 9.0; });
+  const auto one = zc::test::MakeVolume({1, 1, 1}, zc::volume::VoxelType::kU8,
+                                        [](int64_t, int64_t, int64_t, int) { return 9.0; });
   zc::volume::WriteVolume(one, P("one.nii"));
   EXPECT_EQ(RunCli("render " + P("one.nii") + " -o " + P("one.png") + " --size 1x1").status, 0);
   const auto v = zc::test::Phantom({16, 16, 16}, zc::volume::VoxelType::kU8, 255);
   zc::volume::WriteVolume(v, P("v.nii"));
-  EXPECT_EQ(RunCli("render " + P("v.nii") + " -o " + P("big.exr") + " --size 4096x4096 --step 64").status, 0);
-  EXPECT_EQ(RunCli("render " + P("v.nii") + " -o " + P("down.tif") + " --elevation 90 --size 32x32").status, 0);
-  EXPECT_EQ(RunCli("render " + P("v.nii") + " -o " + P("in.png") + " --perspective 60 --zoom 10 --size 32x32 --shade").status, 0);
-  EXPECT_EQ(RunCli("render " + P("v.nii") + " -o " + P("tiny.png") + " --step 0.001 --size 8x8").status, 0);
+  EXPECT_EQ(
+      RunCli("render " + P("v.nii") + " -o " + P("big.exr") + " --size 4096x4096 --step 64").status,
+      0);
+  EXPECT_EQ(RunCli("render " + P("v.nii") + " -o " + P("down.tif") + " --elevation 90 --size 32x32")
+                .status,
+            0);
+  EXPECT_EQ(RunCli("render " + P("v.nii") + " -o " + P("in.png") +
+                   " --perspective 60 --zoom 10 --size 32x32 --shade")
+                .status,
+            0);
+  EXPECT_EQ(
+      RunCli("render " + P("v.nii") + " -o " + P("tiny.png") + " --step 0.001 --size 8x8").status,
+      0);
 }
 
 }  // namespace

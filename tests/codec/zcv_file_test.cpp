@@ -48,7 +48,8 @@ TEST(ZcvFile, CorruptionInEverySectionIsNamed) {
   const auto f = ZcvFile::FromBytes(bytes, "ok.zcv");
   for (const auto& s : f->sections()) {
     SCOPED_TRACE(s.name);
-    for (uint64_t at : {s.offset + 12 + (s.length > 40 ? 8 : 0), s.offset + s.length / 2, s.offset + s.length - 1}) {
+    for (uint64_t at : {s.offset + 12 + (s.length > 40 ? 8 : 0), s.offset + s.length / 2,
+                        s.offset + s.length - 1}) {
       if (at < s.offset || at >= s.offset + s.length) continue;
       auto bad = bytes;
       bad[at] ^= 0x5a;

@@ -31,36 +31,43 @@ void ExpectBitExact(const volume::Volume& v) {
   EXPECT_EQ(f->info().max_abs_error, 0.0);
 }
 
-TEST(Lossless, U8Phantom) { ExpectBitExact(Phantom({37, 29, 21}, VoxelType::kU8, 255)); }
-TEST(Lossless, U16Phantom) { ExpectBitExact(Phantom({40, 33, 18}, VoxelType::kU16, 4095)); }
+TEST(Lossless, U8Phantom) {
+  ExpectBitExact(Phantom({37, 29, 21}, VoxelType::kU8, 255));
+}
+TEST(Lossless, U16Phantom) {
+  ExpectBitExact(Phantom({40, 33, 18}, VoxelType::kU16, 4095));
+}
 TEST(Lossless, I16Phantom) {
-  ExpectBitExact(MakeVolume({19, 23, 17}, VoxelType::kI16, [](int64_t i, int64_t j, int64_t k, int) {
-    return -1024.0 + double((i * 131 + j * 71 + k * 37) % 3000);
-  }));
+  ExpectBitExact(
+      MakeVolume({19, 23, 17}, VoxelType::kI16, [](int64_t i, int64_t j, int64_t k, int) {
+        return -1024.0 + double((i * 131 + j * 71 + k * 37) % 3000);
+      }));
 }
 
 TEST(Lossless, U16CheckerboardFullRange) {
-  ExpectBitExact(MakeVolume({32, 32, 32}, VoxelType::kU16, [](int64_t i, int64_t j, int64_t k, int) {
-    return ((i + j + k) & 1) ? 65535.0 : 0.0;
-  }));
+  ExpectBitExact(MakeVolume(
+      {32, 32, 32}, VoxelType::kU16,
+      [](int64_t i, int64_t j, int64_t k, int) { return ((i + j + k) & 1) ? 65535.0 : 0.0; }));
 }
 
 TEST(Lossless, I16Extremes) {
-  ExpectBitExact(MakeVolume({17, 16, 18}, VoxelType::kI16, [](int64_t i, int64_t j, int64_t k, int) {
-    return ((i ^ j ^ k) & 1) ? 32767.0 : -32768.0;
-  }));
+  ExpectBitExact(MakeVolume(
+      {17, 16, 18}, VoxelType::kI16,
+      [](int64_t i, int64_t j, int64_t k, int) { return ((i ^ j ^ k) & 1) ? 32767.0 : -32768.0; }));
 }
 
 TEST(Lossless, RgbRandom) {
   std::mt19937 rng(3);
   ExpectBitExact(MakeVolume(
-      {21, 18, 19}, VoxelType::kU8, [&](int64_t, int64_t, int64_t, int) { return double(rng() % 256); }, 3));
+      {21, 18, 19}, VoxelType::kU8,
+      [&](int64_t, int64_t, int64_t, int) { return double(rng() % 256); }, 3));
 }
 
 TEST(Lossless, F32FixedPointAbove80dB) {
-  const auto v = MakeVolume({30, 20, 25}, VoxelType::kF32, [](int64_t i, int64_t j, int64_t k, int) {
-    return std::sin(double(i) * 0.3) * 1000.0 + double(j) * 0.001 - double(k) * 2.5;
-  });
+  const auto v =
+      MakeVolume({30, 20, 25}, VoxelType::kF32, [](int64_t i, int64_t j, int64_t k, int) {
+        return std::sin(double(i) * 0.3) * 1000.0 + double(j) * 0.001 - double(k) * 2.5;
+      });
   const auto f = RoundTrip(v, 1.0);
   const ErrorStats e = CompareVolumes(v, DecodeToVolume(f->volume()));
   EXPECT_GE(e.psnr_db, 80.0);
@@ -68,18 +75,21 @@ TEST(Lossless, F32FixedPointAbove80dB) {
 
 TEST(Lossless, ConstantVolumes) {
   for (double c : {0.0, 1.0, 255.0}) {
-    const auto v = MakeVolume({20, 20, 20}, VoxelType::kU8, [c](int64_t, int64_t, int64_t, int) { return c; });
+    const auto v =
+        MakeVolume({20, 20, 20}, VoxelType::kU8, [c](int64_t, int64_t, int64_t, int) { return c; });
     ExpectBitExact(v);
     const auto f = RoundTrip(v, 0.07);
     EXPECT_TRUE(DecodeToVolume(f->volume()).data == v.data);
   }
-  const auto fc = MakeVolume({9, 9, 9}, VoxelType::kF32, [](int64_t, int64_t, int64_t, int) { return -3.25; });
+  const auto fc =
+      MakeVolume({9, 9, 9}, VoxelType::kF32, [](int64_t, int64_t, int64_t, int) { return -3.25; });
   const auto f = RoundTrip(fc, 0.07);
   EXPECT_EQ(CompareVolumes(fc, DecodeToVolume(f->volume())).max_abs_error, 0.0);
 }
 
 TEST(OddSizes, AllRoundTripLosslessly) {
-  for (auto dims : {std::array<int64_t, 3>{1, 1, 1}, {17, 1, 33}, {1, 40, 1}, {15, 16, 17}, {2, 3, 5}}) {
+  for (auto dims :
+       {std::array<int64_t, 3>{1, 1, 1}, {17, 1, 33}, {1, 40, 1}, {15, 16, 17}, {2, 3, 5}}) {
     SCOPED_TRACE(::testing::PrintToString(dims));
     ExpectBitExact(Phantom(dims, VoxelType::kU16, 60000));
   }
@@ -123,10 +133,12 @@ TEST(Lossy, ErrorShrinksAsTargetGrows) {
 TEST(RandomAccess, VoxelEqualsCellEqualsFullDecode) {
   for (int channels : {1, 3}) {
     const auto v = channels == 1 ? Phantom({45, 38, 35}, VoxelType::kU16, 4095)
-                                 : MakeVolume({33, 20, 17}, VoxelType::kU8,
-                                              [](int64_t i, int64_t j, int64_t k, int c) {
-                                                return double((i * 7 + j * 3 + k * (c + 1) * 5) % 256);
-                                              }, 3);
+                                 : MakeVolume(
+                                       {33, 20, 17}, VoxelType::kU8,
+                                       [](int64_t i, int64_t j, int64_t k, int c) {
+                                         return double((i * 7 + j * 3 + k * (c + 1) * 5) % 256);
+                                       },
+                                       3);
     for (double t : {0.05, 0.3, 1.0}) {
       const auto f = RoundTrip(v, t);
       const auto& cv = f->volume();
@@ -140,10 +152,12 @@ TEST(RandomAccess, VoxelEqualsCellEqualsFullDecode) {
             cv.DecodeCell(b, c, cell);
             const int local = int(i % 4) + 4 * int(j % 4) + 16 * int(k % 4);
             for (int ch = 0; ch < channels; ++ch)
-              ASSERT_EQ(cv.DecodeVoxel(i, j, k, ch), cell[ch * 64 + local]) << i << "," << j << "," << k;
+              ASSERT_EQ(cv.DecodeVoxel(i, j, k, ch), cell[ch * 64 + local])
+                  << i << "," << j << "," << k;
             if (channels == 1) {
-              ASSERT_EQ(cv.DecodeVoxel(i, j, k) * cv.info().SampleScale() + cv.info().SampleOffset(),
-                        full.DataValue(full.Index(i, j, k)));
+              ASSERT_EQ(
+                  cv.DecodeVoxel(i, j, k) * cv.info().SampleScale() + cv.info().SampleOffset(),
+                  full.DataValue(full.Index(i, j, k)));
             }
           }
     }

@@ -114,7 +114,8 @@ class Farm : public ::testing::Test {
 
   // Starts a master on an ephemeral loopback port and returns HOST:PORT.
   std::string StartMaster(const std::string& extra = "") {
-    std::vector<std::string> args = {ZC_MASTER_PATH, "--listen", "127.0.0.1:0", "--volumes", P("vols")};
+    std::vector<std::string> args = {ZC_MASTER_PATH, "--listen", "127.0.0.1:0", "--volumes",
+                                     P("vols")};
     if (!extra.empty()) {
       args.push_back("--token-file");
       args.push_back(extra);
@@ -133,8 +134,9 @@ class Farm : public ::testing::Test {
     return "";
   }
   void StartWorker(const std::string& name, int threads = 1, const std::string& token = "") {
-    std::vector<std::string> args = {ZC_WORKER_PATH, "--master", address_, "--cache", P("cache_" + name),
-                                      "--threads", std::to_string(threads), "--name", name};
+    std::vector<std::string> args = {
+        ZC_WORKER_PATH,          "--master", address_, "--cache", P("cache_" + name), "--threads",
+        std::to_string(threads), "--name",   name};
     if (!token.empty()) {
       args.push_back("--token-file");
       args.push_back(token);
@@ -144,16 +146,19 @@ class Farm : public ::testing::Test {
   void WaitForWorkers(size_t n) {
     for (int i = 0; i < 200; ++i) {
       const auto r = RunCmd(std::string(ZC_CLI_PATH) + " workers --json --master " + address_);
-      if (r.status == 0 && std::count(r.out.begin(), r.out.end(), '{') >= static_cast<long>(n + 1)) return;
+      if (r.status == 0 && std::count(r.out.begin(), r.out.end(), '{') >= static_cast<long>(n + 1))
+        return;
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     ADD_FAILURE() << "workers did not join";
   }
   Result FarmRender(const std::string& out, const std::string& flags) {
-    return RunCmd(std::string(ZC_CLI_PATH) + " render phantom --master " + address_ + " -o " + P(out) + " " + flags);
+    return RunCmd(std::string(ZC_CLI_PATH) + " render phantom --master " + address_ + " -o " +
+                  P(out) + " " + flags);
   }
   Result LocalRender(const std::string& out, const std::string& flags) {
-    return RunCmd(std::string(ZC_CLI_PATH) + " render " + P("vols/phantom.zcv") + " -o " + P(out) + " " + flags);
+    return RunCmd(std::string(ZC_CLI_PATH) + " render " + P("vols/phantom.zcv") + " -o " + P(out) +
+                  " " + flags);
   }
 
   fs::path dir_;
@@ -172,7 +177,8 @@ TEST_F(Farm, FrameIsBitIdenticalToLocalRenderForSeveralTileSizes) {
   const auto local = ExrPixels(P("local.exr"));
   ASSERT_FALSE(local.empty());
   for (const char* tile : {"16x16", "7x5", "96x80", "1x1"}) {
-    const auto r = FarmRender(std::string("farm_") + tile + ".exr", view + " --json --tile " + tile);
+    const auto r =
+        FarmRender(std::string("farm_") + tile + ".exr", view + " --json --tile " + tile);
     ASSERT_EQ(r.status, 0) << r.out << ReadText(P("master.log"));
     EXPECT_TRUE(ExrPixels(P(std::string("farm_") + tile + ".exr")) == local) << "tile " << tile;
     if (std::string(tile) == "7x5") {
@@ -198,7 +204,8 @@ TEST_F(Farm, KilledWorkerMidFrameStillGivesTheSameFrame) {
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_TRUE(ExrPixels(P("farm.exr")) == ExrPixels(P("local.exr")));
   // The kill really happened mid-frame: the master took tiles back from the lost worker.
-  EXPECT_NE(ReadText(P("master.log")).find("worker doomed left"), std::string::npos) << ReadText(P("master.log"));
+  EXPECT_NE(ReadText(P("master.log")).find("worker doomed left"), std::string::npos)
+      << ReadText(P("master.log"));
 }
 
 TEST_F(Farm, RefusesBadTokensAndJunkButKeepsServing) {
@@ -207,20 +214,23 @@ TEST_F(Farm, RefusesBadTokensAndJunkButKeepsServing) {
   StartMaster(P("token"));
   StartWorker("w", 1, P("token"));
   // A wrong token is refused with a message, and exit status 1.
-  auto r = RunCmd(std::string(ZC_CLI_PATH) + " workers --master " + address_ + " --token-file " + P("wrong"));
+  auto r = RunCmd(std::string(ZC_CLI_PATH) + " workers --master " + address_ + " --token-file " +
+                  P("wrong"));
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.out.find("refused the token"), std::string::npos) << r.out;
   // Junk from the same address: random bytes, a 4 GiB length prefix, a well-framed junk protobuf.
   const auto port = static_cast<uint16_t>(std::stoi(address_.substr(address_.rfind(':') + 1)));
   for (const std::string& junk : {std::string("\x17\x03\x01garbage that is not a frame at all"),
-                                  std::string("\xff\xff\xff\xff", 4), std::string("\x00\x00\x00\x05\xff\xff\xff\xff\xff", 9)}) {
+                                  std::string("\xff\xff\xff\xff", 4),
+                                  std::string("\x00\x00\x00\x05\xff\xff\xff\xff\xff", 9)}) {
     const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
     sockaddr_in a{};
     a.sin_family = AF_INET;
     a.sin_port = htons(port);
     a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
     ASSERT_EQ(::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
-    ASSERT_EQ(::send(fd, junk.data(), junk.size(), MSG_NOSIGNAL), static_cast<ssize_t>(junk.size()));
+    ASSERT_EQ(::send(fd, junk.data(), junk.size(), MSG_NOSIGNAL),
+              static_cast<ssize_t>(junk.size()));
     ::close(fd);
   }
   // The honest worker and client, from the same address, are still served.
@@ -234,13 +244,15 @@ TEST_F(Farm, RefusesBadTokensAndJunkButKeepsServing) {
   r = FarmRender("ok.png", "--size 32x32" + token_flag);
   EXPECT_EQ(r.status, 0) << r.out;
   // Unknown volume: a message naming it.
-  r = RunCmd(std::string(ZC_CLI_PATH) + " render nosuch --master " + address_ + " -o " + P("x.png") + token_flag);
+  r = RunCmd(std::string(ZC_CLI_PATH) + " render nosuch --master " + address_ + " -o " +
+             P("x.png") + token_flag);
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.out.find("nosuch"), std::string::npos) << r.out;
 }
 
 TEST_F(Farm, UnreachableMasterIsAClearError) {
-  const auto r = RunCmd(std::string(ZC_CLI_PATH) + " render phantom --master 127.0.0.1:1 -o " + P("x.png"));
+  const auto r =
+      RunCmd(std::string(ZC_CLI_PATH) + " render phantom --master 127.0.0.1:1 -o " + P("x.png"));
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.out.find("cannot reach the master"), std::string::npos) << r.out;
 }

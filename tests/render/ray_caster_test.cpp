@@ -15,7 +15,8 @@ namespace {
 
 using volume::VoxelType;
 
-TransferFunction Constant(double value_lo, double value_hi, double alpha, double r = 1, double g = 1, double b = 1) {
+TransferFunction Constant(double value_lo, double value_hi, double alpha, double r = 1,
+                          double g = 1, double b = 1) {
   return TransferFunction({{value_lo, r, g, b, alpha}, {value_hi, r, g, b, alpha}}, {});
 }
 
@@ -42,7 +43,8 @@ std::unique_ptr<codec::ZcvFile> Compress(const volume::Volume& v, double target)
 }
 
 TEST(RayCaster, UniformSlabTransmittanceMatchesCorrectedOpacity) {
-  const auto v = test::MakeVolume({8, 20, 8}, VoxelType::kU8, [](int64_t, int64_t, int64_t, int) { return 100.0; });
+  const auto v = test::MakeVolume({8, 20, 8}, VoxelType::kU8,
+                                  [](int64_t, int64_t, int64_t, int) { return 100.0; });
   const DenseSource src(v);
   for (double step : {0.25, 0.5, 1.0}) {
     auto req = Request(9, 9, Constant(0, 255, 0.05));
@@ -53,7 +55,8 @@ TEST(RayCaster, UniformSlabTransmittanceMatchesCorrectedOpacity) {
     const Scene scene(src, req);
     // Centre pixel: count its samples exactly, then A = 1 - (1 - α')^N with α' for the step.
     const Ray ray = scene.camera().PixelRay(4, 4);
-    const auto range = SampleIndexRange(ray, scene.camera().box_min(), scene.camera().box_max(), scene.delta());
+    const auto range =
+        SampleIndexRange(ray, scene.camera().box_min(), scene.camera().box_max(), scene.delta());
     const double corrected = 1.0 - std::pow(1.0 - 0.05, step);
     const double expect = 1.0 - std::pow(1.0 - corrected, static_cast<double>(range.count()));
     const float a = f.pixels[(4 * 9 + 4) * 4 + 3];
@@ -66,12 +69,15 @@ TEST(RayCaster, UniformSlabTransmittanceMatchesCorrectedOpacity) {
 
 TEST(RayCaster, SphereSilhouette) {
   const int n = 32;
-  const auto v = test::MakeVolume({n, n, n}, VoxelType::kU8, [&](int64_t i, int64_t j, int64_t k, int) {
-    const double x = double(i) + 0.5 - n / 2.0, y = double(j) + 0.5 - n / 2.0, z = double(k) + 0.5 - n / 2.0;
-    return std::sqrt(x * x + y * y + z * z) < 10.0 ? 200.0 : 0.0;
-  });
+  const auto v =
+      test::MakeVolume({n, n, n}, VoxelType::kU8, [&](int64_t i, int64_t j, int64_t k, int) {
+        const double x = double(i) + 0.5 - n / 2.0, y = double(j) + 0.5 - n / 2.0,
+                     z = double(k) + 0.5 - n / 2.0;
+        return std::sqrt(x * x + y * y + z * z) < 10.0 ? 200.0 : 0.0;
+      });
   const DenseSource src(v);
-  auto tf = TransferFunction({{0, 1, 1, 1, 0}, {99, 1, 1, 1, 0}, {100, 1, 1, 1, 1}, {255, 1, 1, 1, 1}}, {});
+  auto tf = TransferFunction(
+      {{0, 1, 1, 1, 0}, {99, 1, 1, 1, 0}, {100, 1, 1, 1, 1}, {255, 1, 1, 1, 1}}, {});
   const Frame f = Render(src, Request(64, 64, tf));
   // Half-extent R/zoom = |n|/2 = 27.7 spans 64 pixels: sphere radius 10 → ~11.5 pixels.
   const double px_per_unit = 64.0 / (2.0 * std::sqrt(3.0) * n / 2.0);
@@ -101,7 +107,8 @@ TEST(RayCaster, OrientationConventions) {
       return near_center && c[axis] >= n - 5 ? 255.0 : 0.0;
     });
   };
-  auto tf = TransferFunction({{0, 1, 1, 1, 0}, {127, 1, 1, 1, 0}, {128, 1, 1, 1, 1}, {255, 1, 1, 1, 1}}, {});
+  auto tf = TransferFunction(
+      {{0, 1, 1, 1, 0}, {127, 1, 1, 1, 0}, {128, 1, 1, 1, 1}, {255, 1, 1, 1, 1}}, {});
   auto centroid = [&](const Frame& f) {
     double sx = 0, sy = 0, w = 0;
     for (int y = 0; y < f.height; ++y)
@@ -146,7 +153,9 @@ TEST(RayCaster, TileSizeAndThreadsDoNotChangeAPixel) {
   const auto v = test::Phantom({40, 36, 30}, VoxelType::kU16, 4000);
   const auto file = Compress(v, 0.07);
   const CompressedSource src(file->volume());
-  auto tf = TransferFunction({{0, 0, 0, 0, 0}, {1500, 1, 0.5, 0.2, 0}, {2600, 1, 0.9, 0.8, 0.3}, {4000, 1, 1, 1, 0.9}}, {});
+  auto tf = TransferFunction(
+      {{0, 0, 0, 0, 0}, {1500, 1, 0.5, 0.2, 0}, {2600, 1, 0.9, 0.8, 0.3}, {4000, 1, 1, 1, 0.9}},
+      {});
   tf.set_shading({true, 0.3, 0.7, 0.2, 20});
   auto req = Request(61, 47, tf);
   req.camera.azimuth_deg = 33;
@@ -182,7 +191,8 @@ TEST(RayCaster, LosslessCompressedRenderEqualsUncompressed) {
 }
 
 TEST(RayCaster, ExtremesRenderFinitePixels) {
-  const auto one = test::MakeVolume({1, 1, 1}, VoxelType::kU16, [](int64_t, int64_t, int64_t, int) { return 7.0; });
+  const auto one = test::MakeVolume({1, 1, 1}, VoxelType::kU16,
+                                    [](int64_t, int64_t, int64_t, int) { return 7.0; });
   const auto head = test::Phantom({20, 24, 16}, VoxelType::kI16, 3000);
   const auto tf = Constant(-40000, 70000, 0.3);
   struct Case {
@@ -192,10 +202,14 @@ TEST(RayCaster, ExtremesRenderFinitePixels) {
     double step, az, el, zoom, fov;
   };
   const Case cases[] = {
-      {"one voxel", &one, 8, 8, 0.5, 10, 10, 1, 0},     {"1x1 image", &head, 1, 1, 0.5, 0, 0, 1, 0},
-      {"tiny step", &head, 6, 6, 0.001, 0, 0, 1, 0},    {"huge step", &head, 16, 16, 64, 0, 0, 1, 0},
-      {"straight down", &head, 16, 16, 0.5, 37, 90, 1, 0}, {"straight up", &head, 16, 16, 0.5, 0, -90, 1, 0},
-      {"axis parallel", &head, 16, 16, 0.5, 90, 0, 1, 0}, {"inside, perspective", &head, 16, 16, 0.5, 10, 5, 8, 60},
+      {"one voxel", &one, 8, 8, 0.5, 10, 10, 1, 0},
+      {"1x1 image", &head, 1, 1, 0.5, 0, 0, 1, 0},
+      {"tiny step", &head, 6, 6, 0.001, 0, 0, 1, 0},
+      {"huge step", &head, 16, 16, 64, 0, 0, 1, 0},
+      {"straight down", &head, 16, 16, 0.5, 37, 90, 1, 0},
+      {"straight up", &head, 16, 16, 0.5, 0, -90, 1, 0},
+      {"axis parallel", &head, 16, 16, 0.5, 90, 0, 1, 0},
+      {"inside, perspective", &head, 16, 16, 0.5, 10, 5, 8, 60},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.name);

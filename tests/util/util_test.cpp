@@ -52,9 +52,14 @@ TEST(Hash, KnownVectors) {
 
 TEST(Parallel, VisitsEveryIndexOnceAndRethrows) {
   std::vector<std::atomic<int>> seen(1000);
-  ParallelFor(1000, 2, [&](int64_t i) { seen[i]++; }, 7);
+  ParallelFor(
+      1000, 2, [&](int64_t i) { seen[i]++; }, 7);
   for (auto& s : seen) EXPECT_EQ(s.load(), 1);
-  EXPECT_THROW(ParallelFor(100, 2, [](int64_t i) { if (i == 50) throw Error("boom"); }), Error);
+  EXPECT_THROW(ParallelFor(100, 2,
+                           [](int64_t i) {
+                             if (i == 50) throw Error("boom");
+                           }),
+               Error);
 }
 
 TEST(Bits, WriterAndReaderAgree) {
