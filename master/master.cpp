@@ -49,8 +49,9 @@ struct Master::State {
     std::string name, host;
     int threads = 1;
     int credit = 0;
-    std::set<std::pair<uint64_t, uint32_t>> in_flight;  // (job, tile)
-    std::set<uint64_t> jobs_sent;                       // jobs whose request it has
+    std::map<std::pair<uint64_t, uint32_t>, Clock::time_point>
+        in_flight;                 // (job, tile) → leased at
+    std::set<uint64_t> jobs_sent;  // jobs whose request it has
     uint64_t tiles_done = 0;
     double busy_seconds = 0;
     Clock::time_point last_heard = Clock::now(), connected = Clock::now();
@@ -223,8 +224,9 @@ struct Master::State {
     if (p->role == proto::ROLE_WORKER && p->stage == Peer::Stage::kReady) {
       std::fprintf(stderr, "zerocast-master: worker %s left; %zu tiles back to the pool\n",
                    p->name.c_str(), p->in_flight.size());
-      for (const auto& [job_id, tile] : p->in_flight)
-        if (Job* j = FindJob(job_id); j && !j->done[tile]) j->pending.push_front(tile);
+      for (const auto& [key, leased] : p->in_flight)
+        if (Job* j = FindJob(key.first); j && !j->done[key.second])
+          j->pending.push_front(key.second);
     }
     for (auto jt = jobs.begin(); jt != jobs.end();) {
       if ((*jt)->client == p.get())
@@ -420,14 +422,13 @@ struct Master::State {
       p.jobs_sent.insert(job.id);
     }
     ++job.issued[tile];
-    p.in_flight.insert({job.id, tile});
+    p.in_flight[{job.id, tile}] = Clock::now();
     --p.credit;
     p.session->Deliver(e);
   }
 
   void OnTileResult(Peer& p, const proto::TileResult& r) {
-    p.in_flight.erase({r.job_id(), r.tile_index()});
-    ++p.credit;
+    if (p.in_flight.erase({r.job_id(), r.tile_index()})) ++p.credit;  // else its lease expired
     p.busy_seconds += r.busy_seconds();
     Job* job = FindJob(r.job_id());
     if (job && r.tile_index() < job->tiles.size() && !job->done[r.tile_index()]) {
@@ -498,6 +499,33 @@ struct Master::State {
     jobs.erase(
         std::remove_if(jobs.begin(), jobs.end(), [id](const auto& j) { return j->id == id; }),
         jobs.end());
+  }
+
+  // A tile lease lasts max(10 s, 20× the worker's mean tile time); an expired tile goes back
+  // to the pool (the late result, if it comes, still counts when the tile is not done yet).
+  void ExpireLeases(Clock::time_point now) {
+    bool requeued = false;
+    for (auto& [s, w] : peers) {
+      Peer& p = *w;
+      if (p.role != proto::ROLE_WORKER) continue;
+      const double mean = p.tiles_done ? p.busy_seconds / static_cast<double>(p.tiles_done) : 0.0;
+      const Clock::duration lease = std::max<Clock::duration>(
+          options.min_lease,
+          std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(20.0 * mean)));
+      for (auto it = p.in_flight.begin(); it != p.in_flight.end();) {
+        if (now - it->second <= lease) {
+          ++it;
+          continue;
+        }
+        if (Job* j = FindJob(it->first.first); j && !j->done[it->first.second]) {
+          j->pending.push_front(it->first.second);
+          requeued = true;
+        }
+        ++p.credit;
+        it = p.in_flight.erase(it);
+      }
+    }
+    if (requeued) Dispatch();
   }
 
   void ScheduleHeartbeatCheck() {

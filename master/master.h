@@ -22,7 +22,8 @@ struct MasterOptions {
   std::string volumes_dir;
   std::string token;  // empty: no authentication (only allowed on loopback)
   std::chrono::milliseconds dead_after{10000};
-  int credits_per_thread = 3;  // tiles in flight per worker thread
+  std::chrono::milliseconds min_lease{10000};  // tile lease: max(this, 20× mean tile time)
+  int credits_per_thread = 3;                  // tiles in flight per worker thread
   uint32_t chunk_bytes = 1u << 20;
 };
 

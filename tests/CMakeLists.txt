@@ -23,3 +23,8 @@ add_subdirectory(render)
 add_subdirectory(cli)
 add_subdirectory(net)
 add_subdirectory(farm)
+
+add_test(NAME Deploy.SystemdUnitsVerify
+  COMMAND ${PROJECT_SOURCE_DIR}/tests/deploy/verify_units.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+set_tests_properties(Deploy.SystemdUnitsVerify PROPERTIES SKIP_RETURN_CODE 77)
+add_test(NAME Deploy.SlurmScriptSyntax COMMAND bash -n ${PROJECT_SOURCE_DIR}/deploy/slurm/zerocast-farm.sbatch)

@@ -8,6 +8,23 @@
 
 namespace zc::farm {
 
+namespace {
+
+// Every field but the transfer function.
+render::RenderRequest BasicRequest(const proto::JobSubmit& j) {
+  render::RenderRequest r;
+  r.width = static_cast<int>(j.width());
+  r.height = static_cast<int>(j.height());
+  r.camera = {j.azimuth(), j.elevation(), j.zoom(), j.perspective_fov()};
+  r.step = j.step();
+  r.ert = j.ert();
+  r.background = {j.background_r(), j.background_g(), j.background_b()};
+  r.alpha = j.alpha();
+  return r;
+}
+
+}  // namespace
+
 void ValidateJob(const proto::JobSubmit& j) {
   if (j.volume().empty()) throw Error("the job names no volume");
   if (j.width() == 0 || j.height() == 0 || j.width() > 16384 || j.height() > 16384)
@@ -16,13 +33,7 @@ void ValidateJob(const proto::JobSubmit& j) {
   if (j.tile_width() == 0 || j.tile_height() == 0 || j.tile_width() > 4096 ||
       j.tile_height() > 4096)
     throw Error("--tile: tile sides must be within 1..4096 pixels");
-  render::RenderRequest r;
-  r.width = static_cast<int>(j.width());
-  r.height = static_cast<int>(j.height());
-  r.camera = {j.azimuth(), j.elevation(), j.zoom(), j.perspective_fov()};
-  r.step = j.step();
-  r.ert = j.ert();
-  r.background = {j.background_r(), j.background_g(), j.background_b()};
+  const render::RenderRequest r = BasicRequest(j);
   render::ValidateRequest(r);
   if (j.transfer_function_json().empty()) throw Error("the job carries no transfer function");
 }
@@ -51,14 +62,7 @@ render::TransferFunction ResolveTransferFunction(const std::string& spec,
 
 render::RenderRequest ToRenderRequest(const proto::JobSubmit& j,
                                       const render::VolumeSource& source) {
-  render::RenderRequest r;
-  r.width = static_cast<int>(j.width());
-  r.height = static_cast<int>(j.height());
-  r.camera = {j.azimuth(), j.elevation(), j.zoom(), j.perspective_fov()};
-  r.step = j.step();
-  r.ert = j.ert();
-  r.background = {j.background_r(), j.background_g(), j.background_b()};
-  r.alpha = j.alpha();
+  render::RenderRequest r = BasicRequest(j);
   r.tf = ResolveTransferFunction(j.transfer_function_json(), source, j.shade());
   return r;
 }

@@ -99,16 +99,19 @@ struct TileWorker::Impl {
   const Camera& camera() const { return scene.camera(); }
 
   // Sample position → clamped voxel coordinates: base voxel and fractions (DESIGN §3).
+  // Voxel coordinate q on axis a → clamped base voxel and fraction (DESIGN §3).
+  void Split(int a, double q, int64_t* base, float* frac) const {
+    const double top = static_cast<double>(n[a] - 1);
+    q = q < 0.0 ? 0.0 : (q > top ? top : q);
+    int64_t i = static_cast<int64_t>(q);
+    if (i > n[a] - 1) i = n[a] - 1;
+    *base = i;
+    *frac = static_cast<float>(q - static_cast<double>(i));
+  }
+
+  // Sample position → clamped voxel coordinates: base voxel and fractions.
   void VoxelCoords(const Vec3d& p, int64_t* base, float* frac) const {
-    for (int a = 0; a < 3; ++a) {
-      double q = p[a] / s[a] - 0.5;
-      const double top = static_cast<double>(n[a] - 1);
-      q = q < 0.0 ? 0.0 : (q > top ? top : q);
-      int64_t i = static_cast<int64_t>(q);
-      if (i > n[a] - 1) i = n[a] - 1;
-      base[a] = i;
-      frac[a] = static_cast<float>(q - static_cast<double>(i));
-    }
+    for (int a = 0; a < 3; ++a) Split(a, p[a] / s[a] - 0.5, &base[a], &frac[a]);
   }
 
   // Per ray, voxel coordinates of sample k are q0 + k·dq (q = p/s − ½ with p = o + k·Δ·ω,
@@ -126,15 +129,7 @@ struct TileWorker::Impl {
   }
   void SampleCoords(const RayCoords& rc, int64_t k, int64_t* base, float* frac) const {
     const double kd = static_cast<double>(k);
-    for (int a = 0; a < 3; ++a) {
-      double q = rc.q0[a] + kd * rc.dq[a];
-      const double top = static_cast<double>(n[a] - 1);
-      q = q < 0.0 ? 0.0 : (q > top ? top : q);
-      int64_t i = static_cast<int64_t>(q);
-      if (i > n[a] - 1) i = n[a] - 1;
-      base[a] = i;
-      frac[a] = static_cast<float>(q - static_cast<double>(i));
-    }
+    for (int a = 0; a < 3; ++a) Split(a, rc.q0[a] + kd * rc.dq[a], &base[a], &frac[a]);
   }
 
   __attribute__((always_inline)) const float* Brick(int64_t cx, int64_t cy, int64_t cz) {

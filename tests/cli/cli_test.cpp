@@ -11,27 +11,16 @@
 #include "common/image/image_io.h"
 #include "common/volume/io.h"
 #include "tests/codec/test_volumes.h"
+#include "tests/run_command.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int status = -1;
-  std::string out;
-};
+using Result = zc::test::CommandResult;
 
 Result RunCli(const std::string& args) {
-  const std::string cmd = std::string(ZC_CLI_PATH) + " " + args + " 2>&1";
-  Result r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-  return r;
+  return zc::test::RunCommand(std::string(ZC_CLI_PATH) + " " + args);
 }
 
 class Cli : public ::testing::Test {

@@ -22,6 +22,7 @@
 #include "common/codec/encoder.h"
 #include "common/codec/zcv_file.h"
 #include "tests/codec/test_volumes.h"
+#include "tests/run_command.h"
 
 extern char** environ;
 namespace fs = std::filesystem;
@@ -61,21 +62,9 @@ class Process {
   pid_t pid_ = -1;
 };
 
-struct Result {
-  int status = -1;
-  std::string out;
-};
-
+using Result = zc::test::CommandResult;
 Result RunCmd(const std::string& cmd) {
-  Result r;
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-  return r;
+  return zc::test::RunCommand(cmd);
 }
 
 std::string ReadText(const std::string& path) {
@@ -277,6 +266,94 @@ TEST_F(Farm, CorruptCachedVolumeIsFetchedAgain) {
   const auto r = FarmRender("second.png", "--size 24x24");
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_NE(ReadText(P("worker_w.log")).find("fetching it again"), std::string::npos);
+}
+
+}  // namespace
+
+namespace {
+
+TEST_F(Farm, WorkerJoiningMidJobTakesTiles) {
+  StartMaster();
+  StartWorker("early");
+  WaitForWorkers(1);
+  const std::string view = "--size 192x192 --tile 4x4 --step 0.1 --json";
+  std::thread late([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    StartWorker("late");
+  });
+  const auto r = FarmRender("farm.png", view);
+  late.join();
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("\"late\""), std::string::npos)
+      << "the late worker rendered nothing: " << r.out;
+}
+
+TEST_F(Farm, WorkersReconnectAfterMasterRestart) {
+  StartMaster();
+  StartWorker("w");
+  WaitForWorkers(1);
+  ASSERT_EQ(FarmRender("a.png", "--size 32x32").status, 0);
+  // Restart the master on the same port.
+  const std::string address = address_;
+  master_->Kill(SIGKILL);
+  master_ = std::make_unique<Process>(
+      std::vector<std::string>{ZC_MASTER_PATH, "--listen", address, "--volumes", P("vols")},
+      P("master2.log"));
+  for (int i = 0; i < 100 && ReadText(P("master2.log")).find("Listening") == std::string::npos; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  WaitForWorkers(1);
+  const auto r = FarmRender("b.png", "--size 32x32");
+  EXPECT_EQ(r.status, 0) << r.out << ReadText(P("master2.log"));
+}
+
+TEST_F(Farm, TenConcurrentClientsEachGetTheirFrame) {
+  StartMaster();
+  StartWorker("a");
+  StartWorker("b");
+  WaitForWorkers(2);
+  std::vector<std::thread> clients;
+  std::vector<Result> results(10);
+  for (int c = 0; c < 10; ++c)
+    clients.emplace_back([&, c] {
+      results[c] = FarmRender("c" + std::to_string(c) + ".exr",
+                              "--size 40x32 --alpha --azimuth " + std::to_string(c * 36));
+    });
+  for (auto& t : clients) t.join();
+  for (int c = 0; c < 10; ++c) {
+    ASSERT_EQ(results[c].status, 0) << results[c].out;
+    ASSERT_EQ(LocalRender("l" + std::to_string(c) + ".exr",
+                          "--size 40x32 --alpha --azimuth " + std::to_string(c * 36))
+                  .status,
+              0);
+    EXPECT_TRUE(ExrPixels(P("c" + std::to_string(c) + ".exr")) ==
+                ExrPixels(P("l" + std::to_string(c) + ".exr")))
+        << "client " << c;
+  }
+}
+
+TEST_F(Farm, CancelStopsAJobAndFreesTheWorkers) {
+  StartMaster();
+  StartWorker("w");
+  WaitForWorkers(1);
+  Result slow;
+  std::thread t([&] { slow = FarmRender("slow.png", "--size 512x512 --tile 2x2 --step 0.01"); });
+  std::string id;
+  for (int i = 0; i < 100 && id.empty(); ++i) {
+    const auto jobs = RunCmd(std::string(ZC_CLI_PATH) + " jobs --json --master " + address_);
+    const auto at = jobs.out.find("\"id\":");
+    if (at != std::string::npos)
+      id = std::to_string(std::stoll(jobs.out.substr(at + 5)));
+    else
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_FALSE(id.empty());
+  const auto c = RunCmd(std::string(ZC_CLI_PATH) + " cancel " + id + " --master " + address_);
+  EXPECT_EQ(c.status, 0) << c.out;
+  t.join();
+  EXPECT_EQ(slow.status, 1);
+  EXPECT_NE(slow.out.find("cancelled"), std::string::npos) << slow.out;
+  // The worker is free again: a new job renders promptly.
+  EXPECT_EQ(FarmRender("next.png", "--size 24x24").status, 0);
 }
 
 }  // namespace
