@@ -52,7 +52,7 @@ struct Master::State {
     std::map<std::pair<uint64_t, uint32_t>, Clock::time_point>
         in_flight;                 // (job, tile) → leased at
     std::set<uint64_t> jobs_sent;  // jobs whose request it has
-    uint64_t tiles_done = 0;
+    uint64_t tiles_done = 0, volume_bytes_sent = 0;
     double busy_seconds = 0;
     Clock::time_point last_heard = Clock::now(), connected = Clock::now();
   };
@@ -272,6 +272,7 @@ struct Master::State {
         p.session->Abort("volume request larger than the write queue");
         return;
       }
+      p.volume_bytes_sent += n;
       at += n;
     }
   }
@@ -348,6 +349,7 @@ struct Master::State {
              {"tiles_done", w->tiles_done},
              {"tiles_in_flight", w->in_flight.size()},
              {"busy_seconds", w->busy_seconds},
+             {"volume_bytes_sent", w->volume_bytes_sent},
              {"connected_seconds", std::chrono::duration<double>(now - w->connected).count()}});
       }
     } else if (what == proto::LIST_JOBS) {

@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# Farm benchmarks on loopback (issue 4 §7), all in one run:
+#   - speedup of two 1-thread workers over one, 512x1024 frame, 8x8 tiles;
+#   - share of each worker's time not spent rendering tiles (communication + idle);
+#   - worker peak RSS against the volume's uncompressed size;
+#   - volume bytes a warm worker receives (0) vs a cold one.
+#   bench/farm_bench.sh BUILD_DIR VOLUME.zcv [render flags...]
+set -euo pipefail
+build=$1 volume=$2
+shift 2
+flags=("$@")
+[ ${#flags[@]} -gt 0 ] || flags=(--size 512x1024 --tile 8x8)
+work=$(mktemp -d)
+pids=()
+cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; wait 2>/dev/null || true; rm -rf "$work"; }
+trap cleanup EXIT
+mkdir -p "$work/vols"
+ln -s "$(readlink -f "$volume")" "$work/vols/vol.zcv"
+"$build/master/zerocast-master" --listen 127.0.0.1:0 --volumes "$work/vols" > "$work/master.log" 2>&1 &
+pids+=($!)
+for _ in $(seq 100); do addr=$(sed -n 's/^Listening on zc:\/\///p' "$work/master.log"); [ -n "$addr" ] && break; sleep 0.1; done
+zc="$build/client/zerocast"
+start_worker() {  # name
+  "$build/worker/zerocast-worker" --master "$addr" --cache "$work/cache-$1" --threads 1 --name "$1" > "$work/$1.log" 2>&1 &
+  pids+=($!)
+  echo $!
+}
+wait_workers() {  # count
+  for _ in $(seq 200); do
+    n=$("$zc" workers --json --master "$addr" | grep -c '"name"' || true)
+    [ "$n" -ge "$1" ] && return 0
+    sleep 0.05
+  done
+  return 1
+}
+render_seconds() {
+  "$zc" render vol --master "$addr" -o "$work/frame.png" --json "${flags[@]}" | sed -n 's/.*"seconds": \([0-9.e-]*\).*/\1/p'
+}
+w1=$(start_worker one)
+wait_workers 1
+cold_start=$(date +%s.%N)
+render_seconds > /dev/null                      # cold: fetches the volume
+cold_seconds=$(echo "$(date +%s.%N) - $cold_start" | bc)
+t1=$(render_seconds)                             # warm, one worker
+bytes_cold=$("$zc" workers --json --master "$addr" | sed -n 's/.*"volume_bytes_sent": \([0-9]*\).*/\1/p' | head -1)
+w2=$(start_worker two)
+wait_workers 2
+render_seconds > /dev/null                      # the second worker fetches now
+before=$("$zc" workers --json --master "$addr")
+t2=$(render_seconds)                             # warm, two workers
+after=$("$zc" workers --json --master "$addr")
+rss1=$(awk '/VmHWM/ {print $2}' /proc/$w1/status)
+rss2=$(awk '/VmHWM/ {print $2}' /proc/$w2/status)
+warm_bytes=$(echo "$after" | sed -n 's/.*"volume_bytes_sent": \([0-9]*\).*/\1/p' | paste -sd+ | bc)
+before_bytes=$(echo "$before" | sed -n 's/.*"volume_bytes_sent": \([0-9]*\).*/\1/p' | paste -sd+ | bc)
+busy_before=$(echo "$before" | sed -n 's/.*"busy_seconds": \([0-9.e-]*\).*/\1/p' | paste -sd+ | bc -l)
+busy_after=$(echo "$after" | sed -n 's/.*"busy_seconds": \([0-9.e-]*\).*/\1/p' | paste -sd+ | bc -l)
+uncompressed=$("$zc" inspect "$volume" --json | sed -n 's/.*"uncompressed_bytes": \([0-9]*\).*/\1/p')
+busy=$(echo "$busy_after - $busy_before" | bc -l)
+echo "frame: ${flags[*]}"
+echo "one 1-thread worker:  $t1 s"
+echo "two 1-thread workers: $t2 s   speedup $(echo "$t1 / $t2" | bc -l | cut -c1-5)"
+echo "two workers: busy rendering $busy s of 2 x $t2 s = $(echo "100 * $busy / (2 * $t2)" | bc -l | cut -c1-5)% (communication + idle: $(echo "100 - 100 * $busy / (2 * $t2)" | bc -l | cut -c1-5)%)"
+echo "worker peak RSS: $rss1 KB and $rss2 KB; volume uncompressed $((uncompressed / 1024)) KB: $(echo "100 * $rss1 / ($uncompressed / 1024)" | bc -l | cut -c1-5)%"
+echo "volume bytes: cold worker received $bytes_cold; the warm run added $((warm_bytes - before_bytes)) bytes"
+echo "cold first frame (fetch + render): $cold_seconds s"
