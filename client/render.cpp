@@ -133,6 +133,10 @@ void RegisterRender(CLI::App& app) {
       if (!m.has_job_accepted()) throw Error("the master did not accept the job");
       out.volume_sha256 = m.job_accepted().volume_sha256();
       std::unique_ptr<ProgressBar> bar;
+      // The frame arrives in bands of rows; the last band carries the totals.
+      std::vector<float> pixels;
+      uint32_t rows_received = 0;
+      proto::FrameResult last;
       while (true) {
         m = conn.ReceiveOrThrow();
         if (m.has_progress()) {
@@ -142,18 +146,30 @@ void RegisterRender(CLI::App& app) {
           bar->Set(m.progress().tiles_done());
           continue;
         }
-        if (m.has_frame_result()) break;
+        if (!m.has_frame_result()) continue;
+        const auto& band = m.frame_result();
+        if (band.width() != static_cast<uint32_t>(req.width) ||
+            band.height() != static_cast<uint32_t>(req.height) || band.row0() != rows_received ||
+            band.row0() + band.rows() > band.height())
+          throw Error("the master sent a frame band out of order or of the wrong size");
+        const size_t row_floats = static_cast<size_t>(band.width()) * band.channels();
+        if (band.pixels().size() != band.rows() * row_floats * sizeof(float))
+          throw Error("the master sent a frame band of the wrong size");
+        pixels.resize(static_cast<size_t>(band.height()) * row_floats);
+        std::memcpy(pixels.data() + band.row0() * row_floats, band.pixels().data(),
+                    band.pixels().size());
+        rows_received += band.rows();
+        if (rows_received == band.height()) {
+          last = band;
+          break;
+        }
       }
       if (bar) bar->Finish();
-      const auto& f = m.frame_result();
+      const auto& f = last;
       out.frame.width = static_cast<int>(f.width());
       out.frame.height = static_cast<int>(f.height());
       out.frame.channels = static_cast<int>(f.channels());
-      const size_t n = static_cast<size_t>(f.width()) * f.height() * f.channels();
-      if (f.pixels().size() != n * sizeof(float))
-        throw Error("the master sent a frame of the wrong size");
-      out.frame.pixels.resize(n);
-      std::memcpy(out.frame.pixels.data(), f.pixels().data(), f.pixels().size());
+      out.frame.pixels = std::move(pixels);
       out.frame.counters.samples = f.samples();
       out.frame.counters.samples_skipped = f.samples_skipped();
       out.frame.counters.cells_decoded = f.cells_decoded();

@@ -478,29 +478,57 @@ struct Master::State {
     Dispatch();
   }
 
+  // Sends the finished frame in bands of at most 8 MiB, each when the client's write queue
+  // has room, so a 4096² float frame never needs one giant message.
   void Finish(Job& job) {
     if (job.client) {
-      proto::Envelope e;
-      auto* f = e.mutable_frame_result();
-      *f = job.totals;
-      f->set_job_id(job.id);
-      f->set_width(job.request.width());
-      f->set_height(job.request.height());
-      f->set_channels(static_cast<uint32_t>(job.channels));
-      f->set_pixels(std::string(reinterpret_cast<const char*>(job.pixels.data()),
-                                job.pixels.size() * sizeof(float)));
-      f->set_seconds(std::chrono::duration<double>(Clock::now() - job.started).count());
+      auto frame = std::make_shared<proto::FrameResult>(job.totals);
+      frame->set_job_id(job.id);
+      frame->set_width(job.request.width());
+      frame->set_height(job.request.height());
+      frame->set_channels(static_cast<uint32_t>(job.channels));
+      frame->set_seconds(std::chrono::duration<double>(Clock::now() - job.started).count());
       for (const auto& [name, n] : job.per_worker) {
-        auto* w = f->add_workers();
+        auto* w = frame->add_workers();
         w->set_name(name);
         w->set_tiles(n);
       }
-      job.client->session->Deliver(e);
+      asio::co_spawn(io, SendFrame(job.client->session, frame, std::move(job.pixels)),
+                     asio::detached);
     }
     const uint64_t id = job.id;
     jobs.erase(
         std::remove_if(jobs.begin(), jobs.end(), [id](const auto& j) { return j->id == id; }),
         jobs.end());
+  }
+
+  asio::awaitable<void> SendFrame(std::shared_ptr<net::Session> session,
+                                  std::shared_ptr<proto::FrameResult> meta,
+                                  std::vector<float> pixels) {
+    const size_t row_floats = static_cast<size_t>(meta->width()) * meta->channels();
+    const uint32_t band = static_cast<uint32_t>(
+        std::max<size_t>(1, (size_t{8} << 20) / (row_floats * sizeof(float))));
+    asio::steady_timer wait(io);
+    for (uint32_t row0 = 0; row0 < meta->height(); row0 += band) {
+      while (session->accepting() && session->queued_frames() > 2) {
+        wait.expires_after(std::chrono::milliseconds(2));
+        co_await wait.async_wait(asio::use_awaitable);
+      }
+      if (!session->accepting()) co_return;
+      const uint32_t rows = std::min(band, meta->height() - row0);
+      proto::Envelope e;
+      auto* f = e.mutable_frame_result();
+      if (row0 + rows == meta->height()) *f = *meta;
+      f->set_job_id(meta->job_id());
+      f->set_width(meta->width());
+      f->set_height(meta->height());
+      f->set_channels(meta->channels());
+      f->set_row0(row0);
+      f->set_rows(rows);
+      f->set_pixels(std::string(reinterpret_cast<const char*>(pixels.data() + row0 * row_floats),
+                                rows * row_floats * sizeof(float)));
+      session->Deliver(e);
+    }
   }
 
   // A tile lease lasts max(10 s, 20× the worker's mean tile time); an expired tile goes back

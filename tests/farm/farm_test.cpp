@@ -357,3 +357,21 @@ TEST_F(Farm, CancelStopsAJobAndFreesTheWorkers) {
 }
 
 }  // namespace
+
+namespace {
+
+// A float RGBA frame larger than one 64 MiB message arrives in bands, bit-identical.
+TEST_F(Farm, FrameLargerThanOneMessage) {
+  StartMaster();
+  StartWorker("a", 2);
+  WaitForWorkers(1);
+  const std::string view = "--size 2400x2400 --alpha --step 8 --tile 200x200";
+  const auto r = FarmRender("big.exr", view);
+  ASSERT_EQ(r.status, 0) << r.out;
+  ASSERT_EQ(LocalRender("big_local.exr", view).status, 0);
+  const auto farm = ExrPixels(P("big.exr"));
+  EXPECT_EQ(farm.size(), size_t{2400} * 2400 * 4);
+  EXPECT_TRUE(farm == ExrPixels(P("big_local.exr")));
+}
+
+}  // namespace

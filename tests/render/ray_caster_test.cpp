@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <random>
 
 #include "common/codec/encoder.h"
 #include "common/codec/zcv_file.h"
@@ -188,6 +189,38 @@ TEST(RayCaster, LosslessCompressedRenderEqualsUncompressed) {
   const Frame a = Render(cs, req), b = Render(ds, req);
   EXPECT_EQ(std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * 4), 0);
   EXPECT_GT(a.counters.cells_decoded, 0u);
+}
+
+// RGB volumes: colour from the data, opacity from the TF applied to the luma (R + 2G + B)/4.
+TEST(RayCaster, RgbVolumeTakesColourFromDataAndAlphaFromLuma) {
+  const auto red = test::MakeVolume(
+      {10, 12, 10}, VoxelType::kU8,
+      [](int64_t, int64_t, int64_t, int c) { return c == 0 ? 200.0 : 0.0; }, 3);
+  const DenseSource src(red);
+  // Luma of (200, 0, 0) is 50: opaque there, transparent elsewhere.
+  auto tf = TransferFunction(
+      {{0, 0, 1, 0, 0}, {49, 0, 1, 0, 0}, {50, 0, 1, 0, 0.5}, {255, 0, 1, 0, 0.5}}, {});
+  auto req = Request(9, 9, tf);
+  req.alpha = true;
+  const Frame f = Render(src, req);
+  const float* centre = &f.pixels[(4 * 9 + 4) * 4];
+  EXPECT_GT(centre[3], 0.9f);
+  EXPECT_NEAR(centre[0], centre[3] * 200.0f / 255.0f, 1e-4f);  // the data's red, not the TF's green
+  EXPECT_EQ(centre[1], 0.0f);
+  EXPECT_EQ(centre[2], 0.0f);
+  // Lossless compressed RGB renders the same bits as the uncompressed source.
+  std::mt19937 rng(9);
+  const auto noisy = test::MakeVolume(
+      {21, 17, 19}, VoxelType::kU8,
+      [&](int64_t, int64_t, int64_t, int) { return double(rng() % 256); }, 3);
+  const auto file = Compress(noisy, 1.0);
+  const CompressedSource cs(file->volume());
+  const DenseSource ds(noisy);
+  auto req2 = Request(
+      30, 24, TransferFunction({{0, 1, 1, 1, 0}, {100, 1, 1, 1, 0.1}, {255, 1, 1, 1, 0.4}}, {}));
+  req2.camera.azimuth_deg = 70;
+  const Frame a = Render(cs, req2), b = Render(ds, req2);
+  EXPECT_EQ(std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * 4), 0);
 }
 
 TEST(RayCaster, ExtremesRenderFinitePixels) {
