@@ -1,10 +1,13 @@
 // zerocast-worker --master HOST:PORT --cache DIR [--threads N] [--token-file F] [--name NAME]
 #include <CLI/CLI.hpp>
+#include <cctype>
 #include <csignal>
 #include <cstdio>
 
 #include "common/net/asio.h"
 #include "common/net/auth.h"
+#include "common/util/check.h"
+#include "common/util/strings.h"
 #include "worker/worker.h"
 
 namespace {
@@ -15,11 +18,15 @@ int main(int argc, char** argv) {
   CLI::App app{"ZeroCast worker: renders tiles of the volumes a master serves"};
   std::string master, cache, token_file, name;
   int threads = 0;
+  std::string cache_limit = "10G";
   app.add_option("--master", master, "HOST:PORT of the master")->required();
   app.add_option("--cache", cache, "directory for cached volumes")->required();
   app.add_option("--threads", threads, "render threads (default: hardware threads)");
   app.add_option("--token-file", token_file, "shared secret of the master");
   app.add_option("--name", name, "name shown by `zerocast workers` (default: host-pid)");
+  app.add_option("--cache-limit", cache_limit,
+                 "bytes of cached volumes kept (suffix K, M, G); LRU eviction")
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -32,6 +39,21 @@ int main(int argc, char** argv) {
     o.threads = threads;
     o.name = name;
     if (!token_file.empty()) o.token = zc::net::ReadTokenFile(token_file);
+    {
+      std::string digits = cache_limit;
+      uint64_t unit = 1;
+      const char suffix = digits.empty() ? '\0' : static_cast<char>(std::toupper(digits.back()));
+      if (suffix == 'K' || suffix == 'M' || suffix == 'G' || suffix == 'T') {
+        unit = suffix == 'K'   ? 1ull << 10
+               : suffix == 'M' ? 1ull << 20
+               : suffix == 'G' ? 1ull << 30
+                               : 1ull << 40;
+        digits.pop_back();
+      }
+      const long long n = zc::ParseInt(digits, "--cache-limit");
+      if (n <= 0) throw zc::Error("--cache-limit must be positive, got '" + cache_limit + "'");
+      o.cache_limit = static_cast<uint64_t>(n) * unit;
+    }
     zc::worker::Worker worker(o);
     g_worker = &worker;
     std::signal(SIGINT, [](int) { g_worker->Stop(); });

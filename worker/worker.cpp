@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <condition_variable>
 #include <cstdio>
 #include <deque>
@@ -155,6 +156,8 @@ struct Worker::State {
       fs::remove(path);
       return nullptr;
     }
+    std::error_code touch_ec;  // the file's time is its last use, for LRU eviction
+    fs::last_write_time(path, fs::file_time_type::clock::now(), touch_ec);
     auto v = std::make_shared<LoadedVolume>();
     v->file = codec::ZcvFile::Open(path);
     v->source = std::make_unique<render::CompressedSource>(v->file->volume());
@@ -221,7 +224,37 @@ struct Worker::State {
     }
     fs::rename(part, Path(sha));
     Log("volume " + sha.substr(0, 12) + " cached");
+    EnforceCacheLimit(sha);
     ReleaseWaiting(sha);
+  }
+
+  // Removes the least recently used cached volumes until the cache fits its limit, never the
+  // one just fetched. A volume still mapped in memory keeps working after its file is gone.
+  void EnforceCacheLimit(const std::string& keep) {
+    struct Entry {
+      fs::path path;
+      fs::file_time_type used;
+      uint64_t size;
+    };
+    std::vector<Entry> entries;
+    uint64_t total = 0;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(options.cache_dir, ec)) {
+      if (e.path().extension() != ".zcv") continue;
+      entries.push_back({e.path(), e.last_write_time(ec), e.file_size(ec)});
+      total += entries.back().size;
+    }
+    std::sort(entries.begin(), entries.end(),
+              [](const Entry& a, const Entry& b) { return a.used < b.used; });
+    for (const Entry& e : entries) {
+      if (total <= options.cache_limit) break;
+      if (e.path.stem().string() == keep) continue;
+      fs::remove(e.path, ec);
+      volumes.erase(e.path.stem().string());
+      total -= e.size;
+      Log("evicted " + e.path.filename().string() + " (cache limit " +
+          std::to_string(options.cache_limit) + " bytes)");
+    }
   }
 
   void ReleaseWaiting(const std::string& sha) {

@@ -24,7 +24,8 @@ struct WorkerOptions {
   std::string token;
   std::string name;  // default: host name + pid
   std::chrono::milliseconds heartbeat{2000};
-  uint64_t fetch_window = 8u << 20;  // bytes requested at a time
+  uint64_t fetch_window = 8u << 20;           // bytes requested at a time
+  uint64_t cache_limit = uint64_t{10} << 30;  // bytes of .zcv files kept; least recently used go
 };
 
 class Worker {
