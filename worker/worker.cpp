@@ -97,7 +97,12 @@ struct Worker::State {
 
   // ---- render threads ----
   void RenderLoop() {
-    std::map<uint64_t, std::unique_ptr<render::TileWorker>> workers;  // per job, this thread
+    // Decoded cells per volume, kept across jobs (a new camera does not empty the cache), and
+    // the tile workers of recent jobs, which borrow them (so declared after them).
+    std::map<const LoadedVolume*,
+             std::pair<std::shared_ptr<LoadedVolume>, std::unique_ptr<render::SourceThread>>>
+        cells;
+    std::map<uint64_t, std::unique_ptr<render::TileWorker>> workers;
     std::vector<float> pixels;
     while (true) {
       Task t;
@@ -108,11 +113,20 @@ struct Worker::State {
         t = std::move(tasks.front());
         tasks.pop_front();
       }
-      auto& w = workers[t.job->id];
-      if (!w) {
+      if (!workers.count(t.job->id)) {
+        if (!cells.count(t.job->volume.get()) && cells.size() >= 2) {
+          workers.clear();  // they borrow the caches about to go
+          cells.clear();
+        }
         if (workers.size() > 4) workers.erase(workers.begin());  // oldest job ids first
-        w = std::make_unique<render::TileWorker>(*t.job->scene);
+        auto& c = cells[t.job->volume.get()];
+        if (!c.second) {
+          c.first = t.job->volume;
+          c.second = t.job->volume->source->OpenThread(t.job->scene->request().cell_cache_bytes);
+        }
+        workers[t.job->id] = std::make_unique<render::TileWorker>(*t.job->scene, c.second.get());
       }
+      auto& w = workers[t.job->id];
       const int ch = t.job->scene->channels();
       pixels.resize(static_cast<size_t>(t.rect.width()) * t.rect.height() * ch);
       const auto t0 = Clock::now();

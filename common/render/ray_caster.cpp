@@ -76,10 +76,11 @@ Scene::Scene(const VolumeSource& source, const RenderRequest& request)
 }
 
 struct TileWorker::Impl {
-  explicit Impl(const Scene& sc)
+  Impl(const Scene& sc, SourceThread* shared)
       : scene(sc),
         source(sc.source()),
-        thread(sc.source().OpenThread(sc.request().cell_cache_bytes)),
+        owned_thread(shared ? nullptr : sc.source().OpenThread(sc.request().cell_cache_bytes)),
+        thread(shared ? shared : owned_thread.get()),
         vpv(sc.source().values_per_voxel()),
         n(sc.source().dims()),
         s(sc.source().spacing()) {
@@ -361,7 +362,8 @@ struct TileWorker::Impl {
 
   const Scene& scene;
   const VolumeSource& source;
-  std::unique_ptr<SourceThread> thread;
+  std::unique_ptr<SourceThread> owned_thread;
+  SourceThread* thread;
   int vpv;
   std::array<int64_t, 3> n;
   std::array<double, 3> s;
@@ -380,7 +382,11 @@ struct TileWorker::Impl {
   std::vector<uint64_t> visible;
 };
 
-TileWorker::TileWorker(const Scene& scene) : impl_(std::make_unique<Impl>(scene)) {}
+TileWorker::TileWorker(const Scene& scene) : TileWorker(scene, nullptr) {}
+TileWorker::TileWorker(const Scene& scene, SourceThread* shared_cells)
+    : impl_(std::make_unique<Impl>(scene, shared_cells)),
+      taken_decoded_(impl_->thread->cells_decoded()),
+      taken_hits_(impl_->thread->cell_hits()) {}
 TileWorker::~TileWorker() = default;
 
 void TileWorker::RenderTile(const TileRect& rect, float* pixels) {

@@ -86,6 +86,9 @@ class Scene {
 class TileWorker {
  public:
   explicit TileWorker(const Scene& scene);
+  // Uses a caller-owned SourceThread of the scene's source (it must outlive this worker), so
+  // decoded cells stay cached across scenes of the same volume (a worker's successive jobs).
+  TileWorker(const Scene& scene, SourceThread* shared_cells);
   ~TileWorker();
   // Writes rect.width() × rect.height() × scene.channels() floats, rows top to bottom.
   void RenderTile(const TileRect& rect, float* pixels);
