@@ -38,11 +38,13 @@ render::TransferFunction ResolveTf(const std::string& spec, const render::Volume
 }
 
 render::Frame RenderOnce(const render::VolumeSource& src, const render::RenderRequest& req,
-                         int threads, int tile) {
+                         int threads, int tile,
+                         std::vector<std::unique_ptr<render::SourceThread>>* warm = nullptr) {
   const render::Scene scene(src, req);
   render::FrameOptions o;
   o.threads = threads;
   o.tile_width = o.tile_height = tile;
+  o.thread_cells = warm;
   return render::RenderFrame(scene, o);
 }
 
@@ -93,6 +95,19 @@ int RunRenderBench(const RenderBenchArgs& a) {
       pair("compressed_vs_uncompressed", compressed, req, a.threads, dense, req, a.threads);
   out["compressed_vs_uncompressed"]["identical_pixels"] = fc.pixels == fd.pixels;
   out["compressed_vs_uncompressed"]["image_psnr_db"] = ImagePsnr(fc.pixels, fd.pixels);
+  {
+    // Steady state, as on a farm worker: decoded-cell caches kept from frame to frame.
+    std::vector<std::unique_ptr<render::SourceThread>> warm_c, warm_d;
+    RenderOnce(compressed, req, a.threads, a.tile, &warm_c);
+    RenderOnce(dense, req, a.threads, a.tile, &warm_d);
+    const auto [t_c, t_d] =
+        CompareInterleaved([&] { RenderOnce(compressed, req, a.threads, a.tile, &warm_c); },
+                           [&] { RenderOnce(dense, req, a.threads, a.tile, &warm_d); }, a.repeats);
+    out["compressed_vs_uncompressed_warm"] = {
+        {"seconds_a", t_c}, {"seconds_b", t_d}, {"ratio", t_c / t_d}};
+    std::fprintf(stderr, "%-34s %8.3f s vs %8.3f s  ratio %.3f\n",
+                 "compressed_vs_uncompressed_warm", t_c, t_d, t_c / t_d);
+  }
   auto no_skip = req;
   no_skip.skipping = false;
   pair("skipping_on_vs_off", compressed, req, a.threads, compressed, no_skip, a.threads);

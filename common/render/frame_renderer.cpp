@@ -54,9 +54,17 @@ Frame RenderFrame(const Scene& scene, const FrameOptions& options) {
     return victim < 0 ? -1 : --bands[victim].back;
   };
   std::vector<std::unique_ptr<TileWorker>> workers(threads);
+  if (options.thread_cells && options.thread_cells->size() < static_cast<size_t>(threads))
+    options.thread_cells->resize(static_cast<size_t>(threads));
   std::atomic<int64_t> done{0};
   ParallelForWithThread(threads, threads, [&](int64_t, int thread) {
-    workers[thread] = std::make_unique<TileWorker>(scene);
+    if (options.thread_cells) {
+      auto& cells = (*options.thread_cells)[thread];
+      if (!cells) cells = scene.source().OpenThread(req.cell_cache_bytes);
+      workers[thread] = std::make_unique<TileWorker>(scene, cells.get());
+    } else {
+      workers[thread] = std::make_unique<TileWorker>(scene);
+    }
     std::vector<float> px;
     for (int64_t t = next_tile(thread); t >= 0; t = next_tile(thread)) {
       const TileRect& r = tiles[t];

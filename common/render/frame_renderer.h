@@ -2,6 +2,7 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include "common/render/ray_caster.h"
@@ -13,6 +14,9 @@ struct FrameOptions {
   int threads = 0;  // 0 = hardware threads
   // Called after each tile with (tiles done, tiles total), from the rendering threads.
   std::function<void(int64_t, int64_t)> progress;
+  // Optional per-thread decoded-cell caches that outlive the frame (of the scene's source):
+  // grown to `threads` entries on first use and reused by later frames, as a farm worker does.
+  std::vector<std::unique_ptr<SourceThread>>* thread_cells = nullptr;
 };
 
 struct Frame {
