@@ -53,6 +53,7 @@ struct Master::State {
         in_flight;                 // (job, tile) → leased at
     std::set<uint64_t> jobs_sent;  // jobs whose request it has
     uint64_t tiles_done = 0, volume_bytes_sent = 0;
+    double measured_speed = 0;  // samples/s of one thread, from the worker's hello
     double busy_seconds = 0;
     Clock::time_point last_heard = Clock::now(), connected = Clock::now();
   };
@@ -190,6 +191,7 @@ struct Master::State {
         p.name = h.name().empty() ? s.peer() : h.name();
         p.host = h.host();
         p.threads = static_cast<int>(std::clamp<uint32_t>(h.threads(), 1, 1024));
+        p.measured_speed = h.measured_speed();
         p.credit = p.role == proto::ROLE_WORKER ? options.credits_per_thread * p.threads : 0;
         p.stage = Peer::Stage::kReady;
         s.set_max_frame(net::kDefaultMaxFrame);
@@ -350,6 +352,7 @@ struct Master::State {
              {"tiles_in_flight", w->in_flight.size()},
              {"busy_seconds", w->busy_seconds},
              {"volume_bytes_sent", w->volume_bytes_sent},
+             {"measured_samples_per_second", w->measured_speed},
              {"connected_seconds", std::chrono::duration<double>(now - w->connected).count()}});
       }
     } else if (what == proto::LIST_JOBS) {

@@ -95,6 +95,30 @@ struct Worker::State {
     std::fprintf(stderr, "zerocast-worker %s: %s\n", options.name.c_str(), s.c_str());
   }
 
+  double measured_speed = 0;  // samples per second of one render thread, measured at start
+
+  // A quick benchmark: one thread renders a small procedural volume (about 50 ms).
+  void MeasureSpeed() {
+    volume::Volume v;
+    v.dims = {32, 32, 32};
+    v.type = volume::VoxelType::kU8;
+    v.data.resize(v.ByteSize());
+    for (int64_t i = 0; i < v.VoxelCount(); ++i)
+      v.data[static_cast<size_t>(i)] = static_cast<uint8_t>((i * 37) % 251);
+    const render::DenseSource source(v);
+    render::RenderRequest req;
+    req.width = req.height = 64;
+    req.ert = 1.0;
+    req.tf = render::TransferFunction({{0, 1, 1, 1, 0}, {250, 1, 1, 1, 0.01}}, {});
+    const render::Scene scene(source, req);
+    render::TileWorker w(scene);
+    std::vector<float> px(64 * 64 * 3);
+    const auto t0 = Clock::now();
+    w.RenderTile({0, 0, 64, 64}, px.data());
+    const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+    measured_speed = s > 0 ? static_cast<double>(w.TakeCounters().samples) / s : 0.0;
+  }
+
   // ---- render threads ----
   void RenderLoop() {
     // Decoded cells per volume, kept across jobs (a new camera does not empty the cache), and
@@ -349,6 +373,7 @@ struct Worker::State {
       hello->set_cores(static_cast<uint32_t>(HardwareThreads()));
       hello->set_threads(static_cast<uint32_t>(options.threads));
       hello->set_build(std::string("zerocast ") + ZC_VERSION);
+      hello->set_measured_speed(measured_speed);
       std::error_code ec;
       for (const auto& e : fs::directory_iterator(options.cache_dir, ec))
         if (e.path().extension() == ".zcv") hello->add_cached_volumes(e.path().stem().string());
@@ -439,6 +464,7 @@ int Worker::Run() {
   if (s.options.name.empty()) s.options.name = HostName() + "-" + std::to_string(::getpid());
   for (const auto& e : fs::directory_iterator(s.options.cache_dir))  // leftovers of a crash
     if (e.path().extension() == ".part" && fs::file_size(e.path()) == 0) fs::remove(e.path());
+  s.MeasureSpeed();
   for (int t = 0; t < s.options.threads; ++t) s.threads.emplace_back([&s] { s.RenderLoop(); });
   asio::co_spawn(s.io, s.ConnectLoop(), asio::detached);
   s.Heartbeat();
