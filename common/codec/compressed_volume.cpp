@@ -122,16 +122,13 @@ void CompressedVolume::ParseOctree(std::span<const uint8_t> octree) {
     if (o.min > o.max)
       throw Error(source_ + ": corrupt octree section: block " + std::to_string(bi) +
                   " has min > max");
-    std::memcpy(o.codes.data(), e + 8, kCellsPerBlock);
-    for (int s = 0; s < 8; ++s) {
-      SampleRange r{INT32_MAX, INT32_MIN};
-      for (int l = 0; l < 8; ++l) {
-        const SampleRange c = CellRange(bi, 8 * s + l);
-        r.min = std::min(r.min, c.min);
-        r.max = std::max(r.max, c.max);
-      }
-      o.supercells[s] = r;
+    for (int sc = 0; sc < 8; ++sc) {
+      const uint8_t code = e[8 + sc];
+      o.supercells[sc] = {RangeCodeMin(o.min, o.max, code & 15, kSupercellCodeLevels),
+                          RangeCodeMax(o.min, o.max, code >> 4, kSupercellCodeLevels)};
     }
+    for (int c = 0; c < kCellsPerBlock; ++c)
+      o.codes[c] = static_cast<uint8_t>((e[16 + c / 2] >> (4 * (c & 1))) & 15);
   }
 }
 

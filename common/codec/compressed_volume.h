@@ -57,8 +57,10 @@ class CompressedVolume {
   }
   SampleRange CellRange(int64_t block, int cell) const {
     const auto& o = octree_[block];
+    const SampleRange& s = o.supercells[cell >> 3];
     const uint8_t code = o.codes[cell];
-    return {OctreeCodeMin(o.min, o.max, code & 15), OctreeCodeMax(o.min, o.max, code >> 4)};
+    return {RangeCodeMin(s.min, s.max, code & 3, kCellCodeLevels),
+            RangeCodeMax(s.min, s.max, code >> 2, kCellCodeLevels)};
   }
 
   // Sizes of the parts of the encoding, for `inspect` and benchmarks.

@@ -576,7 +576,23 @@ EncodedVolume Encode(const Volume& vol, const EncodeOptions& options) {
     AppendI32(tmp, bmin);
     AppendI32(tmp, bmax);
     std::memcpy(e, tmp.data(), 8);
-    for (int c = 0; c < kCellsPerBlock; ++c) e[8 + c] = OctreeEncode(bmin, bmax, cmin[c], cmax[c]);
+    for (int sc = 0; sc < 8; ++sc) {
+      int32_t smin = INT32_MAX, smax = INT32_MIN;
+      for (int c = 8 * sc; c < 8 * sc + 8; ++c) {
+        smin = std::min(smin, cmin[c]);
+        smax = std::max(smax, cmax[c]);
+      }
+      const auto sc_code = RangeEncode(bmin, bmax, smin, smax, kSupercellCodeLevels);
+      e[8 + sc] = static_cast<uint8_t>(sc_code[0] | (sc_code[1] << 4));
+      // Cells are coded within the *decoded* supercell range, as the reader will see it.
+      const int32_t dmin = RangeCodeMin(bmin, bmax, sc_code[0], kSupercellCodeLevels);
+      const int32_t dmax = RangeCodeMax(bmin, bmax, sc_code[1], kSupercellCodeLevels);
+      for (int c = 8 * sc; c < 8 * sc + 8; ++c) {
+        const auto cc = RangeEncode(dmin, dmax, cmin[c], cmax[c], kCellCodeLevels);
+        e[16 + c / 2] =
+            static_cast<uint8_t>(e[16 + c / 2] | ((cc[0] | (cc[1] << 2)) << (4 * (c & 1))));
+      }
+    }
     tick();
   });
   if (options.progress) options.progress(1.0);

@@ -35,7 +35,6 @@ inline constexpr int kDetailsPerCell = 63;
 inline constexpr int kLevel2Details = 7;
 inline constexpr int kLevel1Details = 56;
 inline constexpr int kFixedPointMax = 65535;  // f32 mapping
-inline constexpr int kOctreeCodeLevels = 15;  // 4-bit cell range codes
 
 // Cell index within a block from cell coordinates 0..3 and back.
 constexpr int CellIndex(int cx, int cy, int cz) {
@@ -100,31 +99,32 @@ struct BlockEntry {
 };
 
 // Per-block min–max octree of reconstructed scalar values (luma4 for RGB), each range covering
-// the one-voxel rim a trilinear sample of the region reads. On disk: block min and max (int32)
-// and per cell one byte: low nibble = min code, high nibble = max code on a 15-step scale of
-// the block's range, rounded outward.
-struct OctreeEntry {
-  int32_t min = 0, max = 0;
-  std::array<uint8_t, kCellsPerBlock> cell_codes{};
-};
+// the one-voxel rim a trilinear sample of the region reads. On disk, 48 bytes per block: the
+// block's min and max (int32 each); per supercell one byte (low nibble min code, high nibble
+// max code on a 15-step scale of the block's range); per cell one nibble (2-bit min and max
+// codes on a 3-step scale of its supercell's decoded range). Every code rounds outward, so a
+// decoded range always encloses the true one.
 inline constexpr size_t kBlockEntryBytes = 16;
-inline constexpr size_t kOctreeEntryBytes = 8 + kCellsPerBlock;
+inline constexpr int kSupercellCodeLevels = 15;
+inline constexpr int kCellCodeLevels = 3;
+inline constexpr size_t kOctreeEntryBytes = 8 + 8 + kCellsPerBlock / 2;
 
-// Decodes a 4-bit code back to a bound guaranteed to enclose the true range.
-inline int32_t OctreeCodeMin(int32_t bmin, int32_t bmax, int code) {
-  const int64_t r = static_cast<int64_t>(bmax) - bmin;
-  return static_cast<int32_t>(bmin + (code * r) / kOctreeCodeLevels);
+// Decodes a code back to a bound on a `levels`-step scale of [lo, hi].
+inline int32_t RangeCodeMin(int32_t lo, int32_t hi, int code, int levels) {
+  const int64_t r = static_cast<int64_t>(hi) - lo;
+  return static_cast<int32_t>(lo + (code * r) / levels);
 }
-inline int32_t OctreeCodeMax(int32_t bmin, int32_t bmax, int code) {
-  const int64_t r = static_cast<int64_t>(bmax) - bmin;
-  return static_cast<int32_t>(bmin + (code * r + kOctreeCodeLevels - 1) / kOctreeCodeLevels);
+inline int32_t RangeCodeMax(int32_t lo, int32_t hi, int code, int levels) {
+  const int64_t r = static_cast<int64_t>(hi) - lo;
+  return static_cast<int32_t>(lo + (code * r + levels - 1) / levels);
 }
-inline uint8_t OctreeEncode(int32_t bmin, int32_t bmax, int32_t cmin, int32_t cmax) {
-  const int64_t r = static_cast<int64_t>(bmax) - bmin;
-  if (r == 0) return 0;
-  const int64_t lo = ((static_cast<int64_t>(cmin) - bmin) * kOctreeCodeLevels) / r;
-  const int64_t hi = ((static_cast<int64_t>(cmax) - bmin) * kOctreeCodeLevels + r - 1) / r;
-  return static_cast<uint8_t>(lo | (hi << 4));
+// Codes (min code, max code) for [cmin, cmax] ⊆ [lo, hi], rounded outward.
+inline std::array<int, 2> RangeEncode(int32_t lo, int32_t hi, int32_t cmin, int32_t cmax,
+                                      int levels) {
+  const int64_t r = static_cast<int64_t>(hi) - lo;
+  if (r == 0) return {0, 0};
+  return {static_cast<int>(((static_cast<int64_t>(cmin) - lo) * levels) / r),
+          static_cast<int>(((static_cast<int64_t>(cmax) - lo) * levels + r - 1) / r)};
 }
 
 }  // namespace zc::codec

@@ -26,7 +26,7 @@
 
 namespace zc::codec {
 
-inline constexpr uint32_t kZcvVersion = 2;  // 2: supercell segments
+inline constexpr uint32_t kZcvVersion = 3;  // 2: supercell segments; 3: 48-byte octree entries
 inline constexpr size_t kZcvTrailerBytes = 36;
 
 std::vector<uint8_t> SerializeZcv(const EncodedVolume& encoded);

@@ -203,7 +203,7 @@ TEST(Golden, EncoderOutputChecksum) {
   o.target = 0.07;
   o.threads = 2;
   const auto bytes = SerializeZcv(Encode(v, o));
-  EXPECT_EQ(Sha256Hex(bytes), "55c03591cd2a6f5564394ea48bb3fb027d16b1368d8ce8bb00314ccf15135db8");
+  EXPECT_EQ(Sha256Hex(bytes), "37ad89ecc03771ece63a7344ed9f90aed2b0eed83ae546c8262aa533a74506f8");
   o.threads = 1;
   EXPECT_EQ(Sha256Hex(SerializeZcv(Encode(v, o))), Sha256Hex(bytes)) << "depends on thread count";
 }
