@@ -102,6 +102,14 @@ void RegisterRender(CLI::App& app) {
         args->shade ? proto::SHADE_ON : (args->no_shade ? proto::SHADE_OFF : proto::SHADE_DEFAULT);
     Rendered out;
     if (!args->master.empty()) {
+      // Flags that only a local render can honour are refused rather than silently ignored.
+      if (args->threads != 0)
+        throw Error("--threads applies to local renders; farm workers use their own --threads");
+      if (args->no_skip) throw Error("--no-skip applies to local renders only");
+      if (!args->flags.dims.empty() || !args->flags.type.empty() || !args->flags.spacing.empty())
+        throw Error(
+            "--dims/--type/--spacing describe a local raw file; with --master, VOLUME names a "
+            "volume the master serves");
       // Farm render: the master hands our tiles to its workers; the image is written here.
       proto::JobSubmit job;
       job.set_volume(args->volume);

@@ -239,6 +239,15 @@ TEST_F(Farm, RefusesBadTokensAndJunkButKeepsServing) {
   EXPECT_NE(r.out.find("nosuch"), std::string::npos) << r.out;
 }
 
+TEST_F(Farm, LocalOnlyFlagsAreRefusedWithAFarm) {
+  for (const char* flag : {"--threads 2", "--no-skip", "--dims 4,4,4"}) {
+    const auto r = RunCmd(std::string(ZC_CLI_PATH) + " render phantom --master 127.0.0.1:1 -o " +
+                          P("x.png") + " " + flag);
+    EXPECT_EQ(r.status, 1) << flag;
+    EXPECT_NE(r.out.find("local"), std::string::npos) << flag << ": " << r.out;
+  }
+}
+
 TEST_F(Farm, UnreachableMasterIsAClearError) {
   const auto r =
       RunCmd(std::string(ZC_CLI_PATH) + " render phantom --master 127.0.0.1:1 -o " + P("x.png"));

@@ -11,6 +11,7 @@
 #include <random>
 
 #include "common/util/check.h"
+#include "tests/scratch.h"
 
 namespace zc::image {
 namespace {
@@ -18,42 +19,9 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-// Concatenates without operator+ chains (GCC 12 warns falsely on "literal" + std::string).
-template <typename... Parts>
-std::string Cat(const Parts&... parts) {
-  std::string s;
-  ((s += parts), ...);
-  return s;
-}
-
-class ScratchDir {
- public:
-  ScratchDir() {
-    std::random_device rd;
-    path_ = fs::temp_directory_path() / Cat("zc-image-test-", std::to_string(rd()));
-    fs::create_directories(path_);
-  }
-  ~ScratchDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string File(const std::string& name) const { return (path_ / name).string(); }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-template <typename F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "expected zc::Error";
-  return "";
-}
+using zc::test::Cat;
+using zc::test::ErrorOf;
+using zc::test::ScratchDir;
 
 FloatImage Gradient(int w, int h, int channels) {
   FloatImage img;

@@ -17,51 +17,15 @@
 
 #include "common/util/check.h"
 #include "common/volume/volume.h"
+#include "tests/scratch.h"
 
 namespace zc::volume::testing {
 
 namespace fs = std::filesystem;
 
-// Concatenates without operator+ chains (GCC 12 warns falsely on "literal" + std::string).
-template <typename... Parts>
-std::string Cat(const Parts&... parts) {
-  std::string s;
-  ((s += parts), ...);
-  return s;
-}
-
-// A fresh directory under the system temp dir, removed with everything in it.
-class ScratchDir {
- public:
-  ScratchDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    std::random_device rd;
-    std::string name = "zc-volume-";
-    if (info) {
-      name += info->test_suite_name();
-      name += "-";
-      name += info->name();
-    }
-    name += "-";
-    name += std::to_string(rd());
-    for (char& c : name)
-      if (c == '/') c = '_';
-    path_ = fs::temp_directory_path() / name;
-    fs::create_directories(path_);
-  }
-  ~ScratchDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  ScratchDir(const ScratchDir&) = delete;
-  ScratchDir& operator=(const ScratchDir&) = delete;
-
-  std::string File(const std::string& name) const { return (path_ / name).string(); }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
+using zc::test::Cat;
+using zc::test::ErrorOf;
+using zc::test::ScratchDir;
 
 inline void WriteBytes(const std::string& path, const void* data, size_t size) {
   std::ofstream out(path, std::ios::binary);
@@ -164,18 +128,6 @@ inline std::vector<uint8_t> BigEndian(std::vector<uint8_t> bytes, size_t width) 
     std::reverse(bytes.begin() + static_cast<std::ptrdiff_t>(i),
                  bytes.begin() + static_cast<std::ptrdiff_t>(i + width));
   return bytes;
-}
-
-// Runs `f` and returns the zc::Error message (a test failure when nothing is thrown).
-template <typename F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "expected zc::Error";
-  return "";
 }
 
 }  // namespace zc::volume::testing
