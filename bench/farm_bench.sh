@@ -33,8 +33,23 @@ wait_workers() {  # count
   done
   return 1
 }
-render_seconds() {
-  "$zc" render vol --master "$addr" -o "$work/frame.png" --json "${flags[@]}" | sed -n 's/.*"seconds": \([0-9.e-]*\).*/\1/p'
+render_seconds() {  # prints the client's seconds; keeps the JSON in $work/last.json
+  "$zc" render vol --master "$addr" -o "$work/frame.png" --json "${flags[@]}" > "$work/last.json"
+  sed -n 's/.*"seconds": \([0-9.e-]*\).*/\1/p' "$work/last.json" | head -1
+}
+breakdown() {  # where each worker's thread time went in the last job, as the workers measured it
+  python3 - "$work/last.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+span = j["master_seconds"]
+print(f"  job at the master: {span:.3f} s (client's total {j['seconds']:.3f} s)")
+for w in j["workers"]:
+    acc = w["busy_seconds"] + w["idle_seconds"] + w["send_seconds"]
+    print(f"  {w['name']}: {w['tiles']} tiles; render {w['busy_seconds']:.3f} s, waiting for tiles "
+          f"{w['idle_seconds']:.3f} s (of which job set-up {w['setup_seconds']:.3f} s), packing/handing "
+          f"over results {w['send_seconds']:.3f} s; not accounted (end-of-frame tail) "
+          f"{max(0.0, span - acc):.3f} s per thread")
+PY
 }
 w1=$(start_worker one)
 wait_workers 1
@@ -42,6 +57,7 @@ cold_start=$(date +%s.%N)
 render_seconds > /dev/null                      # cold: fetches the volume
 cold_seconds=$(echo "$(date +%s.%N) - $cold_start" | bc)
 t1=$(render_seconds)                             # warm, one worker
+breakdown1=$(breakdown)
 bytes_cold=$("$zc" workers --json --master "$addr" | sed -n 's/.*"volume_bytes_sent": \([0-9]*\).*/\1/p' | head -1)
 w2=$(start_worker two)
 wait_workers 2
@@ -49,6 +65,7 @@ render_seconds > /dev/null                      # the second worker fetches now
 before=$("$zc" workers --json --master "$addr")
 t2=$(render_seconds)                             # warm, two workers
 after=$("$zc" workers --json --master "$addr")
+breakdown2=$(breakdown)
 rss1=$(awk '/VmHWM/ {print $2}' /proc/$w1/status)
 rss2=$(awk '/VmHWM/ {print $2}' /proc/$w2/status)
 warm_bytes=$(echo "$after" | sed -n 's/.*"volume_bytes_sent": \([0-9]*\).*/\1/p' | paste -sd+ | bc)
@@ -61,6 +78,8 @@ echo "frame: ${flags[*]}"
 echo "one 1-thread worker:  $t1 s"
 echo "two 1-thread workers: $t2 s   speedup $(echo "$t1 / $t2" | bc -l | cut -c1-5)"
 echo "two workers: busy rendering $busy s of 2 x $t2 s = $(echo "100 * $busy / (2 * $t2)" | bc -l | cut -c1-5)% (communication + idle: $(echo "100 - 100 * $busy / (2 * $t2)" | bc -l | cut -c1-5)%)"
+echo "one worker, warm:"; echo "$breakdown1"
+echo "two workers, warm:"; echo "$breakdown2"
 echo "worker peak RSS: $rss1 KB and $rss2 KB; volume uncompressed $((uncompressed / 1024)) KB: $(echo "100 * $rss1 / ($uncompressed / 1024)" | bc -l | cut -c1-5)%"
 echo "volume bytes: cold worker received $bytes_cold; the warm run added $((warm_bytes - before_bytes)) bytes"
 echo "cold first frame (fetch + render): $cold_seconds s"

@@ -25,7 +25,8 @@ struct Rendered {
   render::Frame frame;
   double seconds = 0;
   std::string volume_sha256;
-  std::vector<std::pair<std::string, uint32_t>> workers;  // farm only
+  std::vector<proto::WorkerTiles> workers;  // farm only
+  double master_seconds = 0;                // farm only: the master's job start → last tile
 };
 
 }  // namespace
@@ -187,7 +188,8 @@ void RegisterRender(CLI::App& app) {
                                                                     static_cast<int>(tile[0]),
                                                                     static_cast<int>(tile[1]))
                                                  .size());
-      for (const auto& w : f.workers()) out.workers.emplace_back(w.name(), w.tiles());
+      out.workers.assign(f.workers().begin(), f.workers().end());
+      out.master_seconds = f.seconds();
       out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     } else {
       // Open the volume; `seconds` counts everything after this point.
@@ -271,8 +273,14 @@ void RegisterRender(CLI::App& app) {
       if (!args->master.empty()) {
         j["master"] = args->master;
         j["workers"] = nlohmann::json::array();
-        for (const auto& [name, n] : out.workers)
-          j["workers"].push_back({{"name", name}, {"tiles", n}});
+        j["master_seconds"] = out.master_seconds;
+        for (const auto& w : out.workers)  // thread-seconds of this job, as the worker measured
+          j["workers"].push_back({{"name", w.name()},
+                                  {"tiles", w.tiles()},
+                                  {"busy_seconds", w.busy_seconds()},
+                                  {"idle_seconds", w.idle_seconds()},
+                                  {"send_seconds", w.send_seconds()},
+                                  {"setup_seconds", w.setup_seconds()}});
       }
       std::printf("%s\n", j.dump(2).c_str());
     }

@@ -13,6 +13,15 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--volumes", volumes, "directory of .zcv files to serve")->required();
   app.add_option("--token-file", token_file, "shared secret; without it only loopback is allowed");
+  int credits = 8;
+  app.add_option("--credits", credits, "tiles in flight per worker thread")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1024));
+  int refill = 0;
+  app.add_option("--refill", refill,
+                 "a busy worker gets new tiles this many at a time (0 = half its window)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1 << 20));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -22,6 +31,8 @@ int main(int argc, char** argv) {
     zc::master::MasterOptions o;
     o.listen = zc::net::ParseHostPort(listen, "--listen");
     o.volumes_dir = volumes;
+    o.credits_per_thread = credits;
+    o.refill_batch = refill;
     if (!token_file.empty()) {
       o.token = zc::net::ReadTokenFile(token_file);
     } else {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "common/farm/job_spec.h"
+#include "common/farm/tile_scheduler.h"
 #include "common/net/auth.h"
 #include "common/net/framing.h"
 #include "common/net/session.h"
@@ -48,13 +49,11 @@ struct Master::State {
     proto::Role role = proto::ROLE_UNSPECIFIED;
     std::string name, host;
     int threads = 1;
-    int credit = 0;
-    std::map<std::pair<uint64_t, uint32_t>, Clock::time_point>
-        in_flight;                 // (job, tile) → leased at
-    std::set<uint64_t> jobs_sent;  // jobs whose request it has
-    uint64_t tiles_done = 0, volume_bytes_sent = 0;
+    farm::TileScheduler::WorkerId worker_id = 0;  // in the scheduler, once ready
+    std::set<uint64_t> jobs_sent;                 // jobs whose request it has
+    uint64_t volume_bytes_sent = 0;
     double measured_speed = 0;  // samples/s of one thread, from the worker's hello
-    double busy_seconds = 0;
+    double idle_seconds = 0, send_seconds = 0, setup_seconds = 0;  // reported by the worker
     Clock::time_point last_heard = Clock::now(), connected = Clock::now();
   };
   struct Job {
@@ -63,28 +62,43 @@ struct Master::State {
     proto::JobSubmit request;
     VolumeEntry volume;
     std::vector<render::TileRect> tiles;
-    std::vector<uint8_t> done;
-    std::vector<uint64_t> attempt;  // latest attempt token per tile
-    std::vector<uint8_t> issued;    // times a tile was handed out
-    std::deque<uint32_t> pending;
     int channels = 3;
     std::vector<float> pixels;
     uint32_t tiles_done = 0;
-    std::map<std::string, uint32_t> per_worker;
+    struct PerWorker {
+      uint32_t tiles = 0;
+      double busy = 0, idle = 0, send = 0, setup = 0;
+    };
+    std::map<std::string, PerWorker> per_worker;
     proto::FrameResult totals;
     Clock::time_point started = Clock::now(), last_progress{};
   };
 
   State(asio::io_context& io_context, MasterOptions o)
-      : io(io_context), options(std::move(o)), acceptor(io), heartbeat_timer(io) {}
+      : io(io_context),
+        options(std::move(o)),
+        scheduler(SchedulerOptionsFrom(options)),
+        acceptor(io),
+        heartbeat_timer(io) {}
+
+  static farm::SchedulerOptions SchedulerOptionsFrom(const MasterOptions& o) {
+    farm::SchedulerOptions s;
+    s.credits_per_thread = o.credits_per_thread;
+    s.refill_batch = o.refill_batch;
+    s.min_lease = o.min_lease;
+    return s;
+  }
 
   asio::io_context& io;
   MasterOptions options;
+  farm::TileScheduler scheduler;
+  std::map<farm::TileScheduler::WorkerId, Peer*> workers;  // ready workers by scheduler id
   tcp::acceptor acceptor;
   asio::steady_timer heartbeat_timer;
   std::map<net::Session*, std::unique_ptr<Peer>> peers;
   std::deque<std::unique_ptr<Job>> jobs;  // FIFO
-  uint64_t next_job = 1, next_attempt = 1;
+  uint64_t next_job = 1;
+  std::vector<farm::TileScheduler::Assignment> assignments;  // scratch for Dispatch
   bool stopping = false;
 
   // ---- volumes ----
@@ -192,10 +206,11 @@ struct Master::State {
         p.host = h.host();
         p.threads = static_cast<int>(std::clamp<uint32_t>(h.threads(), 1, 1024));
         p.measured_speed = h.measured_speed();
-        p.credit = p.role == proto::ROLE_WORKER ? options.credits_per_thread * p.threads : 0;
         p.stage = Peer::Stage::kReady;
         s.set_max_frame(net::kDefaultMaxFrame);
         if (p.role == proto::ROLE_WORKER) {
+          p.worker_id = scheduler.AddWorker(p.threads);
+          workers[p.worker_id] = &p;
           std::fprintf(stderr, "zerocast-master: worker %s (%d threads) joined from %s\n",
                        p.name.c_str(), p.threads, s.peer().c_str());
           Dispatch();
@@ -224,17 +239,18 @@ struct Master::State {
     std::unique_ptr<Peer> p = std::move(it->second);
     peers.erase(it);
     if (p->role == proto::ROLE_WORKER && p->stage == Peer::Stage::kReady) {
+      const size_t returned = scheduler.RemoveWorker(p->worker_id);
+      workers.erase(p->worker_id);
       std::fprintf(stderr, "zerocast-master: worker %s left; %zu tiles back to the pool\n",
-                   p->name.c_str(), p->in_flight.size());
-      for (const auto& [key, leased] : p->in_flight)
-        if (Job* j = FindJob(key.first); j && !j->done[key.second])
-          j->pending.push_front(key.second);
+                   p->name.c_str(), returned);
     }
     for (auto jt = jobs.begin(); jt != jobs.end();) {
-      if ((*jt)->client == p.get())
-        jt = jobs.erase(jt);  // its client is gone: nobody wants it
-      else
+      if ((*jt)->client == p.get()) {  // its client is gone: nobody wants it
+        scheduler.RemoveJob((*jt)->id);
+        jt = jobs.erase(jt);
+      } else {
         ++jt;
+      }
     }
     if (!stopping) asio::post(io, [this] { Dispatch(); });
   }
@@ -299,11 +315,7 @@ struct Master::State {
     job->tiles = render::SplitIntoTiles(
         static_cast<int>(req.width()), static_cast<int>(req.height()),
         static_cast<int>(req.tile_width()), static_cast<int>(req.tile_height()));
-    const size_t n = job->tiles.size();
-    job->done.assign(n, 0);
-    job->attempt.assign(n, 0);
-    job->issued.assign(n, 0);
-    for (uint32_t t = 0; t < n; ++t) job->pending.push_back(t);
+    scheduler.AddJob(job->id, static_cast<uint32_t>(job->tiles.size()));
     job->channels = req.alpha() ? 4 : 3;
     job->pixels.assign(static_cast<size_t>(req.width()) * req.height() * job->channels, 0.0f);
     proto::Envelope a;
@@ -326,6 +338,7 @@ struct Master::State {
       if ((*jt)->client && (*jt)->client != &p)
         (*jt)->client->session->Deliver(ErrorMessage(
             proto::ERROR_CANCELLED, "job " + std::to_string(id) + " was cancelled", id));
+      scheduler.RemoveJob(id);
       jobs.erase(jt);
       proto::Envelope ok;
       ok.mutable_list_reply()->set_json(nlohmann::json{{"cancelled", id}}.dump());
@@ -341,16 +354,20 @@ struct Master::State {
     const auto now = Clock::now();
     if (what == proto::LIST_WORKERS) {
       j["workers"] = nlohmann::json::array();
-      for (const auto& [s, w] : peers) {
-        if (w->role != proto::ROLE_WORKER || w->stage != Peer::Stage::kReady) continue;
+      for (const auto& [id, w] : workers) {
+        const auto st = scheduler.WorkerStatsOf(id);
         j["workers"].push_back(
             {{"name", w->name},
              {"host", w->host},
              {"address", w->session->peer()},
              {"threads", w->threads},
-             {"tiles_done", w->tiles_done},
-             {"tiles_in_flight", w->in_flight.size()},
-             {"busy_seconds", w->busy_seconds},
+             {"tiles_done", st.tiles_done},
+             {"tiles_late", st.tiles_late},
+             {"tiles_in_flight", st.in_flight},
+             {"busy_seconds", st.busy_seconds},
+             {"idle_seconds", w->idle_seconds},
+             {"send_seconds", w->send_seconds},
+             {"setup_seconds", w->setup_seconds},
              {"volume_bytes_sent", w->volume_bytes_sent},
              {"measured_samples_per_second", w->measured_speed},
              {"connected_seconds", std::chrono::duration<double>(now - w->connected).count()}});
@@ -374,69 +391,53 @@ struct Master::State {
     p.session->Deliver(r);
   }
 
-  // Hands tiles to every worker with credit: FIFO over jobs; when a job has nothing pending
-  // but tiles in flight (the end of a frame), a tile may be issued once more to an idle
-  // worker, and the first result wins.
-  void Dispatch() {
+  // Asks the scheduler for tiles for every worker with credit (or only `only`) and sends them.
+  void Dispatch(farm::TileScheduler::WorkerId only = 0) {
     if (stopping) return;
-    for (auto& [s, w] : peers) {
-      Peer& p = *w;
-      if (p.role != proto::ROLE_WORKER || p.stage != Peer::Stage::kReady) continue;
-      while (p.credit > 0) {
-        Job* job = nullptr;
-        uint32_t tile = 0;
-        for (auto& j : jobs) {
-          while (!j->pending.empty() && j->done[j->pending.front()]) j->pending.pop_front();
-          if (!j->pending.empty()) {
-            job = j.get();
-            tile = j->pending.front();
-            j->pending.pop_front();
-            break;
-          }
-        }
-        if (!job) {  // end of frames: duplicate a straggler once, never to its holder
-          for (auto& j : jobs) {
-            for (uint32_t t = 0; t < j->tiles.size() && !job; ++t)
-              if (!j->done[t] && j->issued[t] == 1 && !p.in_flight.count({j->id, t})) {
-                job = j.get();
-                tile = t;
-              }
-            if (job) break;
-          }
-        }
-        if (!job) break;
-        Assign(p, *job, tile);
-      }
+    assignments.clear();
+    if (only)
+      scheduler.DispatchTo(only, Clock::now(), assignments);
+    else
+      scheduler.Dispatch(Clock::now(), assignments);
+    for (const auto& a : assignments) {
+      auto w = workers.find(a.worker);
+      Job* job = FindJob(a.job);
+      if (w != workers.end() && job) Assign(*w->second, *job, a);
     }
   }
 
-  void Assign(Peer& p, Job& job, uint32_t tile) {
-    const auto& r = job.tiles[tile];
+  void Assign(Peer& p, const Job& job, const farm::TileScheduler::Assignment& as) {
+    const auto& r = job.tiles[as.tile];
     proto::Envelope e;
     auto* a = e.mutable_tile_assignment();
     a->set_job_id(job.id);
-    a->set_tile_index(tile);
+    a->set_tile_index(as.tile);
     a->set_x0(static_cast<uint32_t>(r.x0));
     a->set_y0(static_cast<uint32_t>(r.y0));
     a->set_x1(static_cast<uint32_t>(r.x1));
     a->set_y1(static_cast<uint32_t>(r.y1));
-    a->set_attempt(job.attempt[tile] = next_attempt++);
+    a->set_attempt(as.attempt);
     a->set_volume_sha256(job.volume.sha256);
     if (!p.jobs_sent.count(job.id)) {
       *a->mutable_request() = job.request;
       p.jobs_sent.insert(job.id);
     }
-    ++job.issued[tile];
-    p.in_flight[{job.id, tile}] = Clock::now();
-    --p.credit;
     p.session->Deliver(e);
   }
 
   void OnTileResult(Peer& p, const proto::TileResult& r) {
-    if (p.in_flight.erase({r.job_id(), r.tile_index()})) ++p.credit;  // else its lease expired
-    p.busy_seconds += r.busy_seconds();
+    p.idle_seconds += r.idle_seconds();
+    p.send_seconds += r.send_seconds();
+    p.setup_seconds += r.setup_seconds();
     Job* job = FindJob(r.job_id());
-    if (job && r.tile_index() < job->tiles.size() && !job->done[r.tile_index()]) {
+    if (job) {
+      auto& pw = job->per_worker[p.name];
+      pw.idle += r.idle_seconds();
+      pw.send += r.send_seconds();
+      pw.setup += r.setup_seconds();
+      pw.busy += r.busy_seconds();
+    }
+    if (job && r.tile_index() < job->tiles.size()) {  // a wrong size never marks a tile done
       const auto& t = job->tiles[r.tile_index()];
       const size_t expect =
           static_cast<size_t>(t.width()) * t.height() * job->channels * sizeof(float);
@@ -446,16 +447,19 @@ struct Master::State {
         p.session->Close();
         return;
       }
+    }
+    const auto outcome =
+        scheduler.Complete(p.worker_id, r.job_id(), r.tile_index(), r.attempt(), r.busy_seconds());
+    if (job && outcome == farm::TileScheduler::Outcome::kAccepted) {
+      const auto& t = job->tiles[r.tile_index()];
       const float* src = reinterpret_cast<const float*>(r.pixels().data());
       const int w = static_cast<int>(job->request.width());
       for (int y = 0; y < t.height(); ++y)
         std::memcpy(job->pixels.data() + (static_cast<size_t>(t.y0 + y) * w + t.x0) * job->channels,
                     src + static_cast<size_t>(y) * t.width() * job->channels,
                     static_cast<size_t>(t.width()) * job->channels * sizeof(float));
-      job->done[r.tile_index()] = 1;
       ++job->tiles_done;
-      ++p.tiles_done;
-      ++job->per_worker[p.name];
+      ++job->per_worker[p.name].tiles;
       auto& tot = job->totals;
       tot.set_samples(tot.samples() + r.samples());
       tot.set_samples_skipped(tot.samples_skipped() + r.samples_skipped());
@@ -478,7 +482,7 @@ struct Master::State {
       }
       if (finished) Finish(*job);
     }
-    Dispatch();
+    Dispatch(p.worker_id);
   }
 
   // Sends the finished frame in bands of at most 8 MiB, each when the client's write queue
@@ -494,12 +498,17 @@ struct Master::State {
       for (const auto& [name, n] : job.per_worker) {
         auto* w = frame->add_workers();
         w->set_name(name);
-        w->set_tiles(n);
+        w->set_tiles(n.tiles);
+        w->set_busy_seconds(n.busy);
+        w->set_idle_seconds(n.idle);
+        w->set_send_seconds(n.send);
+        w->set_setup_seconds(n.setup);
       }
       asio::co_spawn(io, SendFrame(job.client->session, frame, std::move(job.pixels)),
                      asio::detached);
     }
     const uint64_t id = job.id;
+    scheduler.RemoveJob(id);
     jobs.erase(
         std::remove_if(jobs.begin(), jobs.end(), [id](const auto& j) { return j->id == id; }),
         jobs.end());
@@ -534,33 +543,6 @@ struct Master::State {
     }
   }
 
-  // A tile lease lasts max(10 s, 20× the worker's mean tile time); an expired tile goes back
-  // to the pool (the late result, if it comes, still counts when the tile is not done yet).
-  void ExpireLeases(Clock::time_point now) {
-    bool requeued = false;
-    for (auto& [s, w] : peers) {
-      Peer& p = *w;
-      if (p.role != proto::ROLE_WORKER) continue;
-      const double mean = p.tiles_done ? p.busy_seconds / static_cast<double>(p.tiles_done) : 0.0;
-      const Clock::duration lease = std::max<Clock::duration>(
-          options.min_lease,
-          std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(20.0 * mean)));
-      for (auto it = p.in_flight.begin(); it != p.in_flight.end();) {
-        if (now - it->second <= lease) {
-          ++it;
-          continue;
-        }
-        if (Job* j = FindJob(it->first.first); j && !j->done[it->first.second]) {
-          j->pending.push_front(it->first.second);
-          requeued = true;
-        }
-        ++p.credit;
-        it = p.in_flight.erase(it);
-      }
-    }
-    if (requeued) Dispatch();
-  }
-
   void ScheduleHeartbeatCheck() {
     heartbeat_timer.expires_after(std::chrono::seconds(1));
     heartbeat_timer.async_wait([this](error_code ec) {
@@ -571,6 +553,9 @@ struct Master::State {
                                             : now - p->last_heard > options.dead_after)
           p->session->Abort("silent for more than " +
                             std::to_string(options.dead_after.count() / 1000) + " s");
+      // A tile lease lasts max(10 s, 20× the worker's mean tile time); an expired tile goes
+      // back to the pool (the late result, if it comes first, still counts).
+      if (scheduler.ExpireLeases(now) > 0) Dispatch();
       ScheduleHeartbeatCheck();
     });
   }

@@ -23,7 +23,8 @@ struct MasterOptions {
   std::string token;  // empty: no authentication (only allowed on loopback)
   std::chrono::milliseconds dead_after{10000};
   std::chrono::milliseconds min_lease{10000};  // tile lease: max(this, 20× mean tile time)
-  int credits_per_thread = 3;                  // tiles in flight per worker thread
+  int credits_per_thread = 8;                  // tiles in flight per worker thread
+  int refill_batch = 0;  // a busy worker is refilled this many at a time; 0 = half its window
   uint32_t chunk_bytes = 1u << 20;
 };
 

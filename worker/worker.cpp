@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <condition_variable>
 #include <cstdio>
 #include <deque>
@@ -39,6 +40,9 @@ struct JobRender {
   uint64_t id = 0;
   std::shared_ptr<LoadedVolume> volume;
   std::unique_ptr<render::Scene> scene;
+  Clock::time_point arrived = Clock::now();  // its first tile reached this worker
+  double setup_seconds = 0;                  // arrival → scene ready (volume fetch included)
+  std::atomic<bool> setup_reported{false};   // the first result carries setup_seconds
 };
 
 struct Task {
@@ -128,6 +132,12 @@ struct Worker::State {
         cells;
     std::map<uint64_t, std::unique_ptr<render::TileWorker>> workers;
     std::vector<float> pixels;
+    // Where this thread's time goes, reported with each result: waiting for work (counted from
+    // the job's arrival at the earliest), rendering, and everything else (set-up of a tile
+    // worker, packing and handing over the result; a hand-over's cost goes with the next one).
+    auto wait_start = Clock::now();
+    double carried_send = 0;
+    const auto seconds = [](Clock::duration d) { return std::chrono::duration<double>(d).count(); };
     while (true) {
       Task t;
       {
@@ -137,6 +147,10 @@ struct Worker::State {
         t = std::move(tasks.front());
         tasks.pop_front();
       }
+      const auto got = Clock::now();
+      const auto idle_from = std::max(wait_start, t.job->arrived);
+      const double idle = got > idle_from ? seconds(got - idle_from) : 0.0;
+
       if (!workers.count(t.job->id)) {
         if (!cells.count(t.job->volume.get()) && cells.size() >= 2) {
           workers.clear();  // they borrow the caches about to go
@@ -155,7 +169,8 @@ struct Worker::State {
       pixels.resize(static_cast<size_t>(t.rect.width()) * t.rect.height() * ch);
       const auto t0 = Clock::now();
       w->RenderTile(t.rect, pixels.data());
-      const double busy = std::chrono::duration<double>(Clock::now() - t0).count();
+      const auto t1 = Clock::now();
+      const double busy = seconds(t1 - t0);
       const render::TileCounters c = w->TakeCounters();
       proto::Envelope e;
       auto* r = e.mutable_tile_result();
@@ -170,9 +185,15 @@ struct Worker::State {
       r->set_cache_hits(c.cache_hits);
       r->set_rays_terminated(c.rays_terminated);
       r->set_busy_seconds(busy);
+      r->set_idle_seconds(idle);
+      if (!t.job->setup_reported.exchange(true)) r->set_setup_seconds(t.job->setup_seconds);
+      r->set_send_seconds(carried_send + seconds(t0 - got) + seconds(Clock::now() - t1));
+      const auto post_start = Clock::now();
       asio::post(io, [this, e = std::move(e), gen = t.generation] {
         if (session && gen == generation) session->Deliver(e);
       });
+      wait_start = Clock::now();
+      carried_send = seconds(wait_start - post_start);
     }
   }
 
@@ -337,6 +358,7 @@ struct Worker::State {
         job->volume = v;
         job->scene = std::make_unique<render::Scene>(
             *v->source, farm::ToRenderRequest(req->second, *v->source));
+        job->setup_seconds = std::chrono::duration<double>(Clock::now() - job->arrived).count();
       } catch (const Error& e) {
         proto::Envelope err;
         err.mutable_error()->set_code(proto::ERROR_BAD_REQUEST);

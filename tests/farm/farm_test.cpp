@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
 #include <vector>
@@ -170,9 +171,19 @@ TEST_F(Farm, FrameIsBitIdenticalToLocalRenderForSeveralTileSizes) {
         FarmRender(std::string("farm_") + tile + ".exr", view + " --json --tile " + tile);
     ASSERT_EQ(r.status, 0) << r.out << ReadText(P("master.log"));
     EXPECT_TRUE(ExrPixels(P(std::string("farm_") + tile + ".exr")) == local) << "tile " << tile;
-    if (std::string(tile) == "7x5") {
-      EXPECT_NE(r.out.find("\"workers\""), std::string::npos);
-      EXPECT_NE(r.out.find("\"tiles\""), std::string::npos);
+    if (std::string(tile) == "7x5") {  // 14 × 16 tiles; who rendered them and where time went
+      const auto j = nlohmann::json::parse(r.out);
+      EXPECT_EQ(j["tiles"], 14 * 16);
+      EXPECT_GT(j["master_seconds"].get<double>(), 0.0);
+      uint32_t tiles = 0;
+      for (const auto& w : j["workers"]) {
+        EXPECT_TRUE(w["name"] == "a" || w["name"] == "b") << w.dump();
+        tiles += w["tiles"].get<uint32_t>();
+        if (w["tiles"].get<uint32_t>() > 0) EXPECT_GT(w["busy_seconds"].get<double>(), 0.0);
+        for (const char* key : {"idle_seconds", "send_seconds", "setup_seconds"})
+          EXPECT_GE(w[key].get<double>(), 0.0) << key;
+      }
+      EXPECT_EQ(tiles, 14u * 16u);
     }
   }
 }

@@ -1,0 +1,199 @@
+#include "common/farm/tile_scheduler.h"
+
+#include <algorithm>
+
+namespace zc::farm {
+
+TileScheduler::TileScheduler(SchedulerOptions options) : options_(options) {}
+
+TileScheduler::WorkerId TileScheduler::AddWorker(int threads) {
+  const WorkerId id = next_worker_++;
+  Worker& w = workers_[id];
+  w.threads = std::max(1, threads);
+  w.stats.threads = w.threads;
+  w.credit = std::max(1, options_.credits_per_thread) * w.threads;
+  w.refill = options_.refill_batch > 0 ? std::min(options_.refill_batch, w.credit)
+                                       : std::max(1, w.credit / 2);
+  hungry_.insert(id);
+  return id;
+}
+
+void TileScheduler::Requeue(JobId job_id, uint32_t tile) {
+  auto jt = jobs_.find(job_id);
+  if (jt == jobs_.end()) return;
+  Job& job = jt->second;
+  if (job.out[tile] > 0) --job.out[tile];
+  if (job.done[tile] || job.out[tile] > 0) return;  // done, or a duplicate is still out
+  job.pending.push_front(tile);
+  ++job.stats.requeued;
+}
+
+size_t TileScheduler::RemoveWorker(WorkerId id) {
+  auto it = workers_.find(id);
+  if (it == workers_.end()) return 0;
+  size_t returned = 0;
+  for (const auto& [key, lease] : it->second.held) {
+    auto jt = jobs_.find(key.first);
+    if (jt != jobs_.end()) {
+      jt->second.attempts.erase(lease.second);
+      if (!jt->second.done[key.second]) ++returned;
+    }
+    Requeue(key.first, key.second);
+  }
+  workers_.erase(it);
+  hungry_.erase(id);
+  return returned;
+}
+
+void TileScheduler::AddJob(JobId id, uint32_t tiles) {
+  Job& job = jobs_[id];
+  job.tiles = tiles;
+  job.done.assign(tiles, 0);
+  job.out.assign(tiles, 0);
+  for (uint32_t t = 0; t < tiles; ++t) job.pending.push_back(t);
+  job.stats.tiles = tiles;
+}
+
+void TileScheduler::RemoveJob(JobId id) {
+  if (jobs_.erase(id) == 0) return;
+  for (auto& [wid, w] : workers_) {  // its tiles no longer hold credit
+    for (auto it = w.held.lower_bound({id, 0}); it != w.held.end() && it->first.first == id;) {
+      it = w.held.erase(it);
+      if (w.credit++ == 0) hungry_.insert(wid);
+    }
+    w.stats.in_flight = w.held.size();
+  }
+}
+
+bool TileScheduler::Finished(JobId id) const {
+  auto it = jobs_.find(id);
+  return it != jobs_.end() && it->second.stats.done == it->second.tiles;
+}
+
+TileScheduler::JobStats TileScheduler::JobStatsOf(JobId id) const {
+  auto it = jobs_.find(id);
+  if (it == jobs_.end()) return {};
+  JobStats s = it->second.stats;
+  s.pending = static_cast<uint32_t>(it->second.pending.size());
+  return s;
+}
+
+TileScheduler::WorkerStats TileScheduler::WorkerStatsOf(WorkerId id) const {
+  auto it = workers_.find(id);
+  return it == workers_.end() ? WorkerStats{} : it->second.stats;
+}
+
+// The next tile for worker `w`: the oldest job's next pending tile; with nothing pending
+// anywhere, a tile another worker holds alone (end of frame).
+bool TileScheduler::Next(WorkerId id, Worker& w, Assignment& a) {
+  for (auto& [job_id, job] : jobs_) {
+    while (!job.pending.empty() && job.done[job.pending.front()]) job.pending.pop_front();
+    if (job.pending.empty()) continue;
+    a = {id, job_id, job.pending.front(), 0, false};
+    job.pending.pop_front();
+    return true;
+  }
+  if (!options_.end_of_frame_duplicates) return false;
+  for (auto& [job_id, job] : jobs_) {
+    if (!job.stragglers_built) {
+      for (uint32_t t = 0; t < job.tiles; ++t)
+        if (!job.done[t] && job.out[t] == 1) job.stragglers.push_back(t);
+      job.stragglers_built = true;
+    }
+    auto& s = job.stragglers;
+    while (!s.empty() && (job.done[s.front()] || job.out[s.front()] != 1)) s.pop_front();
+    for (auto it = s.begin(); it != s.end(); ++it) {
+      if (job.done[*it] || job.out[*it] != 1 || w.held.count({job_id, *it})) continue;
+      a = {id, job_id, *it, 0, true};
+      s.erase(it);
+      return true;
+    }
+  }
+  return false;
+}
+
+void TileScheduler::Give(WorkerId id, Worker& w, JobId job_id, Job& job, uint32_t tile,
+                         TimePoint now, bool duplicate, std::vector<Assignment>& out) {
+  const uint64_t attempt = next_attempt_++;
+  job.attempts[attempt] = {tile, id};
+  ++job.out[tile];
+  ++job.stats.issued;
+  if (duplicate) ++job.stats.duplicates_issued;
+  w.held[{job_id, tile}] = {now, attempt};
+  w.stats.in_flight = w.held.size();
+  --w.credit;
+  out.push_back({id, job_id, tile, attempt, duplicate});
+}
+
+void TileScheduler::DispatchTo(WorkerId id, TimePoint now, std::vector<Assignment>& out) {
+  auto it = workers_.find(id);
+  if (it == workers_.end()) return;
+  Worker& w = it->second;
+  if (!w.held.empty() && w.credit < w.refill) return;
+  Assignment a;
+  while (w.credit > 0 && Next(id, w, a))
+    Give(id, w, a.job, jobs_[a.job], a.tile, now, a.duplicate, out);
+  if (w.credit == 0) hungry_.erase(id);
+}
+
+void TileScheduler::Dispatch(TimePoint now, std::vector<Assignment>& out) {
+  for (auto it = hungry_.begin(); it != hungry_.end();) {
+    const WorkerId id = *it++;
+    DispatchTo(id, now, out);
+  }
+}
+
+TileScheduler::Outcome TileScheduler::Complete(WorkerId id, JobId job_id, uint32_t tile,
+                                               uint64_t attempt, double busy_seconds) {
+  auto wt = workers_.find(id);
+  if (wt == workers_.end()) return Outcome::kFenced;
+  Worker& w = wt->second;
+  auto jt = jobs_.find(job_id);
+  if (jt == jobs_.end()) return Outcome::kLate;
+  Job& job = jt->second;
+  auto at = job.attempts.find(attempt);
+  if (at == job.attempts.end() || at->second != std::make_pair(tile, id)) return Outcome::kFenced;
+  job.attempts.erase(at);
+  w.stats.busy_seconds += busy_seconds;
+  if (auto h = w.held.find({job_id, tile}); h != w.held.end() && h->second.second == attempt) {
+    w.held.erase(h);
+    w.stats.in_flight = w.held.size();
+    if (w.credit++ == 0) hungry_.insert(id);
+    if (job.out[tile] > 0) --job.out[tile];
+  }  // else its lease had expired: the tile went back to the pool then
+  if (job.done[tile]) {
+    ++w.stats.tiles_late;
+    return Outcome::kLate;
+  }
+  job.done[tile] = 1;
+  ++job.stats.done;
+  ++w.stats.tiles_done;
+  return Outcome::kAccepted;
+}
+
+size_t TileScheduler::ExpireLeases(TimePoint now) {
+  size_t requeued = 0;
+  for (auto& [id, w] : workers_) {
+    const double mean =
+        w.stats.tiles_done ? w.stats.busy_seconds / static_cast<double>(w.stats.tiles_done) : 0.0;
+    const auto lease = std::max<std::chrono::nanoseconds>(
+        options_.min_lease, std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                std::chrono::duration<double>(options_.lease_multiple * mean)));
+    for (auto it = w.held.begin(); it != w.held.end();) {
+      if (now - it->second.first <= lease) {
+        ++it;
+        continue;
+      }
+      // The attempt stays valid: a late result is still welcome while the tile is not done.
+      auto jt = jobs_.find(it->first.first);
+      if (jt != jobs_.end() && !jt->second.done[it->first.second]) ++requeued;
+      Requeue(it->first.first, it->first.second);
+      it = w.held.erase(it);
+      if (w.credit++ == 0) hungry_.insert(id);
+    }
+    w.stats.in_flight = w.held.size();
+  }
+  return requeued;
+}
+
+}  // namespace zc::farm

@@ -1,0 +1,125 @@
+// The master's tile scheduling policy (DESIGN §6) as pure computation: no sockets, no clock of
+// its own. The master drives it with real time and real workers; the farm simulator
+// (bench/farm_sim) drives the same class with virtual time and simulated workers.
+//
+// Policy: jobs run FIFO (an idle worker may start the next job's tiles); each job has a pool of
+// tiles; a worker holds at most credits_per_thread × threads tiles at once; every hand-out gets
+// a fresh attempt token, and a result is accepted only for an attempt issued to that worker for
+// that tile, the first one per tile (later duplicates are dropped). A lost worker's tiles go back
+// to the front of their pool; a lease expires after max(min_lease, lease_multiple × the worker's
+// mean tile time). When a job has nothing pending but tiles still out, a worker with credit may
+// get one of them a second time (never the one that holds it).
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <set>
+#include <unordered_map>
+#include <vector>
+
+namespace zc::farm {
+
+struct SchedulerOptions {
+  int credits_per_thread = 8;
+  // A worker that still holds tiles is refilled only once this many of its credits are free,
+  // so tiles travel in bursts (fewer wake-ups per tile); 1 = at once, 0 = half its window.
+  int refill_batch = 0;
+  std::chrono::nanoseconds min_lease = std::chrono::seconds(10);
+  double lease_multiple = 20.0;
+  bool end_of_frame_duplicates = true;
+};
+
+class TileScheduler {
+ public:
+  using TimePoint = std::chrono::steady_clock::time_point;
+  using WorkerId = uint64_t;
+  using JobId = uint64_t;
+
+  struct Assignment {
+    WorkerId worker = 0;
+    JobId job = 0;
+    uint32_t tile = 0;
+    uint64_t attempt = 0;
+    bool duplicate = false;  // the tile is already out with another worker
+  };
+  enum class Outcome {
+    kAccepted,  // first result for the tile: use its pixels
+    kLate,      // the tile was already done (a duplicate lost the race, or the job is gone)
+    kFenced,    // not an attempt this worker was given for this tile: ignore it
+  };
+  struct WorkerStats {
+    int threads = 1;
+    uint64_t tiles_done = 0;  // results accepted
+    uint64_t tiles_late = 0;  // results that lost to a duplicate
+    uint64_t in_flight = 0;   // tiles held now
+    double busy_seconds = 0;  // render time the worker reported
+  };
+  struct JobStats {
+    uint32_t tiles = 0, done = 0, pending = 0;
+    uint64_t issued = 0, duplicates_issued = 0, requeued = 0;
+  };
+
+  explicit TileScheduler(SchedulerOptions options = {});
+
+  WorkerId AddWorker(int threads);
+  // Forgets the worker; the unfinished tiles it held go back to the front of their pools.
+  // Returns how many.
+  size_t RemoveWorker(WorkerId worker);
+
+  // Job ids are chosen by the caller and must increase (FIFO order is id order).
+  void AddJob(JobId job, uint32_t tiles);
+  void RemoveJob(JobId job);  // finished, cancelled, or its client left
+
+  // Hands tiles to every worker that has credit, appending to `out`.
+  void Dispatch(TimePoint now, std::vector<Assignment>& out);
+  // Hands tiles to one worker only (cheaper when a single worker got credit back).
+  void DispatchTo(WorkerId worker, TimePoint now, std::vector<Assignment>& out);
+
+  // A result arrived. Gives the worker its credit back (when it still held the tile).
+  Outcome Complete(WorkerId worker, JobId job, uint32_t tile, uint64_t attempt,
+                   double busy_seconds);
+
+  // Tiles whose lease ran out go back to their pools (the worker's late result, if it comes
+  // before another, still counts). Returns how many were requeued.
+  size_t ExpireLeases(TimePoint now);
+
+  bool HasJob(JobId job) const { return jobs_.count(job) != 0; }
+  bool Finished(JobId job) const;
+  JobStats JobStatsOf(JobId job) const;  // zeros for an unknown job
+  WorkerStats WorkerStatsOf(WorkerId worker) const;
+  size_t workers() const { return workers_.size(); }
+
+ private:
+  struct Worker {
+    int threads = 1;
+    int credit = 0, refill = 1;
+    std::map<std::pair<JobId, uint32_t>, std::pair<TimePoint, uint64_t>> held;  // → leased, attempt
+    WorkerStats stats;
+  };
+  struct Job {
+    uint32_t tiles = 0;
+    std::vector<uint8_t> done;
+    std::vector<uint8_t> out;  // workers holding the tile now
+    std::deque<uint32_t> pending;
+    std::deque<uint32_t> stragglers;  // candidates for a second issue, once pending is empty
+    bool stragglers_built = false;
+    std::unordered_map<uint64_t, std::pair<uint32_t, WorkerId>> attempts;  // → tile, worker
+    JobStats stats;
+  };
+
+  bool Next(WorkerId id, Worker& w, Assignment& a);
+  void Give(WorkerId id, Worker& w, JobId job_id, Job& job, uint32_t tile, TimePoint now,
+            bool duplicate, std::vector<Assignment>& out);
+  void Requeue(JobId job, uint32_t tile);
+
+  SchedulerOptions options_;
+  std::map<WorkerId, Worker> workers_;
+  std::set<WorkerId> hungry_;  // workers with credit > 0
+  std::map<JobId, Job> jobs_;
+  WorkerId next_worker_ = 1;
+  uint64_t next_attempt_ = 1;
+};
+
+}  // namespace zc::farm

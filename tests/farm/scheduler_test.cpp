@@ -1,0 +1,240 @@
+// The master's scheduling policy on its own (common/farm/tile_scheduler), with virtual time.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <set>
+#include <vector>
+
+#include "common/farm/tile_scheduler.h"
+
+namespace {
+
+using zc::farm::SchedulerOptions;
+using zc::farm::TileScheduler;
+using Outcome = TileScheduler::Outcome;
+using std::chrono::seconds;
+
+const TileScheduler::TimePoint kT0{};
+
+// 3 tiles per thread, refilled one at a time: small numbers to reason about.
+SchedulerOptions Small() {
+  SchedulerOptions o;
+  o.credits_per_thread = 3;
+  o.refill_batch = 1;
+  return o;
+}
+
+std::vector<TileScheduler::Assignment> DispatchAll(TileScheduler& s,
+                                                   TileScheduler::TimePoint now = kT0) {
+  std::vector<TileScheduler::Assignment> out;
+  s.Dispatch(now, out);
+  return out;
+}
+
+TEST(TileScheduler, CreditWindowBoundsTilesInFlight) {
+  TileScheduler s(Small());
+  const auto a = s.AddWorker(2), b = s.AddWorker(1);
+  s.AddJob(1, 100);
+  const auto out = DispatchAll(s);
+  ASSERT_EQ(out.size(), 9u);
+  EXPECT_EQ(std::count_if(out.begin(), out.end(), [&](auto& x) { return x.worker == a; }), 6);
+  EXPECT_EQ(std::count_if(out.begin(), out.end(), [&](auto& x) { return x.worker == b; }), 3);
+  std::set<uint32_t> tiles;
+  std::set<uint64_t> attempts;
+  for (const auto& x : out) {
+    tiles.insert(x.tile);
+    attempts.insert(x.attempt);
+    EXPECT_FALSE(x.duplicate);
+  }
+  EXPECT_EQ(tiles.size(), 9u);  // all different, in order from tile 0
+  EXPECT_EQ(*tiles.begin(), 0u);
+  EXPECT_EQ(*tiles.rbegin(), 8u);
+  EXPECT_EQ(attempts.size(), 9u);
+  EXPECT_TRUE(DispatchAll(s).empty());  // no credit left
+  EXPECT_EQ(s.WorkerStatsOf(a).in_flight, 6u);
+}
+
+TEST(TileScheduler, EveryTileDoneOnceThenJobFinished) {
+  TileScheduler s(Small());
+  const auto a = s.AddWorker(1), b = s.AddWorker(3);
+  s.AddJob(7, 50);
+  std::vector<int> done(50, 0);
+  auto pending = DispatchAll(s);
+  int accepted = 0, rounds = 0;
+  while (!pending.empty() && rounds++ < 1000) {
+    const auto x = pending.front();
+    pending.erase(pending.begin());
+    const Outcome o = s.Complete(x.worker, x.job, x.tile, x.attempt, 0.01);
+    if (o == Outcome::kAccepted) {
+      ++done[x.tile];
+      ++accepted;
+    }
+    std::vector<TileScheduler::Assignment> more;
+    s.DispatchTo(x.worker, kT0, more);
+    pending.insert(pending.end(), more.begin(), more.end());
+  }
+  EXPECT_EQ(accepted, 50);
+  for (int d : done) EXPECT_EQ(d, 1);
+  EXPECT_TRUE(s.Finished(7));
+  EXPECT_EQ(s.WorkerStatsOf(a).tiles_done + s.WorkerStatsOf(b).tiles_done, 50u);
+}
+
+TEST(TileScheduler, ResultsAreFencedByAttemptAndWorker) {
+  TileScheduler s(Small());
+  const auto a = s.AddWorker(1), b = s.AddWorker(1);
+  s.AddJob(1, 10);
+  const auto out = DispatchAll(s);
+  const auto& x = out.front();
+  const auto other = x.worker == a ? b : a;
+  EXPECT_EQ(s.Complete(other, x.job, x.tile, x.attempt, 0), Outcome::kFenced);  // not its tile
+  EXPECT_EQ(s.Complete(x.worker, x.job, x.tile, 999999, 0), Outcome::kFenced);  // no such attempt
+  EXPECT_EQ(s.Complete(x.worker, x.job, x.tile + 1, x.attempt, 0), Outcome::kFenced);  // other tile
+  EXPECT_EQ(s.Complete(x.worker, 2, x.tile, x.attempt, 0), Outcome::kLate);  // no such job
+  EXPECT_EQ(s.Complete(x.worker, x.job, x.tile, x.attempt, 0), Outcome::kAccepted);
+  EXPECT_EQ(s.Complete(x.worker, x.job, x.tile, x.attempt, 0), Outcome::kFenced);  // used up
+  EXPECT_EQ(s.JobStatsOf(1).done, 1u);
+}
+
+TEST(TileScheduler, LostWorkerTilesGoBackToTheFront) {
+  TileScheduler s(Small());
+  const auto a = s.AddWorker(1);
+  s.AddJob(1, 20);
+  const auto first = DispatchAll(s);  // tiles 0, 1, 2 to a
+  ASSERT_EQ(first.size(), 3u);
+  EXPECT_EQ(s.Complete(a, 1, first[0].tile, first[0].attempt, 0), Outcome::kAccepted);
+  EXPECT_EQ(s.RemoveWorker(a), 2u);  // tile 0 is done; 1 and 2 return
+  const auto b = s.AddWorker(1);
+  const auto second = DispatchAll(s);
+  ASSERT_EQ(second.size(), 3u);
+  EXPECT_EQ(second[0].worker, b);
+  EXPECT_EQ(std::set<uint32_t>({second[0].tile, second[1].tile}), std::set<uint32_t>({1, 2}));
+  EXPECT_EQ(second[2].tile, 3u);
+  // The lost worker's attempts are void.
+  EXPECT_EQ(s.Complete(a, 1, first[1].tile, first[1].attempt, 0), Outcome::kFenced);
+}
+
+TEST(TileScheduler, EndOfFrameDuplicatesGoToOtherWorkersAndFirstResultWins) {
+  TileScheduler s(Small());
+  const auto a = s.AddWorker(1), b = s.AddWorker(1);
+  s.AddJob(1, 4);
+  auto out = DispatchAll(s);       // a: 0 1 2, b: 3 (4 tiles, 6 credits)
+  ASSERT_EQ(out.size(), 4u + 2u);  // and b gets two duplicates of a's tiles
+  std::vector<TileScheduler::Assignment> dups;
+  for (const auto& x : out)
+    if (x.duplicate) dups.push_back(x);
+  ASSERT_EQ(dups.size(), 2u);
+  for (const auto& d : dups) EXPECT_EQ(d.worker, b);
+  const auto held_by_a = [&](uint32_t tile) {
+    for (const auto& x : out)
+      if (x.worker == a && x.tile == tile) return x;
+    ADD_FAILURE() << "tile " << tile << " not with a";
+    return out.front();
+  };
+  EXPECT_NE(held_by_a(dups[0].tile).attempt, dups[0].attempt);
+  // b's duplicate finishes first; a's original result for the same tile is late.
+  EXPECT_EQ(s.Complete(b, 1, dups[0].tile, dups[0].attempt, 0), Outcome::kAccepted);
+  const auto orig = held_by_a(dups[0].tile);
+  EXPECT_EQ(s.Complete(a, 1, orig.tile, orig.attempt, 0), Outcome::kLate);
+  EXPECT_EQ(s.WorkerStatsOf(a).tiles_late, 1u);
+  // Left: dups[1].tile (with a and b), the third of a's tiles (with a), tile 3 (with b). Each
+  // worker with credit may now duplicate the other's lone tile, never one it holds, and no tile
+  // goes out a third time.
+  std::set<uint32_t> a_tiles;
+  for (const auto& x : out)
+    if (x.worker == a) a_tiles.insert(x.tile);
+  a_tiles.erase(dups[0].tile);
+  a_tiles.erase(dups[1].tile);
+  ASSERT_EQ(a_tiles.size(), 1u);
+  std::vector<TileScheduler::Assignment> more;
+  s.Dispatch(kT0, more);
+  ASSERT_EQ(more.size(), 2u);
+  for (const auto& m : more) {
+    EXPECT_TRUE(m.duplicate);
+    EXPECT_EQ(m.tile, m.worker == a ? 3u : *a_tiles.begin());
+  }
+  EXPECT_EQ(s.JobStatsOf(1).duplicates_issued, 4u);
+}
+
+TEST(TileScheduler, BusyWorkersAreRefilledInBatches) {
+  SchedulerOptions o;
+  o.credits_per_thread = 8;
+  o.refill_batch = 0;  // half the window: 8 of 16
+  TileScheduler s(o);
+  const auto a = s.AddWorker(2);
+  s.AddJob(1, 1000);
+  auto out = DispatchAll(s);
+  ASSERT_EQ(out.size(), 16u);
+  for (int i = 0; i < 7; ++i) {
+    ASSERT_EQ(s.Complete(a, 1, out[i].tile, out[i].attempt, 0), Outcome::kAccepted);
+    EXPECT_TRUE(DispatchAll(s).empty()) << "refilled after " << i + 1 << " results";
+  }
+  ASSERT_EQ(s.Complete(a, 1, out[7].tile, out[7].attempt, 0), Outcome::kAccepted);
+  EXPECT_EQ(DispatchAll(s).size(), 8u);
+  // A worker holding nothing is refilled at once, whatever its free credit.
+  const auto b = s.AddWorker(1);
+  s.RemoveJob(1);
+  s.AddJob(2, 1);
+  out = DispatchAll(s);
+  ASSERT_EQ(out.size(), 1u + 1u);  // the tile, and its end-of-frame duplicate to the other
+  EXPECT_NE(out[0].worker, out[1].worker);
+  (void)b;
+}
+
+TEST(TileScheduler, NoDuplicatesWhenDisabled) {
+  SchedulerOptions o = Small();
+  o.end_of_frame_duplicates = false;
+  TileScheduler s(o);
+  s.AddWorker(1);
+  s.AddWorker(1);
+  s.AddJob(1, 4);
+  EXPECT_EQ(DispatchAll(s).size(), 4u);
+}
+
+TEST(TileScheduler, JobsRunFifoAndIdleWorkersStartTheNextJob) {
+  TileScheduler s(Small());
+  const auto a = s.AddWorker(1);
+  s.AddJob(1, 2);
+  s.AddJob(2, 5);
+  const auto out = DispatchAll(s);
+  ASSERT_EQ(out.size(), 3u);
+  EXPECT_EQ(out[0].job, 1u);
+  EXPECT_EQ(out[1].job, 1u);
+  EXPECT_EQ(out[2].job, 2u);  // nothing pending in job 1: the next job's first tile
+  EXPECT_FALSE(out[2].duplicate);
+  s.RemoveJob(1);  // cancelled: its tiles' credit comes back
+  EXPECT_EQ(s.WorkerStatsOf(a).in_flight, 1u);
+  EXPECT_EQ(DispatchAll(s).size(), 2u);
+}
+
+TEST(TileScheduler, ExpiredLeasesReturnTilesAndALateResultStillCounts) {
+  SchedulerOptions o = Small();
+  o.min_lease = seconds(10);
+  TileScheduler s(o);
+  const auto a = s.AddWorker(1);
+  s.AddJob(1, 10);
+  const auto out = DispatchAll(s, kT0);
+  EXPECT_EQ(s.ExpireLeases(kT0 + seconds(5)), 0u);
+  EXPECT_EQ(s.ExpireLeases(kT0 + seconds(11)), 3u);
+  EXPECT_EQ(s.WorkerStatsOf(a).in_flight, 0u);
+  EXPECT_EQ(s.JobStatsOf(1).requeued, 3u);
+  // The worker's late result arrives before anyone renders the tile again: it counts.
+  EXPECT_EQ(s.Complete(a, 1, out[0].tile, out[0].attempt, 0.1), Outcome::kAccepted);
+  const auto again = DispatchAll(s, kT0 + seconds(11));  // tiles 1, 2 again, then 3
+  ASSERT_EQ(again.size(), 3u);
+  EXPECT_EQ(std::set<uint32_t>({again[0].tile, again[1].tile}), std::set<uint32_t>({1, 2}));
+}
+
+TEST(TileScheduler, LeaseGrowsWithTheWorkersMeanTileTime) {
+  SchedulerOptions o = Small();
+  o.min_lease = seconds(1);
+  o.lease_multiple = 20;
+  TileScheduler s(o);
+  const auto a = s.AddWorker(1);
+  s.AddJob(1, 10);
+  auto out = DispatchAll(s, kT0);
+  ASSERT_EQ(s.Complete(a, 1, out[0].tile, out[0].attempt, 0.5), Outcome::kAccepted);  // mean 0.5 s
+  EXPECT_EQ(s.ExpireLeases(kT0 + seconds(9)), 0u);  // lease = 20 × 0.5 s = 10 s
+  EXPECT_EQ(s.ExpireLeases(kT0 + seconds(11)), 2u);
+}
+
+}  // namespace
