@@ -54,4 +54,18 @@ struct SweepArgs {
 };
 int RunSweep(const SweepArgs& args);
 
+// Discrete-event simulation of a farm driving the master's real TileScheduler (farm_sim.cpp).
+struct SimulateArgs {
+  std::string volume, csv, tf = "auto";
+  int width = 512, height = 1024, threads = 1, measure_threads = 2, credits = 8, refill = 0;
+  std::vector<int> tiles{8};
+  std::vector<int> workers{1, 2, 4, 16, 96, 1000};
+  std::vector<double> speeds;  // per worker, cycled; empty = all 1
+  double azimuth = 0, elevation = 0, step = 0.5;
+  double latency_s = 50e-6, bandwidth_bps = 1e9;
+  double master_syscall_us = 10, worker_io_us = 10;
+  bool json = false;
+};
+int RunSimulate(const SimulateArgs& args);
+
 }  // namespace zc::bench

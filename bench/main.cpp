@@ -71,8 +71,63 @@ int main(int argc, char** argv) {
   sp->add_option("--threads", sw.threads, "threads")->capture_default_str();
   sp->add_option("--repeats", sw.repeats, "timed repeats (median)")->capture_default_str();
   sp->add_flag("--shade", sw.shade, "shading on");
+  zc::bench::SimulateArgs sim;
+  std::string sim_size = "512x1024", sim_tiles = "8", sim_workers = "1,2,4,16,96,1000", sim_speeds;
+  double sim_latency_us = 50, sim_mbit = 1000;
+  CLI::App* sm = app.add_subcommand(
+      "simulate", "Farm simulation driving the master's real scheduler (tile costs measured)");
+  sm->add_option("VOLUME", sim.volume, ".zcv file")->required();
+  sm->add_option("--size", sim_size, "frame WxH")->capture_default_str();
+  sm->add_option("--tiles", sim_tiles, "square tile sizes, comma-separated")->capture_default_str();
+  sm->add_option("--workers", sim_workers, "worker counts; speedup is against the first")
+      ->capture_default_str();
+  sm->add_option("--threads", sim.threads, "render threads per worker")->capture_default_str();
+  sm->add_option("--speeds", sim_speeds, "relative worker speeds, cycled (e.g. 1,1,0.5)");
+  sm->add_option("--latency-us", sim_latency_us, "one-way link latency")->capture_default_str();
+  sm->add_option("--mbit", sim_mbit, "link bandwidth, Mbit/s")->capture_default_str();
+  sm->add_option("--master-syscall-us", sim.master_syscall_us,
+                 "master's system cost per message (socket calls, event loop)")
+      ->capture_default_str();
+  sm->add_option("--worker-io-us", sim.worker_io_us, "worker io thread's cost per message")
+      ->capture_default_str();
+  sm->add_option("--credits", sim.credits, "tiles in flight per worker thread")
+      ->capture_default_str();
+  sm->add_option("--refill", sim.refill, "refill batch (0 = half the window)")
+      ->capture_default_str();
+  sm->add_option("--measure-threads", sim.measure_threads, "threads timing the tiles")
+      ->capture_default_str();
+  sm->add_option("--tf", sim.tf, "preset")->capture_default_str();
+  sm->add_option("--step", sim.step, "sample step")->capture_default_str();
+  sm->add_option("--azimuth", sim.azimuth, "degrees");
+  sm->add_option("--elevation", sim.elevation, "degrees");
+  sm->add_option("--csv", sim.csv, "also write a CSV");
+  sm->add_flag("--json", sim.json, "print JSON");
   try {
     app.parse(argc, argv);
+    if (sm->parsed()) {
+      const auto s = zc::ParseSize(sim_size, "--size");
+      sim.width = static_cast<int>(s[0]);
+      sim.height = static_cast<int>(s[1]);
+      sim.tiles.clear();
+      for (const auto& t : zc::Split(sim_tiles, ','))
+        sim.tiles.push_back(static_cast<int>(zc::ParseDouble(t, "--tiles")));
+      sim.workers.clear();
+      for (const auto& t : zc::Split(sim_workers, ','))
+        sim.workers.push_back(static_cast<int>(zc::ParseDouble(t, "--workers")));
+      for (const auto& t : zc::Split(sim_speeds, ','))
+        if (!t.empty()) sim.speeds.push_back(zc::ParseDouble(t, "--speeds"));
+      for (int v : sim.tiles)
+        if (v < 1) throw zc::Error("--tiles: sizes must be >= 1");
+      for (int v : sim.workers)
+        if (v < 1) throw zc::Error("--workers: counts must be >= 1");
+      for (double v : sim.speeds)
+        if (!(v > 0)) throw zc::Error("--speeds: speeds must be > 0");
+      if (!(sim_latency_us >= 0) || !(sim_mbit > 0))
+        throw zc::Error("--latency-us must be >= 0 and --mbit > 0");
+      sim.latency_s = sim_latency_us * 1e-6;
+      sim.bandwidth_bps = sim_mbit * 1e6;
+      return zc::bench::RunSimulate(sim);
+    }
     if (r->parsed()) {
       rb.target = zc::ParsePercent(rb_target, "--target");
       const auto s = zc::ParseSize(rb_size, "--size");

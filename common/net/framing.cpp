@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cstring>
 
 namespace zc::net {
 namespace {
@@ -20,6 +21,34 @@ ProtocolError TransportError(const error_code& ec, const std::string& doing) {
   }
   return ProtocolError(ProtocolError::Kind::kSocket,
                        "connection failed " + doing + ": " + ec.message(), ec);
+}
+
+uint32_t CheckedLength(const uint8_t* header, uint32_t max_frame) {
+  const uint32_t length = uint32_t{header[0]} << 24 | uint32_t{header[1]} << 16 |
+                          uint32_t{header[2]} << 8 | uint32_t{header[3]};
+  if (length == 0) {
+    throw ProtocolError(ProtocolError::Kind::kBadMessage, "received an empty frame");
+  }
+  if (length > max_frame) {
+    throw ProtocolError(
+        ProtocolError::Kind::kOversize,
+        "frame length " + Bytes(length) + " exceeds the maximum of " + Bytes(max_frame));
+  }
+  return length;
+}
+
+proto::Envelope ParseBody(const uint8_t* body, uint32_t length) {
+  proto::Envelope envelope;
+  if (!envelope.ParseFromArray(body, static_cast<int>(length))) {
+    throw ProtocolError(ProtocolError::Kind::kBadMessage,
+                        "frame of " + Bytes(length) + " is not a valid Envelope");
+  }
+  if (envelope.body_case() == proto::Envelope::BODY_NOT_SET) {
+    throw ProtocolError(
+        ProtocolError::Kind::kBadMessage,
+        "frame of " + Bytes(length) + " holds no known message (another protocol version?)");
+  }
+  return envelope;
 }
 
 }  // namespace
@@ -71,16 +100,7 @@ asio::awaitable<proto::Envelope> ReadFrame(tcp::socket& socket, uint32_t max_fra
                                              : "in a frame header (" + Bytes(got_header) + " of " +
                                                    Bytes(kFrameHeaderBytes) + ")");
   }
-  const uint32_t length = uint32_t{header[0]} << 24 | uint32_t{header[1]} << 16 |
-                          uint32_t{header[2]} << 8 | uint32_t{header[3]};
-  if (length == 0) {
-    throw ProtocolError(ProtocolError::Kind::kBadMessage, "received an empty frame");
-  }
-  if (length > max_frame) {
-    throw ProtocolError(
-        ProtocolError::Kind::kOversize,
-        "frame length " + Bytes(length) + " exceeds the maximum of " + Bytes(max_frame));
-  }
+  const uint32_t length = CheckedLength(header.data(), max_frame);
 
   // Memory follows the bytes that arrive, not the length the peer claims.
   std::vector<uint8_t> body;
@@ -95,17 +115,53 @@ asio::awaitable<proto::Envelope> ReadFrame(tcp::socket& socket, uint32_t max_fra
     }
   }
 
-  proto::Envelope envelope;
-  if (!envelope.ParseFromArray(body.data(), static_cast<int>(length))) {
-    throw ProtocolError(ProtocolError::Kind::kBadMessage,
-                        "frame of " + Bytes(length) + " is not a valid Envelope");
+  co_return ParseBody(body.data(), length);
+}
+
+asio::awaitable<proto::Envelope> FrameReader::Read(tcp::socket& socket, uint32_t max_frame) {
+  ZC_CHECK(max_frame <= kMaxFrameLimit);
+  // (What each read is for is built in a named local: g++ 12 mishandles temporaries inside
+  // co_await operands.)
+  while (end_ - begin_ < kFrameHeaderBytes) {
+    const size_t got = end_ - begin_;
+    std::string doing = "between frames";
+    if (got > 0)
+      doing = "in a frame header (" + Bytes(got) + " of " + Bytes(kFrameHeaderBytes) + ")";
+    co_await Fill(socket, kFrameHeaderBytes, doing);
   }
-  if (envelope.body_case() == proto::Envelope::BODY_NOT_SET) {
-    throw ProtocolError(
-        ProtocolError::Kind::kBadMessage,
-        "frame of " + Bytes(length) + " holds no known message (another protocol version?)");
+  const uint32_t length = CheckedLength(buffer_.data() + begin_, max_frame);
+  const size_t frame = kFrameHeaderBytes + size_t{length};
+  while (end_ - begin_ < frame) {
+    std::string doing = "in a frame body (" + Bytes(end_ - begin_ - kFrameHeaderBytes) + " of " +
+                        Bytes(length) + ")";
+    co_await Fill(socket, frame, doing);
+  }
+  proto::Envelope envelope = ParseBody(buffer_.data() + begin_ + kFrameHeaderBytes, length);
+  begin_ += frame;
+  if (begin_ == end_) {
+    begin_ = end_ = 0;
+    if (buffer_.size() > kFirstBodyChunk * 16) buffer_ = {};  // a big frame passed: let it go
   }
   co_return envelope;
+}
+
+asio::awaitable<void> FrameReader::Fill(tcp::socket& socket, size_t frame_bytes,
+                                        const std::string& doing) {
+  const size_t have = end_ - begin_;
+  if (begin_ > 0 && buffer_.size() - begin_ < frame_bytes) {  // keep the frame's start in front
+    std::memmove(buffer_.data(), buffer_.data() + begin_, have);
+    begin_ = 0;
+    end_ = have;
+  }
+  // Memory follows the bytes that arrive, not the length the peer claims.
+  const size_t chunk = std::max(kFirstBodyChunk, std::min(frame_bytes - have, have));
+  if (buffer_.size() < end_ + chunk) buffer_.resize(end_ + chunk);
+  error_code ec;
+  const size_t n =
+      co_await socket.async_read_some(asio::buffer(buffer_.data() + end_, buffer_.size() - end_),
+                                      asio::redirect_error(asio::use_awaitable, ec));
+  if (ec) throw TransportError(ec, doing);
+  end_ += n;
 }
 
 asio::awaitable<void> WriteFrame(tcp::socket& socket, const proto::Envelope& envelope,

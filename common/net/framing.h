@@ -55,6 +55,19 @@ std::vector<uint8_t> EncodeFrame(const proto::Envelope& envelope,
 asio::awaitable<proto::Envelope> ReadFrame(tcp::socket& socket,
                                            uint32_t max_frame = kDefaultMaxFrame);
 
+// Reads frames from one socket through a buffer: one read system call fetches as many frames
+// as have arrived (a session's reader). Same checks and errors as ReadFrame; the bytes past the
+// frame returned stay buffered for the next call, so use one reader per socket, for good.
+class FrameReader {
+ public:
+  asio::awaitable<proto::Envelope> Read(tcp::socket& socket, uint32_t max_frame = kDefaultMaxFrame);
+
+ private:
+  asio::awaitable<void> Fill(tcp::socket& socket, size_t frame_bytes, const std::string& doing);
+  std::vector<uint8_t> buffer_;
+  size_t begin_ = 0, end_ = 0;  // buffered bytes not yet returned
+};
+
 // Writes one frame (for linear code such as a handshake; sessions queue through Session).
 // Throws ProtocolError kSocket on a transport failure, or as EncodeFrame does.
 asio::awaitable<void> WriteFrame(tcp::socket& socket, const proto::Envelope& envelope,

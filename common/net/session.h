@@ -85,6 +85,7 @@ class Session : public std::enable_shared_from_this<Session> {
   void Stop(const std::string& reason, bool peer_failure);
 
   tcp::socket socket_;
+  FrameReader reader_;  // buffered: one read system call for every frame that has arrived
   asio::any_io_executor executor_;
   SessionOptions options_;
   std::string peer_;

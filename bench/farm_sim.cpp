@@ -1,0 +1,428 @@
+// zerocast-bench simulate: a discrete-event simulation of a render farm larger than this
+// machine, driving the master's real scheduling code (farm::TileScheduler, the class
+// zerocast-master runs) with simulated workers and links.
+//
+// What is measured here, on this machine, and what is modelled:
+// - per-tile render costs: every tile of the frame is rendered for real (the volume's .zcv,
+//   the worker's request conversion, one TileWorker per thread, warm caches as in a worker's
+//   steady state), each tile timed;
+// - per-job set-up: building the Scene (as a worker does for each job), timed;
+// - the master's work per message: protobuf decode of a real TileResult of the tile's size,
+//   the pixel copy, encoding a real TileAssignment (timed up front), the scheduler calls
+//   (timed as they run in the simulation), plus a fixed per-message system cost (socket
+//   calls, event loop) given by --master-syscall-us;
+// - the worker's io thread: a fixed cost per message (--worker-io-us), and result packing
+//   (protobuf encode of the tile's pixels, timed);
+// - links: one-way latency plus serialization at a bandwidth, on each worker's link and on
+//   the master's (shared by all workers, full duplex).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <queue>
+#include <vector>
+
+#include "bench/bench_commands.h"
+#include "bench/timing.h"
+#include "common/codec/zcv_file.h"
+#include "common/farm/job_spec.h"
+#include "common/farm/tile_scheduler.h"
+#include "common/net/framing.h"
+#include "common/render/frame_renderer.h"
+#include "common/util/check.h"
+#include "common/util/parallel.h"
+
+namespace zc::bench {
+namespace {
+
+using Sched = farm::TileScheduler;
+
+// Measured inputs of one (frame, tile size) configuration.
+struct TileCosts {
+  int tile = 0;
+  std::vector<render::TileRect> rects;
+  std::vector<double> seconds;  // render time of each tile on one thread of this machine
+  double setup_seconds = 0;     // Scene construction per job per worker
+  double master_decode_seconds = 0, master_encode_seconds = 0, worker_pack_seconds = 0;
+  size_t result_bytes = 0, assignment_bytes = 0;
+};
+
+proto::JobSubmit MakeJob(const SimulateArgs& a, int tile) {
+  proto::JobSubmit job;
+  job.set_volume("sim");
+  job.set_width(static_cast<uint32_t>(a.width));
+  job.set_height(static_cast<uint32_t>(a.height));
+  job.set_azimuth(a.azimuth);
+  job.set_elevation(a.elevation);
+  job.set_zoom(1);
+  job.set_transfer_function_json(std::string(farm::kPresetPrefix) + a.tf);
+  job.set_step(a.step);
+  job.set_ert(0.99);
+  job.set_tile_width(static_cast<uint32_t>(tile));
+  job.set_tile_height(static_cast<uint32_t>(tile));
+  farm::ValidateJob(job);
+  return job;
+}
+
+template <typename F>
+double MedianSeconds(int repeats, F&& f) {
+  std::vector<double> v;
+  for (int r = 0; r < repeats; ++r) v.push_back(Seconds(f));
+  return Median(v);
+}
+
+TileCosts MeasureCosts(const SimulateArgs& a, const render::CompressedSource& source, int tile) {
+  TileCosts c;
+  c.tile = tile;
+  const proto::JobSubmit job = MakeJob(a, tile);
+  const render::RenderRequest req = farm::ToRenderRequest(job, source);
+  std::unique_ptr<render::Scene> scene;
+  c.setup_seconds = MedianSeconds(3, [&] { scene = std::make_unique<render::Scene>(source, req); });
+  c.rects = render::SplitIntoTiles(a.width, a.height, tile, tile);
+  c.seconds.assign(c.rects.size(), 0.0);
+  const int threads = std::max(1, a.measure_threads);
+  std::vector<std::unique_ptr<render::SourceThread>> cells;
+  std::vector<std::unique_ptr<render::TileWorker>> workers;
+  for (int t = 0; t < threads; ++t) {
+    cells.push_back(source.OpenThread(req.cell_cache_bytes));
+    workers.push_back(std::make_unique<render::TileWorker>(*scene, cells.back().get()));
+  }
+  const int ch = scene->channels();
+  for (int pass = 0; pass < 2; ++pass) {  // the first pass warms the caches, the second counts
+    ParallelForWithThread(
+        static_cast<int64_t>(c.rects.size()), threads,
+        [&](int64_t i, int t) {
+          const auto& r = c.rects[static_cast<size_t>(i)];
+          std::vector<float> px(static_cast<size_t>(r.width()) * r.height() * ch);
+          const auto t0 = std::chrono::steady_clock::now();
+          workers[static_cast<size_t>(t)]->RenderTile(r, px.data());
+          c.seconds[static_cast<size_t>(i)] =
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        },
+        16);
+  }
+  // Real messages of this tile size, encoded and decoded by the real code.
+  const auto& r0 = c.rects.front();
+  std::vector<float> px(static_cast<size_t>(r0.width()) * r0.height() * ch, 0.5f);
+  proto::Envelope result;
+  auto* tr = result.mutable_tile_result();
+  tr->set_job_id(1);
+  tr->set_tile_index(12345);
+  tr->set_attempt(123456789);
+  tr->set_samples(1 << 20);
+  tr->set_busy_seconds(0.001);
+  const int n = 2000;
+  c.worker_pack_seconds =
+      MedianSeconds(3,
+                    [&] {
+                      for (int i = 0; i < n; ++i) {
+                        tr->set_pixels(std::string(reinterpret_cast<const char*>(px.data()),
+                                                   px.size() * sizeof(float)));
+                        DoNotOptimize(net::EncodeFrame(result, net::kDefaultMaxFrame));
+                      }
+                    }) /
+      n;
+  const std::vector<uint8_t> frame = net::EncodeFrame(result, net::kDefaultMaxFrame);
+  c.result_bytes = frame.size();
+  std::vector<float> image(px.size() * 4);
+  c.master_decode_seconds =
+      MedianSeconds(
+          3,
+          [&] {
+            for (int i = 0; i < n; ++i) {
+              proto::Envelope e;
+              ZC_CHECK(e.ParseFromArray(frame.data() + 4, static_cast<int>(frame.size() - 4)));
+              std::memcpy(image.data() + (i % 4) * px.size(), e.tile_result().pixels().data(),
+                          e.tile_result().pixels().size());
+            }
+            DoNotOptimize(image[0]);
+          }) /
+      n;
+  proto::Envelope assign;
+  auto* ta = assign.mutable_tile_assignment();
+  ta->set_job_id(1);
+  ta->set_tile_index(12345);
+  ta->set_x0(100);
+  ta->set_y0(200);
+  ta->set_x1(108);
+  ta->set_y1(208);
+  ta->set_attempt(123456789);
+  ta->set_volume_sha256(std::string(64, 'a'));
+  c.assignment_bytes = net::EncodeFrame(assign, net::kDefaultMaxFrame).size();
+  c.master_encode_seconds =
+      MedianSeconds(3,
+                    [&] {
+                      for (int i = 0; i < n; ++i)
+                        DoNotOptimize(net::EncodeFrame(assign, net::kDefaultMaxFrame));
+                    }) /
+      n;
+  return c;
+}
+
+// ---- the simulation ----
+
+struct SimResult {
+  double frame_seconds = 0;
+  double master_busy = 0;                 // seconds the master's thread worked
+  double render = 0, idle = 0, pack = 0;  // thread-seconds over all workers, to the frame's end
+  uint64_t duplicates = 0, late = 0, messages = 0;
+  double min_worker_busy_share = 1;  // the least busy worker's render share of the frame
+};
+
+class Simulation {
+ public:
+  Simulation(const SimulateArgs& a, const TileCosts& c, int n_workers)
+      : a_(a), c_(c), sched_(Options(a)) {
+    for (int i = 0; i < n_workers; ++i) {
+      Worker w;
+      w.threads = a.threads;
+      w.speed = a.speeds.empty() ? 1.0 : a.speeds[static_cast<size_t>(i) % a.speeds.size()];
+      w.id = sched_.AddWorker(a.threads);
+      w.free_threads = a.threads;
+      by_id_[w.id] = workers_.size();
+      workers_.push_back(std::move(w));
+    }
+  }
+
+  SimResult Run() {
+    sched_.AddJob(1, static_cast<uint32_t>(c_.rects.size()));
+    // The client's submit reaches the master at t = 0; the master dispatches to everyone.
+    MasterWork(0.0, [&](double now, std::vector<Sched::Assignment>& out) {
+      sched_.Dispatch(At(now), out);
+    });
+    while (!events_.empty() && !done_) {
+      Event e = events_.top();
+      events_.pop();
+      switch (e.kind) {
+        case Kind::kAssignmentAtWorker:
+          OnAssignment(e.t, workers_[e.worker], e.tile, e.attempt);
+          break;
+        case Kind::kTileDone:
+          OnTileDone(e.t, workers_[e.worker], e.tile, e.attempt, e.busy);
+          break;
+        case Kind::kResultAtMaster:
+          OnResult(e.t, e.worker, e.tile, e.attempt, e.busy);
+          break;
+      }
+    }
+    if (!done_) throw Error("simulation ended before the frame finished");
+    SimResult r;
+    r.frame_seconds = finish_;
+    r.master_busy = master_busy_;
+    r.messages = messages_;
+    const auto js = sched_.JobStatsOf(1);
+    r.duplicates = js.duplicates_issued;
+    for (const auto& w : workers_) {
+      r.render += w.render;
+      r.pack += w.pack;
+      r.late += sched_.WorkerStatsOf(w.id).tiles_late;
+      r.min_worker_busy_share = std::min(r.min_worker_busy_share, w.render / (w.threads * finish_));
+    }
+    r.idle = static_cast<double>(a_.threads) * static_cast<double>(workers_.size()) * finish_ -
+             r.render - r.pack;
+    return r;
+  }
+
+ private:
+  enum class Kind { kAssignmentAtWorker, kTileDone, kResultAtMaster };
+  struct Event {
+    double t;
+    uint64_t seq;
+    Kind kind;
+    size_t worker;
+    uint32_t tile;
+    uint64_t attempt;
+    double busy;
+    bool operator<(const Event& o) const { return t != o.t ? t > o.t : seq > o.seq; }
+  };
+  struct Worker {
+    Sched::WorkerId id = 0;
+    int threads = 1, free_threads = 1;
+    double speed = 1;
+    bool set_up = false;
+    double io_free = 0, link_free = 0;
+    struct Queued {
+      uint32_t tile;
+      uint64_t attempt;
+      double available;  // when the io thread has handed it to the render threads
+    };
+    std::deque<Queued> queue;
+    double render = 0, pack = 0;
+  };
+
+  static farm::SchedulerOptions Options(const SimulateArgs& a) {
+    farm::SchedulerOptions o;
+    o.credits_per_thread = a.credits;
+    o.refill_batch = a.refill;
+    return o;
+  }
+  static Sched::TimePoint At(double t) {
+    return Sched::TimePoint(
+        std::chrono::duration_cast<Sched::TimePoint::duration>(std::chrono::duration<double>(t)));
+  }
+  double Wire(size_t bytes) const { return static_cast<double>(bytes) * 8.0 / a_.bandwidth_bps; }
+  void Push(Event e) {
+    e.seq = seq_++;
+    events_.push(e);
+  }
+
+  // The master's single thread: work arriving at `t` starts when the thread is free; `body`
+  // runs the real scheduler (timed) and its assignments leave when the work is done.
+  template <typename Body>
+  void MasterWork(double t, Body&& body, double fixed_cost = 0) {
+    const double start = std::max(t, master_free_);
+    std::vector<Sched::Assignment> out;
+    const auto t0 = std::chrono::steady_clock::now();
+    body(start, out);
+    const double sched =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double cost =
+        fixed_cost + sched +
+        static_cast<double>(out.size()) * (c_.master_encode_seconds + a_.master_syscall_us * 1e-6);
+    master_free_ = start + cost;
+    master_busy_ += cost;
+    for (const auto& as : out) {
+      // Out through the master's link (shared), then the wire's latency.
+      const double leave = std::max(master_free_, master_out_free_) + Wire(c_.assignment_bytes);
+      master_out_free_ = leave;
+      ++messages_;
+      Push({leave + a_.latency_s, 0, Kind::kAssignmentAtWorker, by_id_.at(as.worker), as.tile,
+            as.attempt, 0});
+    }
+  }
+
+  void OnAssignment(double t, Worker& w, uint32_t tile, uint64_t attempt) {
+    double at = std::max(t, w.io_free) + a_.worker_io_us * 1e-6;
+    if (!w.set_up) {  // the first tile of the job: the io thread builds the Scene
+      w.set_up = true;
+      at += c_.setup_seconds / w.speed;
+    }
+    w.io_free = at;
+    w.queue.push_back({tile, attempt, at});
+    StartTiles(t, w);
+  }
+
+  void StartTiles(double t, Worker& w) {
+    while (w.free_threads > 0 && !w.queue.empty()) {
+      const auto [tile, attempt, available] = w.queue.front();
+      w.queue.pop_front();
+      --w.free_threads;
+      const double busy = c_.seconds[tile] / w.speed;
+      const double pack = c_.worker_pack_seconds / w.speed;
+      w.render += busy;
+      w.pack += pack;
+      Push({std::max(t, available) + busy + pack, 0, Kind::kTileDone,
+            static_cast<size_t>(&w - workers_.data()), tile, attempt, busy});
+    }
+  }
+
+  void OnTileDone(double t, Worker& w, uint32_t tile, uint64_t attempt, double busy) {
+    ++w.free_threads;
+    // Through the worker's io thread and link, then the master's link.
+    const double io = std::max(t, w.io_free) + a_.worker_io_us * 1e-6;
+    w.io_free = io;
+    const double sent = std::max(io, w.link_free) + Wire(c_.result_bytes);
+    w.link_free = sent;
+    const double arrive = std::max(sent + a_.latency_s, master_in_free_ + Wire(c_.result_bytes));
+    master_in_free_ = arrive;
+    ++messages_;
+    Push({arrive, 0, Kind::kResultAtMaster, static_cast<size_t>(&w - workers_.data()), tile,
+          attempt, busy});
+    StartTiles(t, w);
+  }
+
+  void OnResult(double t, size_t wi, uint32_t tile, uint64_t attempt, double busy) {
+    const Worker& w = workers_[wi];
+    MasterWork(
+        t,
+        [&](double now, std::vector<Sched::Assignment>& out) {
+          if (sched_.Complete(w.id, 1, tile, attempt, busy) == Sched::Outcome::kAccepted &&
+              sched_.Finished(1)) {
+            done_ = true;
+            finish_ = now;
+            return;
+          }
+          sched_.DispatchTo(w.id, At(now), out);
+        },
+        c_.master_decode_seconds + a_.master_syscall_us * 1e-6);
+    if (done_) finish_ = master_free_;
+  }
+
+  const SimulateArgs& a_;
+  const TileCosts& c_;
+  Sched sched_;
+  std::vector<Worker> workers_;
+  std::map<Sched::WorkerId, size_t> by_id_;
+  std::priority_queue<Event> events_;
+  uint64_t seq_ = 0, messages_ = 0;
+  double master_free_ = 0, master_out_free_ = 0, master_in_free_ = 0, master_busy_ = 0;
+  double finish_ = 0;
+  bool done_ = false;
+};
+
+}  // namespace
+
+int RunSimulate(const SimulateArgs& a) {
+  const auto file = codec::ZcvFile::Open(a.volume);
+  const render::CompressedSource source(file->volume());
+  std::FILE* csv = a.csv.empty() ? nullptr : std::fopen(a.csv.c_str(), "w");
+  if (!a.csv.empty() && !csv) throw Error("cannot write " + a.csv);
+  if (csv)
+    std::fprintf(csv,
+                 "width,height,tile,tiles,workers,threads,frame_seconds,speedup,efficiency,"
+                 "render_share,idle_share,pack_share,master_busy_share,duplicates,late,"
+                 "mean_tile_us,setup_ms,master_us_per_tile\n");
+  nlohmann::json out = nlohmann::json::array();
+  for (int tile : a.tiles) {
+    const TileCosts c = MeasureCosts(a, source, tile);
+    double sum = 0;
+    for (double s : c.seconds) sum += s;
+    const double mean_us = 1e6 * sum / static_cast<double>(c.seconds.size());
+    std::fprintf(stderr,
+                 "tile %dx%d: %zu tiles, measured %.1f us/tile (sum %.3f s), set-up %.1f ms, "
+                 "master decode %.2f us + encode %.2f us, result %zu B\n",
+                 tile, tile, c.rects.size(), mean_us, sum, 1e3 * c.setup_seconds,
+                 1e6 * c.master_decode_seconds, 1e6 * c.master_encode_seconds, c.result_bytes);
+    double t1 = 0;
+    for (int n : a.workers) {
+      Simulation sim(a, c, n);
+      const SimResult r = sim.Run();
+      if (n == a.workers.front()) t1 = r.frame_seconds * n;  // ideal scaling from the first
+      const double thread_seconds = static_cast<double>(n) * a.threads * r.frame_seconds;
+      const double speedup = t1 / r.frame_seconds;
+      const double efficiency = speedup / n;
+      const double master_us = 1e6 * r.master_busy / static_cast<double>(c.rects.size());
+      std::printf(
+          "%4dx%-4d tile %2d  workers %4d x %d: frame %8.4f s  speedup %7.2f  efficiency "
+          "%5.1f%%  render %5.1f%% idle %5.1f%% pack %4.1f%%  master busy %5.1f%%  dup %llu\n",
+          a.width, a.height, tile, n, a.threads, r.frame_seconds, speedup, 100 * efficiency,
+          100 * r.render / thread_seconds, 100 * r.idle / thread_seconds,
+          100 * r.pack / thread_seconds, 100 * r.master_busy / r.frame_seconds,
+          static_cast<unsigned long long>(r.duplicates));
+      std::fflush(stdout);
+      if (csv)
+        std::fprintf(
+            csv, "%d,%d,%d,%zu,%d,%d,%.6f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%llu,%llu,%.2f,%.3f,%.3f\n",
+            a.width, a.height, tile, c.rects.size(), n, a.threads, r.frame_seconds, speedup,
+            efficiency, r.render / thread_seconds, r.idle / thread_seconds, r.pack / thread_seconds,
+            r.master_busy / r.frame_seconds, static_cast<unsigned long long>(r.duplicates),
+            static_cast<unsigned long long>(r.late), mean_us, 1e3 * c.setup_seconds, master_us);
+      out.push_back({{"tile", tile},
+                     {"workers", n},
+                     {"frame_seconds", r.frame_seconds},
+                     {"speedup", speedup},
+                     {"efficiency", efficiency},
+                     {"idle_share", r.idle / thread_seconds},
+                     {"master_busy_share", r.master_busy / r.frame_seconds}});
+    }
+  }
+  if (csv) std::fclose(csv);
+  if (a.json) std::printf("%s\n", out.dump(2).c_str());
+  return 0;
+}
+
+}  // namespace zc::bench
