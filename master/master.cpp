@@ -480,7 +480,10 @@ struct Master::State {
                             (static_cast<double>(job->tiles.size()) / job->tiles_done - 1.0));
         job->client->session->Deliver(pe);
       }
-      if (finished) Finish(*job);
+      if (finished) {
+        Finish(*job);
+        return Dispatch();  // workers that held only this job's duplicates have credit again
+      }
     }
     Dispatch(p.worker_id);
   }
