@@ -7,6 +7,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <span>
 #include <vector>
 
 #include "common/farm/job_spec.h"
@@ -221,7 +222,11 @@ struct Master::State {
         break;
     }
     if (p.role == proto::ROLE_WORKER) {
-      if (m.has_tile_result()) return OnTileResult(p, m.tile_result());
+      if (m.has_tile_results()) return OnTileResults(p, m.tile_results());
+      if (m.has_tile_result()) {
+        const proto::TileResult* one = &m.tile_result();
+        return OnTileResults(p, std::span<const proto::TileResult* const>(&one, 1));
+      }
       if (m.has_volume_request()) return OnVolumeRequest(p, m.volume_request());
       if (m.has_heartbeat()) return;
     } else {
@@ -399,17 +404,23 @@ struct Master::State {
       scheduler.DispatchTo(only, Clock::now(), assignments);
     else
       scheduler.Dispatch(Clock::now(), assignments);
-    for (const auto& a : assignments) {
-      auto w = workers.find(a.worker);
-      Job* job = FindJob(a.job);
-      if (w != workers.end() && job) Assign(*w->second, *job, a);
+    // The scheduler lists each worker's tiles together: one message per worker and burst.
+    for (size_t i = 0; i < assignments.size();) {
+      const auto id = assignments[i].worker;
+      const auto w = workers.find(id);
+      proto::Envelope e;
+      auto* batch = e.mutable_tile_assignments();
+      for (; i < assignments.size() && assignments[i].worker == id; ++i)
+        if (const Job* job = FindJob(assignments[i].job); job && w != workers.end())
+          Assign(*w->second, *job, assignments[i], *batch->add_tiles());
+      if (batch->tiles_size() > 0) w->second->session->Deliver(e);
     }
   }
 
-  void Assign(Peer& p, const Job& job, const farm::TileScheduler::Assignment& as) {
+  void Assign(Peer& p, const Job& job, const farm::TileScheduler::Assignment& as,
+              proto::TileAssignment& a_out) {
     const auto& r = job.tiles[as.tile];
-    proto::Envelope e;
-    auto* a = e.mutable_tile_assignment();
+    auto* a = &a_out;
     a->set_job_id(job.id);
     a->set_tile_index(as.tile);
     a->set_x0(static_cast<uint32_t>(r.x0));
@@ -422,10 +433,28 @@ struct Master::State {
       *a->mutable_request() = job.request;
       p.jobs_sent.insert(job.id);
     }
-    p.session->Deliver(e);
   }
 
-  void OnTileResult(Peer& p, const proto::TileResult& r) {
+  // Results arrive in batches; the worker is refilled once per batch.
+  void OnTileResults(Peer& p, std::span<const proto::TileResult* const> results) {
+    bool finished_a_job = false;
+    for (const proto::TileResult* r : results) {
+      const ResultEffect effect = OnTileResult(p, *r);
+      if (effect == ResultEffect::kClosed) return;
+      finished_a_job |= effect == ResultEffect::kFinishedJob;
+    }
+    // A finished job gives credit back to workers that held only its duplicates: all of them.
+    finished_a_job ? Dispatch() : Dispatch(p.worker_id);
+  }
+  void OnTileResults(Peer& p, const proto::TileResults& batch) {
+    std::vector<const proto::TileResult*> results;
+    results.reserve(static_cast<size_t>(batch.tiles_size()));
+    for (const auto& r : batch.tiles()) results.push_back(&r);
+    OnTileResults(p, results);
+  }
+
+  enum class ResultEffect { kNone, kFinishedJob, kClosed };
+  ResultEffect OnTileResult(Peer& p, const proto::TileResult& r) {
     p.idle_seconds += r.idle_seconds();
     p.send_seconds += r.send_seconds();
     p.setup_seconds += r.setup_seconds();
@@ -445,7 +474,7 @@ struct Master::State {
         p.session->Deliver(
             ErrorMessage(proto::ERROR_BAD_REQUEST, "tile result has the wrong size"));
         p.session->Close();
-        return;
+        return ResultEffect::kClosed;
       }
     }
     const auto outcome =
@@ -482,10 +511,10 @@ struct Master::State {
       }
       if (finished) {
         Finish(*job);
-        return Dispatch();  // workers that held only this job's duplicates have credit again
+        return ResultEffect::kFinishedJob;
       }
     }
-    Dispatch(p.worker_id);
+    return ResultEffect::kNone;
   }
 
   // Sends the finished frame in bands of at most 8 MiB, each when the client's write queue

@@ -172,8 +172,8 @@ struct Worker::State {
       const auto t1 = Clock::now();
       const double busy = seconds(t1 - t0);
       const render::TileCounters c = w->TakeCounters();
-      proto::Envelope e;
-      auto* r = e.mutable_tile_result();
+      proto::TileResult result;
+      auto* r = &result;
       r->set_job_id(t.job->id);
       r->set_tile_index(t.tile);
       r->set_attempt(t.attempt);
@@ -189,12 +189,48 @@ struct Worker::State {
       if (!t.job->setup_reported.exchange(true)) r->set_setup_seconds(t.job->setup_seconds);
       r->set_send_seconds(carried_send + seconds(t0 - got) + seconds(Clock::now() - t1));
       const auto post_start = Clock::now();
-      asio::post(io, [this, e = std::move(e), gen = t.generation] {
-        if (session && gen == generation) session->Deliver(e);
-      });
+      HandOver(std::move(result), t.generation);
       wait_start = Clock::now();
       carried_send = seconds(wait_start - post_start);
     }
+  }
+
+  // Results go out in batches: a render thread appends to the outbox and wakes the io thread
+  // only when the outbox was empty; the io thread sends everything there in one message.
+  std::mutex outbox_mutex;
+  std::vector<std::pair<proto::TileResult, uint64_t>> outbox;  // result, connection generation
+
+  void HandOver(proto::TileResult result, uint64_t gen) {
+    bool wake = false;
+    {
+      std::lock_guard lock(outbox_mutex);
+      wake = outbox.empty();
+      outbox.emplace_back(std::move(result), gen);
+    }
+    if (wake) asio::post(io, [this] { FlushResults(); });
+  }
+
+  void FlushResults() {
+    std::vector<std::pair<proto::TileResult, uint64_t>> ready;
+    {
+      std::lock_guard lock(outbox_mutex);
+      ready.swap(outbox);
+    }
+    if (!session) return;
+    proto::Envelope e;
+    auto* batch = e.mutable_tile_results();
+    size_t bytes = 0;
+    for (auto& [r, gen] : ready) {
+      if (gen != generation) continue;  // rendered for a connection that is gone
+      bytes += r.pixels().size();
+      *batch->add_tiles() = std::move(r);
+      if (bytes > (size_t{4} << 20)) {  // keep messages far below the frame limit
+        session->Deliver(e);
+        batch->clear_tiles();
+        bytes = 0;
+      }
+    }
+    if (batch->tiles_size() > 0) session->Deliver(e);
   }
 
   void Enqueue(Task t) {
@@ -401,6 +437,8 @@ struct Worker::State {
         if (e.path().extension() == ".zcv") hello->add_cached_volumes(e.path().stem().string());
       s.Deliver(h);
       Log("connected to " + options.master.ToString());
+    } else if (m.has_tile_assignments()) {
+      for (const auto& a : m.tile_assignments().tiles()) OnTile(a);
     } else if (m.has_tile_assignment()) {
       OnTile(m.tile_assignment());
     } else if (m.has_volume_chunk()) {
