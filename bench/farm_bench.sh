@@ -33,9 +33,21 @@ wait_workers() {  # count
   done
   return 1
 }
+repeats=${REPEATS:-5}
 render_seconds() {  # prints the client's seconds; keeps the JSON in $work/last.json
   "$zc" render vol --master "$addr" -o "$work/frame.png" --json "${flags[@]}" > "$work/last.json"
   sed -n 's/.*"seconds": \([0-9.e-]*\).*/\1/p' "$work/last.json" | head -1
+}
+median_run() {  # $repeats warm frames; keeps the median one (by the master's span) as last.json
+  for i in $(seq "$repeats"); do render_seconds > /dev/null; cp "$work/last.json" "$work/run_$i.json"; done
+  python3 - "$work" "$repeats" <<'PY'
+import json, shutil, sys
+work, n = sys.argv[1], int(sys.argv[2])
+runs = sorted((json.load(open(f"{work}/run_{i}.json"))["master_seconds"], i) for i in range(1, n + 1))
+shutil.copy(f"{work}/run_{runs[n // 2][1]}.json", f"{work}/last.json")
+print(" ".join(f"{s:.3f}" for s, _ in runs), file=sys.stderr)
+PY
+  python3 -c 'import json,sys; j=json.load(open(sys.argv[1])); print(j["master_seconds"], j["seconds"])' "$work/last.json"
 }
 breakdown() {  # where each worker's thread time went in the last job, as the workers measured it
   python3 - "$work/last.json" <<'PY'
@@ -56,28 +68,28 @@ wait_workers 1
 cold_start=$(date +%s.%N)
 render_seconds > /dev/null                      # cold: fetches the volume
 cold_seconds=$(echo "$(date +%s.%N) - $cold_start" | bc)
-t1=$(render_seconds)                             # warm, one worker
+read -r m1 t1 < <(median_run 2> "$work/spans1")  # warm, one worker
 breakdown1=$(breakdown)
 bytes_cold=$("$zc" workers --json --master "$addr" | sed -n 's/.*"volume_bytes_sent": \([0-9]*\).*/\1/p' | head -1)
 w2=$(start_worker two)
 wait_workers 2
 render_seconds > /dev/null                      # the second worker fetches now
 before=$("$zc" workers --json --master "$addr")
-t2=$(render_seconds)                             # warm, two workers
+read -r m2 t2 < <(median_run 2> "$work/spans2")  # warm, two workers
 after=$("$zc" workers --json --master "$addr")
 breakdown2=$(breakdown)
 rss1=$(awk '/VmHWM/ {print $2}' /proc/$w1/status)
 rss2=$(awk '/VmHWM/ {print $2}' /proc/$w2/status)
 warm_bytes=$(echo "$after" | sed -n 's/.*"volume_bytes_sent": \([0-9]*\).*/\1/p' | paste -sd+ | bc)
 before_bytes=$(echo "$before" | sed -n 's/.*"volume_bytes_sent": \([0-9]*\).*/\1/p' | paste -sd+ | bc)
-busy_before=$(echo "$before" | sed -n 's/.*"busy_seconds": \([0-9.e-]*\).*/\1/p' | paste -sd+ | bc -l)
-busy_after=$(echo "$after" | sed -n 's/.*"busy_seconds": \([0-9.e-]*\).*/\1/p' | paste -sd+ | bc -l)
+busy=$(python3 -c 'import json,sys; print(sum(w["busy_seconds"] for w in json.load(open(sys.argv[1]))["workers"]))' "$work/last.json")
 uncompressed=$("$zc" inspect "$volume" --json | sed -n 's/.*"uncompressed_bytes": \([0-9]*\).*/\1/p')
-busy=$(echo "$busy_after - $busy_before" | bc -l)
 echo "frame: ${flags[*]}"
-echo "one 1-thread worker:  $t1 s"
-echo "two 1-thread workers: $t2 s   speedup $(echo "$t1 / $t2" | bc -l | cut -c1-5)"
-echo "two workers: busy rendering $busy s of 2 x $t2 s = $(echo "100 * $busy / (2 * $t2)" | bc -l | cut -c1-5)% (communication + idle: $(echo "100 - 100 * $busy / (2 * $t2)" | bc -l | cut -c1-5)%)"
+echo "median of $repeats warm frames each (job at the master / the client's total):"
+echo "one 1-thread worker:  $m1 s / $t1 s   (spans: $(cat "$work/spans1"))"
+echo "two 1-thread workers: $m2 s / $t2 s   (spans: $(cat "$work/spans2"))"
+echo "speedup: $(echo "$m1 / $m2" | bc -l | cut -c1-5) at the master, $(echo "$t1 / $t2" | bc -l | cut -c1-5) at the client"
+echo "two workers (median frame): rendering $busy s of 2 x $m2 s = $(echo "100 * $busy / (2 * $m2)" | bc -l | cut -c1-5)% (communication + idle: $(echo "100 - 100 * $busy / (2 * $m2)" | bc -l | cut -c1-5)%)"
 echo "one worker, warm:"; echo "$breakdown1"
 echo "two workers, warm:"; echo "$breakdown2"
 echo "worker peak RSS: $rss1 KB and $rss2 KB; volume uncompressed $((uncompressed / 1024)) KB: $(echo "100 * $rss1 / ($uncompressed / 1024)" | bc -l | cut -c1-5)%"

@@ -199,13 +199,13 @@ class Simulation {
       events_.pop();
       switch (e.kind) {
         case Kind::kAssignmentAtWorker:
-          OnAssignment(e.t, workers_[e.worker], e.tile, e.attempt);
+          OnAssignment(e.t, workers_[e.worker], e.tile, e.attempt, e.first);
           break;
         case Kind::kTileDone:
           OnTileDone(e.t, workers_[e.worker], e.tile, e.attempt, e.busy);
           break;
         case Kind::kResultAtMaster:
-          OnResult(e.t, e.worker, e.tile, e.attempt, e.busy);
+          OnResult(e.t, e.worker, e.tile, e.attempt, e.busy, e.first);
           break;
       }
     }
@@ -237,6 +237,7 @@ class Simulation {
     uint32_t tile;
     uint64_t attempt;
     double busy;
+    bool first;  // the first tile of its message (protocol 3 batches tiles and results)
     bool operator<(const Event& o) const { return t != o.t ? t > o.t : seq > o.seq; }
   };
   struct Worker {
@@ -245,6 +246,7 @@ class Simulation {
     double speed = 1;
     bool set_up = false;
     double io_free = 0, link_free = 0;
+    double batch_leaves = -1, batch_arrives = 0;  // the open result batch
     struct Queued {
       uint32_t tile;
       uint64_t attempt;
@@ -280,23 +282,33 @@ class Simulation {
     body(start, out);
     const double sched =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const double cost =
-        fixed_cost + sched +
-        static_cast<double>(out.size()) * (c_.master_encode_seconds + a_.master_syscall_us * 1e-6);
+    // One message per worker and burst: the system cost once, the encoding per tile.
+    size_t bursts = 0;
+    for (size_t i = 0; i < out.size(); ++i) bursts += i == 0 || out[i].worker != out[i - 1].worker;
+    const double cost = fixed_cost + sched +
+                        static_cast<double>(out.size()) * c_.master_encode_seconds +
+                        static_cast<double>(bursts) * a_.master_syscall_us * 1e-6;
     master_free_ = start + cost;
     master_busy_ += cost;
-    for (const auto& as : out) {
-      // Out through the master's link (shared), then the wire's latency.
-      const double leave = std::max(master_free_, master_out_free_) + Wire(c_.assignment_bytes);
-      master_out_free_ = leave;
-      ++messages_;
-      Push({leave + a_.latency_s, 0, Kind::kAssignmentAtWorker, by_id_.at(as.worker), as.tile,
-            as.attempt, 0});
+    double leave = 0;
+    for (size_t i = 0; i < out.size(); ++i) {
+      // Out through the master's link (shared), then the wire's latency; a burst arrives whole.
+      const bool first = i == 0 || out[i].worker != out[i - 1].worker;
+      if (first) {
+        double bytes = 0;
+        for (size_t k = i; k < out.size() && out[k].worker == out[i].worker; ++k)
+          bytes += static_cast<double>(c_.assignment_bytes);
+        leave = std::max(master_free_, master_out_free_) + bytes * 8.0 / a_.bandwidth_bps;
+        master_out_free_ = leave;
+        ++messages_;
+      }
+      Push({leave + a_.latency_s, 0, Kind::kAssignmentAtWorker, by_id_.at(out[i].worker),
+            out[i].tile, out[i].attempt, 0, first});
     }
   }
 
-  void OnAssignment(double t, Worker& w, uint32_t tile, uint64_t attempt) {
-    double at = std::max(t, w.io_free) + a_.worker_io_us * 1e-6;
+  void OnAssignment(double t, Worker& w, uint32_t tile, uint64_t attempt, bool first) {
+    double at = std::max(t, w.io_free) + (first ? a_.worker_io_us * 1e-6 : 0.0);
     if (!w.set_up) {  // the first tile of the job: the io thread builds the Scene
       w.set_up = true;
       at += c_.setup_seconds / w.speed;
@@ -316,26 +328,36 @@ class Simulation {
       w.render += busy;
       w.pack += pack;
       Push({std::max(t, available) + busy + pack, 0, Kind::kTileDone,
-            static_cast<size_t>(&w - workers_.data()), tile, attempt, busy});
+            static_cast<size_t>(&w - workers_.data()), tile, attempt, busy, false});
     }
   }
 
   void OnTileDone(double t, Worker& w, uint32_t tile, uint64_t attempt, double busy) {
     ++w.free_threads;
-    // Through the worker's io thread and link, then the master's link.
-    const double io = std::max(t, w.io_free) + a_.worker_io_us * 1e-6;
-    w.io_free = io;
-    const double sent = std::max(io, w.link_free) + Wire(c_.result_bytes);
-    w.link_free = sent;
-    const double arrive = std::max(sent + a_.latency_s, master_in_free_ + Wire(c_.result_bytes));
+    // Through the worker's io thread and link, then the master's link. A result finished
+    // before the io thread has sent the open batch rides along in that message.
+    const bool first = t > w.batch_leaves;
+    double arrive = 0;
+    if (first) {
+      const double io = std::max(t, w.io_free) + a_.worker_io_us * 1e-6;
+      w.io_free = io;
+      w.batch_leaves = io;
+      const double sent = std::max(io, w.link_free) + Wire(c_.result_bytes);
+      w.link_free = sent;
+      arrive = std::max(sent + a_.latency_s, master_in_free_ + Wire(c_.result_bytes));
+      ++messages_;
+    } else {
+      w.link_free += Wire(c_.result_bytes);
+      arrive = std::max(w.batch_arrives, master_in_free_) + Wire(c_.result_bytes);
+    }
+    w.batch_arrives = arrive;
     master_in_free_ = arrive;
-    ++messages_;
     Push({arrive, 0, Kind::kResultAtMaster, static_cast<size_t>(&w - workers_.data()), tile,
-          attempt, busy});
+          attempt, busy, first});
     StartTiles(t, w);
   }
 
-  void OnResult(double t, size_t wi, uint32_t tile, uint64_t attempt, double busy) {
+  void OnResult(double t, size_t wi, uint32_t tile, uint64_t attempt, double busy, bool first) {
     const Worker& w = workers_[wi];
     MasterWork(
         t,
@@ -348,7 +370,7 @@ class Simulation {
           }
           sched_.DispatchTo(w.id, At(now), out);
         },
-        c_.master_decode_seconds + a_.master_syscall_us * 1e-6);
+        c_.master_decode_seconds + (first ? a_.master_syscall_us * 1e-6 : 0.0));
     if (done_) finish_ = master_free_;
   }
 

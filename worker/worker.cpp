@@ -34,6 +34,8 @@ namespace {
 struct LoadedVolume {
   std::unique_ptr<codec::ZcvFile> file;
   std::unique_ptr<render::CompressedSource> source;
+  // The last job's visibility (io thread only): the next job with the same opacity reuses it.
+  std::shared_ptr<const render::Visibility> visibility;
 };
 
 struct JobRender {
@@ -393,7 +395,8 @@ struct Worker::State {
       try {
         job->volume = v;
         job->scene = std::make_unique<render::Scene>(
-            *v->source, farm::ToRenderRequest(req->second, *v->source));
+            *v->source, farm::ToRenderRequest(req->second, *v->source), v->visibility);
+        v->visibility = job->scene->visibility();
         job->setup_seconds = std::chrono::duration<double>(Clock::now() - job->arrived).count();
       } catch (const Error& e) {
         proto::Envelope err;

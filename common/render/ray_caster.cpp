@@ -44,13 +44,19 @@ void ValidateRequest(const RenderRequest& r) {
   ValidateCameraParams(r.camera);
 }
 
-Scene::Scene(const VolumeSource& source, const RenderRequest& request)
-    : source_(source),
-      request_((ValidateRequest(request), request)),
-      camera_(request.camera, source.dims(), source.spacing(), request.width, request.height),
-      table_(request.tf, source.value_range().min, source.value_range().max, request.step),
-      delta_(request.step *
-             std::min({source.spacing()[0], source.spacing()[1], source.spacing()[2]})) {
+std::vector<uint8_t> Visibility::VisibleEntries(const BakedTransferFunction& table) {
+  std::vector<uint8_t> v(table.table().size());
+  for (size_t i = 0; i < v.size(); ++i) v[i] = table.table()[i].a > 0.0f;
+  return v;
+}
+
+Visibility::Visibility(const VolumeSource& source, const BakedTransferFunction& table,
+                       bool skipping)
+    : source_(&source),
+      skipping_(skipping),
+      vmin_(table.vmin()),
+      vmax_(table.vmax()),
+      visible_entries_(VisibleEntries(table)) {
   const auto bc = source.block_counts();
   const int64_t nb = bc[0] * bc[1] * bc[2];
   block_visible_.assign(static_cast<size_t>((nb + 63) / 64), 0);
@@ -59,9 +65,9 @@ Scene::Scene(const VolumeSource& source, const RenderRequest& request)
   // Float interpolation and the float conversion to data units can step an ulp outside a
   // range computed in double: widen every range before asking the table.
   auto visible = [&](ValueRange r) {
-    if (!request_.skipping) return true;
+    if (!skipping) return true;
     const double eps = (std::abs(r.min) + std::abs(r.max) + 1.0) * 1e-6;
-    return table_.AnyVisible(r.min - eps, r.max + eps);
+    return table.AnyVisible(r.min - eps, r.max + eps);
   };
   for (int64_t b = 0; b < nb; ++b) {
     if (!visible(source.BlockRange(b))) continue;
@@ -73,6 +79,31 @@ Scene::Scene(const VolumeSource& source, const RenderRequest& request)
         if (visible(source.CellRange(b, c))) cell_visible_[b] |= 1ull << c;
     }
   }
+}
+
+// AnyVisible reads only which entries have α > 0 and where the table's value range puts a
+// value, so equal keys give equal answers for every region.
+bool Visibility::Matches(const VolumeSource& source, const BakedTransferFunction& table,
+                         bool skipping) const {
+  if (&source != source_ || skipping != skipping_) return false;
+  if (!skipping) return true;
+  return table.vmin() == vmin_ && table.vmax() == vmax_ &&
+         VisibleEntries(table) == visible_entries_;
+}
+
+Scene::Scene(const VolumeSource& source, const RenderRequest& request,
+             std::shared_ptr<const Visibility> reuse)
+    : source_(source),
+      request_((ValidateRequest(request), request)),
+      camera_(request.camera, source.dims(), source.spacing(), request.width, request.height),
+      table_(request.tf, source.value_range().min, source.value_range().max, request.step),
+      delta_(request.step *
+             std::min({source.spacing()[0], source.spacing()[1], source.spacing()[2]})) {
+  if (reuse && reuse->Matches(source, table_, request_.skipping))
+    visibility_ = std::move(reuse);
+  else
+    visibility_ = std::make_shared<const Visibility>(source, table_, request_.skipping);
+  vis_ = visibility_.get();
 }
 
 struct TileWorker::Impl {

@@ -57,15 +57,17 @@ struct TileCounters {
   }
 };
 
-class Scene {
+// Which blocks, supercells and cells of a source hold a value that the sampler's table can make
+// visible (each region's range includes its one-voxel rim). It depends on the source, on
+// skipping and on which table entries have α > 0 over the table's value range — not on the
+// camera, the colours or the image — so successive frames can share one (a worker's jobs of
+// the same volume and opacity do). The source is identified by address: keep a Visibility no
+// longer than its source.
+class Visibility {
  public:
-  Scene(const VolumeSource& source, const RenderRequest& request);
-  const VolumeSource& source() const { return source_; }
-  const RenderRequest& request() const { return request_; }
-  const Camera& camera() const { return camera_; }
-  const BakedTransferFunction& table() const { return table_; }
-  double delta() const { return delta_; }
-  int channels() const { return request_.alpha ? 4 : 3; }
+  Visibility(const VolumeSource& source, const BakedTransferFunction& table, bool skipping);
+  bool Matches(const VolumeSource& source, const BakedTransferFunction& table, bool skipping) const;
+
   bool BlockVisible(int64_t block) const {
     return (block_visible_[block >> 6] >> (block & 63)) & 1;
   }
@@ -73,14 +75,40 @@ class Scene {
   bool CellVisible(int64_t block, int c) const { return (cell_visible_[block] >> c) & 1; }
 
  private:
+  static std::vector<uint8_t> VisibleEntries(const BakedTransferFunction& table);
+  const VolumeSource* source_;
+  bool skipping_;
+  double vmin_, vmax_;
+  std::vector<uint8_t> visible_entries_;  // α > 0 per table entry: all the key needs
+  std::vector<uint64_t> block_visible_;
+  std::vector<uint8_t> supercell_visible_;
+  std::vector<uint64_t> cell_visible_;
+};
+
+class Scene {
+ public:
+  // `reuse`: a previous scene's visibility, used when it matches this request (else computed).
+  Scene(const VolumeSource& source, const RenderRequest& request,
+        std::shared_ptr<const Visibility> reuse = nullptr);
+  const VolumeSource& source() const { return source_; }
+  const RenderRequest& request() const { return request_; }
+  const Camera& camera() const { return camera_; }
+  const BakedTransferFunction& table() const { return table_; }
+  double delta() const { return delta_; }
+  int channels() const { return request_.alpha ? 4 : 3; }
+  bool BlockVisible(int64_t block) const { return vis_->BlockVisible(block); }
+  bool SupercellVisible(int64_t block, int s) const { return vis_->SupercellVisible(block, s); }
+  bool CellVisible(int64_t block, int c) const { return vis_->CellVisible(block, c); }
+  const std::shared_ptr<const Visibility>& visibility() const { return visibility_; }
+
+ private:
   const VolumeSource& source_;
   RenderRequest request_;
   Camera camera_;
   BakedTransferFunction table_;
   double delta_;
-  std::vector<uint64_t> block_visible_;
-  std::vector<uint8_t> supercell_visible_;
-  std::vector<uint64_t> cell_visible_;
+  std::shared_ptr<const Visibility> visibility_;
+  const Visibility* vis_;
 };
 
 class TileWorker {

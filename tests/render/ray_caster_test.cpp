@@ -176,6 +176,40 @@ TEST(RayCaster, TileSizeAndThreadsDoNotChangeAPixel) {
   EXPECT_LT(a.counters.samples, d.counters.samples);
 }
 
+// A worker's successive jobs share the visibility when only the camera or the colours change,
+// and the frames are those of fresh scenes; a different opacity, step or source is not shared.
+TEST(RayCaster, VisibilityIsReusedOnlyWhenItStillHolds) {
+  const auto v = test::Phantom({40, 36, 30}, VoxelType::kU16, 4000);
+  const auto file = Compress(v, 0.07);
+  const CompressedSource src(file->volume());
+  auto tf = TransferFunction({{0, 0, 0, 0, 0}, {1500, 1, 0.5, 0.2, 0}, {4000, 1, 1, 1, 0.9}}, {});
+  const auto first = Request(48, 40, tf);
+  const Scene s1(src, first);
+
+  auto turned = first;  // another camera and other colours, same opacity
+  turned.camera.azimuth_deg = 70;
+  turned.tf = TransferFunction({{0, 0, 0, 0, 0}, {1500, 0, 1, 0, 0}, {4000, 0, 0, 1, 0.9}}, {});
+  const Scene reused(src, turned, s1.visibility());
+  EXPECT_EQ(reused.visibility(), s1.visibility());
+  FrameOptions o;
+  o.tile_width = o.tile_height = 16;
+  const Frame a = RenderFrame(reused, o), b = Render(src, turned);
+  ASSERT_EQ(a.pixels.size(), b.pixels.size());
+  EXPECT_EQ(std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * 4), 0);
+  EXPECT_GT(a.counters.samples_skipped, 0u);
+
+  auto opaque_sooner = first;  // α > 0 from a lower value: more regions visible
+  opaque_sooner.tf =
+      TransferFunction({{0, 0, 0, 0, 0}, {500, 1, 1, 1, 0.2}, {4000, 1, 1, 1, 0.9}}, {});
+  EXPECT_NE(Scene(src, opaque_sooner, s1.visibility()).visibility(), s1.visibility());
+  auto no_skip = first;
+  no_skip.skipping = false;
+  EXPECT_NE(Scene(src, no_skip, s1.visibility()).visibility(), s1.visibility());
+  const auto other_file = Compress(v, 0.07);
+  const CompressedSource other(other_file->volume());
+  EXPECT_NE(Scene(other, first, s1.visibility()).visibility(), s1.visibility());
+}
+
 TEST(RayCaster, LosslessCompressedRenderEqualsUncompressed) {
   const auto v = test::Phantom({33, 40, 27}, VoxelType::kU8, 255);
   const auto file = Compress(v, 1.0);
