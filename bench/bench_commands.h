@@ -64,6 +64,7 @@ struct SimulateArgs {
   double azimuth = 0, elevation = 0, step = 0.5;
   double latency_s = 50e-6, bandwidth_bps = 1e9;
   double master_syscall_us = 10, worker_io_us = 10;
+  bool cold_setup = false;  // every worker builds the job's visibility (first frame of a TF)
   bool json = false;
 };
 int RunSimulate(const SimulateArgs& args);

@@ -46,7 +46,8 @@ struct TileCosts {
   int tile = 0;
   std::vector<render::TileRect> rects;
   std::vector<double> seconds;  // render time of each tile on one thread of this machine
-  double setup_seconds = 0;     // Scene construction per job per worker
+  double setup_seconds = 0;     // Scene construction per job per worker (as simulated)
+  double cold_setup_seconds = 0, warm_setup_seconds = 0;  // without / with a reusable visibility
   double master_decode_seconds = 0, master_encode_seconds = 0, worker_pack_seconds = 0;
   size_t result_bytes = 0, assignment_bytes = 0;
 };
@@ -81,7 +82,12 @@ TileCosts MeasureCosts(const SimulateArgs& a, const render::CompressedSource& so
   const proto::JobSubmit job = MakeJob(a, tile);
   const render::RenderRequest req = farm::ToRenderRequest(job, source);
   std::unique_ptr<render::Scene> scene;
-  c.setup_seconds = MedianSeconds(3, [&] { scene = std::make_unique<render::Scene>(source, req); });
+  c.cold_setup_seconds =
+      MedianSeconds(3, [&] { scene = std::make_unique<render::Scene>(source, req); });
+  // A worker's next job of the same volume and opacity (another angle) reuses the visibility.
+  c.warm_setup_seconds = MedianSeconds(
+      3, [&] { DoNotOptimize(render::Scene(source, req, scene->visibility()).delta()); });
+  c.setup_seconds = a.cold_setup ? c.cold_setup_seconds : c.warm_setup_seconds;
   c.rects = render::SplitIntoTiles(a.width, a.height, tile, tile);
   c.seconds.assign(c.rects.size(), 0.0);
   const int threads = std::max(1, a.measure_threads);
@@ -246,7 +252,12 @@ class Simulation {
     double speed = 1;
     bool set_up = false;
     double io_free = 0, link_free = 0;
-    double batch_leaves = -1, batch_arrives = 0;  // the open result batch
+    struct Done {
+      uint32_t tile;
+      uint64_t attempt;
+      double busy;
+    };
+    std::vector<Done> outbox;  // results waiting for a batch
     struct Queued {
       uint32_t tile;
       uint64_t attempt;
@@ -334,27 +345,27 @@ class Simulation {
 
   void OnTileDone(double t, Worker& w, uint32_t tile, uint64_t attempt, double busy) {
     ++w.free_threads;
-    // Through the worker's io thread and link, then the master's link. A result finished
-    // before the io thread has sent the open batch rides along in that message.
-    const bool first = t > w.batch_leaves;
-    double arrive = 0;
-    if (first) {
-      const double io = std::max(t, w.io_free) + a_.worker_io_us * 1e-6;
-      w.io_free = io;
-      w.batch_leaves = io;
-      const double sent = std::max(io, w.link_free) + Wire(c_.result_bytes);
-      w.link_free = sent;
-      arrive = std::max(sent + a_.latency_s, master_in_free_ + Wire(c_.result_bytes));
-      ++messages_;
-    } else {
-      w.link_free += Wire(c_.result_bytes);
-      arrive = std::max(w.batch_arrives, master_in_free_) + Wire(c_.result_bytes);
-    }
-    w.batch_arrives = arrive;
-    master_in_free_ = arrive;
-    Push({arrive, 0, Kind::kResultAtMaster, static_cast<size_t>(&w - workers_.data()), tile,
-          attempt, busy, first});
     StartTiles(t, w);
+    // As the worker does: results wait for a batch of the master's refill size, or go at once
+    // when the queue of tiles has run low.
+    w.outbox.push_back({tile, attempt, busy});
+    const bool due = w.outbox.size() >= static_cast<size_t>(sched_.WorkerStatsOf(w.id).refill) ||
+                     w.queue.size() < static_cast<size_t>(w.threads);
+    if (!due) return;
+    // Through the worker's io thread and link, then the master's link, as one message.
+    const double io = std::max(t, w.io_free) + a_.worker_io_us * 1e-6;
+    w.io_free = io;
+    const double bytes = static_cast<double>(w.outbox.size() * c_.result_bytes);
+    const double sent = std::max(io, w.link_free) + bytes * 8.0 / a_.bandwidth_bps;
+    w.link_free = sent;
+    const double arrive =
+        std::max(sent + a_.latency_s, master_in_free_ + bytes * 8.0 / a_.bandwidth_bps);
+    master_in_free_ = arrive;
+    ++messages_;
+    for (size_t i = 0; i < w.outbox.size(); ++i)
+      Push({arrive, 0, Kind::kResultAtMaster, static_cast<size_t>(&w - workers_.data()),
+            w.outbox[i].tile, w.outbox[i].attempt, w.outbox[i].busy, i == 0});
+    w.outbox.clear();
   }
 
   void OnResult(double t, size_t wi, uint32_t tile, uint64_t attempt, double busy, bool first) {

@@ -101,6 +101,8 @@ int main(int argc, char** argv) {
   sm->add_option("--azimuth", sim.azimuth, "degrees");
   sm->add_option("--elevation", sim.elevation, "degrees");
   sm->add_option("--csv", sim.csv, "also write a CSV");
+  sm->add_flag("--cold-setup", sim.cold_setup,
+               "charge the full per-job set-up (default: a later frame of the same TF)");
   sm->add_flag("--json", sim.json, "print JSON");
   try {
     app.parse(argc, argv);

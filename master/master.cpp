@@ -413,7 +413,10 @@ struct Master::State {
       for (; i < assignments.size() && assignments[i].worker == id; ++i)
         if (const Job* job = FindJob(assignments[i].job); job && w != workers.end())
           Assign(*w->second, *job, assignments[i], *batch->add_tiles());
-      if (batch->tiles_size() > 0) w->second->session->Deliver(e);
+      if (batch->tiles_size() > 0) {
+        batch->set_result_batch(static_cast<uint32_t>(scheduler.WorkerStatsOf(id).refill));
+        w->second->session->Deliver(e);
+      }
     }
   }
 

@@ -148,6 +148,7 @@ struct Worker::State {
         if (pool_stop) return;
         t = std::move(tasks.front());
         tasks.pop_front();
+        queued = tasks.size();
       }
       const auto got = Clock::now();
       const auto idle_from = std::max(wait_start, t.job->arrived);
@@ -197,17 +198,24 @@ struct Worker::State {
     }
   }
 
-  // Results go out in batches: a render thread appends to the outbox and wakes the io thread
-  // only when the outbox was empty; the io thread sends everything there in one message.
+  // Results go out in batches, the size the master refills with: a render thread appends to
+  // the outbox and wakes the io thread once a batch is full, or at once when the queue of
+  // tiles has run low (so nobody waits for a batch). The io thread sends everything there.
   std::mutex outbox_mutex;
   std::vector<std::pair<proto::TileResult, uint64_t>> outbox;  // result, connection generation
+  bool flush_posted = false;
+  std::atomic<uint32_t> result_batch{1};
+  std::atomic<size_t> queued{0};  // tasks waiting for a render thread
 
   void HandOver(proto::TileResult result, uint64_t gen) {
     bool wake = false;
     {
       std::lock_guard lock(outbox_mutex);
-      wake = outbox.empty();
       outbox.emplace_back(std::move(result), gen);
+      const bool due = outbox.size() >= result_batch.load() ||
+                       queued.load() < static_cast<size_t>(options.threads);
+      wake = due && !flush_posted;
+      flush_posted = flush_posted || wake;
     }
     if (wake) asio::post(io, [this] { FlushResults(); });
   }
@@ -217,6 +225,7 @@ struct Worker::State {
     {
       std::lock_guard lock(outbox_mutex);
       ready.swap(outbox);
+      flush_posted = false;
     }
     if (!session) return;
     proto::Envelope e;
@@ -239,6 +248,7 @@ struct Worker::State {
     {
       std::lock_guard lock(mutex);
       tasks.push_back(std::move(t));
+      queued = tasks.size();
     }
     cv.notify_one();
   }
@@ -441,6 +451,7 @@ struct Worker::State {
       s.Deliver(h);
       Log("connected to " + options.master.ToString());
     } else if (m.has_tile_assignments()) {
+      result_batch = std::max<uint32_t>(1, m.tile_assignments().result_batch());
       for (const auto& a : m.tile_assignments().tiles()) OnTile(a);
     } else if (m.has_tile_assignment()) {
       OnTile(m.tile_assignment());
@@ -505,6 +516,7 @@ struct Worker::State {
       {
         std::lock_guard lock(mutex);
         tasks.clear();
+        queued = 0;
       }
       jobs.clear();
       job_requests.clear();

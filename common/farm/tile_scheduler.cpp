@@ -14,6 +14,7 @@ TileScheduler::WorkerId TileScheduler::AddWorker(int threads) {
   w.credit = std::max(1, options_.credits_per_thread) * w.threads;
   w.refill = options_.refill_batch > 0 ? std::min(options_.refill_batch, w.credit)
                                        : std::max(1, w.credit / 2);
+  w.stats.refill = w.refill;
   hungry_.insert(id);
   return id;
 }

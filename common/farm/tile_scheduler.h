@@ -54,6 +54,7 @@ class TileScheduler {
     uint64_t tiles_done = 0;  // results accepted
     uint64_t tiles_late = 0;  // results that lost to a duplicate
     uint64_t in_flight = 0;   // tiles held now
+    int refill = 1;           // tiles handed out at a time once it holds some
     double busy_seconds = 0;  // render time the worker reported
   };
   struct JobStats {

@@ -129,18 +129,21 @@ asio::awaitable<proto::Envelope> FrameReader::Read(tcp::socket& socket, uint32_t
       doing = "in a frame header (" + Bytes(got) + " of " + Bytes(kFrameHeaderBytes) + ")";
     co_await Fill(socket, kFrameHeaderBytes, doing);
   }
-  const uint32_t length = CheckedLength(buffer_.data() + begin_, max_frame);
+  const uint32_t length = CheckedLength(buffer_.get() + begin_, max_frame);
   const size_t frame = kFrameHeaderBytes + size_t{length};
   while (end_ - begin_ < frame) {
     std::string doing = "in a frame body (" + Bytes(end_ - begin_ - kFrameHeaderBytes) + " of " +
                         Bytes(length) + ")";
     co_await Fill(socket, frame, doing);
   }
-  proto::Envelope envelope = ParseBody(buffer_.data() + begin_ + kFrameHeaderBytes, length);
+  proto::Envelope envelope = ParseBody(buffer_.get() + begin_ + kFrameHeaderBytes, length);
   begin_ += frame;
   if (begin_ == end_) {
     begin_ = end_ = 0;
-    if (buffer_.size() > kFirstBodyChunk * 16) buffer_ = {};  // a big frame passed: let it go
+    if (capacity_ > kFirstBodyChunk * 64) {  // a big frame passed (4 MiB+): let it go
+      buffer_.reset();
+      capacity_ = 0;
+    }
   }
   co_return envelope;
 }
@@ -148,17 +151,25 @@ asio::awaitable<proto::Envelope> FrameReader::Read(tcp::socket& socket, uint32_t
 asio::awaitable<void> FrameReader::Fill(tcp::socket& socket, size_t frame_bytes,
                                         const std::string& doing) {
   const size_t have = end_ - begin_;
-  if (begin_ > 0 && buffer_.size() - begin_ < frame_bytes) {  // keep the frame's start in front
-    std::memmove(buffer_.data(), buffer_.data() + begin_, have);
+  if (begin_ > 0 && capacity_ - begin_ < frame_bytes) {  // keep the frame's start in front
+    std::memmove(buffer_.get(), buffer_.get() + begin_, have);
     begin_ = 0;
     end_ = have;
   }
-  // Memory follows the bytes that arrive, not the length the peer claims.
-  const size_t chunk = std::max(kFirstBodyChunk, std::min(frame_bytes - have, have));
-  if (buffer_.size() < end_ + chunk) buffer_.resize(end_ + chunk);
+  // Memory follows the bytes that arrive, not the length the peer claims: at most double.
+  const size_t want = end_ + std::max(kFirstBodyChunk, std::min(frame_bytes - have, have));
+  if (capacity_ < want && capacity_ - end_ < kFirstBodyChunk / 4) {
+    const size_t grown = std::max(want, capacity_ + capacity_ / 2);
+    std::unique_ptr<uint8_t[]> bigger(new uint8_t[grown]);
+    if (have > 0) std::memcpy(bigger.get(), buffer_.get() + begin_, have);
+    buffer_ = std::move(bigger);
+    capacity_ = grown;
+    begin_ = 0;
+    end_ = have;
+  }
   error_code ec;
   const size_t n =
-      co_await socket.async_read_some(asio::buffer(buffer_.data() + end_, buffer_.size() - end_),
+      co_await socket.async_read_some(asio::buffer(buffer_.get() + end_, capacity_ - end_),
                                       asio::redirect_error(asio::use_awaitable, ec));
   if (ec) throw TransportError(ec, doing);
   end_ += n;

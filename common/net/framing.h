@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -64,7 +65,8 @@ class FrameReader {
 
  private:
   asio::awaitable<void> Fill(tcp::socket& socket, size_t frame_bytes, const std::string& doing);
-  std::vector<uint8_t> buffer_;
+  std::unique_ptr<uint8_t[]> buffer_;  // not zero-filled: only [begin_, end_) is ever read
+  size_t capacity_ = 0;
   size_t begin_ = 0, end_ = 0;  // buffered bytes not yet returned
 };
 
