@@ -132,7 +132,7 @@ TileCosts MeasureCosts(const SimulateArgs& a, const render::CompressedSource& so
                       }
                     }) /
       n;
-  const std::vector<uint8_t> frame = net::EncodeFrame(result, net::kDefaultMaxFrame);
+  const net::FrameBytes frame = net::EncodeFrame(result, net::kDefaultMaxFrame);
   c.result_bytes = frame.size();
   std::vector<float> image(px.size() * 4);
   c.master_decode_seconds =

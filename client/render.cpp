@@ -169,7 +169,8 @@ void RegisterRender(CLI::App& app) {
                     band.pixels().size());
         rows_received += band.rows();
         if (rows_received == band.height()) {
-          last = band;
+          m.mutable_frame_result()->clear_pixels();  // keep the totals, not a second copy
+          last = std::move(*m.mutable_frame_result());
           break;
         }
       }

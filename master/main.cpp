@@ -4,9 +4,11 @@
 
 #include "common/net/auth.h"
 #include "common/util/check.h"
+#include "common/util/memory.h"
 #include "master/master.h"
 
 int main(int argc, char** argv) {
+  zc::KeepLargeBlocksInHeap();
   CLI::App app{"ZeroCast master: serves compressed volumes and a tile pool to workers and clients"};
   std::string listen = "127.0.0.1:7700", volumes, token_file;
   app.add_option("--listen", listen, "HOST:PORT to listen on (port 0 = any free port)")

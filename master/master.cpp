@@ -100,6 +100,7 @@ struct Master::State {
   std::deque<std::unique_ptr<Job>> jobs;  // FIFO
   uint64_t next_job = 1;
   std::vector<farm::TileScheduler::Assignment> assignments;  // scratch for Dispatch
+  std::vector<std::vector<float>> spare_pixels;              // frames sent, kept for reuse
   bool stopping = false;
 
   // ---- volumes ----
@@ -322,7 +323,16 @@ struct Master::State {
         static_cast<int>(req.tile_width()), static_cast<int>(req.tile_height()));
     scheduler.AddJob(job->id, static_cast<uint32_t>(job->tiles.size()));
     job->channels = req.alpha() ? 4 : 3;
-    job->pixels.assign(static_cast<size_t>(req.width()) * req.height() * job->channels, 0.0f);
+    // Every pixel belongs to one tile and the frame goes out only when all are done, so a
+    // finished frame's buffer of the same size is reused as it is (no zeroing, no fresh pages).
+    const size_t floats = static_cast<size_t>(req.width()) * req.height() * job->channels;
+    for (auto it = spare_pixels.begin(); it != spare_pixels.end(); ++it)
+      if (it->size() == floats) {
+        job->pixels = std::move(*it);
+        spare_pixels.erase(it);
+        break;
+      }
+    if (job->pixels.size() != floats) job->pixels.assign(floats, 0.0f);
     proto::Envelope a;
     a.mutable_job_accepted()->set_job_id(job->id);
     a.mutable_job_accepted()->set_volume_sha256(v->sha256);
@@ -572,10 +582,10 @@ struct Master::State {
       f->set_channels(meta->channels());
       f->set_row0(row0);
       f->set_rows(rows);
-      f->set_pixels(std::string(reinterpret_cast<const char*>(pixels.data() + row0 * row_floats),
-                                rows * row_floats * sizeof(float)));
+      f->set_pixels(pixels.data() + row0 * row_floats, rows * row_floats * sizeof(float));
       session->Deliver(e);
     }
+    if (spare_pixels.size() < 2) spare_pixels.push_back(std::move(pixels));
   }
 
   void ScheduleHeartbeatCheck() {

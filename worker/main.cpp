@@ -7,6 +7,7 @@
 #include "common/net/asio.h"
 #include "common/net/auth.h"
 #include "common/util/check.h"
+#include "common/util/memory.h"
 #include "common/util/strings.h"
 #include "worker/worker.h"
 
@@ -15,6 +16,7 @@ zc::worker::Worker* g_worker = nullptr;
 }
 
 int main(int argc, char** argv) {
+  zc::KeepLargeBlocksInHeap();
   CLI::App app{"ZeroCast worker: renders tiles of the volumes a master serves"};
   std::string master, cache, token_file, name;
   int threads = 0;

@@ -104,6 +104,9 @@ asio::awaitable<tcp::socket> Connect(const HostPort& address) {
   tcp::socket socket(executor);
   co_await asio::async_connect(socket, endpoints, asio::redirect_error(asio::use_awaitable, ec));
   if (ec) throw Error("cannot connect to " + address.ToString() + ": " + ec.message());
+  // Small request/response messages: without this, a message written right after another
+  // waits for the peer's delayed ACK (Nagle), 40 ms on Linux.
+  socket.set_option(tcp::no_delay(true), ec);
   co_return socket;
 }
 

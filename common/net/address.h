@@ -26,7 +26,8 @@ std::string FormatEndpoint(const tcp::endpoint& endpoint);  // "1.2.3.4:7000", "
 // that accepts the bind. Throws zc::Error naming the address.
 tcp::acceptor Listen(const asio::any_io_executor& executor, const HostPort& address);
 
-// Resolves and connects, trying each address in turn. Throws zc::Error naming the address.
+// Resolves and connects, trying each address in turn; the socket has TCP_NODELAY. Throws
+// zc::Error naming the address.
 asio::awaitable<tcp::socket> Connect(const HostPort& address);
 
 }  // namespace zc::net

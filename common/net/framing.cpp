@@ -67,7 +67,7 @@ const char* KindName(ProtocolError::Kind kind) {
   return "unknown";
 }
 
-std::vector<uint8_t> EncodeFrame(const proto::Envelope& envelope, uint32_t max_frame) {
+FrameBytes EncodeFrame(const proto::Envelope& envelope, uint32_t max_frame) {
   ZC_CHECK(max_frame <= kMaxFrameLimit);
   if (envelope.body_case() == proto::Envelope::BODY_NOT_SET) {
     throw ProtocolError(ProtocolError::Kind::kBadMessage, "refusing to send an empty Envelope");
@@ -78,7 +78,7 @@ std::vector<uint8_t> EncodeFrame(const proto::Envelope& envelope, uint32_t max_f
         ProtocolError::Kind::kOversize,
         "message of " + Bytes(size) + " exceeds the maximum frame of " + Bytes(max_frame));
   }
-  std::vector<uint8_t> frame(kFrameHeaderBytes + size);
+  FrameBytes frame(kFrameHeaderBytes + size);
   const auto length = static_cast<uint32_t>(size);
   frame[0] = static_cast<uint8_t>(length >> 24);
   frame[1] = static_cast<uint8_t>(length >> 16);
@@ -177,7 +177,7 @@ asio::awaitable<void> FrameReader::Fill(tcp::socket& socket, size_t frame_bytes,
 
 asio::awaitable<void> WriteFrame(tcp::socket& socket, const proto::Envelope& envelope,
                                  uint32_t max_frame) {
-  const std::vector<uint8_t> frame = EncodeFrame(envelope, max_frame);
+  const FrameBytes frame = EncodeFrame(envelope, max_frame);
   error_code ec;
   co_await asio::async_write(socket, asio::buffer(frame),
                              asio::redirect_error(asio::use_awaitable, ec));

@@ -25,6 +25,26 @@ inline constexpr uint32_t kDefaultMaxFrame = uint32_t{64} << 20;  // 64 MiB of E
 inline constexpr uint32_t kMaxFrameLimit = 0x7fffffff;
 inline constexpr uint32_t kProtocolVersion = proto::PROTOCOL_VERSION;
 
+// Allocates without value-initializing: a frame's bytes are all written by the serializer,
+// and zero-filling a multi-megabyte frame first costs a pass over it (and its page faults).
+template <typename T>
+struct DefaultInitAllocator : std::allocator<T> {
+  template <typename U>
+  struct rebind {
+    using other = DefaultInitAllocator<U>;
+  };
+  using std::allocator<T>::allocator;
+  template <typename U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <typename U, typename... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+using FrameBytes = std::vector<uint8_t, DefaultInitAllocator<uint8_t>>;
+
 // A peer broke the framing or the connection failed. Expected on a network: the owner closes
 // that one connection and logs `what()`, which says which of these happened.
 class ProtocolError : public Error {
@@ -49,8 +69,7 @@ const char* KindName(ProtocolError::Kind kind);
 
 // The frame for `envelope`: length prefix and body. Throws ProtocolError kOversize if the
 // Envelope is larger than max_frame (the peer would refuse it) and kBadMessage if it has no body.
-std::vector<uint8_t> EncodeFrame(const proto::Envelope& envelope,
-                                 uint32_t max_frame = kDefaultMaxFrame);
+FrameBytes EncodeFrame(const proto::Envelope& envelope, uint32_t max_frame = kDefaultMaxFrame);
 
 // Reads exactly one frame. Throws ProtocolError (kEof, kOversize, kBadMessage, kSocket).
 asio::awaitable<proto::Envelope> ReadFrame(tcp::socket& socket,

@@ -59,7 +59,7 @@ void Session::Start(MessageHandler on_message, CloseHandler on_close) {
 }
 
 bool Session::Deliver(const proto::Envelope& message) {
-  std::vector<uint8_t> frame = EncodeFrame(message, max_frame_.load());
+  FrameBytes frame = EncodeFrame(message, max_frame_.load());
   bool wake = false;
   {
     std::lock_guard lock(mutex_);
@@ -134,7 +134,7 @@ asio::awaitable<void> Session::Reader() {
 }
 
 asio::awaitable<void> Session::Writer() {
-  std::vector<std::vector<uint8_t>> batch;
+  std::vector<FrameBytes> batch;
   std::vector<asio::const_buffer> buffers;
   while (!stopped_) {
     size_t batch_bytes = 0;

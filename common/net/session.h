@@ -103,7 +103,7 @@ class Session : public std::enable_shared_from_this<Session> {
   std::chrono::steady_clock::time_point last_receive_;
 
   mutable std::mutex mutex_;  // guards the queue and its bounds; taken by Deliver's threads
-  std::deque<std::vector<uint8_t>> queue_;
+  std::deque<FrameBytes> queue_;
   size_t pending_frames_ = 0, pending_bytes_ = 0;  // queued + being written
   bool accepting_ = true;
   bool writer_waiting_ = false;

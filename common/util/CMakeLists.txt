@@ -1,4 +1,4 @@
-add_library(zc_util check.cpp parallel.cpp hash.cpp progress.cpp file.cpp strings.cpp)
+add_library(zc_util check.cpp parallel.cpp hash.cpp progress.cpp file.cpp strings.cpp memory.cpp)
 add_library(zc::util ALIAS zc_util)
 target_include_directories(zc_util PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../..)
 target_link_libraries(zc_util PUBLIC Threads::Threads PRIVATE zc::warnings ZLIB::ZLIB OpenSSL::Crypto)

@@ -31,7 +31,8 @@ proto::Envelope SampleTileResult(size_t pixel_bytes) {
   return envelope;
 }
 
-void WriteRaw(tcp::socket& socket, const std::vector<uint8_t>& bytes) {
+template <typename Bytes = std::vector<uint8_t>>
+void WriteRaw(tcp::socket& socket, const Bytes& bytes) {
   asio::write(socket, asio::buffer(bytes));
 }
 
@@ -61,7 +62,7 @@ ProtocolError::Kind ReadError(asio::io_context& io, tcp::socket& socket,
 
 TEST(Framing, EncodeWritesBigEndianLength) {
   const proto::Envelope envelope = SampleTileResult(300);
-  const std::vector<uint8_t> frame = EncodeFrame(envelope);
+  const FrameBytes frame = EncodeFrame(envelope);
   const size_t body = envelope.ByteSizeLong();
   ASSERT_EQ(frame.size(), kFrameHeaderBytes + body);
   EXPECT_EQ(std::vector<uint8_t>(frame.begin(), frame.begin() + 4),
@@ -116,7 +117,7 @@ TEST(Framing, RoundTripOverRealSocket) {
 TEST(Framing, FrameOfExactlyMaxIsAccepted) {
   asio::io_context io;
   auto [a, b] = ConnectedPair(io);
-  const std::vector<uint8_t> frame = EncodeFrame(SampleTileResult(1000));
+  const FrameBytes frame = EncodeFrame(SampleTileResult(1000));
   const auto body = static_cast<uint32_t>(frame.size() - kFrameHeaderBytes);
   WriteRaw(a, frame);
   WriteRaw(a, frame);
@@ -195,7 +196,7 @@ TEST(Framing, ZeroLengthFrameIsBadMessage) {
 TEST(Framing, TruncatedFrameIsEof) {
   asio::io_context io;
   auto [a, b] = ConnectedPair(io);
-  std::vector<uint8_t> frame = EncodeFrame(SampleTileResult(100));
+  FrameBytes frame = EncodeFrame(SampleTileResult(100));
   frame.resize(frame.size() - 10);
   WriteRaw(a, frame);
   a.shutdown(tcp::socket::shutdown_send);
