@@ -415,11 +415,18 @@ int RunSimulate(const SimulateArgs& a) {
     double sum = 0;
     for (double s : c.seconds) sum += s;
     const double mean_us = 1e6 * sum / static_cast<double>(c.seconds.size());
+    std::vector<double> sorted = c.seconds;
+    std::sort(sorted.begin(), sorted.end());
+    const auto pct = [&](double q) {
+      return 1e6 * sorted[static_cast<size_t>(q * static_cast<double>(sorted.size() - 1))];
+    };
     std::fprintf(stderr,
-                 "tile %dx%d: %zu tiles, measured %.1f us/tile (sum %.3f s), set-up %.1f ms, "
-                 "master decode %.2f us + encode %.2f us, result %zu B\n",
-                 tile, tile, c.rects.size(), mean_us, sum, 1e3 * c.setup_seconds,
-                 1e6 * c.master_decode_seconds, 1e6 * c.master_encode_seconds, c.result_bytes);
+                 "tile %dx%d: %zu tiles, measured %.1f us/tile (sum %.3f s; p10 %.1f, p50 %.1f, "
+                 "p90 %.1f us), set-up %.1f ms, master decode %.2f us + encode %.2f us, result "
+                 "%zu B\n",
+                 tile, tile, c.rects.size(), mean_us, sum, pct(0.1), pct(0.5), pct(0.9),
+                 1e3 * c.setup_seconds, 1e6 * c.master_decode_seconds,
+                 1e6 * c.master_encode_seconds, c.result_bytes);
     double t1 = 0;
     for (int n : a.workers) {
       Simulation sim(a, c, n);

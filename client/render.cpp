@@ -27,6 +27,7 @@ struct Rendered {
   std::string volume_sha256;
   std::vector<proto::WorkerTiles> workers;  // farm only
   double master_seconds = 0;                // farm only: the master's job start → last tile
+  uint32_t background_tiles = 0;            // farm only: tiles the master filled itself
 };
 
 }  // namespace
@@ -191,6 +192,7 @@ void RegisterRender(CLI::App& app) {
                                                  .size());
       out.workers.assign(f.workers().begin(), f.workers().end());
       out.master_seconds = f.seconds();
+      out.background_tiles = f.background_tiles();
       out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     } else {
       // Open the volume; `seconds` counts everything after this point.
@@ -275,6 +277,7 @@ void RegisterRender(CLI::App& app) {
         j["master"] = args->master;
         j["workers"] = nlohmann::json::array();
         j["master_seconds"] = out.master_seconds;
+        j["background_tiles"] = out.background_tiles;
         for (const auto& w : out.workers)  // thread-seconds of this job, as the worker measured
           j["workers"].push_back({{"name", w.name()},
                                   {"tiles", w.tiles()},

@@ -10,6 +10,7 @@
 #include <span>
 #include <vector>
 
+#include "common/codec/zcv_file.h"
 #include "common/farm/job_spec.h"
 #include "common/farm/tile_scheduler.h"
 #include "common/net/auth.h"
@@ -38,6 +39,8 @@ proto::Envelope ErrorMessage(proto::ErrorCode code, const std::string& message, 
 struct VolumeEntry {
   std::string path, name, stem, sha256;
   uint64_t size = 0;
+  std::array<int64_t, 3> dims{};  // from the header: which tiles' rays miss the volume
+  std::array<double, 3> spacing{};
 };
 
 }  // namespace
@@ -65,7 +68,7 @@ struct Master::State {
     std::vector<render::TileRect> tiles;
     int channels = 3;
     std::vector<float> pixels;
-    uint32_t tiles_done = 0;
+    uint32_t tiles_done = 0, background_tiles = 0;
     struct PerWorker {
       uint32_t tiles = 0;
       double busy = 0, idle = 0, send = 0, setup = 0;
@@ -119,7 +122,16 @@ struct Master::State {
         return x.path == v.path && x.size == v.size;
       });
       try {
-        v.sha256 = old != volumes.end() ? old->sha256 : Sha256FileHex(v.path);
+        if (old != volumes.end()) {
+          v.sha256 = old->sha256;
+          v.dims = old->dims;
+          v.spacing = old->spacing;
+        } else {
+          const codec::VolumeInfo info = codec::ReadZcvInfo(v.path);  // validates the header
+          v.dims = info.dims;
+          v.spacing = info.spacing;
+          v.sha256 = Sha256FileHex(v.path);
+        }
       } catch (const Error& err) {
         std::fprintf(stderr, "zerocast-master: skipping %s: %s\n", v.path.c_str(), err.what());
         continue;
@@ -321,7 +333,14 @@ struct Master::State {
     job->tiles = render::SplitIntoTiles(
         static_cast<int>(req.width()), static_cast<int>(req.height()),
         static_cast<int>(req.tile_width()), static_cast<int>(req.tile_height()));
-    scheduler.AddJob(job->id, static_cast<uint32_t>(job->tiles.size()));
+    // Tiles whose rays all miss the volume are the background: filled here, never sent out
+    // (the renderer's own test, so the pixels are the ones a worker would send).
+    const render::Camera camera({req.azimuth(), req.elevation(), req.zoom(), req.perspective_fov()},
+                                v->dims, v->spacing, static_cast<int>(req.width()),
+                                static_cast<int>(req.height()));
+    const std::vector<uint8_t> background =
+        render::BackgroundTiles(camera, render::SampleDelta(req.step(), v->spacing), job->tiles);
+    scheduler.AddJob(job->id, static_cast<uint32_t>(job->tiles.size()), &background);
     job->channels = req.alpha() ? 4 : 3;
     // Every pixel belongs to one tile and the frame goes out only when all are done, so a
     // finished frame's buffer of the same size is reused as it is (no zeroing, no fresh pages).
@@ -333,12 +352,35 @@ struct Master::State {
         break;
       }
     if (job->pixels.size() != floats) job->pixels.assign(floats, 0.0f);
+    FillBackground(*job, background);
     proto::Envelope a;
     a.mutable_job_accepted()->set_job_id(job->id);
     a.mutable_job_accepted()->set_volume_sha256(v->sha256);
     p.session->Deliver(a);
     jobs.push_back(std::move(job));
+    if (jobs.back()->tiles_done == jobs.back()->tiles.size()) Finish(*jobs.back());
     Dispatch();
+  }
+
+  // The renderer's pixel for a ray with no sample: colour 0 + (1 − 0)·background, or 0 with
+  // alpha — the same float expression, so the frame is bit-identical.
+  void FillBackground(Job& job, const std::vector<uint8_t>& background) {
+    const auto& q = job.request;
+    const float bg[3] = {q.background_r(), q.background_g(), q.background_b()};
+    float pixel[4] = {0, 0, 0, 0};
+    if (!q.alpha())
+      for (int c = 0; c < 3; ++c) pixel[c] = 0.0f + (1.0f - 0.0f) * bg[c];
+    const int w = static_cast<int>(q.width());
+    for (size_t i = 0; i < background.size(); ++i) {
+      if (!background[i]) continue;
+      const auto& t = job.tiles[i];
+      for (int y = t.y0; y < t.y1; ++y)
+        for (int x = t.x0; x < t.x1; ++x)
+          std::memcpy(job.pixels.data() + (static_cast<size_t>(y) * w + x) * job.channels, pixel,
+                      sizeof(float) * static_cast<size_t>(job.channels));
+      ++job.tiles_done;
+      ++job.background_tiles;
+    }
   }
 
   std::string VolumeNames() {
@@ -539,6 +581,7 @@ struct Master::State {
       frame->set_width(job.request.width());
       frame->set_height(job.request.height());
       frame->set_channels(static_cast<uint32_t>(job.channels));
+      frame->set_background_tiles(job.background_tiles);
       frame->set_seconds(std::chrono::duration<double>(Clock::now() - job.started).count());
       for (const auto& [name, n] : job.per_worker) {
         auto* w = frame->add_workers();

@@ -46,13 +46,20 @@ size_t TileScheduler::RemoveWorker(WorkerId id) {
   return returned;
 }
 
-void TileScheduler::AddJob(JobId id, uint32_t tiles) {
+void TileScheduler::AddJob(JobId id, uint32_t tiles, const std::vector<uint8_t>* done) {
   Job& job = jobs_[id];
   job.tiles = tiles;
   job.done.assign(tiles, 0);
   job.out.assign(tiles, 0);
-  for (uint32_t t = 0; t < tiles; ++t) job.pending.push_back(t);
   job.stats.tiles = tiles;
+  for (uint32_t t = 0; t < tiles; ++t) {
+    if (done && t < done->size() && (*done)[t]) {
+      job.done[t] = 1;
+      ++job.stats.done;
+    } else {
+      job.pending.push_back(t);
+    }
+  }
 }
 
 void TileScheduler::RemoveJob(JobId id) {

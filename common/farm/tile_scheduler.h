@@ -69,8 +69,9 @@ class TileScheduler {
   // Returns how many.
   size_t RemoveWorker(WorkerId worker);
 
-  // Job ids are chosen by the caller and must increase (FIFO order is id order).
-  void AddJob(JobId job, uint32_t tiles);
+  // Job ids are chosen by the caller and must increase (FIFO order is id order). Tiles with
+  // done[t] != 0 (optional, one entry per tile) need no worker: the caller fills them.
+  void AddJob(JobId job, uint32_t tiles, const std::vector<uint8_t>* done = nullptr);
   void RemoveJob(JobId job);  // finished, cancelled, or its client left
 
   // Hands tiles to every worker that has credit, appending to `out`.

@@ -19,6 +19,21 @@ std::vector<TileRect> SplitIntoTiles(int width, int height, int tw, int th) {
   return tiles;
 }
 
+std::vector<uint8_t> BackgroundTiles(const Camera& camera, double delta,
+                                     const std::vector<TileRect>& tiles) {
+  std::vector<uint8_t> background(tiles.size(), 0);
+  const Vec3d lo = camera.box_min(), hi = camera.box_max();
+  for (size_t i = 0; i < tiles.size(); ++i) {
+    const TileRect& t = tiles[i];
+    bool any = false;
+    for (int y = t.y0; y < t.y1 && !any; ++y)
+      for (int x = t.x0; x < t.x1 && !any; ++x)
+        any = !SampleIndexRange(camera.PixelRay(x, y), lo, hi, delta).empty();
+    background[i] = !any;
+  }
+  return background;
+}
+
 Frame RenderFrame(const Scene& scene, const FrameOptions& options) {
   const RenderRequest& req = scene.request();
   Frame frame;

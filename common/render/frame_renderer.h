@@ -32,4 +32,11 @@ std::vector<TileRect> SplitIntoTiles(int width, int height, int tile_width, int 
 
 Frame RenderFrame(const Scene& scene, const FrameOptions& options);
 
+// 1 for each tile none of whose pixels' rays has a sample inside the volume: the renderer would
+// write the background (0 with alpha) into every pixel of it and count nothing. It is the
+// renderer's own per-pixel test (an empty SampleIndexRange), so a farm master can fill these
+// tiles itself without changing a pixel. `delta` is the sample spacing (step × min spacing).
+std::vector<uint8_t> BackgroundTiles(const Camera& camera, double delta,
+                                     const std::vector<TileRect>& tiles);
+
 }  // namespace zc::render

@@ -97,8 +97,7 @@ Scene::Scene(const VolumeSource& source, const RenderRequest& request,
       request_((ValidateRequest(request), request)),
       camera_(request.camera, source.dims(), source.spacing(), request.width, request.height),
       table_(request.tf, source.value_range().min, source.value_range().max, request.step),
-      delta_(request.step *
-             std::min({source.spacing()[0], source.spacing()[1], source.spacing()[2]})) {
+      delta_(SampleDelta(request.step, source.spacing())) {
   if (reuse && reuse->Matches(source, table_, request_.skipping))
     visibility_ = std::move(reuse);
   else

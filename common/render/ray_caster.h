@@ -5,6 +5,7 @@
 //   worker.RenderTile(rect, pixels);       // deterministic: same pixels for any tiling
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <memory>
@@ -29,6 +30,11 @@ struct RenderRequest {
   // Benchmarks: remember which cells hold a sample with α′ > 0 (TileWorker::visible_cells).
   bool track_visible_cells = false;
 };
+
+// The distance between samples along a ray: step in units of the smallest voxel spacing.
+inline double SampleDelta(double step, const std::array<double, 3>& spacing) {
+  return step * std::min({spacing[0], spacing[1], spacing[2]});
+}
 
 // Throws zc::Error naming the flag for steps, sizes, ert or background out of range.
 void ValidateRequest(const RenderRequest& request);

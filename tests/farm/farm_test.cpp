@@ -183,7 +183,12 @@ TEST_F(Farm, FrameIsBitIdenticalToLocalRenderForSeveralTileSizes) {
         for (const char* key : {"idle_seconds", "send_seconds", "setup_seconds"})
           EXPECT_GE(w[key].get<double>(), 0.0) << key;
       }
-      EXPECT_EQ(tiles, 14u * 16u);
+      // Tiles whose rays all miss the volume are filled by the master (the pixels above are
+      // still bit-identical); this view has some.
+      const auto background = j["background_tiles"].get<uint32_t>();
+      EXPECT_GT(background, 0u);
+      EXPECT_LT(background, 14u * 16u);
+      EXPECT_EQ(tiles + background, 14u * 16u);
     }
   }
 }

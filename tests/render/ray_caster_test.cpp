@@ -210,6 +210,43 @@ TEST(RayCaster, VisibilityIsReusedOnlyWhenItStillHolds) {
   EXPECT_NE(Scene(other, first, s1.visibility()).visibility(), s1.visibility());
 }
 
+// The tiles a farm master fills itself: exactly those whose pixels are all the background,
+// here with a perspective camera and a zoomed-out orthographic one.
+TEST(RayCaster, BackgroundTilesAreExactlyTheTilesThatMissTheVolume) {
+  const auto v = test::Phantom({30, 24, 40}, VoxelType::kU8, 255);
+  const DenseSource src(v);
+  auto tf =
+      TransferFunction({{0, 0.5, 0.5, 0.5, 0.02}, {255, 1, 1, 1, 0.02}}, {});  // α > 0 all over
+  for (const double fov : {0.0, 50.0}) {
+    auto req = Request(64, 48, tf);
+    req.camera = {30, 15, fov > 0 ? 1.0 : 0.6, fov};
+    req.background = {0.25f, 0.5f, 0.75f};
+    const auto tiles = SplitIntoTiles(req.width, req.height, 8, 8);
+    const Scene scene(src, req);
+    const auto background = BackgroundTiles(scene.camera(), scene.delta(), tiles);
+    const Frame f = Render(src, req, 8, 1);
+    int flagged = 0, unflagged_all_background = 0;
+    for (size_t i = 0; i < tiles.size(); ++i) {
+      bool all_background = true;
+      for (int y = tiles[i].y0; y < tiles[i].y1; ++y)
+        for (int x = tiles[i].x0; x < tiles[i].x1; ++x)
+          for (int c = 0; c < 3; ++c)
+            all_background &= f.pixels[(static_cast<size_t>(y) * req.width + x) * 3 + c] ==
+                              req.background[static_cast<size_t>(c)];
+      if (background[i]) {
+        ++flagged;
+        EXPECT_TRUE(all_background) << "tile " << i << " fov " << fov;
+      } else {
+        unflagged_all_background += all_background;
+      }
+    }
+    EXPECT_GT(flagged, 0) << fov;
+    EXPECT_LT(flagged, static_cast<int>(tiles.size())) << fov;
+    // Every ray that enters takes a sample with α > 0 here, so no other tile is all background.
+    EXPECT_EQ(unflagged_all_background, 0) << fov;
+  }
+}
+
 TEST(RayCaster, LosslessCompressedRenderEqualsUncompressed) {
   const auto v = test::Phantom({33, 40, 27}, VoxelType::kU8, 255);
   const auto file = Compress(v, 1.0);
