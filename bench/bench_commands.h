@@ -61,7 +61,7 @@ struct SimulateArgs {
   std::vector<int> tiles{8};
   std::vector<int> workers{1, 2, 4, 16, 96, 1000};
   std::vector<double> speeds;  // per worker, cycled; empty = all 1
-  double azimuth = 0, elevation = 0, step = 0.5;
+  double azimuth = 0, elevation = 0, step = 0.5, zoom = 1;
   double latency_s = 50e-6, bandwidth_bps = 1e9;
   double master_syscall_us = 10, worker_io_us = 10;
   bool cold_setup = false;  // every worker builds the job's visibility (first frame of a TF)

@@ -45,8 +45,9 @@ using Sched = farm::TileScheduler;
 struct TileCosts {
   int tile = 0;
   std::vector<render::TileRect> rects;
-  std::vector<double> seconds;  // render time of each tile on one thread of this machine
-  double setup_seconds = 0;     // Scene construction per job per worker (as simulated)
+  std::vector<double> seconds;      // render time of each tile on one thread of this machine
+  std::vector<uint8_t> background;  // tiles the master fills itself (as zerocast-master does)
+  double setup_seconds = 0;         // Scene construction per job per worker (as simulated)
   double cold_setup_seconds = 0, warm_setup_seconds = 0;  // without / with a reusable visibility
   double master_decode_seconds = 0, master_encode_seconds = 0, worker_pack_seconds = 0;
   size_t result_bytes = 0, assignment_bytes = 0;
@@ -59,7 +60,7 @@ proto::JobSubmit MakeJob(const SimulateArgs& a, int tile) {
   job.set_height(static_cast<uint32_t>(a.height));
   job.set_azimuth(a.azimuth);
   job.set_elevation(a.elevation);
-  job.set_zoom(1);
+  job.set_zoom(a.zoom);
   job.set_transfer_function_json(std::string(farm::kPresetPrefix) + a.tf);
   job.set_step(a.step);
   job.set_ert(0.99);
@@ -89,6 +90,7 @@ TileCosts MeasureCosts(const SimulateArgs& a, const render::CompressedSource& so
       3, [&] { DoNotOptimize(render::Scene(source, req, scene->visibility()).delta()); });
   c.setup_seconds = a.cold_setup ? c.cold_setup_seconds : c.warm_setup_seconds;
   c.rects = render::SplitIntoTiles(a.width, a.height, tile, tile);
+  c.background = render::BackgroundTiles(scene->camera(), scene->delta(), c.rects);
   c.seconds.assign(c.rects.size(), 0.0);
   const int threads = std::max(1, a.measure_threads);
   std::vector<std::unique_ptr<render::SourceThread>> cells;
@@ -102,6 +104,7 @@ TileCosts MeasureCosts(const SimulateArgs& a, const render::CompressedSource& so
     ParallelForWithThread(
         static_cast<int64_t>(c.rects.size()), threads,
         [&](int64_t i, int t) {
+          if (c.background[static_cast<size_t>(i)]) return;  // no worker renders these
           const auto& r = c.rects[static_cast<size_t>(i)];
           std::vector<float> px(static_cast<size_t>(r.width()) * r.height() * ch);
           const auto t0 = std::chrono::steady_clock::now();
@@ -195,7 +198,7 @@ class Simulation {
   }
 
   SimResult Run() {
-    sched_.AddJob(1, static_cast<uint32_t>(c_.rects.size()));
+    sched_.AddJob(1, static_cast<uint32_t>(c_.rects.size()), &c_.background);
     // The client's submit reaches the master at t = 0; the master dispatches to everyone.
     MasterWork(0.0, [&](double now, std::vector<Sched::Assignment>& out) {
       sched_.Dispatch(At(now), out);
@@ -228,8 +231,9 @@ class Simulation {
       r.late += sched_.WorkerStatsOf(w.id).tiles_late;
       r.min_worker_busy_share = std::min(r.min_worker_busy_share, w.render / (w.threads * finish_));
     }
-    r.idle = static_cast<double>(a_.threads) * static_cast<double>(workers_.size()) * finish_ -
-             r.render - r.pack;
+    r.idle = std::max(
+        0.0, static_cast<double>(a_.threads) * static_cast<double>(workers_.size()) * finish_ -
+                 r.render - r.pack);
     return r;
   }
 
@@ -413,19 +417,22 @@ int RunSimulate(const SimulateArgs& a) {
   for (int tile : a.tiles) {
     const TileCosts c = MeasureCosts(a, source, tile);
     double sum = 0;
-    for (double s : c.seconds) sum += s;
-    const double mean_us = 1e6 * sum / static_cast<double>(c.seconds.size());
-    std::vector<double> sorted = c.seconds;
+    std::vector<double> sorted;  // the tiles workers render
+    for (size_t i = 0; i < c.seconds.size(); ++i)
+      if (!c.background[i]) sorted.push_back(c.seconds[i]);
+    if (sorted.empty()) throw Error("every tile of this view misses the volume");
+    for (double s : sorted) sum += s;
+    const double mean_us = 1e6 * sum / static_cast<double>(sorted.size());
     std::sort(sorted.begin(), sorted.end());
     const auto pct = [&](double q) {
       return 1e6 * sorted[static_cast<size_t>(q * static_cast<double>(sorted.size() - 1))];
     };
     std::fprintf(stderr,
-                 "tile %dx%d: %zu tiles, measured %.1f us/tile (sum %.3f s; p10 %.1f, p50 %.1f, "
-                 "p90 %.1f us), set-up %.1f ms, master decode %.2f us + encode %.2f us, result "
-                 "%zu B\n",
-                 tile, tile, c.rects.size(), mean_us, sum, pct(0.1), pct(0.5), pct(0.9),
-                 1e3 * c.setup_seconds, 1e6 * c.master_decode_seconds,
+                 "tile %dx%d: %zu tiles, %zu to workers (the rest miss the volume), measured "
+                 "%.1f us/tile (sum %.3f s; p10 %.1f, p50 %.1f, p90 %.1f us), set-up %.1f ms, "
+                 "master decode %.2f us + encode %.2f us, result %zu B\n",
+                 tile, tile, c.rects.size(), sorted.size(), mean_us, sum, pct(0.1), pct(0.5),
+                 pct(0.9), 1e3 * c.setup_seconds, 1e6 * c.master_decode_seconds,
                  1e6 * c.master_encode_seconds, c.result_bytes);
     double t1 = 0;
     for (int n : a.workers) {

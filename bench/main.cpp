@@ -99,6 +99,7 @@ int main(int argc, char** argv) {
   sm->add_option("--tf", sim.tf, "preset")->capture_default_str();
   sm->add_option("--step", sim.step, "sample step")->capture_default_str();
   sm->add_option("--azimuth", sim.azimuth, "degrees");
+  sm->add_option("--zoom", sim.zoom, "camera zoom")->capture_default_str();
   sm->add_option("--elevation", sim.elevation, "degrees");
   sm->add_option("--csv", sim.csv, "also write a CSV");
   sm->add_flag("--cold-setup", sim.cold_setup,

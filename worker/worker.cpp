@@ -78,8 +78,9 @@ struct Worker::State {
   std::map<std::string, std::shared_ptr<LoadedVolume>> volumes;
   struct Fetch {
     std::string sha;
-    uint64_t total = 0, have = 0, window_end = 0;
+    uint64_t total = 0, have = 0, window_end = 0, resumed_at = 0;
     std::ofstream out;
+    Clock::time_point started = Clock::now();
   };
   std::map<std::string, Fetch> fetches;
   std::map<uint64_t, std::shared_ptr<JobRender>> jobs;
@@ -289,6 +290,7 @@ struct Worker::State {
     const std::string part = Path(sha) + ".part";
     std::error_code ec;
     f.have = fs::exists(part) ? fs::file_size(part, ec) : 0;  // resume a partial fetch
+    f.resumed_at = f.have;
     f.out.open(part, std::ios::binary | std::ios::app);
     if (!f.out) {
       Log("cannot write the cache file " + part);
@@ -321,6 +323,11 @@ struct Worker::State {
       return;
     }
     f.out.close();
+    const double took = std::chrono::duration<double>(Clock::now() - f.started).count();
+    Log("received " + std::to_string(f.have - f.resumed_at) + " bytes of volume " +
+        f.sha.substr(0, 12) + " in " + std::to_string(took) + " s (" +
+        std::to_string(took > 0 ? 8e-6 * static_cast<double>(f.have - f.resumed_at) / took : 0.0) +
+        " Mbit/s)");
     const std::string sha = f.sha, part = Path(sha) + ".part";
     fetches.erase(it);
     if (Sha256FileHex(part) != sha) {
