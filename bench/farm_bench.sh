@@ -4,94 +4,107 @@
 #   - share of each worker's time not spent rendering tiles (communication + idle);
 #   - worker peak RSS against the volume's uncompressed size;
 #   - volume bytes a warm worker receives (0) vs a cold one.
-#   bench/farm_bench.sh BUILD_DIR VOLUME.zcv [render flags...]
+# This machine's speed drifts by tens of percent over minutes, so the two farms run side by
+# side: master A with one worker, master B with two, frames alternating A/B, medians and the
+# median of the paired ratios.
+#   bench/farm_bench.sh BUILD_DIR VOLUME.zcv [render flags...]     (REPEATS=5 rounds)
 set -euo pipefail
 build=$1 volume=$2
 shift 2
 flags=("$@")
 [ ${#flags[@]} -gt 0 ] || flags=(--size 512x1024 --tile 8x8)
+repeats=${REPEATS:-5}
 work=$(mktemp -d)
 pids=()
 cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; wait 2>/dev/null || true; rm -rf "$work"; }
 trap cleanup EXIT
 mkdir -p "$work/vols"
 ln -s "$(readlink -f "$volume")" "$work/vols/vol.zcv"
-"$build/master/zerocast-master" --listen 127.0.0.1:0 --volumes "$work/vols" > "$work/master.log" 2>&1 &
-pids+=($!)
-for _ in $(seq 100); do addr=$(sed -n 's/^Listening on zc:\/\///p' "$work/master.log"); [ -n "$addr" ] && break; sleep 0.1; done
 zc="$build/client/zerocast"
-start_worker() {  # name
-  "$build/worker/zerocast-worker" --master "$addr" --cache "$work/cache-$1" --threads 1 --name "$1" > "$work/$1.log" 2>&1 &
+
+start_master() {  # name; prints its address
+  "$build/master/zerocast-master" --listen 127.0.0.1:0 --volumes "$work/vols" > "$work/master-$1.log" 2>&1 &
   pids+=($!)
-  echo $!
-}
-wait_workers() {  # count
-  for _ in $(seq 200); do
-    n=$("$zc" workers --json --master "$addr" | grep -c '"name"' || true)
-    [ "$n" -ge "$1" ] && return 0
-    sleep 0.05
+  for _ in $(seq 100); do
+    a=$(sed -n 's/^Listening on zc:\/\///p' "$work/master-$1.log")
+    [ -n "$a" ] && { echo "$a"; return 0; }
+    sleep 0.1
   done
+  echo "farm_bench.sh: master $1 did not start" >&2
   return 1
 }
-repeats=${REPEATS:-5}
-render_seconds() {  # prints the client's seconds; keeps the JSON in $work/last.json
-  "$zc" render vol --master "$addr" -o "$work/frame.png" --json "${flags[@]}" > "$work/last.json"
-  sed -n 's/.*"seconds": \([0-9.e-]*\).*/\1/p' "$work/last.json" | head -1
+declare -A worker_pid
+start_worker() {  # name address
+  "$build/worker/zerocast-worker" --master "$2" --cache "$work/cache-$1" --threads 1 --name "$1" > "$work/$1.log" 2>&1 &
+  pids+=($!)
+  worker_pid[$1]=$!
 }
-median_run() {  # $repeats warm frames; keeps the median one (by the master's span) as last.json
-  for i in $(seq "$repeats"); do render_seconds > /dev/null; cp "$work/last.json" "$work/run_$i.json"; done
-  python3 - "$work" "$repeats" <<'PY'
-import json, shutil, sys
-work, n = sys.argv[1], int(sys.argv[2])
-runs = sorted((json.load(open(f"{work}/run_{i}.json"))["master_seconds"], i) for i in range(1, n + 1))
-shutil.copy(f"{work}/run_{runs[n // 2][1]}.json", f"{work}/last.json")
-print(" ".join(f"{s:.3f}" for s, _ in runs), file=sys.stderr)
-PY
-  python3 -c 'import json,sys; j=json.load(open(sys.argv[1])); print(j["master_seconds"], j["seconds"])' "$work/last.json"
+wait_workers() {  # address count
+  for _ in $(seq 200); do
+    [ "$("$zc" workers --json --master "$1" | grep -c '"name"' || true)" -ge "$2" ] && return 0
+    sleep 0.05
+  done
+  echo "farm_bench.sh: workers did not join $1" >&2
+  return 1
 }
-breakdown() {  # where each worker's thread time went in the last job, as the workers measured it
-  python3 - "$work/last.json" <<'PY'
-import json, sys
-j = json.load(open(sys.argv[1]))
-span = j["master_seconds"]
-print(f"  job at the master: {span:.3f} s (client's total {j['seconds']:.3f} s)")
-for w in j["workers"]:
-    acc = w["busy_seconds"] + w["idle_seconds"] + w["send_seconds"]
-    print(f"  {w['name']}: {w['tiles']} tiles; render {w['busy_seconds']:.3f} s, waiting for tiles "
-          f"{w['idle_seconds']:.3f} s (of which job set-up {w['setup_seconds']:.3f} s), packing/handing "
-          f"over results {w['send_seconds']:.3f} s; not accounted (end-of-frame tail) "
-          f"{max(0.0, span - acc):.3f} s per thread")
-PY
+render() {  # address output.json
+  "$zc" render vol --master "$1" -o "$work/frame.png" --json "${flags[@]}" > "$2"
 }
-w1=$(start_worker one)
-wait_workers 1
+sent_bytes() {  # address: volume bytes the master has sent to its workers
+  "$zc" workers --json --master "$1" | python3 -c 'import json,sys; print(sum(w["volume_bytes_sent"] for w in json.load(sys.stdin)["workers"]))'
+}
+
+a=$(start_master a)
+b=$(start_master b)
+start_worker solo "$a"
+wait_workers "$a" 1
 cold_start=$(date +%s.%N)
-render_seconds > /dev/null                      # cold: fetches the volume
+render "$a" "$work/cold.json"                  # cold: the worker fetches the volume first
 cold_seconds=$(echo "$(date +%s.%N) - $cold_start" | bc)
-read -r m1 t1 < <(median_run 2> "$work/spans1")  # warm, one worker
-breakdown1=$(breakdown)
-bytes_cold=$("$zc" workers --json --master "$addr" | sed -n 's/.*"volume_bytes_sent": \([0-9]*\).*/\1/p' | head -1)
-w2=$(start_worker two)
-wait_workers 2
-render_seconds > /dev/null                      # the second worker fetches now
-before=$("$zc" workers --json --master "$addr")
-read -r m2 t2 < <(median_run 2> "$work/spans2")  # warm, two workers
-after=$("$zc" workers --json --master "$addr")
-breakdown2=$(breakdown)
-rss1=$(awk '/VmHWM/ {print $2}' /proc/$w1/status)
-rss2=$(awk '/VmHWM/ {print $2}' /proc/$w2/status)
-warm_bytes=$(echo "$after" | sed -n 's/.*"volume_bytes_sent": \([0-9]*\).*/\1/p' | paste -sd+ | bc)
-before_bytes=$(echo "$before" | sed -n 's/.*"volume_bytes_sent": \([0-9]*\).*/\1/p' | paste -sd+ | bc)
-busy=$(python3 -c 'import json,sys; print(sum(w["busy_seconds"] for w in json.load(open(sys.argv[1]))["workers"]))' "$work/last.json")
+bytes_cold=$(sent_bytes "$a")
+start_worker one "$b"
+start_worker two "$b"
+wait_workers "$b" 2
+render "$b" "$work/warmup.json"                # both fetch now
+render "$a" "$work/warmup.json"
+before_bytes=$(( $(sent_bytes "$a") + $(sent_bytes "$b") ))
+for r in $(seq "$repeats"); do
+  if [ $((r % 2)) = 1 ]; then render "$a" "$work/a_$r.json"; render "$b" "$work/b_$r.json"
+  else render "$b" "$work/b_$r.json"; render "$a" "$work/a_$r.json"; fi
+done
+after_bytes=$(( $(sent_bytes "$a") + $(sent_bytes "$b") ))
 uncompressed=$("$zc" inspect "$volume" --json | sed -n 's/.*"uncompressed_bytes": \([0-9]*\).*/\1/p')
+rss() { awk '/VmHWM/ {print $2}' "/proc/${worker_pid[$1]}/status"; }
+
 echo "frame: ${flags[*]}"
-echo "median of $repeats warm frames each (job at the master / the client's total):"
-echo "one 1-thread worker:  $m1 s / $t1 s   (spans: $(cat "$work/spans1"))"
-echo "two 1-thread workers: $m2 s / $t2 s   (spans: $(cat "$work/spans2"))"
-echo "speedup: $(echo "$m1 / $m2" | bc -l | cut -c1-5) at the master, $(echo "$t1 / $t2" | bc -l | cut -c1-5) at the client"
-echo "two workers (median frame): rendering $busy s of 2 x $m2 s = $(echo "100 * $busy / (2 * $m2)" | bc -l | cut -c1-5)% (communication + idle: $(echo "100 - 100 * $busy / (2 * $m2)" | bc -l | cut -c1-5)%)"
-echo "one worker, warm:"; echo "$breakdown1"
-echo "two workers, warm:"; echo "$breakdown2"
-echo "worker peak RSS: $rss1 KB and $rss2 KB; volume uncompressed $((uncompressed / 1024)) KB: $(echo "100 * $rss1 / ($uncompressed / 1024)" | bc -l | cut -c1-5)%"
-echo "volume bytes: cold worker received $bytes_cold; the warm run added $((warm_bytes - before_bytes)) bytes"
+python3 - "$work" "$repeats" <<'PY'
+import json, statistics, sys
+work, n = sys.argv[1], int(sys.argv[2])
+A = [json.load(open(f"{work}/a_{r}.json")) for r in range(1, n + 1)]
+B = [json.load(open(f"{work}/b_{r}.json")) for r in range(1, n + 1)]
+span = lambda j: j["master_seconds"]
+def median_run(runs):
+    return sorted(runs, key=span)[len(runs) // 2]
+ma, mb = median_run(A), median_run(B)
+ratios = [span(x) / span(y) for x, y in zip(A, B)]
+print(f"{n} rounds, frames alternating between the two farms (job at the master / the client's total):")
+print(f"one 1-thread worker:  median {span(ma):.3f} s / {ma['seconds']:.3f} s   (spans: {' '.join(f'{span(j):.3f}' for j in A)})")
+print(f"two 1-thread workers: median {span(mb):.3f} s / {mb['seconds']:.3f} s   (spans: {' '.join(f'{span(j):.3f}' for j in B)})")
+print(f"speedup: {statistics.median(ratios):.3f} (median of the paired rounds: {' '.join(f'{x:.2f}' for x in ratios)}); "
+      f"client side {ma['seconds'] / mb['seconds']:.3f}")
+print(f"tiles sent to workers: {ma['tiles'] - ma.get('background_tiles', 0)} of {ma['tiles']} (the rest miss the volume)")
+for name, j, threads in (("one worker", ma, 1), ("two workers", mb, 2)):
+    busy = sum(w["busy_seconds"] for w in j["workers"])
+    share = 100 * (1 - busy / (threads * span(j)))
+    print(f"{name} (median frame): rendering {busy:.3f} s of {threads} x {span(j):.3f} s; "
+          f"communication + idle {share:.2f}%")
+    for w in j["workers"]:
+        acc = w["busy_seconds"] + w["idle_seconds"] + w["send_seconds"]
+        print(f"  {w['name']}: {w['tiles']} tiles; render {w['busy_seconds']:.3f} s, waiting for tiles "
+              f"{w['idle_seconds']:.3f} s (of which job set-up {w['setup_seconds']:.3f} s), packing/handing "
+              f"over results {w['send_seconds']:.3f} s; not accounted (end-of-frame tail) "
+              f"{max(0.0, span(j) - acc):.3f} s")
+PY
+echo "worker peak RSS: solo $(rss solo) KB, one $(rss one) KB, two $(rss two) KB; volume uncompressed $((uncompressed / 1024)) KB: $(echo "100 * $(rss solo) / ($uncompressed / 1024)" | bc -l | cut -c1-5)%"
+echo "volume bytes: the cold worker received $bytes_cold; the $((2 * repeats)) warm frames added $((after_bytes - before_bytes))"
 echo "cold first frame (fetch + render): $cold_seconds s"
