@@ -472,22 +472,20 @@ struct Master::State {
     }
   }
 
+  // Fills one tile of an assignment message; the job's parameters go with its first tile on
+  // each connection.
   void Assign(Peer& p, const Job& job, const farm::TileScheduler::Assignment& as,
-              proto::TileAssignment& a_out) {
+              proto::TileAssignment& a) {
     const auto& r = job.tiles[as.tile];
-    auto* a = &a_out;
-    a->set_job_id(job.id);
-    a->set_tile_index(as.tile);
-    a->set_x0(static_cast<uint32_t>(r.x0));
-    a->set_y0(static_cast<uint32_t>(r.y0));
-    a->set_x1(static_cast<uint32_t>(r.x1));
-    a->set_y1(static_cast<uint32_t>(r.y1));
-    a->set_attempt(as.attempt);
-    a->set_volume_sha256(job.volume.sha256);
-    if (!p.jobs_sent.count(job.id)) {
-      *a->mutable_request() = job.request;
-      p.jobs_sent.insert(job.id);
-    }
+    a.set_job_id(job.id);
+    a.set_tile_index(as.tile);
+    a.set_x0(static_cast<uint32_t>(r.x0));
+    a.set_y0(static_cast<uint32_t>(r.y0));
+    a.set_x1(static_cast<uint32_t>(r.x1));
+    a.set_y1(static_cast<uint32_t>(r.y1));
+    a.set_attempt(as.attempt);
+    a.set_volume_sha256(job.volume.sha256);
+    if (p.jobs_sent.insert(job.id).second) *a.mutable_request() = job.request;
   }
 
   // Results arrive in batches; the worker is refilled once per batch.
