@@ -30,6 +30,9 @@ set_tests_properties(Deploy.SystemdUnitsVerify PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME Deploy.SlurmScriptSyntax COMMAND bash -n ${PROJECT_SOURCE_DIR}/deploy/slurm/zerocast-farm.sbatch)
 add_test(NAME Bench.NetnsFarmScriptSyntax COMMAND bash -n ${PROJECT_SOURCE_DIR}/bench/netns_farm.sh)
 add_test(NAME Bench.HeteroFarmScriptSyntax COMMAND bash -n ${PROJECT_SOURCE_DIR}/bench/hetero_farm.sh)
+add_test(NAME Bench.ExperimentsScriptSyntax COMMAND bash -n ${PROJECT_SOURCE_DIR}/bench/experiments.sh)
+add_test(NAME Bench.PlotScalingWritesAPng
+  COMMAND ${PROJECT_SOURCE_DIR}/tests/bench/plot_scaling_test.sh ${PROJECT_SOURCE_DIR})
 add_test(NAME Bench.FarmBenchScriptSyntax COMMAND bash -n ${PROJECT_SOURCE_DIR}/bench/farm_bench.sh)
 add_test(NAME Bench.NetToolsRelayDelaysAndKeepsBytes
   COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/bench/net_tools_test.py ${PROJECT_SOURCE_DIR}/bench/net_tools.py)

@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# Regenerates the experiments of docs/experiments.md in one command (issue 5 §3):
+#   bench/experiments.sh BUILD [OUT_DIR]          (default OUT_DIR: out/experiments)
+# Makes the volumes (the real Colin27 head from Debian's mricron-data, and the CT-like
+# 512x512x1440 volume derived from it), then runs: the codec benchmark on both (Fig. 1), the
+# loopback farm benchmark in two views, the scheduler simulation (CSV + PNG, 512x1024 and
+# 4096x4096), and, as root, the emulated-network and heterogeneous-farm runs (skipped, saying
+# so, otherwise). Every result goes to OUT_DIR with the command that made it.
+set -euo pipefail
+build=$(readlink -f "$1")
+out=$(mkdir -p "${2:-out/experiments}" && readlink -f "${2:-out/experiments}")
+here=$(dirname "$(readlink -f "$0")")
+bench="$build/bench/zerocast-bench"
+zc="$build/client/zerocast"
+head_nii=/usr/share/mricron/templates/ch2.nii.gz
+[ -f "$head_nii" ] || { echo "experiments.sh: $head_nii missing (apt-get install mricron-data)" >&2; exit 1; }
+log="$out/commands.txt"
+: > "$log"
+run() {  # output-file command...
+  local dest=$1
+  shift
+  echo "\$ $* > $(basename "$dest")" | tee -a "$log"
+  "$@" > "$dest" 2> "${dest%.*}.log"  # results on stdout, progress on stderr
+}
+echo "machine: $(nproc) CPUs, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs); $(date -u)" | tee -a "$log"
+
+# Volumes.
+vm_raw="$out/vm.raw" vm="$out/vm7.zcv" head7="$out/ch2_7.zcv"
+[ -f "$vm_raw" ] || run "$out/make_ct.txt" "$bench" make-ct "$head_nii" -o "$vm_raw"
+[ -f "$vm" ] || run "$out/compress_vm.txt" "$zc" compress "$vm_raw" -o "$vm"
+[ -f "$head7" ] || run "$out/compress_head.txt" "$zc" compress "$head_nii" -o "$head7"
+
+# Fig. 1: voxel reconstruction vs uncompressed access.
+run "$out/codec_head.json" "$bench" codec "$head_nii" --json
+run "$out/codec_vm.json" "$bench" codec "$vm_raw" --json
+
+# The loopback farm: overheads, speedup, memory, warm/cold bytes.
+run "$out/farm_default.txt" "$here/farm_bench.sh" "$build" "$vm"
+run "$out/farm_zoom2.2.txt" "$here/farm_bench.sh" "$build" "$vm" --size 512x1024 --tile 8x8 --zoom 2.2
+
+# Fig. 5/6 by simulation, driving the master's scheduler.
+run "$out/sim_512x1024.txt" "$bench" simulate "$vm" --workers 1,2,4,16,96,1000 \
+  --tiles 2,4,8,16,32,64 --measure-threads 1 --csv "$out/sim_512x1024_1gbit.csv"
+run "$out/sim_512x1024_zoom.txt" "$bench" simulate "$vm" --workers 1,2,4,16,96,1000 \
+  --tiles 2,4,8,16,32,64 --zoom 2.2 --measure-threads 1 --csv "$out/sim_512x1024_zoom2.2_1gbit.csv"
+run "$out/sim_512x1024_zoom_100m.txt" "$bench" simulate "$vm" --workers 1,16,96,1000 \
+  --tiles 4,8,16 --zoom 2.2 --mbit 100 --measure-threads 1 --csv "$out/sim_512x1024_zoom2.2_100mbit.csv"
+run "$out/sim_4096.txt" "$bench" simulate "$vm" --size 4096x4096 --workers 1,16,96,1000 \
+  --tiles 8,16,32 --measure-threads 2 --csv "$out/sim_4096x4096_1gbit.csv"
+run "$out/sim_validate.txt" "$bench" simulate "$vm" --workers 1,2 --tiles 8 --zoom 2.2 \
+  --latency-us 10 --master-syscall-us 12 --worker-io-us 12 --measure-threads 1
+for csv in "$out"/sim_*.csv; do "$here/plot_scaling.sh" "$csv" "${csv%.csv}.png" >> "$log"; done
+
+# Emulated networks and a heterogeneous farm: root only.
+if [ "$(id -u)" = 0 ]; then
+  run "$out/netns_cold_100m.txt" "$here/netns_farm.sh" "$build" "$vm" cold --rate 100mbit
+  run "$out/netns_cold_100m_5ms.txt" "$here/netns_farm.sh" "$build" "$vm" cold --rate 100mbit --delay-ms 5
+  run "$out/netns_cold_1g.txt" "$here/netns_farm.sh" "$build" "$vm" cold --rate 1gbit
+  run "$out/netns_frames_100m.txt" "$here/netns_farm.sh" "$build" "$vm" frames --rate 100mbit \
+    --delay-ms 1 --workers 1,2 -- --size 512x1024 --tile 8x8 --zoom 2.2
+  run "$out/hetero.txt" "$here/hetero_farm.sh" "$build" "$vm" --quota 50
+else
+  echo "experiments.sh: not root: emulated-network and heterogeneous runs skipped" | tee -a "$log"
+fi
+echo "experiments.sh: results in $out (commands in $(basename "$log"))"
