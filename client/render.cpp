@@ -28,6 +28,7 @@ struct Rendered {
   std::vector<proto::WorkerTiles> workers;  // farm only
   double master_seconds = 0;                // farm only: the master's job start → last tile
   uint32_t background_tiles = 0;            // farm only: tiles the master filled itself
+  proto::FrameResult totals;                // farm only: the master's totals (no pixels)
 };
 
 }  // namespace
@@ -37,7 +38,7 @@ void RegisterRender(CLI::App& app) {
     std::string volume, output, size = "512x512", tf = "auto", background = "0,0,0", tile = "16x16";
     double azimuth = 0, elevation = 0, zoom = 1, fov = 0, step = 0.5, ert = 0.99;
     bool shade = false, no_shade = false, alpha = false, stats = false, json = false,
-         no_skip = false;
+         no_skip = false, redistribute = false;
     int threads = 0;
     std::string master, token_file;
     VolumeFlags flags;
@@ -76,6 +77,10 @@ void RegisterRender(CLI::App& app) {
       "--master", args->master,
       "render on a farm: HOST:PORT of zerocast-master (VOLUME names a volume it serves)");
   cmd->add_option("--token-file", args->token_file, "the farm's shared secret");
+  cmd->add_flag("--redistribute", args->redistribute,
+                "farm only, the baseline the paper argues against: the volume's decoded cells "
+                "are split over the workers started with --peers, which fetch the cells they "
+                "lack from each other while rendering (same image)");
   args->flags.Add(cmd);
   cmd->callback([args] {
     if (args->shade && args->no_shade) throw Error("--shade and --no-shade contradict each other");
@@ -103,6 +108,8 @@ void RegisterRender(CLI::App& app) {
     const proto::Shade shade =
         args->shade ? proto::SHADE_ON : (args->no_shade ? proto::SHADE_OFF : proto::SHADE_DEFAULT);
     Rendered out;
+    if (args->redistribute && args->master.empty())
+      throw Error("--redistribute needs --master: it splits the volume over a farm's workers");
     if (!args->master.empty()) {
       // Flags that only a local render can honour are refused rather than silently ignored.
       if (args->threads != 0)
@@ -133,6 +140,7 @@ void RegisterRender(CLI::App& app) {
       job.set_shade(shade);
       job.set_tile_width(static_cast<uint32_t>(tile[0]));
       job.set_tile_height(static_cast<uint32_t>(tile[1]));
+      job.set_redistribute(args->redistribute);
       farm::ValidateJob(job);
       FarmConnection conn(args->master, args->token_file);
       const auto t0 = std::chrono::steady_clock::now();
@@ -193,6 +201,8 @@ void RegisterRender(CLI::App& app) {
       out.workers.assign(f.workers().begin(), f.workers().end());
       out.master_seconds = f.seconds();
       out.background_tiles = f.background_tiles();
+      out.totals = f;
+      out.totals.clear_workers();
       out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     } else {
       // Open the volume; `seconds` counts everything after this point.
@@ -278,6 +288,10 @@ void RegisterRender(CLI::App& app) {
         j["workers"] = nlohmann::json::array();
         j["master_seconds"] = out.master_seconds;
         j["background_tiles"] = out.background_tiles;
+        j["partitions"] = out.totals.partitions();  // redistribute: parts; 0 = compressed mode
+        j["cells_fetched"] = out.totals.cells_fetched();
+        j["fetch_bytes"] = out.totals.fetch_bytes();
+        j["fetch_seconds"] = out.totals.fetch_seconds();
         for (const auto& w : out.workers)  // thread-seconds of this job, as the worker measured
           j["workers"].push_back({{"name", w.name()},
                                   {"tiles", w.tiles()},

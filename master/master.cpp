@@ -58,6 +58,7 @@ struct Master::State {
     uint64_t volume_bytes_sent = 0;
     double measured_speed = 0;  // samples/s of one thread, from the worker's hello
     double idle_seconds = 0, send_seconds = 0, setup_seconds = 0;  // reported by the worker
+    proto::PeerAddress cell_server;  // its --peers address (port 0: none)
     Clock::time_point last_heard = Clock::now(), connected = Clock::now();
   };
   struct Job {
@@ -76,6 +77,11 @@ struct Master::State {
     std::map<std::string, PerWorker> per_worker;
     proto::FrameResult totals;
     Clock::time_point started = Clock::now(), last_progress{};
+    // Redistribute jobs: the workers that each serve one part of the volume, in part order,
+    // and their cell servers. Any worker may render the job's tiles; a member that leaves
+    // takes its part with it and fails the job.
+    std::vector<farm::TileScheduler::WorkerId> members;
+    std::vector<proto::PeerAddress> cell_servers;
   };
 
   State(asio::io_context& io_context, MasterOptions o)
@@ -220,6 +226,21 @@ struct Master::State {
         p.host = h.host();
         p.threads = static_cast<int>(std::clamp<uint32_t>(h.threads(), 1, 1024));
         p.measured_speed = h.measured_speed();
+        if (h.peer_port() != 0 && h.peer_port() <= 65535) {
+          p.cell_server.set_port(h.peer_port());
+          p.cell_server.set_name(p.name);
+          const std::string& host = h.peer_host();
+          if (host.empty() || host == "0.0.0.0" || host == "::") {
+            // "Wherever you see me": the address this connection comes from.
+            try {
+              p.cell_server.set_host(net::ParseHostPort(s.peer()).host);
+            } catch (const Error&) {
+              p.cell_server.set_port(0);
+            }
+          } else {
+            p.cell_server.set_host(host);
+          }
+        }
         p.stage = Peer::Stage::kReady;
         s.set_max_frame(net::kDefaultMaxFrame);
         if (p.role == proto::ROLE_WORKER) {
@@ -236,6 +257,7 @@ struct Master::State {
     }
     if (p.role == proto::ROLE_WORKER) {
       if (m.has_tile_results()) return OnTileResults(p, m.tile_results());
+      if (m.has_error()) return OnWorkerError(p, m.error());
       if (m.has_tile_result()) {
         const proto::TileResult* one = &m.tile_result();
         return OnTileResults(p, std::span<const proto::TileResult* const>(&one, 1));
@@ -261,6 +283,15 @@ struct Master::State {
       workers.erase(p->worker_id);
       std::fprintf(stderr, "zerocast-master: worker %s left; %zu tiles back to the pool\n",
                    p->name.c_str(), returned);
+      std::vector<uint64_t> lost;  // redistribute jobs whose part it served
+      for (const auto& j : jobs)
+        for (size_t i = 0; i < j->members.size(); ++i)
+          if (j->members[i] == p->worker_id) lost.push_back(j->id);
+      for (uint64_t id : lost)
+        FailJob(id, proto::ERROR_UNAVAILABLE,
+                "worker " + p->name +
+                    ", which served a part of the volume, left: a redistribute "
+                    "job cannot finish without it");
     }
     for (auto jt = jobs.begin(); jt != jobs.end();) {
       if ((*jt)->client == p.get()) {  // its client is gone: nobody wants it
@@ -271,6 +302,28 @@ struct Master::State {
       }
     }
     if (!stopping) asio::post(io, [this] { Dispatch(); });
+  }
+
+  // Ends a job with an error to its client (a worker's failure that no other worker can mend).
+  void FailJob(uint64_t id, proto::ErrorCode code, const std::string& message) {
+    Job* job = FindJob(id);
+    if (!job) return;
+    std::fprintf(stderr, "zerocast-master: job %llu failed: %s\n",
+                 static_cast<unsigned long long>(id), message.c_str());
+    if (job->client) job->client->session->Deliver(ErrorMessage(code, message, id));
+    scheduler.RemoveJob(id);
+    jobs.erase(
+        std::remove_if(jobs.begin(), jobs.end(), [id](const auto& j) { return j->id == id; }),
+        jobs.end());
+    if (!stopping) asio::post(io, [this] { Dispatch(); });
+  }
+
+  void OnWorkerError(Peer& p, const proto::Error& e) {
+    std::fprintf(stderr, "zerocast-master: worker %s reports: %s\n", p.name.c_str(),
+                 e.message().c_str());
+    if (e.job_id() != 0)
+      FailJob(e.job_id(), e.code() == proto::ERROR_UNSPECIFIED ? proto::ERROR_INTERNAL : e.code(),
+              "worker " + p.name + ": " + e.message());
   }
 
   Job* FindJob(uint64_t id) {
@@ -326,6 +379,18 @@ struct Master::State {
           proto::ERROR_NOT_FOUND,
           "unknown volume '" + req.volume() + "': the master serves " + VolumeNames())));
     auto job = std::make_unique<Job>();
+    if (req.redistribute()) {
+      for (const auto& [id, w] : workers)
+        if (w->cell_server.port() != 0) {
+          job->members.push_back(id);
+          job->cell_servers.push_back(w->cell_server);
+        }
+      if (job->members.empty())
+        return void(p.session->Deliver(ErrorMessage(
+            proto::ERROR_UNAVAILABLE,
+            "--redistribute needs workers that serve cells to each other (zerocast-worker "
+            "--peers HOST:PORT); none is connected")));
+    }
     job->id = next_job++;
     job->client = &p;
     job->request = req;
@@ -358,6 +423,13 @@ struct Master::State {
     a.mutable_job_accepted()->set_volume_sha256(v->sha256);
     p.session->Deliver(a);
     jobs.push_back(std::move(job));
+    // Members load their part at once (before any tile): their peers will ask for it.
+    const Job& added = *jobs.back();
+    for (size_t i = 0; i < added.members.size(); ++i) {
+      proto::Envelope plan;
+      *plan.mutable_partition_plan() = PlanFor(added, added.members[i]);
+      workers.at(added.members[i])->session->Deliver(plan);
+    }
     if (jobs.back()->tiles_done == jobs.back()->tiles.size()) Finish(*jobs.back());
     Dispatch();
   }
@@ -381,6 +453,20 @@ struct Master::State {
       ++job.tiles_done;
       ++job.background_tiles;
     }
+  }
+
+  // A worker's part of a redistribute job: its index among the members, or none (= count).
+  proto::PartitionPlan PlanFor(const Job& job, farm::TileScheduler::WorkerId worker) const {
+    proto::PartitionPlan plan;
+    plan.set_job_id(job.id);
+    plan.set_volume_sha256(job.volume.sha256);
+    const auto count = static_cast<uint32_t>(job.members.size());
+    plan.set_count(count);
+    plan.set_index(count);
+    for (uint32_t i = 0; i < count; ++i)
+      if (job.members[i] == worker) plan.set_index(i);
+    for (const auto& a : job.cell_servers) *plan.add_peers() = a;
+    return plan;
   }
 
   std::string VolumeNames() {
@@ -427,6 +513,11 @@ struct Master::State {
              {"setup_seconds", w->setup_seconds},
              {"volume_bytes_sent", w->volume_bytes_sent},
              {"measured_samples_per_second", w->measured_speed},
+             {"cell_server", w->cell_server.port()
+                                 ? net::HostPort{w->cell_server.host(),
+                                                 static_cast<uint16_t>(w->cell_server.port())}
+                                       .ToString()
+                                 : ""},
              {"connected_seconds", std::chrono::duration<double>(now - w->connected).count()}});
       }
     } else if (what == proto::LIST_JOBS) {
@@ -485,7 +576,10 @@ struct Master::State {
     a.set_y1(static_cast<uint32_t>(r.y1));
     a.set_attempt(as.attempt);
     a.set_volume_sha256(job.volume.sha256);
-    if (p.jobs_sent.insert(job.id).second) *a.mutable_request() = job.request;
+    if (p.jobs_sent.insert(job.id).second) {
+      *a.mutable_request() = job.request;
+      if (!job.members.empty()) *a.mutable_plan() = PlanFor(job, p.worker_id);
+    }
   }
 
   // Results arrive in batches; the worker is refilled once per batch.
@@ -548,6 +642,9 @@ struct Master::State {
       tot.set_cells_decoded(tot.cells_decoded() + r.cells_decoded());
       tot.set_cache_hits(tot.cache_hits() + r.cache_hits());
       tot.set_rays_terminated(tot.rays_terminated() + r.rays_terminated());
+      tot.set_cells_fetched(tot.cells_fetched() + r.cells_fetched());
+      tot.set_fetch_bytes(tot.fetch_bytes() + r.fetch_bytes());
+      tot.set_fetch_seconds(tot.fetch_seconds() + r.fetch_seconds());
       const auto now = Clock::now();
       const bool finished = job->tiles_done == job->tiles.size();
       if (job->client && (finished || now - job->last_progress > std::chrono::milliseconds(100))) {
@@ -580,6 +677,7 @@ struct Master::State {
       frame->set_height(job.request.height());
       frame->set_channels(static_cast<uint32_t>(job.channels));
       frame->set_background_tiles(job.background_tiles);
+      frame->set_partitions(static_cast<uint32_t>(job.members.size()));
       frame->set_seconds(std::chrono::duration<double>(Clock::now() - job.started).count());
       for (const auto& [name, n] : job.per_worker) {
         auto* w = frame->add_workers();

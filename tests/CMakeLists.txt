@@ -23,6 +23,7 @@ add_subdirectory(render)
 add_subdirectory(cli)
 add_subdirectory(net)
 add_subdirectory(farm)
+add_subdirectory(redist)
 
 add_test(NAME Deploy.SystemdUnitsVerify
   COMMAND ${PROJECT_SOURCE_DIR}/tests/deploy/verify_units.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})

@@ -1,6 +1,6 @@
 add_library(zc_worker worker.cpp)
 add_library(zc::worker ALIAS zc_worker)
 target_compile_definitions(zc_worker PRIVATE ZC_VERSION="${PROJECT_VERSION}")
-target_link_libraries(zc_worker PUBLIC zc::net zc::farm zc::render zc::codec zc::util PRIVATE zc::warnings)
+target_link_libraries(zc_worker PUBLIC zc::net zc::farm zc::redist zc::render zc::codec zc::util PRIVATE zc::warnings)
 add_executable(zerocast-worker main.cpp)
 target_link_libraries(zerocast-worker PRIVATE zc::worker CLI11::CLI11 zc::warnings)

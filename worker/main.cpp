@@ -1,4 +1,5 @@
 // zerocast-worker --master HOST:PORT --cache DIR [--threads N] [--token-file F] [--name NAME]
+//                 [--peers HOST:PORT]
 #include <CLI/CLI.hpp>
 #include <cctype>
 #include <csignal>
@@ -20,7 +21,7 @@ int main(int argc, char** argv) {
   CLI::App app{"ZeroCast worker: renders tiles of the volumes a master serves"};
   std::string master, cache, token_file, name;
   int threads = 0;
-  std::string cache_limit = "10G";
+  std::string cache_limit = "10G", peers;
   app.add_option("--master", master, "HOST:PORT of the master")->required();
   app.add_option("--cache", cache, "directory for cached volumes")->required();
   app.add_option("--threads", threads, "render threads (default: hardware threads)");
@@ -29,6 +30,10 @@ int main(int argc, char** argv) {
   app.add_option("--cache-limit", cache_limit,
                  "bytes of cached volumes kept (suffix K, M, G); LRU eviction")
       ->capture_default_str();
+  app.add_option("--peers", peers,
+                 "HOST:PORT where this worker serves its part of a volume to the other workers "
+                 "in redistribute jobs (port 0: any free port; without --token-file a loopback "
+                 "address only)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -40,6 +45,7 @@ int main(int argc, char** argv) {
     o.cache_dir = cache;
     o.threads = threads;
     o.name = name;
+    if (!peers.empty()) o.peers = zc::net::ParseHostPort(peers, "--peers");
     if (!token_file.empty()) o.token = zc::net::ReadTokenFile(token_file);
     {
       std::string digits = cache_limit;

@@ -20,6 +20,8 @@
 #include "common/net/auth.h"
 #include "common/net/framing.h"
 #include "common/net/session.h"
+#include "common/redist/cell_peer.h"
+#include "common/redist/partitioned_source.h"
 #include "common/render/ray_caster.h"
 #include "common/util/check.h"
 #include "common/util/hash.h"
@@ -38,9 +40,21 @@ struct LoadedVolume {
   std::shared_ptr<const render::Visibility> visibility;
 };
 
+// A redistribute job's view of a volume: this worker's decoded part (if it has one) and the
+// source that fetches the other parts' cells from their owners.
+struct PartitionedVolume {
+  std::string key;  // volume, part and peers: PlanKey()
+  std::string sha;
+  std::shared_ptr<LoadedVolume> volume;
+  std::shared_ptr<const redist::OwnedCells> owned;
+  std::unique_ptr<redist::PartitionedSource> source;
+  std::shared_ptr<const render::Visibility> visibility;
+};
+
 struct JobRender {
   uint64_t id = 0;
-  std::shared_ptr<LoadedVolume> volume;
+  const render::VolumeSource* source = nullptr;  // what its tiles sample
+  std::shared_ptr<const void> keep;              // owns `source` (a volume or a partition)
   std::unique_ptr<render::Scene> scene;
   Clock::time_point arrived = Clock::now();  // its first tile reached this worker
   double setup_seconds = 0;                  // arrival → scene ready (volume fetch included)
@@ -86,6 +100,12 @@ struct Worker::State {
   std::map<uint64_t, std::shared_ptr<JobRender>> jobs;
   std::map<uint64_t, proto::JobSubmit> job_requests;
   std::map<std::string, std::vector<Task>> waiting;  // tiles waiting for a volume
+  // Redistribute mode: the cell server (--peers), each job's plan, the parts prepared (the
+  // latest few) and plans whose volume is still being fetched.
+  std::unique_ptr<redist::CellServer> cell_server;
+  std::map<uint64_t, proto::PartitionPlan> job_plans;
+  std::deque<std::shared_ptr<PartitionedVolume>> partitions;
+  std::map<std::string, std::vector<proto::PartitionPlan>> plans_waiting;
 
   // Render pool.
   std::mutex mutex;
@@ -130,8 +150,8 @@ struct Worker::State {
   void RenderLoop() {
     // Decoded cells per volume, kept across jobs (a new camera does not empty the cache), and
     // the tile workers of recent jobs, which borrow them (so declared after them).
-    std::map<const LoadedVolume*,
-             std::pair<std::shared_ptr<LoadedVolume>, std::unique_ptr<render::SourceThread>>>
+    std::map<const render::VolumeSource*,
+             std::pair<std::shared_ptr<const void>, std::unique_ptr<render::SourceThread>>>
         cells;
     std::map<uint64_t, std::unique_ptr<render::TileWorker>> workers;
     std::vector<float> pixels;
@@ -156,23 +176,31 @@ struct Worker::State {
       const double idle = got > idle_from ? seconds(got - idle_from) : 0.0;
 
       if (!workers.count(t.job->id)) {
-        if (!cells.count(t.job->volume.get()) && cells.size() >= 2) {
+        if (!cells.count(t.job->source) && cells.size() >= 2) {
           workers.clear();  // they borrow the caches about to go
           cells.clear();
         }
         if (workers.size() > 4) workers.erase(workers.begin());  // oldest job ids first
-        auto& c = cells[t.job->volume.get()];
+        auto& c = cells[t.job->source];
         if (!c.second) {
-          c.first = t.job->volume;
-          c.second = t.job->volume->source->OpenThread(t.job->scene->request().cell_cache_bytes);
+          c.first = t.job->keep;
+          c.second = t.job->source->OpenThread(t.job->scene->request().cell_cache_bytes);
         }
         workers[t.job->id] = std::make_unique<render::TileWorker>(*t.job->scene, c.second.get());
       }
       auto& w = workers[t.job->id];
+      auto* fetching = dynamic_cast<redist::PartitionedThread*>(cells[t.job->source].second.get());
       const int ch = t.job->scene->channels();
       pixels.resize(static_cast<size_t>(t.rect.width()) * t.rect.height() * ch);
       const auto t0 = Clock::now();
-      w->RenderTile(t.rect, pixels.data());
+      try {
+        w->RenderTile(t.rect, pixels.data());
+      } catch (const std::exception& e) {  // a peer that cannot deliver a cell
+        workers.erase(t.job->id);
+        ReportJobError(t.job->id, proto::ERROR_UNAVAILABLE, e.what());
+        wait_start = Clock::now();
+        continue;
+      }
       const auto t1 = Clock::now();
       const double busy = seconds(t1 - t0);
       const render::TileCounters c = w->TakeCounters();
@@ -188,6 +216,12 @@ struct Worker::State {
       r->set_cells_decoded(c.cells_decoded);
       r->set_cache_hits(c.cache_hits);
       r->set_rays_terminated(c.rays_terminated);
+      if (fetching) {
+        const redist::FetchCounters f = fetching->TakeFetchCounters();
+        r->set_cells_fetched(f.cells);
+        r->set_fetch_bytes(f.bytes);
+        r->set_fetch_seconds(f.seconds);
+      }
       r->set_busy_seconds(busy);
       r->set_idle_seconds(idle);
       if (!t.job->setup_reported.exchange(true)) r->set_setup_seconds(t.job->setup_seconds);
@@ -197,6 +231,19 @@ struct Worker::State {
       wait_start = Clock::now();
       carried_send = seconds(wait_start - post_start);
     }
+  }
+
+  // From any thread: tells the master a job cannot be rendered here (it fails the job).
+  void ReportJobError(uint64_t job, proto::ErrorCode code, const std::string& message) {
+    asio::post(io, [this, job, code, message] {
+      Log("job " + std::to_string(job) + ": " + message);
+      if (!session) return;
+      proto::Envelope err;
+      err.mutable_error()->set_code(code);
+      err.mutable_error()->set_message(message);
+      err.mutable_error()->set_job_id(job);
+      session->Deliver(err);
+    });
   }
 
   // Results go out in batches, the size the master refills with: a render thread appends to
@@ -371,7 +418,81 @@ struct Worker::State {
     }
   }
 
+  // ---- redistribute mode ----
+  static std::string PlanKey(const proto::PartitionPlan& p) {
+    std::string key =
+        p.volume_sha256() + "/" + std::to_string(p.index()) + "/" + std::to_string(p.count());
+    for (const auto& a : p.peers()) key += " " + a.host() + ":" + std::to_string(a.port());
+    return key;
+  }
+
+  void OnPlan(const proto::PartitionPlan& plan) {
+    job_plans[plan.job_id()] = plan;
+    if (plan.index() >= plan.count()) return;  // serves nothing: prepared with its first tile
+    try {
+      PreparePartition(plan);
+    } catch (const Error& e) {
+      ReportJobError(plan.job_id(), proto::ERROR_BAD_REQUEST, e.what());
+    }
+  }
+
+  // The part of a plan, ready to render from (decoded and published on the cell server when
+  // this worker owns one); null while the volume is still being fetched (then it is prepared
+  // when the fetch completes). Decoding runs here, on the render threads' count of threads.
+  std::shared_ptr<PartitionedVolume> PreparePartition(const proto::PartitionPlan& plan) {
+    const std::string key = PlanKey(plan);
+    for (const auto& p : partitions)
+      if (p->key == key) return p;
+    const std::string& sha = plan.volume_sha256();
+    auto v = LoadCached(sha);
+    if (!v) {
+      plans_waiting[sha].push_back(plan);
+      StartFetch(sha);
+      return nullptr;
+    }
+    const redist::Part part{plan.index(), plan.count()};
+    if (plan.count() == 0 || plan.index() > plan.count() ||
+        static_cast<uint32_t>(plan.peers_size()) != plan.count())
+      throw Error("malformed partition plan from the master");
+    if (part.index < part.count && !cell_server)
+      throw Error("asked to serve a part without a cell server (--peers)");
+    redist::PeerPlan pp;
+    pp.sha256 = sha;
+    pp.part = part;
+    for (const auto& a : plan.peers()) {
+      pp.peers.push_back({a.host(), static_cast<uint16_t>(a.port())});
+      pp.names.push_back(a.name());
+    }
+    pp.token = options.token;
+    pp.name = options.name;
+    auto entry = std::make_shared<PartitionedVolume>();
+    entry->key = key;
+    entry->sha = sha;
+    entry->volume = v;
+    const auto t0 = Clock::now();
+    if (part.index < part.count) {
+      entry->owned = std::make_shared<redist::OwnedCells>(v->file->volume(), part, options.threads);
+      cell_server->Publish(sha, entry->owned);
+      Log("serving part " + std::to_string(part.index) + " of " + std::to_string(part.count) +
+          " of volume " + sha.substr(0, 12) + ": " + std::to_string(entry->owned->bytes() >> 20) +
+          " MiB decoded in " +
+          std::to_string(std::chrono::duration<double>(Clock::now() - t0).count()) + " s");
+    }
+    entry->source =
+        std::make_unique<redist::PartitionedSource>(v->file->volume(), pp, entry->owned);
+    partitions.push_back(entry);
+    while (partitions.size() > 2) {  // the oldest part goes (render threads may still hold it)
+      if (const auto& old = partitions.front(); old->owned && cell_server)
+        cell_server->Unpublish(old->sha, old->owned->part());
+      partitions.pop_front();
+    }
+    return entry;
+  }
+
   void ReleaseWaiting(const std::string& sha) {
+    auto plans_for = std::move(plans_waiting[sha]);
+    plans_waiting.erase(sha);
+    for (const auto& plan : plans_for) OnPlan(plan);
     auto tasks_for = std::move(waiting[sha]);
     waiting.erase(sha);
     for (auto& t : tasks_for) Submit(std::move(t.job), t.tile, t.attempt, t.rect, sha);
@@ -380,6 +501,7 @@ struct Worker::State {
   // ---- tiles ----
   void OnTile(const proto::TileAssignment& a) {
     if (a.has_request()) job_requests[a.job_id()] = a.request();
+    if (a.has_plan() && !job_plans.count(a.job_id())) OnPlan(a.plan());
     render::TileRect rect{static_cast<int>(a.x0()), static_cast<int>(a.y0()),
                           static_cast<int>(a.x1()), static_cast<int>(a.y1())};
     auto& job = jobs[a.job_id()];
@@ -393,13 +515,28 @@ struct Worker::State {
   void Submit(std::shared_ptr<JobRender> job, uint32_t tile, uint64_t attempt,
               render::TileRect rect, const std::string& sha) {
     if (!job->scene) {
-      std::shared_ptr<LoadedVolume> v;
+      // The job's source: the compressed volume, or for a redistribute job its partition.
+      std::shared_ptr<const render::Visibility>* visibility = nullptr;
       try {
-        v = LoadCached(sha);
+        if (auto plan = job_plans.find(job->id); plan != job_plans.end()) {
+          if (auto part = PreparePartition(plan->second)) {
+            job->source = part->source.get();
+            job->keep = part;
+            visibility = &part->visibility;
+          }
+        } else if (auto v = LoadCached(sha)) {
+          job->source = v->source.get();
+          job->keep = v;
+          visibility = &v->visibility;
+        }
       } catch (const Error& e) {
         Log(e.what());
+        if (job_plans.count(job->id)) {
+          ReportJobError(job->id, proto::ERROR_BAD_REQUEST, e.what());
+          return;
+        }
       }
-      if (!v) {
+      if (!job->source) {
         waiting[sha].push_back({job, tile, attempt, rect, generation});
         StartFetch(sha);
         return;
@@ -410,10 +547,9 @@ struct Worker::State {
         return;
       }
       try {
-        job->volume = v;
         job->scene = std::make_unique<render::Scene>(
-            *v->source, farm::ToRenderRequest(req->second, *v->source), v->visibility);
-        v->visibility = job->scene->visibility();
+            *job->source, farm::ToRenderRequest(req->second, *job->source), *visibility);
+        *visibility = job->scene->visibility();
         job->setup_seconds = std::chrono::duration<double>(Clock::now() - job->arrived).count();
       } catch (const Error& e) {
         proto::Envelope err;
@@ -452,6 +588,10 @@ struct Worker::State {
       hello->set_threads(static_cast<uint32_t>(options.threads));
       hello->set_build(std::string("zerocast ") + ZC_VERSION);
       hello->set_measured_speed(measured_speed);
+      if (cell_server) {
+        hello->set_peer_host(cell_server->address().host);
+        hello->set_peer_port(cell_server->address().port);
+      }
       std::error_code ec;
       for (const auto& e : fs::directory_iterator(options.cache_dir, ec))
         if (e.path().extension() == ".zcv") hello->add_cached_volumes(e.path().stem().string());
@@ -462,6 +602,8 @@ struct Worker::State {
       for (const auto& a : m.tile_assignments().tiles()) OnTile(a);
     } else if (m.has_tile_assignment()) {
       OnTile(m.tile_assignment());
+    } else if (m.has_partition_plan()) {
+      OnPlan(m.partition_plan());
     } else if (m.has_volume_chunk()) {
       OnChunk(m.volume_chunk());
     } else if (m.has_error()) {
@@ -527,6 +669,8 @@ struct Worker::State {
       }
       jobs.clear();
       job_requests.clear();
+      job_plans.clear();
+      plans_waiting.clear();
       waiting.clear();
       for (auto& [sha, f] : fetches) f.out.close();  // the .part files stay for resuming
       fetches.clear();
@@ -547,6 +691,10 @@ int Worker::Run() {
   for (const auto& e : fs::directory_iterator(s.options.cache_dir))  // leftovers of a crash
     if (e.path().extension() == ".part" && fs::file_size(e.path()) == 0) fs::remove(e.path());
   s.MeasureSpeed();
+  if (s.options.peers) {
+    s.cell_server = std::make_unique<redist::CellServer>(*s.options.peers, s.options.token);
+    s.Log("serving cells to peers on " + s.cell_server->address().ToString());
+  }
   for (int t = 0; t < s.options.threads; ++t) s.threads.emplace_back([&s] { s.RenderLoop(); });
   asio::co_spawn(s.io, s.ConnectLoop(), asio::detached);
   s.Heartbeat();

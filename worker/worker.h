@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "common/net/address.h"
@@ -26,6 +27,9 @@ struct WorkerOptions {
   std::chrono::milliseconds heartbeat{2000};
   uint64_t fetch_window = 8u << 20;           // bytes requested at a time
   uint64_t cache_limit = uint64_t{10} << 30;  // bytes of .zcv files kept; least recently used go
+  // Redistribute jobs (--peers): where this worker's cell server listens; absent = it serves
+  // no part (it can still render such jobs' tiles, fetching every cell).
+  std::optional<net::HostPort> peers;
 };
 
 class Worker {

@@ -90,7 +90,8 @@ proto::AuthResponse AnswerChallenge(std::string_view secret, const proto::Challe
 
 bool VerifyAuthResponse(std::string_view secret, const Nonce& nonce,
                         const proto::AuthResponse& response) {
-  if (response.role() != proto::ROLE_WORKER && response.role() != proto::ROLE_CLIENT) {
+  if (response.role() != proto::ROLE_WORKER && response.role() != proto::ROLE_CLIENT &&
+      response.role() != proto::ROLE_PEER) {
     return false;
   }
   if (response.hmac().size() != kAuthDigestBytes) return false;

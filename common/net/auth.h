@@ -44,7 +44,7 @@ proto::AuthResponse AnswerChallenge(std::string_view secret, const proto::Challe
                                     proto::Role role, std::string_view name);
 
 // True when `response` proves `secret` for this nonce and the role and name it carries (a
-// worker or client role; anything else fails).
+// worker, client or peer role; anything else fails).
 bool VerifyAuthResponse(std::string_view secret, const Nonce& nonce,
                         const proto::AuthResponse& response);
 

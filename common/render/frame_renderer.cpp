@@ -72,19 +72,23 @@ Frame RenderFrame(const Scene& scene, const FrameOptions& options) {
   if (options.thread_cells && options.thread_cells->size() < static_cast<size_t>(threads))
     options.thread_cells->resize(static_cast<size_t>(threads));
   std::atomic<int64_t> done{0};
-  ParallelForWithThread(threads, threads, [&](int64_t, int thread) {
+  ParallelForWithThread(threads, threads, [&](int64_t body, int thread) {
+    // One TileWorker per body, not per thread: a loaded machine may run both bodies on one
+    // thread, one after the other, and the second must not replace the first's counters.
+    auto& worker = workers[static_cast<size_t>(body)];
     if (options.thread_cells) {
       auto& cells = (*options.thread_cells)[thread];
       if (!cells) cells = scene.source().OpenThread(req.cell_cache_bytes);
-      workers[thread] = std::make_unique<TileWorker>(scene, cells.get());
+      worker = std::make_unique<TileWorker>(scene, cells.get());
     } else {
-      workers[thread] = std::make_unique<TileWorker>(scene);
+      worker = std::make_unique<TileWorker>(scene);
     }
     std::vector<float> px;
-    for (int64_t t = next_tile(thread); t >= 0; t = next_tile(thread)) {
+    for (int64_t t = next_tile(static_cast<int>(body)); t >= 0;
+         t = next_tile(static_cast<int>(body))) {
       const TileRect& r = tiles[t];
       px.resize(static_cast<size_t>(r.width()) * r.height() * frame.channels);
-      workers[thread]->RenderTile(r, px.data());
+      worker->RenderTile(r, px.data());
       for (int y = 0; y < r.height(); ++y)
         std::copy_n(px.data() + static_cast<size_t>(y) * r.width() * frame.channels,
                     static_cast<size_t>(r.width()) * frame.channels,

@@ -1,0 +1,346 @@
+#include "common/redist/cell_peer.h"
+
+#include <arpa/inet.h>
+#include <netdb.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include "common/net/auth.h"
+#include "common/net/framing.h"
+#include "common/util/check.h"
+
+namespace zc::redist {
+namespace {
+
+constexpr uint32_t kPreAuthMaxFrame = 64 * 1024;
+
+std::string Errno() {
+  return std::strerror(errno);
+}
+
+void WriteAll(int fd, const uint8_t* data, size_t size) {
+  while (size > 0) {
+    const ssize_t n = ::send(fd, data, size, MSG_NOSIGNAL);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) throw Error("send failed: " + Errno());
+    data += n;
+    size -= static_cast<size_t>(n);
+  }
+}
+
+// False at a clean end of stream before the first byte.
+bool ReadExact(int fd, uint8_t* data, size_t size) {
+  size_t got = 0;
+  while (got < size) {
+    const ssize_t n = ::recv(fd, data + got, size - got, 0);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) throw Error("timed out");
+    if (n < 0) throw Error("receive failed: " + Errno());
+    if (n == 0) {
+      if (got == 0) return false;
+      throw Error("connection closed mid-frame");
+    }
+    got += static_cast<size_t>(n);
+  }
+  return true;
+}
+
+void Send(int fd, const proto::Envelope& e) {
+  const net::FrameBytes frame = net::EncodeFrame(e);
+  WriteAll(fd, frame.data(), frame.size());
+}
+
+// One frame, parsed; false at a clean end of stream.
+bool Receive(int fd, uint32_t max_frame, proto::Envelope& e) {
+  uint8_t header[4];
+  if (!ReadExact(fd, header, 4)) return false;
+  const uint32_t size = (uint32_t{header[0]} << 24) | (uint32_t{header[1]} << 16) |
+                        (uint32_t{header[2]} << 8) | uint32_t{header[3]};
+  if (size == 0 || size > max_frame)
+    throw Error("frame of " + std::to_string(size) + " bytes refused (limit " +
+                std::to_string(max_frame) + ")");
+  std::vector<uint8_t> body(size);
+  if (!ReadExact(fd, body.data(), size)) throw Error("connection closed mid-frame");
+  if (!e.ParseFromArray(body.data(), static_cast<int>(size)) ||
+      e.body_case() == proto::Envelope::BODY_NOT_SET)
+    throw Error("bytes that are not a ZeroCast message");
+  return true;
+}
+
+proto::Envelope ErrorEnvelope(proto::ErrorCode code, const std::string& message) {
+  proto::Envelope e;
+  e.mutable_error()->set_code(code);
+  e.mutable_error()->set_message(message);
+  return e;
+}
+
+bool IsLoopback(const sockaddr* a) {
+  if (a->sa_family == AF_INET)
+    return (ntohl(reinterpret_cast<const sockaddr_in*>(a)->sin_addr.s_addr) >> 24) == 127;
+  if (a->sa_family == AF_INET6)
+    return IN6_IS_ADDR_LOOPBACK(&reinterpret_cast<const sockaddr_in6*>(a)->sin6_addr);
+  return false;
+}
+
+struct AddrInfo {
+  addrinfo* list = nullptr;
+  AddrInfo(const net::HostPort& a, bool passive) {
+    addrinfo hints{};
+    hints.ai_family = AF_UNSPEC;
+    hints.ai_socktype = SOCK_STREAM;
+    hints.ai_flags = passive ? AI_PASSIVE : 0;
+    const std::string port = std::to_string(a.port);
+    const int rc = ::getaddrinfo(a.host.c_str(), port.c_str(), &hints, &list);
+    if (rc != 0) throw Error("cannot resolve " + a.ToString() + ": " + ::gai_strerror(rc));
+  }
+  ~AddrInfo() {
+    if (list) ::freeaddrinfo(list);
+  }
+};
+
+}  // namespace
+
+// ---- server ----
+
+CellServer::CellServer(const net::HostPort& listen, std::string token) : token_(std::move(token)) {
+  AddrInfo ai(listen, true);
+  std::string why = "no usable address";
+  for (addrinfo* a = ai.list; a; a = a->ai_next) {
+    if (token_.empty() && !IsLoopback(a->ai_addr)) {
+      why = "without --token-file peers may listen on a loopback address only";
+      continue;
+    }
+    const int fd = ::socket(a->ai_family, a->ai_socktype | SOCK_CLOEXEC, a->ai_protocol);
+    if (fd < 0) continue;
+    const int one = 1;
+    ::setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+    if (::bind(fd, a->ai_addr, a->ai_addrlen) != 0 || ::listen(fd, 64) != 0) {
+      why = Errno();
+      ::close(fd);
+      continue;
+    }
+    listen_fd_ = fd;
+    break;
+  }
+  if (listen_fd_ < 0) throw Error("cannot serve cells on " + listen.ToString() + ": " + why);
+  sockaddr_storage bound{};
+  socklen_t len = sizeof bound;
+  ::getsockname(listen_fd_, reinterpret_cast<sockaddr*>(&bound), &len);
+  address_.host = listen.host;
+  address_.port =
+      ntohs(bound.ss_family == AF_INET6 ? reinterpret_cast<sockaddr_in6*>(&bound)->sin6_port
+                                        : reinterpret_cast<sockaddr_in*>(&bound)->sin_port);
+  acceptor_ = std::thread([this] { AcceptLoop(); });
+}
+
+CellServer::~CellServer() {
+  Stop();
+}
+
+void CellServer::Stop() {
+  {
+    std::lock_guard lock(mutex_);
+    if (stopping_) return;
+    stopping_ = true;
+    for (int fd : connections_) ::shutdown(fd, SHUT_RDWR);
+  }
+  published_.notify_all();
+  ::shutdown(listen_fd_, SHUT_RDWR);
+  if (acceptor_.joinable()) acceptor_.join();
+  ::close(listen_fd_);
+  std::vector<std::thread> threads;
+  {
+    std::lock_guard lock(mutex_);
+    threads.swap(threads_);
+  }
+  for (auto& t : threads) t.join();
+}
+
+void CellServer::Publish(const std::string& sha, std::shared_ptr<const OwnedCells> cells) {
+  {
+    std::lock_guard lock(mutex_);
+    parts_[{sha, cells->part().index, cells->part().count}] = std::move(cells);
+  }
+  published_.notify_all();
+}
+
+void CellServer::Unpublish(const std::string& sha, Part part) {
+  std::lock_guard lock(mutex_);
+  parts_.erase({sha, part.index, part.count});
+}
+
+uint64_t CellServer::cells_served() const {
+  std::lock_guard lock(mutex_);
+  return cells_served_;
+}
+
+void CellServer::AcceptLoop() {
+  while (true) {
+    const int fd = ::accept4(listen_fd_, nullptr, nullptr, SOCK_CLOEXEC);
+    std::lock_guard lock(mutex_);
+    if (stopping_) {
+      if (fd >= 0) ::close(fd);
+      return;
+    }
+    if (fd < 0) {
+      if (errno == EINTR || errno == ECONNABORTED || errno == EMFILE || errno == ENFILE) continue;
+      return;
+    }
+    const int one = 1;
+    ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+    connections_.push_back(fd);
+    threads_.emplace_back([this, fd] { Serve(fd); });
+  }
+}
+
+std::shared_ptr<const OwnedCells> CellServer::Find(const Key& key) {
+  std::unique_lock lock(mutex_);
+  std::shared_ptr<const OwnedCells> found;
+  published_.wait_for(lock, publish_wait_, [&] {
+    if (auto it = parts_.find(key); it != parts_.end()) found = it->second;
+    return found || stopping_;
+  });
+  return found;
+}
+
+void CellServer::Serve(int fd) {
+  try {
+    // Authentication, as with the master: the peer proves the shared secret for a fresh nonce.
+    const net::Nonce nonce = net::MakeNonce();
+    proto::Envelope challenge;
+    *challenge.mutable_challenge() = net::MakeChallenge(nonce);
+    Send(fd, challenge);
+    proto::Envelope m;
+    if (Receive(fd, kPreAuthMaxFrame, m)) {
+      const bool ok = m.has_auth_response() && m.auth_response().role() == proto::ROLE_PEER &&
+                      (token_.empty() || net::VerifyAuthResponse(token_, nonce, m.auth_response()));
+      proto::Envelope result;
+      result.mutable_auth_result()->set_ok(ok);
+      if (!ok)
+        result.mutable_auth_result()->set_message(
+            "wrong token: the shared secret does not match this worker's");
+      Send(fd, result);
+      while (ok && Receive(fd, net::kDefaultMaxFrame, m)) {
+        if (!m.has_cell_request()) {
+          Send(fd, ErrorEnvelope(proto::ERROR_BAD_REQUEST, "expected a cell request"));
+          break;
+        }
+        const auto& r = m.cell_request();
+        std::shared_ptr<const OwnedCells> cells;
+        if (r.count() > 0 && r.index() < r.count())
+          cells = Find({r.volume_sha256(), r.index(), r.count()});
+        if (!cells) {
+          Send(fd, ErrorEnvelope(proto::ERROR_NOT_FOUND,
+                                 "this worker does not serve part " + std::to_string(r.index()) +
+                                     " of " + std::to_string(r.count()) + " of volume " +
+                                     r.volume_sha256().substr(0, 12)));
+          break;
+        }
+        proto::Envelope reply;
+        std::string* data = reply.mutable_cell_reply()->mutable_data();
+        data->reserve(static_cast<size_t>(r.cells_size()) *
+                      (1 + 4 * static_cast<size_t>(cells->values_per_cell())));
+        bool bad = false;
+        for (const uint64_t key : r.cells()) {
+          const auto block = static_cast<int64_t>(key / codec::kCellsPerBlock);
+          if (!cells->Owns(block)) {
+            bad = true;
+            break;
+          }
+          PackCell(cells->Cell(block, static_cast<int>(key % codec::kCellsPerBlock)),
+                   cells->values_per_cell(), *data);
+        }
+        if (bad) {
+          Send(fd, ErrorEnvelope(proto::ERROR_BAD_REQUEST, "a cell outside the part requested"));
+          break;
+        }
+        Send(fd, reply);
+        std::lock_guard lock(mutex_);
+        cells_served_ += static_cast<uint64_t>(r.cells_size());
+      }
+    }
+  } catch (const std::exception&) {
+    // A broken peer connection ends that connection only.
+  }
+  std::lock_guard lock(mutex_);
+  std::erase(connections_, fd);
+  ::close(fd);
+}
+
+// ---- client ----
+
+CellClient::CellClient(const net::HostPort& server, const std::string& token,
+                       const std::string& name, std::chrono::milliseconds timeout)
+    : server_(server) {
+  AddrInfo ai(server, false);
+  std::string why = "no address";
+  for (addrinfo* a = ai.list; a && fd_ < 0; a = a->ai_next) {
+    const int fd = ::socket(a->ai_family, a->ai_socktype | SOCK_CLOEXEC, a->ai_protocol);
+    if (fd < 0) continue;
+    if (::connect(fd, a->ai_addr, a->ai_addrlen) != 0) {
+      why = Errno();
+      ::close(fd);
+      continue;
+    }
+    fd_ = fd;
+  }
+  if (fd_ < 0) throw Error("cannot reach the peer at " + server.ToString() + ": " + why);
+  const int one = 1;
+  ::setsockopt(fd_, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+  timeval tv{};
+  tv.tv_sec = static_cast<time_t>(timeout.count() / 1000);
+  tv.tv_usec = static_cast<suseconds_t>((timeout.count() % 1000) * 1000);
+  ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  ::setsockopt(fd_, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof tv);
+  try {
+    proto::Envelope m;
+    if (!Receive(fd_, kPreAuthMaxFrame, m) || !m.has_challenge())
+      throw Error("no challenge from the cell server");
+    proto::Envelope answer;
+    *answer.mutable_auth_response() =
+        net::AnswerChallenge(token, m.challenge(), proto::ROLE_PEER, name);
+    Send(fd_, answer);
+    if (!Receive(fd_, kPreAuthMaxFrame, m) || !m.has_auth_result())
+      throw Error("no authentication result");
+    if (!m.auth_result().ok()) throw Error("refused: " + m.auth_result().message());
+  } catch (const Error& e) {
+    ::close(fd_);
+    fd_ = -1;
+    throw Error("peer " + server.ToString() + ": " + e.what());
+  }
+}
+
+CellClient::~CellClient() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+size_t CellClient::Fetch(const std::string& sha, Part part, std::span<const uint64_t> keys,
+                         int values_per_cell, float* out) {
+  try {
+    proto::Envelope request;
+    auto* r = request.mutable_cell_request();
+    r->set_volume_sha256(sha);
+    r->set_index(part.index);
+    r->set_count(part.count);
+    r->mutable_cells()->Add(keys.begin(), keys.end());
+    Send(fd_, request);
+    proto::Envelope reply;
+    if (!Receive(fd_, net::kDefaultMaxFrame, reply)) throw Error("the connection closed");
+    if (reply.has_error()) throw Error(reply.error().message());
+    if (!reply.has_cell_reply()) throw Error("expected a cell reply");
+    const std::string& data = reply.cell_reply().data();
+    size_t at = 0;
+    for (size_t i = 0; i < keys.size(); ++i)
+      UnpackCell(data, at, out + i * static_cast<size_t>(values_per_cell), values_per_cell);
+    return data.size();
+  } catch (const Error& e) {
+    throw Error("fetching cells from the peer at " + server_.ToString() + ": " + e.what());
+  }
+}
+
+}  // namespace zc::redist
