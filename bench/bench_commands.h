@@ -69,4 +69,24 @@ struct SimulateArgs {
 };
 int RunSimulate(const SimulateArgs& args);
 
+// Fig. 3 of the paper: getting the cells a worker needs by reconstruction (decoding them from
+// the local compressed volume) or by redistribution (fetching them from the workers that own
+// them, the redistribute mode's cell servers). One process per role:
+//   serve:  holds part I of N decoded and serves it until SIGTERM/SIGINT
+//   fetch:  fetches every cell of the set that part I does not own from the other parts
+//   decode: decodes every cell of the set, as a compressed-mode worker must
+struct CellsArgs {
+  std::string volume;  // .zcv
+  std::string mode;    // serve | fetch | decode
+  uint32_t part = 0, parts = 1;
+  std::string listen;              // serve: HOST:PORT
+  std::vector<std::string> peers;  // fetch: HOST:PORT of part 0 .. N-1 (its own is unused)
+  std::string token_file;
+  std::string set = "all";  // all | visible (cells the TF can make visible, with their rim)
+  std::string tf = "auto";
+  uint32_t batch = 256;  // cells per request
+  bool verify = false;   // fetch: compare every fetched cell with a local decode (not timed)
+};
+int RunCells(const CellsArgs& args);
+
 }  // namespace zc::bench

@@ -4,8 +4,8 @@
 # Makes the volumes (the real Colin27 head from Debian's mricron-data, and the CT-like
 # 512x512x1440 volume derived from it), then runs: the codec benchmark on both (Fig. 1), the
 # loopback farm benchmark in two views, the scheduler simulation (CSV + PNG, 512x1024 and
-# 4096x4096), and, as root, the emulated-network and heterogeneous-farm runs (skipped, saying
-# so, otherwise). Every result goes to OUT_DIR with the command that made it.
+# 4096x4096), and, as root, the emulated-network and heterogeneous-farm runs and the
+# reconstruction-vs-redistribution comparison (Fig. 3) (skipped, saying so, otherwise). Every result goes to OUT_DIR with the command that made it.
 set -euo pipefail
 build=$(readlink -f "$1")
 out=$(mkdir -p "${2:-out/experiments}" && readlink -f "${2:-out/experiments}")
@@ -26,9 +26,12 @@ echo "machine: $(nproc) CPUs, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f
 
 # Volumes.
 vm_raw="$out/vm.raw" vm="$out/vm7.zcv" head7="$out/ch2_7.zcv"
+vm100="$out/vm100.zcv" head100="$out/ch2_100.zcv"  # lossless: what redistribution's parts hold
 [ -f "$vm_raw" ] || run "$out/make_ct.txt" "$bench" make-ct "$head_nii" -o "$vm_raw"
 [ -f "$vm" ] || run "$out/compress_vm.txt" "$zc" compress "$vm_raw" -o "$vm"
 [ -f "$head7" ] || run "$out/compress_head.txt" "$zc" compress "$head_nii" -o "$head7"
+[ -f "$vm100" ] || run "$out/compress_vm100.txt" "$zc" compress "$vm_raw" -o "$vm100" --target 100%
+[ -f "$head100" ] || run "$out/compress_head100.txt" "$zc" compress "$head_nii" -o "$head100" --target 100%
 
 # Fig. 1: voxel reconstruction vs uncompressed access.
 run "$out/codec_head.json" "$bench" codec "$head_nii" --json
@@ -49,6 +52,7 @@ run "$out/sim_4096.txt" "$bench" simulate "$vm" --size 4096x4096 --workers 1,16,
   --tiles 8,16,32 --measure-threads 2 --csv "$out/sim_4096x4096_1gbit.csv"
 run "$out/sim_validate.txt" "$bench" simulate "$vm" --workers 1,2 --tiles 8 --zoom 2.2 \
   --latency-us 10 --master-syscall-us 12 --worker-io-us 12 --measure-threads 1
+run "$out/sim_cpu_validate.txt" "$here/cpu_validate.sh" "$build" "$vm" --workers 1,2,3,4
 for csv in "$out"/sim_*.csv; do "$here/plot_scaling.sh" "$csv" "${csv%.csv}.png" >> "$log"; done
 
 # Emulated networks and a heterogeneous farm: root only.
@@ -59,6 +63,20 @@ if [ "$(id -u)" = 0 ]; then
   run "$out/netns_frames_100m.txt" "$here/netns_farm.sh" "$build" "$vm" frames --rate 100mbit \
     --delay-ms 1 --workers 1,2 -- --size 512x1024 --tile 8x8 --zoom 2.2
   run "$out/hetero.txt" "$here/hetero_farm.sh" "$build" "$vm" --quota 50
+  # Fig. 3: reconstruction vs redistribution of the cells each of n workers needs.
+  for rate in 100mbit 1gbit; do
+    for set in all visible; do
+      run "$out/fig3_head_${rate}_${set}.txt" "$here/netns_farm.sh" "$build" "$head7" cells \
+        --full "$head100" --rate "$rate" --workers 2,4,8 --set "$set" --tf mri
+      run "$out/fig3_vm_${rate}_${set}.txt" "$here/netns_farm.sh" "$build" "$vm" cells \
+        --full "$vm100" --rate "$rate" --workers 2,4,8 --set "$set" --tf mri
+    done
+    # The same frames through the farm: compressed mode (7%) vs redistribute mode (100%).
+    run "$out/redist_frames_head_${rate}_compressed.txt" "$here/netns_farm.sh" "$build" "$head7" \
+      frames --rate "$rate" --workers 2 -- --size 512x512 --tile 8x8 --tf mri
+    run "$out/redist_frames_head_${rate}_redistribute.txt" "$here/netns_farm.sh" "$build" \
+      "$head100" frames --rate "$rate" --workers 2 -- --size 512x512 --tile 8x8 --tf mri --redistribute
+  done
 else
   echo "experiments.sh: not root: emulated-network and heterogeneous runs skipped" | tee -a "$log"
 fi

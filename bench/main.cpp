@@ -105,8 +105,33 @@ int main(int argc, char** argv) {
   sm->add_flag("--cold-setup", sim.cold_setup,
                "charge the full per-job set-up (default: a later frame of the same TF)");
   sm->add_flag("--json", sim.json, "print JSON");
+  zc::bench::CellsArgs cells;
+  std::string cells_part = "0/1", cells_peers;
+  CLI::App* ce = app.add_subcommand(
+      "cells", "Reconstruction vs redistribution of the cells a worker needs (paper Fig. 3)");
+  ce->add_option("MODE", cells.mode, "serve | fetch | decode")->required();
+  ce->add_option("VOLUME", cells.volume, ".zcv file")->required();
+  ce->add_option("--part", cells_part, "I/N: this process's part")->capture_default_str();
+  ce->add_option("--listen", cells.listen, "serve: HOST:PORT")->capture_default_str();
+  ce->add_option("--peers", cells_peers, "fetch: HOST:PORT of every part, comma-separated");
+  ce->add_option("--token-file", cells.token_file, "shared secret");
+  ce->add_option("--set", cells.set, "all | visible (cells the TF can make visible)")
+      ->capture_default_str();
+  ce->add_option("--tf", cells.tf, "preset or .json, for --set visible")->capture_default_str();
+  ce->add_option("--batch", cells.batch, "cells per request")->capture_default_str();
+  ce->add_flag("--verify", cells.verify, "compare every fetched cell with a local decode");
   try {
     app.parse(argc, argv);
+    if (ce->parsed()) {
+      const auto slash = cells_part.find('/');
+      if (slash == std::string::npos)
+        throw zc::Error("--part must be I/N, got '" + cells_part + "'");
+      cells.part = static_cast<uint32_t>(zc::ParseInt(cells_part.substr(0, slash), "--part"));
+      cells.parts = static_cast<uint32_t>(zc::ParseInt(cells_part.substr(slash + 1), "--part"));
+      for (const auto& p : zc::Split(cells_peers, ','))
+        if (!p.empty()) cells.peers.push_back(p);
+      return zc::bench::RunCells(cells);
+    }
     if (sm->parsed()) {
       const auto s = zc::ParseSize(sim_size, "--size");
       sim.width = static_cast<int>(s[0]);

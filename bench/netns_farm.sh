@@ -10,15 +10,24 @@
 #       volume transfer to a cold worker vs a plain socket copy of the same file
 #   bench/netns_farm.sh BUILD VOLUME.zcv frames [--rate 1gbit] [--delay-ms D] [--workers 1,2]
 #       [-- render flags]   frame time at the master for each worker count (1-thread workers)
+#   bench/netns_farm.sh BUILD VOLUME.zcv cells  --full FULL.zcv [--rate R] [--workers 2,4,8]
+#       [--set all|visible] [--tf PRESET] [--batch 256]   paper Fig. 3: each of n workers fetches the cells it
+#       lacks from the n parts of FULL.zcv (zerocast-bench cells, the redistribute mode's cell
+#       servers), all n at once; reconstruction = decoding the same set from VOLUME.zcv
 set -euo pipefail
 build=$(readlink -f "$1") volume=$(readlink -f "$2") experiment=$3
 shift 3
 rate=100mbit delay_ms=0 worker_counts=1,2 flags=(--size 512x1024 --tile 8x8)
+full= cell_set=all tf=auto batch=256
 while [ $# -gt 0 ]; do
   case $1 in
     --rate) rate=$2; shift 2 ;;
     --delay-ms) delay_ms=$2; shift 2 ;;
     --workers) worker_counts=$2; shift 2 ;;
+    --full) full=$(readlink -f "$2"); shift 2 ;;
+    --set) cell_set=$2; shift 2 ;;
+    --tf) tf=$2; shift 2 ;;
+    --batch) batch=$2; shift 2 ;;
     --) shift; flags=("$@"); break ;;
     *) echo "netns_farm.sh: unknown option $1" >&2; exit 2 ;;
   esac
@@ -42,12 +51,16 @@ cleanup() {
   done
   rm -rf "$work"
 }
+# Refuse to run beside another run (its namespaces are not ours to delete), then own ours.
+for ns in "${namespaces[@]}"; do
+  if ip netns list | grep -qw "$ns"; then
+    echo "netns_farm.sh: namespace $ns exists already" >&2
+    rmdir "$work"
+    exit 1
+  fi
+done
 trap cleanup EXIT
 trap 'exit 130' INT TERM
-
-for ns in "${namespaces[@]}"; do
-  if ip netns list | grep -qw "$ns"; then echo "netns_farm.sh: namespace $ns exists already" >&2; exit 1; fi
-done
 
 # A shaped link both ways: tbf on the node's side (its uploads) and on the bridge port (its downloads).
 shape() {  # namespace device
@@ -89,7 +102,8 @@ fi
 zc() { ip netns exec zc-m "$build/client/zerocast" "$@" --master 10.77.0.1:7700 --token-file "$work/token"; }
 start_worker() {  # index
   ip netns exec "zc-w$1" "$build/worker/zerocast-worker" --master "10.77.0.1:$port" \
-    --cache "$work/cache-$1" --threads 1 --name "w$1" --token-file "$work/token" > "$work/w$1.log" 2>&1 &
+    --cache "$work/cache-$1" --threads 1 --name "w$1" --token-file "$work/token" \
+    --peers "10.77.0.$((10 + $1)):0" > "$work/w$1.log" 2>&1 &  # a cell server, for --redistribute
 }
 wait_workers() {  # count
   for _ in $(seq 300); do
@@ -121,15 +135,64 @@ case $experiment in
     for n in $(echo "$worker_counts" | tr , ' '); do
       while [ "$started" -lt "$n" ]; do started=$((started + 1)); start_worker "$started"; done
       wait_workers "$n"
-      zc render vol -o "$work/frame.png" "${flags[@]}" > /dev/null  # every worker warm
-      spans=()
+      # The first frame warms every worker (volume fetched, parts decoded, caches filled).
+      first=$(zc render vol -o "$work/frame.png" --json "${flags[@]}")
+      summary='import json,sys; j=json.load(sys.stdin); print(", ".join("%s %s" % (k, j.get(k)) for k in ("master_seconds", "partitions", "cells_decoded", "cells_fetched", "fetch_bytes", "fetch_seconds")))'
+      echo "workers $n: first frame: $(echo "$first" | python3 -c "$summary")"
+      spans=() last=
       for r in 1 2 3; do
-        spans+=("$(zc render vol -o "$work/frame.png" --json "${flags[@]}" |
-          sed -n 's/.*"master_seconds": \([0-9.e-]*\).*/\1/p')")
+        last=$(zc render vol -o "$work/frame.png" --json "${flags[@]}")
+        spans+=("$(echo "$last" | python3 -c 'import json,sys; print(json.load(sys.stdin)["master_seconds"])')")
       done
       median=$(printf '%s\n' "${spans[@]}" | sort -n | sed -n 2p)
-      echo "workers $n: frame at the master ${median} s (runs: ${spans[*]})"
+      echo "workers $n: frame at the master ${median} s (runs: ${spans[*]}); last run: $(echo "$last" | python3 -c "$summary")"
     done
     ;;
-  *) echo "netns_farm.sh: experiment is cold or frames" >&2; exit 2 ;;
+  cells)
+    [ -n "$full" ] || { echo "netns_farm.sh: cells needs --full FULL.zcv (the volume the parts hold)" >&2; exit 2; }
+    bench="$build/bench/zerocast-bench"
+    recon=$("$bench" cells decode "$volume" --set "$cell_set" --tf "$tf")
+    recon_s=$(echo "$recon" | python3 -c 'import json,sys; print(json.load(sys.stdin)["decode_seconds"])')
+    echo "reconstruction (one thread decodes the set from $(basename "$volume")): $recon"
+    echo "cells per request: $batch (the farm's redistribute mode asks for 1)"
+    echo "workers set cells_per_worker MB_per_worker redistribution_mean_s redistribution_max_s reconstruction_s ratio_max"
+    for n in $(echo "$worker_counts" | tr , ' '); do
+      peers= servers=()
+      for i in $(seq "$n"); do
+        peers+="${peers:+,}10.77.0.$((10 + i)):7800"
+        ip netns exec "zc-w$i" "$bench" cells serve "$full" --part "$((i - 1))/$n" \
+          --listen "10.77.0.$((10 + i)):7800" --token-file "$work/token" > "$work/serve$i.txt" 2>&1 &
+        servers+=($!)
+      done
+      for i in $(seq "$n"); do
+        for _ in $(seq 600); do grep -q serving "$work/serve$i.txt" && break; sleep 0.1; done
+        grep -q serving "$work/serve$i.txt" || { cat "$work/serve$i.txt" >&2; exit 1; }
+      done
+      fetchers=()
+      for i in $(seq "$n"); do
+        ip netns exec "zc-w$i" "$bench" cells fetch "$full" --part "$((i - 1))/$n" --peers "$peers" \
+          --set "$cell_set" --tf "$tf" --batch "$batch" --token-file "$work/token" > "$work/fetch$i.txt" &
+        fetchers+=($!)
+      done
+      failed=0
+      for p in "${fetchers[@]}"; do wait "$p" || failed=1; done
+      if [ "$failed" = 1 ]; then  # say what the servers saw, then stop
+        for i in $(seq "$n"); do echo "server $i:"; cat "$work/serve$i.txt"; done >&2
+        exit 1
+      fi
+      kill "${servers[@]}" 2>/dev/null || true
+      wait "${servers[@]}" 2>/dev/null || true
+      cat "$work"/fetch*.txt | python3 -c '
+import json, sys
+rows = [json.loads(l) for l in sys.stdin if l.strip()]
+n, recon = len(rows), float(sys.argv[1])
+mean = sum(r["fetch_seconds"] for r in rows) / n
+worst = max(r["fetch_seconds"] for r in rows)
+print(n, rows[0]["set"], sum(r["cells"] for r in rows) // n,
+      "%.2f" % (sum(r["bytes"] for r in rows) / n / 1e6), "%.3f" % mean, "%.3f" % worst,
+      "%.4f" % recon, "%.1f" % (worst / recon))' "$recon_s"
+      rm -f "$work"/fetch*.txt
+    done
+    ;;
+  *) echo "netns_farm.sh: experiment is cold, frames or cells" >&2; exit 2 ;;
 esac

@@ -106,6 +106,9 @@ struct Worker::State {
   std::map<uint64_t, proto::PartitionPlan> job_plans;
   std::deque<std::shared_ptr<PartitionedVolume>> partitions;
   std::map<std::string, std::vector<proto::PartitionPlan>> plans_waiting;
+  std::set<std::string> partitions_loading;  // plan keys whose part is being decoded
+  std::mutex decoders_mutex;
+  std::vector<std::thread> decoders;  // joined when the worker stops
 
   // Render pool.
   std::mutex mutex;
@@ -437,12 +440,15 @@ struct Worker::State {
   }
 
   // The part of a plan, ready to render from (decoded and published on the cell server when
-  // this worker owns one); null while the volume is still being fetched (then it is prepared
-  // when the fetch completes). Decoding runs here, on the render threads' count of threads.
+  // this worker owns one); null while the volume is still being fetched or the part decoded
+  // (then the tiles waiting for the volume are submitted again when it is ready). The decode
+  // runs on a thread of its own, on the render threads' count of threads, so this io thread
+  // keeps its heartbeats going.
   std::shared_ptr<PartitionedVolume> PreparePartition(const proto::PartitionPlan& plan) {
     const std::string key = PlanKey(plan);
     for (const auto& p : partitions)
       if (p->key == key) return p;
+    if (partitions_loading.count(key)) return nullptr;
     const std::string& sha = plan.volume_sha256();
     auto v = LoadCached(sha);
     if (!v) {
@@ -469,17 +475,43 @@ struct Worker::State {
     entry->key = key;
     entry->sha = sha;
     entry->volume = v;
-    const auto t0 = Clock::now();
-    if (part.index < part.count) {
-      entry->owned = std::make_shared<redist::OwnedCells>(v->file->volume(), part, options.threads);
-      cell_server->Publish(sha, entry->owned);
-      Log("serving part " + std::to_string(part.index) + " of " + std::to_string(part.count) +
-          " of volume " + sha.substr(0, 12) + ": " + std::to_string(entry->owned->bytes() >> 20) +
-          " MiB decoded in " +
-          std::to_string(std::chrono::duration<double>(Clock::now() - t0).count()) + " s");
-    }
-    entry->source =
-        std::make_unique<redist::PartitionedSource>(v->file->volume(), pp, entry->owned);
+    entry->source = std::make_unique<redist::PartitionedSource>(v->file->volume(), pp, nullptr);
+    if (part.index == part.count) return AddPartition(entry);  // owns nothing: nothing to decode
+    partitions_loading.insert(key);
+    std::lock_guard lock(decoders_mutex);
+    decoders.emplace_back([this, entry, pp, job = plan.job_id()] {
+      const auto t0 = Clock::now();
+      std::shared_ptr<const redist::OwnedCells> owned;
+      std::string error;
+      try {
+        owned = std::make_shared<redist::OwnedCells>(entry->volume->file->volume(), pp.part,
+                                                     options.threads);
+      } catch (const std::exception& e) {
+        error = e.what();
+      }
+      const double took = std::chrono::duration<double>(Clock::now() - t0).count();
+      asio::post(io, [this, entry, pp, owned, error, took, job] {
+        partitions_loading.erase(entry->key);
+        if (!owned) {
+          ReportJobError(job, proto::ERROR_INTERNAL, "decoding its part: " + error);
+          return;
+        }
+        entry->owned = owned;
+        entry->source =
+            std::make_unique<redist::PartitionedSource>(entry->volume->file->volume(), pp, owned);
+        cell_server->Publish(entry->sha, owned);
+        Log("serving part " + std::to_string(pp.part.index) + " of " +
+            std::to_string(pp.part.count) + " of volume " + entry->sha.substr(0, 12) + ": " +
+            std::to_string(owned->bytes() >> 20) + " MiB decoded in " + std::to_string(took) +
+            " s");
+        AddPartition(entry);
+        ReleaseWaiting(entry->sha);
+      });
+    });
+    return nullptr;
+  }
+
+  std::shared_ptr<PartitionedVolume> AddPartition(std::shared_ptr<PartitionedVolume> entry) {
     partitions.push_back(entry);
     while (partitions.size() > 2) {  // the oldest part goes (render threads may still hold it)
       if (const auto& old = partitions.front(); old->owned && cell_server)
@@ -536,9 +568,9 @@ struct Worker::State {
           return;
         }
       }
-      if (!job->source) {
+      if (!job->source) {  // the volume is on its way, or its part being decoded
         waiting[sha].push_back({job, tile, attempt, rect, generation});
-        StartFetch(sha);
+        if (!fs::exists(Path(sha))) StartFetch(sha);
         return;
       }
       auto req = job_requests.find(job->id);
@@ -706,6 +738,9 @@ int Worker::Run() {
   s.cv.notify_all();
   for (auto& t : s.threads) t.join();
   s.threads.clear();
+  std::lock_guard lock(s.decoders_mutex);
+  for (auto& t : s.decoders) t.join();
+  s.decoders.clear();
   return s.exit_status;
 }
 
