@@ -41,6 +41,14 @@ run "$out/codec_vm.json" "$bench" codec "$vm_raw" --json
 run "$out/farm_default.txt" "$here/farm_bench.sh" "$build" "$vm"
 run "$out/farm_zoom2.2.txt" "$here/farm_bench.sh" "$build" "$vm" --size 512x1024 --tile 8x8 --zoom 2.2
 
+# Fig. 5/6 on this machine's real farm (2 workers = 2 cores): tile sizes, utilization, angles.
+run "$out/sweep_tiles_512x1024.txt" "$here/farm_sweep.sh" "$build" "$vm" tiles --workers 2 \
+  --csv "$out/sweep_tiles_512x1024.csv" -- --size 512x1024 --zoom 2.2
+run "$out/sweep_tiles_512x512.txt" "$here/farm_sweep.sh" "$build" "$vm" tiles --workers 2 \
+  --csv "$out/sweep_tiles_512x512.csv" -- --size 512x512
+run "$out/sweep_angles.txt" "$here/farm_sweep.sh" "$build" "$vm" angles --workers 2 \
+  --csv "$out/sweep_angles.csv" --png "$out/sweep_angles.png" -- --size 512x1024 --tile 8x8 --zoom 2.2
+
 # Fig. 5/6 by simulation, driving the master's scheduler.
 run "$out/sim_512x1024.txt" "$bench" simulate "$vm" --workers 1,2,4,16,96,1000 \
   --tiles 2,4,8,16,32,64 --measure-threads 1 --csv "$out/sim_512x1024_1gbit.csv"

@@ -34,6 +34,8 @@ add_test(NAME Bench.HeteroFarmScriptSyntax COMMAND bash -n ${PROJECT_SOURCE_DIR}
 add_test(NAME Bench.ExperimentsScriptSyntax COMMAND bash -n ${PROJECT_SOURCE_DIR}/bench/experiments.sh)
 add_test(NAME Bench.PlotScalingWritesAPng
   COMMAND ${PROJECT_SOURCE_DIR}/tests/bench/plot_scaling_test.sh ${PROJECT_SOURCE_DIR})
+add_test(NAME Bench.FarmSweepRunsAndSplitsTheTime
+  COMMAND ${PROJECT_SOURCE_DIR}/tests/bench/farm_sweep_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
 add_test(NAME Bench.CpuValidateScriptSyntax COMMAND bash -n ${PROJECT_SOURCE_DIR}/bench/cpu_validate.sh)
 add_test(NAME Bench.CellsFetchedEqualLocalDecode
   COMMAND ${PROJECT_SOURCE_DIR}/tests/bench/cells_test.sh ${PROJECT_BINARY_DIR})
