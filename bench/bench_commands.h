@@ -57,7 +57,8 @@ int RunSweep(const SweepArgs& args);
 // Discrete-event simulation of a farm driving the master's real TileScheduler (farm_sim.cpp).
 struct SimulateArgs {
   std::string volume, csv, tf = "auto";
-  int width = 512, height = 1024, threads = 1, measure_threads = 2, credits = 8, refill = 0;
+  int width = 512, height = 1024, threads = 1, measure_threads = 2, credits = 8, refill = 0,
+      tail = 0;  // SchedulerOptions::tail_credits_per_thread (0 = full windows to the end)
   std::vector<int> tiles{8};
   std::vector<int> workers{1, 2, 4, 16, 96, 1000};
   std::vector<double> speeds;  // per worker, cycled; empty = all 1

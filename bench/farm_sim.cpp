@@ -275,6 +275,7 @@ class Simulation {
     farm::SchedulerOptions o;
     o.credits_per_thread = a.credits;
     o.refill_batch = a.refill;
+    o.tail_credits_per_thread = a.tail;
     return o;
   }
   static Sched::TimePoint At(double t) {

@@ -94,6 +94,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   sm->add_option("--refill", sim.refill, "refill batch (0 = half the window)")
       ->capture_default_str();
+  sm->add_option("--tail", sim.tail, "guided tail: tiles per thread at the end (0 = off)")
+      ->capture_default_str();
   sm->add_option("--measure-threads", sim.measure_threads, "threads timing the tiles")
       ->capture_default_str();
   sm->add_option("--tf", sim.tf, "preset")->capture_default_str();

@@ -24,6 +24,12 @@ int main(int argc, char** argv) {
                  "a busy worker gets new tiles this many at a time (0 = half its window)")
       ->capture_default_str()
       ->check(CLI::Range(0, 1 << 20));
+  int tail = 0;
+  app.add_option("--tail", tail,
+                 "near the end of the pool a worker holds at most max(this, tiles left per "
+                 "thread) tiles per thread (0 = full windows to the end)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1024));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -35,6 +41,7 @@ int main(int argc, char** argv) {
     o.volumes_dir = volumes;
     o.credits_per_thread = credits;
     o.refill_batch = refill;
+    o.tail_credits = tail;
     if (!token_file.empty()) {
       o.token = zc::net::ReadTokenFile(token_file);
     } else {

@@ -95,6 +95,7 @@ struct Master::State {
     farm::SchedulerOptions s;
     s.credits_per_thread = o.credits_per_thread;
     s.refill_batch = o.refill_batch;
+    s.tail_credits_per_thread = o.tail_credits;
     s.min_lease = o.min_lease;
     return s;
   }

@@ -25,6 +25,7 @@ struct MasterOptions {
   std::chrono::milliseconds min_lease{10000};  // tile lease: max(this, 20× mean tile time)
   int credits_per_thread = 8;                  // tiles in flight per worker thread
   int refill_batch = 0;  // a busy worker is refilled this many at a time; 0 = half its window
+  int tail_credits = 0;  // near the end of the pools, tiles per thread a worker may hold; 0 = off
   uint32_t chunk_bytes = 1u << 20;
 };
 

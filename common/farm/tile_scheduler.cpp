@@ -15,6 +15,7 @@ TileScheduler::WorkerId TileScheduler::AddWorker(int threads) {
   w.refill = options_.refill_batch > 0 ? std::min(options_.refill_batch, w.credit)
                                        : std::max(1, w.credit / 2);
   w.stats.refill = w.refill;
+  total_threads_ += w.threads;
   hungry_.insert(id);
   return id;
 }
@@ -41,6 +42,7 @@ size_t TileScheduler::RemoveWorker(WorkerId id) {
     }
     Requeue(key.first, key.second);
   }
+  total_threads_ -= it->second.threads;
   workers_.erase(it);
   hungry_.erase(id);
   return returned;
@@ -137,10 +139,24 @@ void TileScheduler::DispatchTo(WorkerId id, TimePoint now, std::vector<Assignmen
   auto it = workers_.find(id);
   if (it == workers_.end()) return;
   Worker& w = it->second;
-  if (!w.held.empty() && w.credit < w.refill) return;
+  const size_t held = w.held.size();
+  size_t cap = held + static_cast<size_t>(std::max(0, w.credit));  // the full window
+  if (options_.tail_credits_per_thread > 0 && total_threads_ > 0) {
+    size_t pending = 0;  // an upper bound: done tiles leave the pools lazily
+    for (const auto& [job_id, job] : jobs_) pending += job.pending.size();
+    const size_t threads = static_cast<size_t>(total_threads_);
+    const size_t per_thread = std::max<size_t>(
+        static_cast<size_t>(options_.tail_credits_per_thread), (pending + threads - 1) / threads);
+    cap = std::min(cap, per_thread * static_cast<size_t>(w.threads));
+  }
+  if (held >= cap) return;  // keeps its credit; served again when a result comes back
+  size_t room = cap - held;
+  if (held > 0 && room < std::min<size_t>(static_cast<size_t>(w.refill), (cap + 1) / 2)) return;
   Assignment a;
-  while (w.credit > 0 && Next(id, w, a))
+  while (room > 0 && w.credit > 0 && Next(id, w, a)) {
     Give(id, w, a.job, jobs_[a.job], a.tile, now, a.duplicate, out);
+    --room;
+  }
   if (w.credit == 0) hungry_.erase(id);
 }
 

@@ -8,7 +8,8 @@
 // that tile, the first one per tile (later duplicates are dropped). A lost worker's tiles go back
 // to the front of their pool; a lease expires after max(min_lease, lease_multiple × the worker's
 // mean tile time). When a job has nothing pending but tiles still out, a worker with credit may
-// get one of them a second time (never the one that holds it).
+// get one of them a second time (never the one that holds it). Optionally, near the end of the
+// pools the window shrinks to the tiles left per thread (tail_credits_per_thread).
 #pragma once
 
 #include <chrono>
@@ -29,6 +30,12 @@ struct SchedulerOptions {
   std::chrono::nanoseconds min_lease = std::chrono::seconds(10);
   double lease_multiple = 20.0;
   bool end_of_frame_duplicates = true;
+  // Guided tail: once the pools run low, a worker may hold at most
+  // max(tail_credits_per_thread, ceil(pending tiles / all workers' threads)) tiles per thread,
+  // so the frame does not end with some workers' queues deep and others empty. 0 = off (the
+  // default: in the simulation of 96 workers it cut duplicates 3× but its smaller refills
+  // loaded the master more and the frame got slower; see docs/experiments.md).
+  int tail_credits_per_thread = 0;
 };
 
 class TileScheduler {
@@ -121,6 +128,7 @@ class TileScheduler {
   std::set<WorkerId> hungry_;  // workers with credit > 0
   std::map<JobId, Job> jobs_;
   WorkerId next_worker_ = 1;
+  int total_threads_ = 0;
   uint64_t next_attempt_ = 1;
 };
 

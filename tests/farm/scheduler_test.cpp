@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <map>
 #include <set>
 #include <vector>
 
@@ -29,6 +30,46 @@ std::vector<TileScheduler::Assignment> DispatchAll(TileScheduler& s,
   std::vector<TileScheduler::Assignment> out;
   s.Dispatch(now, out);
   return out;
+}
+
+// Near the end of the pool a worker holds at most the tiles left per thread (at least
+// tail_credits_per_thread), so no queue is deep when the pool runs dry; early on the whole
+// window goes out.
+TEST(TileScheduler, GuidedTailShrinksTheWindowAsThePoolRunsLow) {
+  SchedulerOptions o;
+  o.credits_per_thread = 8;
+  o.refill_batch = 1;
+  o.tail_credits_per_thread = 2;
+  o.end_of_frame_duplicates = false;
+  TileScheduler s(o);
+  const auto a = s.AddWorker(1);
+  s.AddWorker(1);
+  const auto c = s.AddWorker(2);
+  s.AddJob(1, 200);
+  auto out = DispatchAll(s);  // 200 pending for 4 threads: full windows, 8 per thread
+  ASSERT_EQ(out.size(), 32u);
+  std::map<TileScheduler::WorkerId, std::vector<TileScheduler::Assignment>> held;
+  for (const auto& x : out) held[x.worker].push_back(x);
+  EXPECT_EQ(held[c].size(), 16u);
+  // Worker a finishes everything it gets, alone, until the pool is nearly empty.
+  uint32_t done = 0;
+  while (s.JobStatsOf(1).pending > 0) {
+    auto& mine = held[a];
+    ASSERT_FALSE(mine.empty());
+    const auto t = mine.back();
+    mine.pop_back();
+    ASSERT_EQ(s.Complete(a, 1, t.tile, t.attempt, 0.001), Outcome::kAccepted);
+    ++done;
+    std::vector<TileScheduler::Assignment> more;
+    s.DispatchTo(a, kT0, more);
+    const uint32_t pending_before = s.JobStatsOf(1).pending + static_cast<uint32_t>(more.size());
+    for (const auto& x : more) mine.push_back(x);
+    // Never more than max(2, ceil(pending / 4 threads)) per thread, nor the window of 8.
+    const size_t cap = std::min<size_t>(8, std::max<size_t>(2, (pending_before + 3) / 4));
+    EXPECT_LE(mine.size(), cap) << "pending " << pending_before;
+  }
+  EXPECT_LE(held[a].size(), 2u);  // the pool ran dry with a holding at most two tiles
+  EXPECT_GT(done, 100u);
 }
 
 TEST(TileScheduler, CreditWindowBoundsTilesInFlight) {
@@ -114,7 +155,9 @@ TEST(TileScheduler, LostWorkerTilesGoBackToTheFront) {
 }
 
 TEST(TileScheduler, EndOfFrameDuplicatesGoToOtherWorkersAndFirstResultWins) {
-  TileScheduler s(Small());
+  SchedulerOptions o = Small();
+  o.tail_credits_per_thread = 0;  // full windows to the end: duplicates from the first dispatch
+  TileScheduler s(o);
   const auto a = s.AddWorker(1), b = s.AddWorker(1);
   s.AddJob(1, 4);
   auto out = DispatchAll(s);       // a: 0 1 2, b: 3 (4 tiles, 6 credits)
