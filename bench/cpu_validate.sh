@@ -18,22 +18,7 @@ while [ $# -gt 0 ]; do
     *) echo "cpu_validate.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
-work=$(mktemp -d)
-pids=()
-cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; wait 2>/dev/null || true; rm -rf "$work"; }
-trap cleanup EXIT
-mkdir -p "$work/vols"
-ln -s "$volume" "$work/vols/vol.zcv"
-zc="$build/client/zerocast"
-"$build/master/zerocast-master" --listen 127.0.0.1:0 --volumes "$work/vols" > "$work/master.log" 2>&1 &
-pids+=($!)
-address=
-for _ in $(seq 100); do
-  address=$(sed -n 's/^Listening on zc:\/\///p' "$work/master.log")
-  [ -n "$address" ] && break
-  sleep 0.1
-done
-[ -n "$address" ] || { cat "$work/master.log" >&2; exit 1; }
+. "$(dirname "$(readlink -f "$0")")/loopback_farm.sh"
 ticks=$(getconf CLK_TCK)
 cpu() {  # pid: utime + stime in clock ticks
   awk '{print $14 + $15}' "/proc/$1/stat"
@@ -43,16 +28,10 @@ echo "frame: ${flags[*]}; $(nproc) CPUs; worker CPU from /proc/PID/stat (clock t
 results="$work/real.txt"
 for n in $(echo "$worker_counts" | tr , ' '); do
   while [ "${#workers[@]}" -lt "$n" ]; do
-    i=$(( ${#workers[@]} + 1 ))
-    "$build/worker/zerocast-worker" --master "$address" --cache "$work/cache-$i" --threads 1 \
-      --name "w$i" > "$work/w$i.log" 2>&1 &
-    pids+=($!)
-    workers+=($!)
+    start_worker $(( ${#workers[@]} + 1 ))
+    workers+=("$worker_pid")
   done
-  for _ in $(seq 200); do
-    [ "$("$zc" workers --json --master "$address" | grep -c '"name"' || true)" -ge "$n" ] && break
-    sleep 0.05
-  done
+  wait_workers "$n"
   "$zc" render vol --master "$address" -o "$work/f.png" "${flags[@]}" > /dev/null  # warm
   for r in $(seq "$repeats"); do
     before=()

@@ -24,31 +24,9 @@ while [ $# -gt 0 ]; do
   esac
 done
 case $experiment in tiles | angles) ;; *) echo "farm_sweep.sh: experiment is tiles or angles" >&2; exit 2 ;; esac
-work=$(mktemp -d)
-pids=()
-cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; wait 2>/dev/null || true; rm -rf "$work"; }
-trap cleanup EXIT
-mkdir -p "$work/vols"
-ln -s "$volume" "$work/vols/vol.zcv"
-zc="$build/client/zerocast"
-"$build/master/zerocast-master" --listen 127.0.0.1:0 --volumes "$work/vols" > "$work/master.log" 2>&1 &
-pids+=($!)
-address=
-for _ in $(seq 100); do
-  address=$(sed -n 's/^Listening on zc:\/\///p' "$work/master.log")
-  [ -n "$address" ] && break
-  sleep 0.1
-done
-[ -n "$address" ] || { cat "$work/master.log" >&2; exit 1; }
-for i in $(seq "$workers"); do
-  "$build/worker/zerocast-worker" --master "$address" --cache "$work/cache-$i" --threads 1 \
-    --name "w$i" > "$work/w$i.log" 2>&1 &
-  pids+=($!)
-done
-for _ in $(seq 200); do
-  [ "$("$zc" workers --json --master "$address" | grep -c '"name"' || true)" -ge "$workers" ] && break
-  sleep 0.05
-done
+. "$(dirname "$(readlink -f "$0")")/loopback_farm.sh"
+for i in $(seq "$workers"); do start_worker "$i"; done
+wait_workers "$workers"
 "$zc" render vol --master "$address" -o "$work/f.png" "${flags[@]}" > /dev/null  # warm
 points=()
 if [ "$experiment" = tiles ]; then
