@@ -35,7 +35,7 @@ else
   for k in $(seq 0 $((angles - 1))); do points+=("--azimuth $(echo "360 * $k / $angles" | bc -l | cut -c1-6)"); done
 fi
 echo "frame: ${flags[*]}; $workers 1-thread workers; $(nproc) CPUs; median of $repeats frames per point"
-echo "point frame_s tiles_to_workers computing communicating idle per_worker_tiles"
+echo "point frame_s tiles_to_workers computing communicating idle per_worker_tiles samples cells_decoded"
 : > "$work/rows.txt"
 for p in "${points[@]}"; do
   for r in $(seq "$repeats"); do
@@ -52,11 +52,12 @@ idle = sum(w["idle_seconds"] + w["setup_seconds"] for w in run["workers"])
 total = busy + send + idle or 1
 print(point.split()[1], "%.4f" % run["master_seconds"], run["tiles"] - run["background_tiles"],
       "%.1f%% %.1f%% %.1f%%" % (100 * busy / total, 100 * send / total, 100 * idle / total),
-      "/".join(str(w["tiles"]) for w in sorted(run["workers"], key=lambda w: w["name"])))
+      "/".join(str(w["tiles"]) for w in sorted(run["workers"], key=lambda w: w["name"])),
+      run["samples"], run["cells_decoded"])
 PY
 done
 if [ -n "$csv" ]; then
-  { echo "point,frame_seconds,tiles_to_workers,computing,communicating,idle,per_worker_tiles"
+  { echo "point,frame_seconds,tiles_to_workers,computing,communicating,idle,per_worker_tiles,samples,cells_decoded"
     tr -d '%' < "$work/rows.txt" | tr ' ' ,; } > "$csv"
 fi
 if [ -n "$png" ]; then
