@@ -1,5 +1,6 @@
 #include "client/farm_connection.h"
 
+#include <chrono>
 #include <future>
 
 #include "common/net/address.h"
@@ -67,8 +68,44 @@ void FarmConnection::Send(const proto::Envelope& m) {
 }
 
 proto::Envelope FarmConnection::Receive() {
+  Impl& impl = *impl_;
+  // A frame can take longer than the master's dead-peer timeout (10 s): while it waits, the
+  // client says it is alive every 2 s, as workers do.
+  net::asio::steady_timer beat(impl.io);
+  bool received = false;
+  auto heartbeats = [&]() -> net::asio::awaitable<void> {
+    while (!received) {
+      beat.expires_after(std::chrono::seconds(2));
+      net::error_code ec;
+      co_await beat.async_wait(net::asio::redirect_error(net::asio::use_awaitable, ec));
+      if (ec || received) co_return;
+      proto::Envelope h;
+      h.mutable_heartbeat()->set_sent_unix_ms(
+          std::chrono::duration_cast<std::chrono::milliseconds>(
+              std::chrono::system_clock::now().time_since_epoch())
+              .count());
+      try {
+        co_await net::WriteFrame(impl.socket, h);
+      } catch (const std::exception&) {
+        co_return;  // the read below reports the broken connection
+      }
+    }
+  };
+  auto read = [&]() -> net::asio::awaitable<proto::Envelope> {
+    try {
+      proto::Envelope m = co_await net::ReadFrame(impl.socket, net::kMaxFrameLimit);
+      received = true;
+      beat.cancel();
+      co_return m;
+    } catch (...) {
+      received = true;
+      beat.cancel();
+      throw;
+    }
+  };
   try {
-    return impl_->Run(net::ReadFrame(impl_->socket, net::kMaxFrameLimit));
+    net::asio::co_spawn(impl.io, heartbeats(), net::asio::detached);
+    return impl.Run(read());
   } catch (const net::ProtocolError& e) {
     if (e.kind() == net::ProtocolError::Kind::kEof)
       throw Error("the master at " + impl_->master + " closed the connection");

@@ -1,5 +1,6 @@
 // zerocast-master --listen HOST:PORT --volumes DIR [--token-file F]
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <cstdio>
 
 #include "common/net/auth.h"
@@ -24,6 +25,11 @@ int main(int argc, char** argv) {
                  "a busy worker gets new tiles this many at a time (0 = half its window)")
       ->capture_default_str()
       ->check(CLI::Range(0, 1 << 20));
+  double peer_timeout = 10;
+  app.add_option("--peer-timeout", peer_timeout,
+                 "seconds of silence after which a worker or client is dropped")
+      ->capture_default_str()
+      ->check(CLI::Range(0.5, 3600.0));
   int tail = 0;
   app.add_option("--tail", tail,
                  "near the end of the pool a worker holds at most max(this, tiles left per "
@@ -42,6 +48,7 @@ int main(int argc, char** argv) {
     o.credits_per_thread = credits;
     o.refill_batch = refill;
     o.tail_credits = tail;
+    o.dead_after = std::chrono::milliseconds(static_cast<int64_t>(peer_timeout * 1000));
     if (!token_file.empty()) {
       o.token = zc::net::ReadTokenFile(token_file);
     } else {

@@ -103,13 +103,15 @@ class Farm : public ::testing::Test {
   std::string P(const std::string& n) const { return (dir_ / n).string(); }
 
   // Starts a master on an ephemeral loopback port and returns HOST:PORT.
-  std::string StartMaster(const std::string& extra = "") {
+  std::string StartMaster(const std::string& extra = "",
+                          const std::vector<std::string>& more = {}) {
     std::vector<std::string> args = {ZC_MASTER_PATH, "--listen", "127.0.0.1:0", "--volumes",
                                      P("vols")};
     if (!extra.empty()) {
       args.push_back("--token-file");
       args.push_back(extra);
     }
+    args.insert(args.end(), more.begin(), more.end());
     master_ = std::make_unique<Process>(args, P("master.log"));
     for (int i = 0; i < 200; ++i) {
       const std::string log = ReadText(P("master.log"));
@@ -269,6 +271,22 @@ TEST_F(Farm, RedistributeFrameEqualsTheCompressedFarmFrame) {
   EXPECT_EQ(r.status, 1) << r.out;
   EXPECT_NE(r.out.find("worker b"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(P("lost.exr")));
+}
+
+// A client waits as long as its frame takes: it sends heartbeats, so the master's dead-peer
+// timeout (3 s here) does not drop it while its job waits 4.5 s for a worker to come.
+TEST_F(Farm, ClientWaitingLongerThanThePeerTimeoutGetsItsFrame) {
+  StartMaster("", {"--peer-timeout", "3"});
+  std::thread late([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(4500));
+    StartWorker("late");
+  });
+  const auto r = FarmRender("late.png", "--size 32x32 --json");
+  late.join();
+  ASSERT_EQ(r.status, 0) << r.out << ReadText(P("master.log"));
+  EXPECT_GT(nlohmann::json::parse(r.out)["master_seconds"].get<double>(), 4.0) << r.out;
+  EXPECT_EQ(ReadText(P("master.log")).find("silent"), std::string::npos)
+      << ReadText(P("master.log"));
 }
 
 TEST_F(Farm, KilledWorkerMidFrameStillGivesTheSameFrame) {
