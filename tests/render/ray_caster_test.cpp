@@ -1,8 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <thread>
+#include <vector>
 
 #include "common/codec/encoder.h"
 #include "common/codec/zcv_file.h"
@@ -174,6 +177,35 @@ TEST(RayCaster, TileSizeAndThreadsDoNotChangeAPixel) {
   EXPECT_GT(a.counters.samples_skipped, 0u);
   EXPECT_EQ(d.counters.samples_skipped, 0u);
   EXPECT_LT(a.counters.samples, d.counters.samples);
+}
+
+// The frame's counters are the sum over all tiles whichever threads ran them: on a loaded
+// machine one thread may run both of the frame's thread bodies, one after the other (the
+// counters of the first were once replaced by the second's, and came out as 0). Busy threads
+// make that likely; the counters must not change in any of the repeats.
+TEST(RayCaster, FrameCountersDoNotDependOnHowThreadsRanTheBodies) {
+  const auto v = test::Phantom({24, 20, 18}, VoxelType::kU16, 4000);
+  const auto file = Compress(v, 0.07);
+  const CompressedSource src(file->volume());
+  auto req = Request(24, 24, TransferFunction({{0, 0, 0, 0, 0}, {4000, 1, 1, 1, 0.5}}, {}));
+  const Frame reference = Render(src, req, 4, 1);
+  ASSERT_GT(reference.counters.samples, 0u);
+  std::atomic<bool> stop{false};
+  std::vector<std::thread> hogs;
+  for (int i = 0; i < 4; ++i)
+    hogs.emplace_back([&stop] {
+      volatile uint64_t x = 0;
+      while (!stop.load(std::memory_order_relaxed)) x = x + 1;
+    });
+  int wrong = 0;
+  for (int r = 0; r < 300; ++r) {
+    const Frame f = Render(src, req, 4, 2);
+    wrong += f.counters.samples != reference.counters.samples ||
+             f.counters.samples_skipped != reference.counters.samples_skipped;
+  }
+  stop = true;
+  for (auto& t : hogs) t.join();
+  EXPECT_EQ(wrong, 0) << "of 300 frames rendered on 2 threads beside 4 busy ones";
 }
 
 // A worker's successive jobs share the visibility when only the camera or the colours change,
