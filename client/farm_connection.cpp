@@ -7,6 +7,7 @@
 #include "common/net/asio.h"
 #include "common/net/auth.h"
 #include "common/net/framing.h"
+#include "common/net/messages.h"
 #include "common/util/check.h"
 
 namespace zc::client {
@@ -79,11 +80,7 @@ proto::Envelope FarmConnection::Receive() {
       net::error_code ec;
       co_await beat.async_wait(net::asio::redirect_error(net::asio::use_awaitable, ec));
       if (ec || received) co_return;
-      proto::Envelope h;
-      h.mutable_heartbeat()->set_sent_unix_ms(
-          std::chrono::duration_cast<std::chrono::milliseconds>(
-              std::chrono::system_clock::now().time_since_epoch())
-              .count());
+      const proto::Envelope h = net::HeartbeatEnvelope();
       try {
         co_await net::WriteFrame(impl.socket, h);
       } catch (const std::exception&) {

@@ -15,6 +15,7 @@
 #include "common/farm/tile_scheduler.h"
 #include "common/net/auth.h"
 #include "common/net/framing.h"
+#include "common/net/messages.h"
 #include "common/net/session.h"
 #include "common/render/frame_renderer.h"
 #include "common/util/check.h"
@@ -27,14 +28,6 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 constexpr uint32_t kPreAuthMaxFrame = 64 * 1024;
-
-proto::Envelope ErrorMessage(proto::ErrorCode code, const std::string& message, uint64_t job = 0) {
-  proto::Envelope e;
-  e.mutable_error()->set_code(code);
-  e.mutable_error()->set_message(message);
-  e.mutable_error()->set_job_id(job);
-  return e;
-}
 
 struct VolumeEntry {
   std::string path, name, stem, sha256;
@@ -183,7 +176,7 @@ struct Master::State {
   }
 
   void Refuse(Peer& p, proto::ErrorCode code, const std::string& message) {
-    p.session->Deliver(ErrorMessage(code, message));
+    p.session->Deliver(net::ErrorEnvelope(code, message));
     p.session->Close();
   }
 
@@ -311,7 +304,7 @@ struct Master::State {
     if (!job) return;
     std::fprintf(stderr, "zerocast-master: job %llu failed: %s\n",
                  static_cast<unsigned long long>(id), message.c_str());
-    if (job->client) job->client->session->Deliver(ErrorMessage(code, message, id));
+    if (job->client) job->client->session->Deliver(net::ErrorEnvelope(code, message, id));
     scheduler.RemoveJob(id);
     jobs.erase(
         std::remove_if(jobs.begin(), jobs.end(), [id](const auto& j) { return j->id == id; }),
@@ -338,11 +331,11 @@ struct Master::State {
     const VolumeEntry* v = FindVolume(r.sha256());
     if (!v || v->sha256 != r.sha256())
       return void(p.session->Deliver(
-          ErrorMessage(proto::ERROR_NOT_FOUND, "no volume with SHA-256 " + r.sha256())));
+          net::ErrorEnvelope(proto::ERROR_NOT_FOUND, "no volume with SHA-256 " + r.sha256())));
     std::ifstream in(v->path, std::ios::binary);
     if (!in || r.offset() > v->size)
       return void(p.session->Deliver(
-          ErrorMessage(proto::ERROR_NOT_FOUND, "cannot read volume " + v->name)));
+          net::ErrorEnvelope(proto::ERROR_NOT_FOUND, "cannot read volume " + v->name)));
     uint64_t end = r.length() == 0 ? v->size : std::min<uint64_t>(v->size, r.offset() + r.length());
     in.seekg(static_cast<std::streamoff>(r.offset()));
     for (uint64_t at = r.offset(); at < end;) {
@@ -355,8 +348,8 @@ struct Master::State {
       std::string data(n, '\0');
       in.read(data.data(), static_cast<std::streamsize>(n));
       if (static_cast<uint64_t>(in.gcount()) != n)
-        return void(
-            p.session->Deliver(ErrorMessage(proto::ERROR_INTERNAL, "read error on " + v->name)));
+        return void(p.session->Deliver(
+            net::ErrorEnvelope(proto::ERROR_INTERNAL, "read error on " + v->name)));
       c->set_data(std::move(data));
       if (!p.session->Deliver(e)) {  // the worker asked for more than its queue holds
         p.session->Abort("volume request larger than the write queue");
@@ -372,11 +365,11 @@ struct Master::State {
     try {
       farm::ValidateJob(req);
     } catch (const Error& e) {
-      return void(p.session->Deliver(ErrorMessage(proto::ERROR_BAD_REQUEST, e.what())));
+      return void(p.session->Deliver(net::ErrorEnvelope(proto::ERROR_BAD_REQUEST, e.what())));
     }
     const VolumeEntry* v = FindVolume(req.volume());
     if (!v)
-      return void(p.session->Deliver(ErrorMessage(
+      return void(p.session->Deliver(net::ErrorEnvelope(
           proto::ERROR_NOT_FOUND,
           "unknown volume '" + req.volume() + "': the master serves " + VolumeNames())));
     auto job = std::make_unique<Job>();
@@ -387,7 +380,7 @@ struct Master::State {
           job->cell_servers.push_back(w->cell_server);
         }
       if (job->members.empty())
-        return void(p.session->Deliver(ErrorMessage(
+        return void(p.session->Deliver(net::ErrorEnvelope(
             proto::ERROR_UNAVAILABLE,
             "--redistribute needs workers that serve cells to each other (zerocast-worker "
             "--peers HOST:PORT); none is connected")));
@@ -480,7 +473,7 @@ struct Master::State {
     for (auto jt = jobs.begin(); jt != jobs.end(); ++jt) {
       if ((*jt)->id != id) continue;
       if ((*jt)->client && (*jt)->client != &p)
-        (*jt)->client->session->Deliver(ErrorMessage(
+        (*jt)->client->session->Deliver(net::ErrorEnvelope(
             proto::ERROR_CANCELLED, "job " + std::to_string(id) + " was cancelled", id));
       scheduler.RemoveJob(id);
       jobs.erase(jt);
@@ -490,7 +483,8 @@ struct Master::State {
       Dispatch();
       return;
     }
-    p.session->Deliver(ErrorMessage(proto::ERROR_NOT_FOUND, "no job " + std::to_string(id), id));
+    p.session->Deliver(
+        net::ErrorEnvelope(proto::ERROR_NOT_FOUND, "no job " + std::to_string(id), id));
   }
 
   void OnList(Peer& p, proto::ListWhat what) {
@@ -620,7 +614,7 @@ struct Master::State {
           static_cast<size_t>(t.width()) * t.height() * job->channels * sizeof(float);
       if (r.pixels().size() != expect) {
         p.session->Deliver(
-            ErrorMessage(proto::ERROR_BAD_REQUEST, "tile result has the wrong size"));
+            net::ErrorEnvelope(proto::ERROR_BAD_REQUEST, "tile result has the wrong size"));
         p.session->Close();
         return ResultEffect::kClosed;
       }

@@ -19,6 +19,7 @@
 #include "common/farm/job_spec.h"
 #include "common/net/auth.h"
 #include "common/net/framing.h"
+#include "common/net/messages.h"
 #include "common/net/session.h"
 #include "common/redist/cell_peer.h"
 #include "common/redist/partitioned_source.h"
@@ -107,8 +108,7 @@ struct Worker::State {
   std::deque<std::shared_ptr<PartitionedVolume>> partitions;
   std::map<std::string, std::vector<proto::PartitionPlan>> plans_waiting;
   std::set<std::string> partitions_loading;  // plan keys whose part is being decoded
-  std::mutex decoders_mutex;
-  std::vector<std::thread> decoders;  // joined when the worker stops
+  std::vector<std::thread> decoders;  // io thread only; joined after it, when the worker stops
 
   // Render pool.
   std::mutex mutex;
@@ -240,12 +240,7 @@ struct Worker::State {
   void ReportJobError(uint64_t job, proto::ErrorCode code, const std::string& message) {
     asio::post(io, [this, job, code, message] {
       Log("job " + std::to_string(job) + ": " + message);
-      if (!session) return;
-      proto::Envelope err;
-      err.mutable_error()->set_code(code);
-      err.mutable_error()->set_message(message);
-      err.mutable_error()->set_job_id(job);
-      session->Deliver(err);
+      if (session) session->Deliver(net::ErrorEnvelope(code, message, job));
     });
   }
 
@@ -478,7 +473,6 @@ struct Worker::State {
     entry->source = std::make_unique<redist::PartitionedSource>(v->file->volume(), pp, nullptr);
     if (part.index == part.count) return AddPartition(entry);  // owns nothing: nothing to decode
     partitions_loading.insert(key);
-    std::lock_guard lock(decoders_mutex);
     decoders.emplace_back([this, entry, pp, job = plan.job_id()] {
       const auto t0 = Clock::now();
       std::shared_ptr<const redist::OwnedCells> owned;
@@ -584,11 +578,7 @@ struct Worker::State {
         *visibility = job->scene->visibility();
         job->setup_seconds = std::chrono::duration<double>(Clock::now() - job->arrived).count();
       } catch (const Error& e) {
-        proto::Envelope err;
-        err.mutable_error()->set_code(proto::ERROR_BAD_REQUEST);
-        err.mutable_error()->set_message(e.what());
-        err.mutable_error()->set_job_id(job->id);
-        session->Deliver(err);
+        session->Deliver(net::ErrorEnvelope(proto::ERROR_BAD_REQUEST, e.what(), job->id));
         return;
       }
     }
@@ -651,14 +641,7 @@ struct Worker::State {
     heartbeat_timer.expires_after(options.heartbeat);
     heartbeat_timer.async_wait([this](error_code ec) {
       if (ec || stopping) return;
-      if (session) {
-        proto::Envelope e;
-        e.mutable_heartbeat()->set_sent_unix_ms(
-            std::chrono::duration_cast<std::chrono::milliseconds>(
-                std::chrono::system_clock::now().time_since_epoch())
-                .count());
-        session->Deliver(e);
-      }
+      if (session) session->Deliver(net::HeartbeatEnvelope());
       Heartbeat();
     });
   }
@@ -738,7 +721,6 @@ int Worker::Run() {
   s.cv.notify_all();
   for (auto& t : s.threads) t.join();
   s.threads.clear();
-  std::lock_guard lock(s.decoders_mutex);
   for (auto& t : s.decoders) t.join();
   s.decoders.clear();
   return s.exit_status;

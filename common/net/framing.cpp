@@ -23,7 +23,9 @@ ProtocolError TransportError(const error_code& ec, const std::string& doing) {
                        "connection failed " + doing + ": " + ec.message(), ec);
 }
 
-uint32_t CheckedLength(const uint8_t* header, uint32_t max_frame) {
+}  // namespace
+
+uint32_t CheckedFrameLength(const uint8_t* header, uint32_t max_frame) {
   const uint32_t length = uint32_t{header[0]} << 24 | uint32_t{header[1]} << 16 |
                           uint32_t{header[2]} << 8 | uint32_t{header[3]};
   if (length == 0) {
@@ -37,7 +39,7 @@ uint32_t CheckedLength(const uint8_t* header, uint32_t max_frame) {
   return length;
 }
 
-proto::Envelope ParseBody(const uint8_t* body, uint32_t length) {
+proto::Envelope ParseFrameBody(const uint8_t* body, uint32_t length) {
   proto::Envelope envelope;
   if (!envelope.ParseFromArray(body, static_cast<int>(length))) {
     throw ProtocolError(ProtocolError::Kind::kBadMessage,
@@ -50,8 +52,6 @@ proto::Envelope ParseBody(const uint8_t* body, uint32_t length) {
   }
   return envelope;
 }
-
-}  // namespace
 
 const char* KindName(ProtocolError::Kind kind) {
   switch (kind) {
@@ -100,7 +100,7 @@ asio::awaitable<proto::Envelope> ReadFrame(tcp::socket& socket, uint32_t max_fra
                                              : "in a frame header (" + Bytes(got_header) + " of " +
                                                    Bytes(kFrameHeaderBytes) + ")");
   }
-  const uint32_t length = CheckedLength(header.data(), max_frame);
+  const uint32_t length = CheckedFrameLength(header.data(), max_frame);
 
   // Memory follows the bytes that arrive, not the length the peer claims.
   std::vector<uint8_t> body;
@@ -115,7 +115,7 @@ asio::awaitable<proto::Envelope> ReadFrame(tcp::socket& socket, uint32_t max_fra
     }
   }
 
-  co_return ParseBody(body.data(), length);
+  co_return ParseFrameBody(body.data(), length);
 }
 
 asio::awaitable<proto::Envelope> FrameReader::Read(tcp::socket& socket, uint32_t max_frame) {
@@ -129,14 +129,14 @@ asio::awaitable<proto::Envelope> FrameReader::Read(tcp::socket& socket, uint32_t
       doing = "in a frame header (" + Bytes(got) + " of " + Bytes(kFrameHeaderBytes) + ")";
     co_await Fill(socket, kFrameHeaderBytes, doing);
   }
-  const uint32_t length = CheckedLength(buffer_.get() + begin_, max_frame);
+  const uint32_t length = CheckedFrameLength(buffer_.get() + begin_, max_frame);
   const size_t frame = kFrameHeaderBytes + size_t{length};
   while (end_ - begin_ < frame) {
     std::string doing = "in a frame body (" + Bytes(end_ - begin_ - kFrameHeaderBytes) + " of " +
                         Bytes(length) + ")";
     co_await Fill(socket, frame, doing);
   }
-  proto::Envelope envelope = ParseBody(buffer_.get() + begin_ + kFrameHeaderBytes, length);
+  proto::Envelope envelope = ParseFrameBody(buffer_.get() + begin_ + kFrameHeaderBytes, length);
   begin_ += frame;
   if (begin_ == end_) {
     begin_ = end_ = 0;

@@ -71,6 +71,13 @@ const char* KindName(ProtocolError::Kind kind);
 // Envelope is larger than max_frame (the peer would refuse it) and kBadMessage if it has no body.
 FrameBytes EncodeFrame(const proto::Envelope& envelope, uint32_t max_frame = kDefaultMaxFrame);
 
+// The body length of a frame from its 4-byte header. Throws ProtocolError kBadMessage for 0
+// and kOversize above max_frame (checked before anything is allocated).
+uint32_t CheckedFrameLength(const uint8_t* header, uint32_t max_frame);
+// The Envelope of a frame's body. Throws ProtocolError kBadMessage when the bytes do not parse
+// or carry no known message. (For readers of other transports, e.g. blocking sockets.)
+proto::Envelope ParseFrameBody(const uint8_t* body, uint32_t length);
+
 // Reads exactly one frame. Throws ProtocolError (kEof, kOversize, kBadMessage, kSocket).
 asio::awaitable<proto::Envelope> ReadFrame(tcp::socket& socket,
                                            uint32_t max_frame = kDefaultMaxFrame);

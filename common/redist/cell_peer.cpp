@@ -12,6 +12,7 @@
 
 #include "common/net/auth.h"
 #include "common/net/framing.h"
+#include "common/net/messages.h"
 #include "common/util/check.h"
 
 namespace zc::redist {
@@ -57,26 +58,13 @@ void Send(int fd, const proto::Envelope& e) {
 
 // One frame, parsed; false at a clean end of stream.
 bool Receive(int fd, uint32_t max_frame, proto::Envelope& e) {
-  uint8_t header[4];
-  if (!ReadExact(fd, header, 4)) return false;
-  const uint32_t size = (uint32_t{header[0]} << 24) | (uint32_t{header[1]} << 16) |
-                        (uint32_t{header[2]} << 8) | uint32_t{header[3]};
-  if (size == 0 || size > max_frame)
-    throw Error("frame of " + std::to_string(size) + " bytes refused (limit " +
-                std::to_string(max_frame) + ")");
+  uint8_t header[net::kFrameHeaderBytes];
+  if (!ReadExact(fd, header, sizeof header)) return false;
+  const uint32_t size = net::CheckedFrameLength(header, max_frame);
   std::vector<uint8_t> body(size);
   if (!ReadExact(fd, body.data(), size)) throw Error("connection closed mid-frame");
-  if (!e.ParseFromArray(body.data(), static_cast<int>(size)) ||
-      e.body_case() == proto::Envelope::BODY_NOT_SET)
-    throw Error("bytes that are not a ZeroCast message");
+  e = net::ParseFrameBody(body.data(), size);
   return true;
-}
-
-proto::Envelope ErrorEnvelope(proto::ErrorCode code, const std::string& message) {
-  proto::Envelope e;
-  e.mutable_error()->set_code(code);
-  e.mutable_error()->set_message(message);
-  return e;
 }
 
 bool IsLoopback(const sockaddr* a) {
@@ -227,7 +215,7 @@ void CellServer::Serve(int fd) {
       Send(fd, result);
       while (ok && Receive(fd, net::kDefaultMaxFrame, m)) {
         if (!m.has_cell_request()) {
-          Send(fd, ErrorEnvelope(proto::ERROR_BAD_REQUEST, "expected a cell request"));
+          Send(fd, net::ErrorEnvelope(proto::ERROR_BAD_REQUEST, "expected a cell request"));
           break;
         }
         const auto& r = m.cell_request();
@@ -235,10 +223,11 @@ void CellServer::Serve(int fd) {
         if (r.count() > 0 && r.index() < r.count())
           cells = Find({r.volume_sha256(), r.index(), r.count()});
         if (!cells) {
-          Send(fd, ErrorEnvelope(proto::ERROR_NOT_FOUND,
-                                 "this worker does not serve part " + std::to_string(r.index()) +
-                                     " of " + std::to_string(r.count()) + " of volume " +
-                                     r.volume_sha256().substr(0, 12)));
+          Send(fd,
+               net::ErrorEnvelope(proto::ERROR_NOT_FOUND,
+                                  "this worker does not serve part " + std::to_string(r.index()) +
+                                      " of " + std::to_string(r.count()) + " of volume " +
+                                      r.volume_sha256().substr(0, 12)));
           break;
         }
         proto::Envelope reply;
@@ -256,7 +245,8 @@ void CellServer::Serve(int fd) {
                    cells->values_per_cell(), *data);
         }
         if (bad) {
-          Send(fd, ErrorEnvelope(proto::ERROR_BAD_REQUEST, "a cell outside the part requested"));
+          Send(fd,
+               net::ErrorEnvelope(proto::ERROR_BAD_REQUEST, "a cell outside the part requested"));
           break;
         }
         Send(fd, reply);

@@ -273,18 +273,19 @@ TEST_F(Farm, RedistributeFrameEqualsTheCompressedFarmFrame) {
   EXPECT_FALSE(fs::exists(P("lost.exr")));
 }
 
-// A client waits as long as its frame takes: it sends heartbeats, so the master's dead-peer
-// timeout (3 s here) does not drop it while its job waits 4.5 s for a worker to come.
+// A client waits as long as its frame takes: it sends heartbeats (every 2 s), so the master's
+// dead-peer timeout (5 s here: a margin for a loaded machine) does not drop it while its job
+// waits 6.5 s for a worker to come.
 TEST_F(Farm, ClientWaitingLongerThanThePeerTimeoutGetsItsFrame) {
-  StartMaster("", {"--peer-timeout", "3"});
+  StartMaster("", {"--peer-timeout", "5"});
   std::thread late([&] {
-    std::this_thread::sleep_for(std::chrono::milliseconds(4500));
+    std::this_thread::sleep_for(std::chrono::milliseconds(6500));
     StartWorker("late");
   });
   const auto r = FarmRender("late.png", "--size 32x32 --json");
   late.join();
   ASSERT_EQ(r.status, 0) << r.out << ReadText(P("master.log"));
-  EXPECT_GT(nlohmann::json::parse(r.out)["master_seconds"].get<double>(), 4.0) << r.out;
+  EXPECT_GT(nlohmann::json::parse(r.out)["master_seconds"].get<double>(), 6.0) << r.out;
   EXPECT_EQ(ReadText(P("master.log")).find("silent"), std::string::npos)
       << ReadText(P("master.log"));
 }

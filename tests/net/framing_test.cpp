@@ -230,5 +230,32 @@ TEST(Framing, TruncatedHeaderAndCleanCloseAreEof) {
   }
 }
 
+// The header check and body parse that blocking readers (the cell servers) share with the
+// asynchronous ones.
+TEST(Framing, HeaderAndBodyChecksForOtherTransports) {
+  proto::Envelope hb;
+  hb.mutable_heartbeat()->set_sent_unix_ms(42);
+  const FrameBytes frame = EncodeFrame(hb);
+  EXPECT_EQ(CheckedFrameLength(frame.data(), kDefaultMaxFrame), frame.size() - kFrameHeaderBytes);
+  const proto::Envelope back = ParseFrameBody(
+      frame.data() + kFrameHeaderBytes, static_cast<uint32_t>(frame.size() - kFrameHeaderBytes));
+  EXPECT_EQ(back.heartbeat().sent_unix_ms(), 42);
+  const uint8_t zero[4] = {0, 0, 0, 0}, huge[4] = {0xff, 0xff, 0xff, 0xff};
+  const auto kind_of = [](const auto& f) {
+    try {
+      f();
+    } catch (const ProtocolError& e) {
+      return e.kind();
+    }
+    return ProtocolError::Kind::kSocket;  // nothing thrown
+  };
+  EXPECT_EQ(kind_of([&] { CheckedFrameLength(zero, kDefaultMaxFrame); }),
+            ProtocolError::Kind::kBadMessage);
+  EXPECT_EQ(kind_of([&] { CheckedFrameLength(huge, kDefaultMaxFrame); }),
+            ProtocolError::Kind::kOversize);
+  const uint8_t junk[5] = {0xff, 0xff, 0xff, 0xff, 0xff};
+  EXPECT_EQ(kind_of([&] { ParseFrameBody(junk, sizeof junk); }), ProtocolError::Kind::kBadMessage);
+}
+
 }  // namespace
 }  // namespace zc::net
