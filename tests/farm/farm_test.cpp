@@ -285,7 +285,9 @@ TEST_F(Farm, ClientWaitingLongerThanThePeerTimeoutGetsItsFrame) {
   const auto r = FarmRender("late.png", "--size 32x32 --json");
   late.join();
   ASSERT_EQ(r.status, 0) << r.out << ReadText(P("master.log"));
-  EXPECT_GT(nlohmann::json::parse(r.out)["master_seconds"].get<double>(), 6.0) << r.out;
+  // The job outlived the timeout at the master (its clock starts at submit, after the client
+  // started, so less than the 6.5 s here).
+  EXPECT_GT(nlohmann::json::parse(r.out)["master_seconds"].get<double>(), 5.0) << r.out;
   EXPECT_EQ(ReadText(P("master.log")).find("silent"), std::string::npos)
       << ReadText(P("master.log"));
 }
