@@ -66,6 +66,14 @@ struct SimulateArgs {
   double latency_s = 50e-6, bandwidth_bps = 1e9;
   double master_syscall_us = 10, worker_io_us = 10;
   bool cold_setup = false;  // every worker builds the job's visibility (first frame of a TF)
+  bool steal = false;       // SchedulerOptions::steal_queued
+  // Measured costs (per tile size) written to / replayed from a JSON file, so policies can be
+  // compared on identical inputs on a noisy machine.
+  std::string costs_out, costs_in;
+  bool timeline = false;
+  std::string order = "index";  // pool order: index, costliest, cheap-last (by tile cost)
+  std::string hint_costs;  // costs file whose tile costs order the pool (else the real)  // print
+                           // when the pool ran dry and the idle share over the frame
   bool json = false;
 };
 int RunSimulate(const SimulateArgs& args);

@@ -58,6 +58,18 @@ run "$out/sim_512x1024_zoom_100m.txt" "$bench" simulate "$vm" --workers 1,16,96,
   --tiles 4,8,16 --zoom 2.2 --mbit 100 --measure-threads 1 --csv "$out/sim_512x1024_zoom2.2_100mbit.csv"
 run "$out/sim_4096.txt" "$bench" simulate "$vm" --size 4096x4096 --workers 1,16,96,1000 \
   --tiles 8,16,32 --measure-threads 2 --csv "$out/sim_4096x4096_1gbit.csv"
+# The end of a 96-worker frame: steal vs duplicates and the pool's order, on one set of
+# measured costs (saved once, replayed), over the master's cost per message.
+run "$out/sim_costs.txt" "$bench" simulate "$vm" --workers 1 --tiles 8 --zoom 2.2 \
+  --measure-threads 1 --save-costs "$out/sim_costs_zoom2.2.json"
+for m in 2 5 10; do
+  for policy in "" --steal "--steal --order costliest" "--steal --order cheap-last"; do
+    # shellcheck disable=SC2086  # $policy is a list of flags
+    run "$out/sim_end_m${m}${policy// /_}.txt" "$bench" simulate "$vm" --workers 1,96 --tiles 8 \
+      --zoom 2.2 --load-costs "$out/sim_costs_zoom2.2.json" --master-syscall-us "$m" \
+      --timeline $policy
+  done
+done
 run "$out/sim_validate.txt" "$bench" simulate "$vm" --workers 1,2 --tiles 8 --zoom 2.2 \
   --latency-us 10 --master-syscall-us 12 --worker-io-us 12 --measure-threads 1
 run "$out/sim_cpu_validate.txt" "$here/cpu_validate.sh" "$build" "$vm" --workers 1,2,3,4

@@ -172,6 +172,93 @@ TileCosts MeasureCosts(const SimulateArgs& a, const render::CompressedSource& so
   return c;
 }
 
+nlohmann::json CostsToJson(const TileCosts& c) {
+  nlohmann::json rects = nlohmann::json::array();
+  for (const auto& r : c.rects) rects.push_back({r.x0, r.y0, r.x1, r.y1});
+  return {{"tile", c.tile},
+          {"rects", rects},
+          {"seconds", c.seconds},
+          {"background", c.background},
+          {"setup_seconds", c.setup_seconds},
+          {"cold_setup_seconds", c.cold_setup_seconds},
+          {"warm_setup_seconds", c.warm_setup_seconds},
+          {"master_decode_seconds", c.master_decode_seconds},
+          {"master_encode_seconds", c.master_encode_seconds},
+          {"worker_pack_seconds", c.worker_pack_seconds},
+          {"result_bytes", c.result_bytes},
+          {"assignment_bytes", c.assignment_bytes}};
+}
+
+TileCosts CostsFromJson(const nlohmann::json& j) {
+  TileCosts c;
+  c.tile = j.at("tile").get<int>();
+  for (const auto& r : j.at("rects"))
+    c.rects.push_back(
+        {r.at(0).get<int>(), r.at(1).get<int>(), r.at(2).get<int>(), r.at(3).get<int>()});
+  c.seconds = j.at("seconds").get<std::vector<double>>();
+  c.background = j.at("background").get<std::vector<uint8_t>>();
+  c.setup_seconds = j.at("setup_seconds").get<double>();
+  c.cold_setup_seconds = j.at("cold_setup_seconds").get<double>();
+  c.warm_setup_seconds = j.at("warm_setup_seconds").get<double>();
+  c.master_decode_seconds = j.at("master_decode_seconds").get<double>();
+  c.master_encode_seconds = j.at("master_encode_seconds").get<double>();
+  c.worker_pack_seconds = j.at("worker_pack_seconds").get<double>();
+  c.result_bytes = j.at("result_bytes").get<size_t>();
+  c.assignment_bytes = j.at("assignment_bytes").get<size_t>();
+  if (c.seconds.size() != c.rects.size() || c.background.size() != c.rects.size())
+    throw Error("costs file: tile " + std::to_string(c.tile) + " has inconsistent lists");
+  return c;
+}
+
+// Measured costs of every tile size of `a`: replayed from --load-costs, or measured (and
+// written to --save-costs).
+std::vector<TileCosts> Costs(const SimulateArgs& a) {
+  std::vector<TileCosts> all;
+  if (!a.costs_in.empty()) {
+    std::ifstream in(a.costs_in);
+    if (!in) throw Error("cannot read " + a.costs_in);
+    nlohmann::json j;
+    try {
+      in >> j;
+    } catch (const nlohmann::json::exception& e) {
+      throw Error(a.costs_in + ": not a costs file (" + e.what() + ")");
+    }
+    if (j.value("width", 0) != a.width || j.value("height", 0) != a.height)
+      throw Error(a.costs_in + " was measured for another frame size");
+    for (int tile : a.tiles) {
+      bool found = false;
+      for (const auto& t : j.at("tiles"))
+        if (t.at("tile").get<int>() == tile) {
+          all.push_back(CostsFromJson(t));
+          found = true;
+        }
+      if (!found) throw Error(a.costs_in + " has no costs for tile size " + std::to_string(tile));
+    }
+    return all;
+  }
+  const auto file = codec::ZcvFile::Open(a.volume);
+  const render::CompressedSource source(file->volume());
+  nlohmann::json saved{{"volume", a.volume},
+                       {"width", a.width},
+                       {"height", a.height},
+                       {"azimuth", a.azimuth},
+                       {"elevation", a.elevation},
+                       {"zoom", a.zoom},
+                       {"step", a.step},
+                       {"tf", a.tf},
+                       {"tiles", nlohmann::json::array()}};
+  for (int tile : a.tiles) {
+    all.push_back(MeasureCosts(a, source, tile));
+    saved["tiles"].push_back(CostsToJson(all.back()));
+  }
+  if (!a.costs_out.empty()) {
+    std::ofstream out(a.costs_out);
+    out << saved.dump() << "\n";
+    if (!out) throw Error("cannot write " + a.costs_out);
+  }
+  return all;
+}
+
 // ---- the simulation ----
 
 struct SimResult {
@@ -179,26 +266,31 @@ struct SimResult {
   double master_busy = 0;                 // seconds the master's thread worked
   double render = 0, idle = 0, pack = 0;  // thread-seconds over all workers, to the frame's end
   uint64_t duplicates = 0, late = 0, messages = 0;
+  uint64_t stolen = 0, dropped = 0;  // tiles taken from deeper queues; revocations in time
   double min_worker_busy_share = 1;  // the least busy worker's render share of the frame
 };
 
 class Simulation {
  public:
-  Simulation(const SimulateArgs& a, const TileCosts& c, int n_workers)
-      : a_(a), c_(c), sched_(Options(a)) {
+  Simulation(const SimulateArgs& a, const TileCosts& c, int n_workers,
+             const std::vector<double>* hint = nullptr)
+      : a_(a), c_(c), hint_(hint), sched_(Options(a)) {
     for (int i = 0; i < n_workers; ++i) {
       Worker w;
       w.threads = a.threads;
       w.speed = a.speeds.empty() ? 1.0 : a.speeds[static_cast<size_t>(i) % a.speeds.size()];
       w.id = sched_.AddWorker(a.threads);
       w.free_threads = a.threads;
+      w.free_at.assign(static_cast<size_t>(a.threads), 0.0);
       by_id_[w.id] = workers_.size();
       workers_.push_back(std::move(w));
     }
   }
 
   SimResult Run() {
-    sched_.AddJob(1, static_cast<uint32_t>(c_.rects.size()), &c_.background);
+    const std::vector<uint32_t> order = PoolOrder();
+    sched_.AddJob(1, static_cast<uint32_t>(c_.rects.size()), &c_.background,
+                  order.empty() ? nullptr : &order);
     // The client's submit reaches the master at t = 0; the master dispatches to everyone.
     MasterWork(0.0, [&](double now, std::vector<Sched::Assignment>& out) {
       sched_.Dispatch(At(now), out);
@@ -216,15 +308,21 @@ class Simulation {
         case Kind::kResultAtMaster:
           OnResult(e.t, e.worker, e.tile, e.attempt, e.busy, e.first);
           break;
+        case Kind::kRevokeAtWorker:
+          OnRevoke(e.t, workers_[e.worker], e.attempt, e.first);
+          break;
       }
     }
     if (!done_) throw Error("simulation ended before the frame finished");
+    if (a_.timeline) PrintTimeline();
     SimResult r;
     r.frame_seconds = finish_;
     r.master_busy = master_busy_;
     r.messages = messages_;
     const auto js = sched_.JobStatsOf(1);
     r.duplicates = js.duplicates_issued;
+    r.stolen = js.stolen;
+    r.dropped = dropped_;
     for (const auto& w : workers_) {
       r.render += w.render;
       r.pack += w.pack;
@@ -238,7 +336,7 @@ class Simulation {
   }
 
  private:
-  enum class Kind { kAssignmentAtWorker, kTileDone, kResultAtMaster };
+  enum class Kind { kAssignmentAtWorker, kTileDone, kResultAtMaster, kRevokeAtWorker };
   struct Event {
     double t;
     uint64_t seq;
@@ -253,6 +351,7 @@ class Simulation {
   struct Worker {
     Sched::WorkerId id = 0;
     int threads = 1, free_threads = 1;
+    std::vector<double> free_at;  // --timeline: since when each thread is free (kBusy: not)
     double speed = 1;
     bool set_up = false;
     double io_free = 0, link_free = 0;
@@ -276,6 +375,7 @@ class Simulation {
     o.credits_per_thread = a.credits;
     o.refill_batch = a.refill;
     o.tail_credits_per_thread = a.tail;
+    o.steal_queued = a.steal;
     return o;
   }
   static Sched::TimePoint At(double t) {
@@ -298,14 +398,21 @@ class Simulation {
     body(start, out);
     const double sched =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    // One message per worker and burst: the system cost once, the encoding per tile.
+    std::vector<Sched::Revocation> revoked;
+    sched_.TakeRevocations(revoked);
+    // One message per worker and burst: the system cost once, the encoding per tile; the same
+    // for revocations (a message per victim, a few bytes per tile).
     size_t bursts = 0;
     for (size_t i = 0; i < out.size(); ++i) bursts += i == 0 || out[i].worker != out[i - 1].worker;
-    const double cost = fixed_cost + sched +
-                        static_cast<double>(out.size()) * c_.master_encode_seconds +
-                        static_cast<double>(bursts) * a_.master_syscall_us * 1e-6;
+    for (size_t i = 0; i < revoked.size(); ++i)
+      bursts += i == 0 || revoked[i].worker != revoked[i - 1].worker;
+    const double cost =
+        fixed_cost + sched +
+        static_cast<double>(out.size() + revoked.size()) * c_.master_encode_seconds +
+        static_cast<double>(bursts) * a_.master_syscall_us * 1e-6;
     master_free_ = start + cost;
     master_busy_ += cost;
+    if (a_.timeline && dry_at_ < 0 && sched_.JobStatsOf(1).pending == 0) NotePoolDry(start);
     double leave = 0;
     for (size_t i = 0; i < out.size(); ++i) {
       // Out through the master's link (shared), then the wire's latency; a burst arrives whole.
@@ -321,6 +428,89 @@ class Simulation {
       Push({leave + a_.latency_s, 0, Kind::kAssignmentAtWorker, by_id_.at(out[i].worker),
             out[i].tile, out[i].attempt, 0, first});
     }
+    for (size_t i = 0; i < revoked.size(); ++i) {
+      const bool first = i == 0 || revoked[i].worker != revoked[i - 1].worker;
+      if (first) {
+        leave = std::max(master_free_, master_out_free_) + 64 * 8.0 / a_.bandwidth_bps;
+        master_out_free_ = leave;
+        ++messages_;
+      }
+      Push({leave + a_.latency_s, 0, Kind::kRevokeAtWorker, by_id_.at(revoked[i].worker),
+            revoked[i].tile, revoked[i].attempt, 0, first});
+    }
+  }
+
+  // As the worker does: a revoked tile still in its queue is dropped; one it started is
+  // finished (its result may yet come first).
+  void OnRevoke(double t, Worker& w, uint64_t attempt, bool first) {
+    if (first) w.io_free = std::max(t, w.io_free) + a_.worker_io_us * 1e-6;
+    auto it = std::find_if(w.queue.begin(), w.queue.end(),
+                           [&](const Worker::Queued& q) { return q.attempt == attempt; });
+    if (it == w.queue.end()) return;
+    w.queue.erase(it);
+    ++dropped_;
+    // Results held back for a batch go now if the queue ran low (as the worker does).
+    if (!w.outbox.empty() && w.queue.size() < static_cast<size_t>(w.threads)) SendOutbox(t, w);
+  }
+
+  // --order: the pool's order from the tiles' costs (those of --hint-costs, else the real ones).
+  std::vector<uint32_t> PoolOrder() const {
+    if (a_.order == "index") return {};
+    const std::vector<double>& hint = hint_ ? *hint_ : c_.seconds;
+    std::vector<uint32_t> order(c_.rects.size());
+    for (uint32_t i = 0; i < order.size(); ++i) order[i] = i;
+    if (a_.order == "costliest") {
+      std::stable_sort(order.begin(), order.end(),
+                       [&](uint32_t x, uint32_t y) { return hint[x] > hint[y]; });
+    } else if (a_.order == "cheap-last") {
+      std::vector<double> sorted;
+      for (size_t i = 0; i < hint.size(); ++i)
+        if (!c_.background[i]) sorted.push_back(hint[i]);
+      std::sort(sorted.begin(), sorted.end());
+      const double cut = sorted.empty() ? 0 : sorted[sorted.size() / 4];
+      std::stable_partition(order.begin(), order.end(), [&](uint32_t x) { return hint[x] >= cut; });
+    } else {
+      throw Error("--order " + a_.order + ": expected index, costliest or cheap-last");
+    }
+    return order;
+  }
+
+  // --timeline: when the pool ran dry, the work then queued at each worker, and the workers'
+  // idle share in each twentieth of the frame (where the efficiency goes).
+  void NotePoolDry(double t) {
+    dry_at_ = t;
+    for (const auto& w : workers_) {
+      double sum = 0;
+      for (const auto& q : w.queue) sum += c_.seconds[q.tile] / w.speed;
+      dry_queued_.push_back(sum);
+    }
+    std::sort(dry_queued_.begin(), dry_queued_.end());
+  }
+  void PrintTimeline() {
+    for (const auto& w : workers_)
+      for (double f : w.free_at)
+        if (f < kBusy) idle_.push_back({f, finish_});
+    constexpr int kBins = 20;
+    std::vector<double> bins(kBins, 0.0);
+    for (const auto& [from, to] : idle_)
+      for (int k = 0; k < kBins; ++k) {
+        const double lo = finish_ * k / kBins, hi = finish_ * (k + 1) / kBins;
+        bins[static_cast<size_t>(k)] += std::max(0.0, std::min(to, hi) - std::max(from, lo));
+      }
+    const double per_bin =
+        finish_ / kBins * static_cast<double>(workers_.size()) * static_cast<double>(a_.threads);
+    std::string line;
+    for (double b : bins) {
+      line += ' ';
+      line += std::to_string(std::lround(100 * b / per_bin));
+    }
+    if (dry_at_ >= 0 && !dry_queued_.empty())
+      std::fprintf(stderr,
+                   "  timeline (%zu workers): pool dry at %.1f%% of the frame, work then queued "
+                   "per worker min %.2f / median %.2f / max %.2f ms\n",
+                   workers_.size(), 100 * dry_at_ / finish_, 1e3 * dry_queued_.front(),
+                   1e3 * dry_queued_[dry_queued_.size() / 2], 1e3 * dry_queued_.back());
+    std::fprintf(stderr, "  idle %% of thread time per 5%% of the frame:%s\n", line.c_str());
   }
 
   void OnAssignment(double t, Worker& w, uint32_t tile, uint64_t attempt, bool first) {
@@ -339,6 +529,11 @@ class Simulation {
       const auto [tile, attempt, available] = w.queue.front();
       w.queue.pop_front();
       --w.free_threads;
+      if (a_.timeline) {  // the thread free longest takes it: its wait is idle time
+        auto m = std::min_element(w.free_at.begin(), w.free_at.end());
+        idle_.push_back({*m, std::max(t, available)});
+        *m = kBusy;
+      }
       const double busy = c_.seconds[tile] / w.speed;
       const double pack = c_.worker_pack_seconds / w.speed;
       w.render += busy;
@@ -350,14 +545,18 @@ class Simulation {
 
   void OnTileDone(double t, Worker& w, uint32_t tile, uint64_t attempt, double busy) {
     ++w.free_threads;
+    if (a_.timeline) *std::max_element(w.free_at.begin(), w.free_at.end()) = t;
     StartTiles(t, w);
     // As the worker does: results wait for a batch of the master's refill size, or go at once
     // when the queue of tiles has run low.
     w.outbox.push_back({tile, attempt, busy});
     const bool due = w.outbox.size() >= static_cast<size_t>(sched_.WorkerStatsOf(w.id).refill) ||
                      w.queue.size() < static_cast<size_t>(w.threads);
-    if (!due) return;
-    // Through the worker's io thread and link, then the master's link, as one message.
+    if (due) SendOutbox(t, w);
+  }
+
+  // Through the worker's io thread and link, then the master's link, as one message.
+  void SendOutbox(double t, Worker& w) {
     const double io = std::max(t, w.io_free) + a_.worker_io_us * 1e-6;
     w.io_free = io;
     const double bytes = static_cast<double>(w.outbox.size() * c_.result_bytes);
@@ -392,11 +591,16 @@ class Simulation {
 
   const SimulateArgs& a_;
   const TileCosts& c_;
+  const std::vector<double>* hint_;  // tile costs ordering the pool (--hint-costs)
   Sched sched_;
   std::vector<Worker> workers_;
   std::map<Sched::WorkerId, size_t> by_id_;
   std::priority_queue<Event> events_;
-  uint64_t seq_ = 0, messages_ = 0;
+  uint64_t seq_ = 0, messages_ = 0, dropped_ = 0;
+  static constexpr double kBusy = 1e30;
+  std::vector<std::pair<double, double>> idle_;  // --timeline: [from, to) of each thread's wait
+  double dry_at_ = -1;
+  std::vector<double> dry_queued_;
   double master_free_ = 0, master_out_free_ = 0, master_in_free_ = 0, master_busy_ = 0;
   double finish_ = 0;
   bool done_ = false;
@@ -405,8 +609,14 @@ class Simulation {
 }  // namespace
 
 int RunSimulate(const SimulateArgs& a) {
-  const auto file = codec::ZcvFile::Open(a.volume);
-  const render::CompressedSource source(file->volume());
+  const std::vector<TileCosts> costs = Costs(a);
+  std::vector<TileCosts> hints;
+  if (!a.hint_costs.empty()) {
+    SimulateArgs h = a;
+    h.costs_in = a.hint_costs;
+    h.costs_out.clear();
+    hints = Costs(h);
+  }
   std::FILE* csv = a.csv.empty() ? nullptr : std::fopen(a.csv.c_str(), "w");
   if (!a.csv.empty() && !csv) throw Error("cannot write " + a.csv);
   if (csv)
@@ -415,8 +625,8 @@ int RunSimulate(const SimulateArgs& a) {
                  "render_share,idle_share,pack_share,master_busy_share,duplicates,late,"
                  "mean_tile_us,setup_ms,master_us_per_tile\n");
   nlohmann::json out = nlohmann::json::array();
-  for (int tile : a.tiles) {
-    const TileCosts c = MeasureCosts(a, source, tile);
+  for (const TileCosts& c : costs) {
+    const int tile = c.tile;
     double sum = 0;
     std::vector<double> sorted;  // the tiles workers render
     for (size_t i = 0; i < c.seconds.size(); ++i)
@@ -437,7 +647,10 @@ int RunSimulate(const SimulateArgs& a) {
                  1e6 * c.master_encode_seconds, c.result_bytes);
     double t1 = 0;
     for (int n : a.workers) {
-      Simulation sim(a, c, n);
+      const size_t k = static_cast<size_t>(&c - costs.data());
+      if (!hints.empty() && hints[k].seconds.size() != c.seconds.size())
+        throw Error(a.hint_costs + ": another tile grid");
+      Simulation sim(a, c, n, hints.empty() ? nullptr : &hints[k].seconds);
       const SimResult r = sim.Run();
       if (n == a.workers.front()) t1 = r.frame_seconds * n;  // ideal scaling from the first
       const double thread_seconds = static_cast<double>(n) * a.threads * r.frame_seconds;
@@ -446,11 +659,13 @@ int RunSimulate(const SimulateArgs& a) {
       const double master_us = 1e6 * r.master_busy / static_cast<double>(c.rects.size());
       std::printf(
           "%4dx%-4d tile %2d  workers %4d x %d: frame %8.4f s  speedup %7.2f  efficiency "
-          "%5.1f%%  render %5.1f%% idle %5.1f%% pack %4.1f%%  master busy %5.1f%%  dup %llu\n",
+          "%5.1f%%  render %5.1f%% idle %5.1f%% pack %4.1f%%  master busy %5.1f%%  dup %llu  "
+          "stolen %llu (dropped %llu)\n",
           a.width, a.height, tile, n, a.threads, r.frame_seconds, speedup, 100 * efficiency,
           100 * r.render / thread_seconds, 100 * r.idle / thread_seconds,
           100 * r.pack / thread_seconds, 100 * r.master_busy / r.frame_seconds,
-          static_cast<unsigned long long>(r.duplicates));
+          static_cast<unsigned long long>(r.duplicates), static_cast<unsigned long long>(r.stolen),
+          static_cast<unsigned long long>(r.dropped));
       std::fflush(stdout);
       if (csv)
         std::fprintf(

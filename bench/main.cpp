@@ -96,6 +96,21 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   sm->add_option("--tail", sim.tail, "guided tail: tiles per thread at the end (0 = off)")
       ->capture_default_str();
+  sm->add_flag("--steal", sim.steal,
+               "end of frame: take queued tiles from deeper queues before duplicating "
+               "(zerocast-master --steal)");
+  sm->add_option("--order", sim.order,
+                 "pool order: index, costliest (by tile cost) or cheap-last (the cheapest "
+                 "quarter last)")
+      ->capture_default_str();
+  sm->add_option("--hint-costs", sim.hint_costs,
+                 "a --save-costs file (e.g. of another view) whose tile costs give --order");
+  sm->add_flag("--timeline", sim.timeline,
+               "print when the pool ran dry and the workers' idle share over the frame");
+  sm->add_option("--save-costs", sim.costs_out, "write the measured costs to a JSON file");
+  sm->add_option("--load-costs", sim.costs_in,
+                 "replay costs saved by --save-costs instead of measuring (same volume, view, "
+                 "size and tiles)");
   sm->add_option("--measure-threads", sim.measure_threads, "threads timing the tiles")
       ->capture_default_str();
   sm->add_option("--tf", sim.tf, "preset")->capture_default_str();

@@ -36,6 +36,10 @@ int main(int argc, char** argv) {
                  "thread) tiles per thread (0 = full windows to the end)")
       ->capture_default_str()
       ->check(CLI::Range(0, 1024));
+  bool steal = false;
+  app.add_flag("--steal", steal,
+               "at the end of a frame a worker about to run dry takes queued tiles from deeper "
+               "queues (their holders drop them) before it gets duplicates");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -48,6 +52,7 @@ int main(int argc, char** argv) {
     o.credits_per_thread = credits;
     o.refill_batch = refill;
     o.tail_credits = tail;
+    o.steal = steal;
     o.dead_after = std::chrono::milliseconds(static_cast<int64_t>(peer_timeout * 1000));
     if (!token_file.empty()) {
       o.token = zc::net::ReadTokenFile(token_file);

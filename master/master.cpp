@@ -49,6 +49,7 @@ struct Master::State {
     farm::TileScheduler::WorkerId worker_id = 0;  // in the scheduler, once ready
     std::set<uint64_t> jobs_sent;                 // jobs whose request it has
     uint64_t volume_bytes_sent = 0;
+    uint64_t tiles_revoked = 0, tiles_dropped = 0;  // revocations sent; dropped (its heartbeat)
     double measured_speed = 0;  // samples/s of one thread, from the worker's hello
     double idle_seconds = 0, send_seconds = 0, setup_seconds = 0;  // reported by the worker
     proto::PeerAddress cell_server;  // its --peers address (port 0: none)
@@ -89,6 +90,7 @@ struct Master::State {
     s.credits_per_thread = o.credits_per_thread;
     s.refill_batch = o.refill_batch;
     s.tail_credits_per_thread = o.tail_credits;
+    s.steal_queued = o.steal;
     s.min_lease = o.min_lease;
     return s;
   }
@@ -103,6 +105,7 @@ struct Master::State {
   std::deque<std::unique_ptr<Job>> jobs;  // FIFO
   uint64_t next_job = 1;
   std::vector<farm::TileScheduler::Assignment> assignments;  // scratch for Dispatch
+  std::vector<farm::TileScheduler::Revocation> revocations;  // scratch for Dispatch
   std::vector<std::vector<float>> spare_pixels;              // frames sent, kept for reuse
   bool stopping = false;
 
@@ -257,7 +260,10 @@ struct Master::State {
         return OnTileResults(p, std::span<const proto::TileResult* const>(&one, 1));
       }
       if (m.has_volume_request()) return OnVolumeRequest(p, m.volume_request());
-      if (m.has_heartbeat()) return;
+      if (m.has_heartbeat()) {
+        p.tiles_dropped = m.heartbeat().tiles_dropped();
+        return;
+      }
     } else {
       if (m.has_job_submit()) return OnSubmit(p, m.job_submit());
       if (m.has_cancel()) return OnCancel(p, m.cancel().job_id());
@@ -502,6 +508,8 @@ struct Master::State {
              {"tiles_done", st.tiles_done},
              {"tiles_late", st.tiles_late},
              {"tiles_in_flight", st.in_flight},
+             {"tiles_revoked", w->tiles_revoked},
+             {"tiles_dropped", w->tiles_dropped},
              {"busy_seconds", st.busy_seconds},
              {"idle_seconds", w->idle_seconds},
              {"send_seconds", w->send_seconds},
@@ -553,6 +561,20 @@ struct Master::State {
           Assign(*w->second, *job, assignments[i], *batch->add_tiles());
       if (batch->tiles_size() > 0) {
         batch->set_result_batch(static_cast<uint32_t>(scheduler.WorkerStatsOf(id).refill));
+        w->second->session->Deliver(e);
+      }
+    }
+    // Tiles taken from deeper queues, and tiles of jobs that ended: one message per worker.
+    revocations.clear();
+    scheduler.TakeRevocations(revocations);
+    for (size_t i = 0; i < revocations.size();) {
+      const auto id = revocations[i].worker;
+      proto::Envelope e;
+      auto* revoke = e.mutable_tile_revoke();
+      for (; i < revocations.size() && revocations[i].worker == id; ++i)
+        revoke->add_attempts(revocations[i].attempt);
+      if (const auto w = workers.find(id); w != workers.end()) {
+        w->second->tiles_revoked += static_cast<uint64_t>(revoke->attempts_size());
         w->second->session->Deliver(e);
       }
     }

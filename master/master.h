@@ -26,6 +26,7 @@ struct MasterOptions {
   int credits_per_thread = 8;                  // tiles in flight per worker thread
   int refill_batch = 0;  // a busy worker is refilled this many at a time; 0 = half its window
   int tail_credits = 0;  // near the end of the pools, tiles per thread a worker may hold; 0 = off
+  bool steal = false;    // end of frame: take queued tiles from deeper queues (revoking them)
   uint32_t chunk_bytes = 1u << 20;
 };
 

@@ -252,6 +252,7 @@ struct Worker::State {
   bool flush_posted = false;
   std::atomic<uint32_t> result_batch{1};
   std::atomic<size_t> queued{0};  // tasks waiting for a render thread
+  uint64_t tiles_dropped = 0;     // revoked before a thread took them (io thread)
 
   void HandOver(proto::TileResult result, uint64_t gen) {
     bool wake = false;
@@ -288,6 +289,29 @@ struct Worker::State {
       }
     }
     if (batch->tiles_size() > 0) session->Deliver(e);
+  }
+
+  // Another worker took these tiles, or their job ended: drop the ones no thread has started.
+  void OnRevoke(const proto::TileRevoke& r) {
+    const std::set<uint64_t> attempts(r.attempts().begin(), r.attempts().end());
+    const auto revoked = [&](const Task& t) { return attempts.count(t.attempt) != 0; };
+    size_t left = 0;
+    {
+      std::lock_guard lock(mutex);
+      const size_t before = tasks.size();
+      tasks.erase(std::remove_if(tasks.begin(), tasks.end(), revoked), tasks.end());
+      queued = left = tasks.size();
+      tiles_dropped += before - left;
+    }
+    for (auto& [sha, list] : waiting) tiles_dropped += std::erase_if(list, revoked);
+    // Results held back for a batch go now if the queue ran low (no hand-over may come).
+    bool flush = false;
+    {
+      std::lock_guard lock(outbox_mutex);
+      flush = !outbox.empty() && !flush_posted && left < static_cast<size_t>(options.threads);
+      flush_posted = flush_posted || flush;
+    }
+    if (flush) FlushResults();
   }
 
   void Enqueue(Task t) {
@@ -624,6 +648,8 @@ struct Worker::State {
       for (const auto& a : m.tile_assignments().tiles()) OnTile(a);
     } else if (m.has_tile_assignment()) {
       OnTile(m.tile_assignment());
+    } else if (m.has_tile_revoke()) {
+      OnRevoke(m.tile_revoke());
     } else if (m.has_partition_plan()) {
       OnPlan(m.partition_plan());
     } else if (m.has_volume_chunk()) {
@@ -641,7 +667,11 @@ struct Worker::State {
     heartbeat_timer.expires_after(options.heartbeat);
     heartbeat_timer.async_wait([this](error_code ec) {
       if (ec || stopping) return;
-      if (session) session->Deliver(net::HeartbeatEnvelope());
+      if (session) {
+        proto::Envelope h = net::HeartbeatEnvelope();
+        h.mutable_heartbeat()->set_tiles_dropped(tiles_dropped);
+        session->Deliver(h);
+      }
       Heartbeat();
     });
   }

@@ -1,6 +1,7 @@
 #include "common/farm/tile_scheduler.h"
 
 #include <algorithm>
+#include <stdexcept>
 
 namespace zc::farm {
 
@@ -48,13 +49,21 @@ size_t TileScheduler::RemoveWorker(WorkerId id) {
   return returned;
 }
 
-void TileScheduler::AddJob(JobId id, uint32_t tiles, const std::vector<uint8_t>* done) {
+void TileScheduler::AddJob(JobId id, uint32_t tiles, const std::vector<uint8_t>* done,
+                           const std::vector<uint32_t>* order) {
+  if (order) {
+    std::vector<uint8_t> seen(tiles, 0);
+    for (uint32_t t : *order)
+      if (order->size() != tiles || t >= tiles || seen[t]++)
+        throw std::invalid_argument("AddJob: order is not a permutation of the tiles");
+  }
   Job& job = jobs_[id];
   job.tiles = tiles;
   job.done.assign(tiles, 0);
   job.out.assign(tiles, 0);
   job.stats.tiles = tiles;
-  for (uint32_t t = 0; t < tiles; ++t) {
+  for (uint32_t i = 0; i < tiles; ++i) {
+    const uint32_t t = order ? (*order)[i] : i;
     if (done && t < done->size() && (*done)[t]) {
       job.done[t] = 1;
       ++job.stats.done;
@@ -66,8 +75,9 @@ void TileScheduler::AddJob(JobId id, uint32_t tiles, const std::vector<uint8_t>*
 
 void TileScheduler::RemoveJob(JobId id) {
   if (jobs_.erase(id) == 0) return;
-  for (auto& [wid, w] : workers_) {  // its tiles no longer hold credit
+  for (auto& [wid, w] : workers_) {  // its tiles no longer hold credit, and need not be rendered
     for (auto it = w.held.lower_bound({id, 0}); it != w.held.end() && it->first.first == id;) {
+      revocations_.push_back({wid, id, it->first.second, it->second.second});
       it = w.held.erase(it);
       if (w.credit++ == 0) hungry_.insert(wid);
     }
@@ -94,8 +104,11 @@ TileScheduler::WorkerStats TileScheduler::WorkerStatsOf(WorkerId id) const {
 }
 
 // The next tile for worker `w`: the oldest job's next pending tile; with nothing pending
-// anywhere, a tile another worker holds alone (end of frame).
-bool TileScheduler::Next(WorkerId id, Worker& w, Assignment& a) {
+// anywhere, a tile taken from the worker with the deepest queue (steal_queued), else a tile
+// another worker holds alone (end of frame).
+bool TileScheduler::Next(WorkerId id, Worker& w, Assignment& a, WorkerId& victim,
+                         size_t steal_until) {
+  victim = 0;
   for (auto& [job_id, job] : jobs_) {
     while (!job.pending.empty() && job.done[job.pending.front()]) job.pending.pop_front();
     if (job.pending.empty()) continue;
@@ -104,6 +117,41 @@ bool TileScheduler::Next(WorkerId id, Worker& w, Assignment& a) {
     return true;
   }
   if (!options_.end_of_frame_duplicates) return false;
+  if (options_.steal_queued && w.held.size() < steal_until) {
+    // Only from a worker that holds at least two tiles more, so moving one evens the queues
+    // and tiles never bounce between equally loaded workers; its newest hand-out, the tile
+    // likeliest to wait at the back of its queue.
+    Worker* from = nullptr;
+    WorkerId from_id = 0;
+    for (auto& [vid, v] : workers_)
+      if (vid != id && v.held.size() > w.held.size() + 1 &&
+          (!from || v.held.size() > from->held.size())) {
+        from = &v;
+        from_id = vid;
+      }
+    if (from) {
+      const std::pair<JobId, uint32_t>* best = nullptr;
+      uint64_t best_attempt = 0;
+      for (const auto& [key, lease] : from->held) {
+        auto jt = jobs_.find(key.first);
+        if (jt == jobs_.end() || jt->second.done[key.second] || jt->second.out[key.second] != 1)
+          continue;
+        if (lease.second > best_attempt) {
+          best = &key;
+          best_attempt = lease.second;
+        }
+      }
+      if (best) {
+        a = {id, best->first, best->second, best_attempt, false, true};
+        victim = from_id;
+        return true;
+      }
+    }
+  }
+  if (options_.steal_queued) {
+    // Nothing to take: a plain duplicate only for a worker about to run dry, one per thread.
+    if (steal_until == 0 || w.held.size() >= 2 * static_cast<size_t>(w.threads)) return false;
+  }
   for (auto& [job_id, job] : jobs_) {
     if (!job.stragglers_built) {
       for (uint32_t t = 0; t < job.tiles; ++t)
@@ -135,6 +183,22 @@ void TileScheduler::Give(WorkerId id, Worker& w, JobId job_id, Job& job, uint32_
   out.push_back({id, job_id, tile, attempt, duplicate});
 }
 
+// The worker no longer holds the tile (its attempt stays valid: if it had started the tile,
+// its result still counts when it comes first).
+void TileScheduler::Revoke(WorkerId id, Worker& w, JobId job_id, uint32_t tile, uint64_t attempt) {
+  w.held.erase({job_id, tile});
+  w.stats.in_flight = w.held.size();
+  if (w.credit++ == 0) hungry_.insert(id);
+  revocations_.push_back({id, job_id, tile, attempt});
+}
+
+void TileScheduler::TakeRevocations(std::vector<Revocation>& out) {
+  std::stable_sort(revocations_.begin(), revocations_.end(),
+                   [](const Revocation& a, const Revocation& b) { return a.worker < b.worker; });
+  out.insert(out.end(), revocations_.begin(), revocations_.end());
+  revocations_.clear();
+}
+
 void TileScheduler::DispatchTo(WorkerId id, TimePoint now, std::vector<Assignment>& out) {
   auto it = workers_.find(id);
   if (it == workers_.end()) return;
@@ -152,9 +216,23 @@ void TileScheduler::DispatchTo(WorkerId id, TimePoint now, std::vector<Assignmen
   if (held >= cap) return;  // keeps its credit; served again when a result comes back
   size_t room = cap - held;
   if (held > 0 && room < std::min<size_t>(static_cast<size_t>(w.refill), (cap + 1) / 2)) return;
+  // A worker about to run dry (nothing queued behind the tiles its threads render) may take
+  // tiles from deeper queues, up to two per thread, in one go: steals stay few and each one
+  // feeds it for a while.
+  const size_t threads = static_cast<size_t>(w.threads);
+  const size_t steal_until = held <= threads ? 2 * threads : 0;
   Assignment a;
-  while (room > 0 && w.credit > 0 && Next(id, w, a)) {
-    Give(id, w, a.job, jobs_[a.job], a.tile, now, a.duplicate, out);
+  WorkerId victim = 0;
+  while (room > 0 && w.credit > 0 && Next(id, w, a, victim, steal_until)) {
+    Job& job = jobs_[a.job];
+    if (victim) {  // taken from its holder, who is told to drop it
+      const uint64_t theirs = a.attempt;
+      --job.out[a.tile];
+      ++job.stats.stolen;
+      Revoke(victim, workers_[victim], a.job, a.tile, theirs);
+    }
+    Give(id, w, a.job, job, a.tile, now, a.duplicate, out);
+    if (victim) out.back().stolen = true;
     --room;
   }
   if (w.credit == 0) hungry_.erase(id);

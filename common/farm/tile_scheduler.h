@@ -8,8 +8,11 @@
 // that tile, the first one per tile (later duplicates are dropped). A lost worker's tiles go back
 // to the front of their pool; a lease expires after max(min_lease, lease_multiple × the worker's
 // mean tile time). When a job has nothing pending but tiles still out, a worker with credit may
-// get one of them a second time (never the one that holds it). Optionally, near the end of the
-// pools the window shrinks to the tiles left per thread (tail_credits_per_thread).
+// get one of them a second time (never the one that holds it); optionally (steal_queued) a
+// worker about to run dry first *takes* tiles from deeper queues, and their holders get a
+// revocation. The tiles of a job that ends are revoked from every worker holding them.
+// Optionally, near the end of the pools the window shrinks to the tiles left per thread
+// (tail_credits_per_thread).
 #pragma once
 
 #include <chrono>
@@ -36,6 +39,15 @@ struct SchedulerOptions {
   // default: in the simulation of 96 workers it cut duplicates 3× but its smaller refills
   // loaded the master more and the frame got slower; see docs/experiments.md).
   int tail_credits_per_thread = 0;
+  // With nothing pending, a worker about to run dry (no more tiles than threads) first takes
+  // tiles, up to two per thread, from workers that hold at least two more than it does: each
+  // one the holder's newest (the likeliest still queued); the holder gets its credit back and
+  // a revocation (TakeRevocations) telling it to drop the tile unless it has started it, and
+  // whichever result comes first wins. With nothing to take it gets plain duplicates, up to
+  // two per thread. Off (the default): any worker with credit gets duplicates, oldest tiles
+  // first, and their holders render them too. In the simulation of 96 workers this wins when
+  // the master's cost per message is below ~7 us and loses above (docs/experiments.md).
+  bool steal_queued = false;
 };
 
 class TileScheduler {
@@ -50,6 +62,7 @@ class TileScheduler {
     uint32_t tile = 0;
     uint64_t attempt = 0;
     bool duplicate = false;  // the tile is already out with another worker
+    bool stolen = false;     // taken from another worker, who got a revocation for it
   };
   enum class Outcome {
     kAccepted,  // first result for the tile: use its pixels
@@ -67,6 +80,15 @@ class TileScheduler {
   struct JobStats {
     uint32_t tiles = 0, done = 0, pending = 0;
     uint64_t issued = 0, duplicates_issued = 0, requeued = 0;
+    uint64_t stolen = 0;  // second issues that took the tile from its holder (steal_queued)
+  };
+  // A worker should drop a tile it was given, unless it has started it: the tile was taken by
+  // another worker, or its job ended. The worker's credit for it is already back.
+  struct Revocation {
+    WorkerId worker = 0;
+    JobId job = 0;
+    uint32_t tile = 0;
+    uint64_t attempt = 0;
   };
 
   explicit TileScheduler(SchedulerOptions options = {});
@@ -78,7 +100,10 @@ class TileScheduler {
 
   // Job ids are chosen by the caller and must increase (FIFO order is id order). Tiles with
   // done[t] != 0 (optional, one entry per tile) need no worker: the caller fills them.
-  void AddJob(JobId job, uint32_t tiles, const std::vector<uint8_t>* done = nullptr);
+  // `order` (optional): the order the pool hands tiles out, a permutation of 0..tiles-1
+  // (default: index order).
+  void AddJob(JobId job, uint32_t tiles, const std::vector<uint8_t>* done = nullptr,
+              const std::vector<uint32_t>* order = nullptr);
   void RemoveJob(JobId job);  // finished, cancelled, or its client left
 
   // Hands tiles to every worker that has credit, appending to `out`.
@@ -89,6 +114,10 @@ class TileScheduler {
   // A result arrived. Gives the worker its credit back (when it still held the tile).
   Outcome Complete(WorkerId worker, JobId job, uint32_t tile, uint64_t attempt,
                    double busy_seconds);
+
+  // Moves the revocations made since the last call (by Dispatch, DispatchTo and RemoveJob)
+  // to `out`, grouped by worker in the order they were made.
+  void TakeRevocations(std::vector<Revocation>& out);
 
   // Tiles whose lease ran out go back to their pools (the worker's late result, if it comes
   // before another, still counts). Returns how many were requeued.
@@ -118,15 +147,19 @@ class TileScheduler {
     JobStats stats;
   };
 
-  bool Next(WorkerId id, Worker& w, Assignment& a);
+  // The next tile for worker `w`; for a stolen one, `victim` is who holds it (else 0).
+  // Steals only while `w` holds fewer than `steal_until` tiles.
+  bool Next(WorkerId id, Worker& w, Assignment& a, WorkerId& victim, size_t steal_until);
   void Give(WorkerId id, Worker& w, JobId job_id, Job& job, uint32_t tile, TimePoint now,
             bool duplicate, std::vector<Assignment>& out);
+  void Revoke(WorkerId id, Worker& w, JobId job_id, uint32_t tile, uint64_t attempt);
   void Requeue(JobId job, uint32_t tile);
 
   SchedulerOptions options_;
   std::map<WorkerId, Worker> workers_;
   std::set<WorkerId> hungry_;  // workers with credit > 0
   std::map<JobId, Job> jobs_;
+  std::vector<Revocation> revocations_;
   WorkerId next_worker_ = 1;
   int total_threads_ = 0;
   uint64_t next_attempt_ = 1;

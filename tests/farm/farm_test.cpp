@@ -199,6 +199,36 @@ TEST_F(Farm, FrameIsBitIdenticalToLocalRenderForSeveralTileSizes) {
   }
 }
 
+// With --steal, workers that run dry take queued tiles from deeper queues and their holders
+// drop them: frames stay bit-identical, and over several frames of small tiles with workers
+// of unequal speed (1 and 2 threads) the master revokes tiles and workers report drops.
+TEST_F(Farm, StealingQueuedTilesKeepsFramesBitIdentical) {
+  StartMaster("", {"--steal"});
+  StartWorker("one", 1);
+  StartWorker("two", 2);
+  WaitForWorkers(2);
+  const std::string view = "--size 96x80 --azimuth 35 --elevation 20 --shade --alpha --step 0.1";
+  ASSERT_EQ(LocalRender("local.exr", view).status, 0);
+  const auto local = ExrPixels(P("local.exr"));
+  ASSERT_FALSE(local.empty());
+  for (int i = 0; i < 4; ++i) {
+    const std::string out = "steal_" + std::to_string(i) + ".exr";
+    const auto r = FarmRender(out, view + " --tile 4x4");
+    ASSERT_EQ(r.status, 0) << r.out << ReadText(P("master.log"));
+    EXPECT_TRUE(ExrPixels(P(out)) == local) << "frame " << i;
+  }
+  const auto w = RunCmd(std::string(ZC_CLI_PATH) + " workers --json --master " + address_);
+  ASSERT_EQ(w.status, 0) << w.out;
+  const auto j = nlohmann::json::parse(w.out);
+  uint64_t revoked = 0, dropped = 0;
+  for (const auto& x : j.at("workers")) {
+    revoked += x.at("tiles_revoked").get<uint64_t>();
+    dropped += x.at("tiles_dropped").get<uint64_t>();
+  }
+  EXPECT_GT(revoked, 0u) << w.out;
+  EXPECT_LE(dropped, revoked) << w.out;
+}
+
 // The baseline the paper argues against: the volume's cells split over the workers with a cell
 // server, the rest fetched from their owners while rendering. Same pixels as the compressed
 // farm (and a local render) of the same file, at 100% and at 7%.
@@ -460,7 +490,7 @@ TEST_F(Farm, CancelStopsAJobAndFreesTheWorkers) {
   StartWorker("w");
   WaitForWorkers(1);
   Result slow;
-  std::thread t([&] { slow = FarmRender("slow.png", "--size 512x512 --tile 2x2 --step 0.01"); });
+  std::thread t([&] { slow = FarmRender("slow.png", "--size 512x512 --tile 64x64 --step 0.01"); });
   std::string id;
   for (int i = 0; i < 100 && id.empty(); ++i) {
     const auto jobs = RunCmd(std::string(ZC_CLI_PATH) + " jobs --json --master " + address_);
@@ -476,7 +506,22 @@ TEST_F(Farm, CancelStopsAJobAndFreesTheWorkers) {
   t.join();
   EXPECT_EQ(slow.status, 1);
   EXPECT_NE(slow.out.find("cancelled"), std::string::npos) << slow.out;
-  // The worker is free again: a new job renders promptly.
+  // The master revoked the job's tiles and the worker dropped the ones it had queued (it
+  // holds 8 on its one thread): its next heartbeat (every 2 s) reports them.
+  uint64_t revoked = 0, dropped = 0;
+  for (int i = 0; i < 100 && dropped == 0; ++i) {
+    const auto w = RunCmd(std::string(ZC_CLI_PATH) + " workers --json --master " + address_);
+    ASSERT_EQ(w.status, 0) << w.out;
+    const auto j = nlohmann::json::parse(w.out);
+    ASSERT_EQ(j.at("workers").size(), 1u) << w.out;
+    revoked = j["workers"][0].at("tiles_revoked").get<uint64_t>();
+    dropped = j["workers"][0].at("tiles_dropped").get<uint64_t>();
+    if (dropped == 0) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_GE(revoked, 1u);
+  EXPECT_GE(dropped, 1u);
+  EXPECT_LE(dropped, revoked);
+  // The worker is free again: a new job renders.
   EXPECT_EQ(FarmRender("next.png", "--size 24x24").status, 0);
 }
 

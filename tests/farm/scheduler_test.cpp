@@ -157,6 +157,7 @@ TEST(TileScheduler, LostWorkerTilesGoBackToTheFront) {
 TEST(TileScheduler, EndOfFrameDuplicatesGoToOtherWorkersAndFirstResultWins) {
   SchedulerOptions o = Small();
   o.tail_credits_per_thread = 0;  // full windows to the end: duplicates from the first dispatch
+  o.steal_queued = false;
   TileScheduler s(o);
   const auto a = s.AddWorker(1), b = s.AddWorker(1);
   s.AddJob(1, 4);
@@ -196,6 +197,107 @@ TEST(TileScheduler, EndOfFrameDuplicatesGoToOtherWorkersAndFirstResultWins) {
     EXPECT_EQ(m.tile, m.worker == a ? 3u : *a_tiles.begin());
   }
   EXPECT_EQ(s.JobStatsOf(1).duplicates_issued, 4u);
+}
+
+// With nothing pending, a worker about to run dry takes the newest tile of a deeper queue; its
+// holder is told to drop it and gets the credit back; if the holder had started it anyway,
+// its result still counts when it comes first. Even queues move nothing; a worker down to
+// its last tile gets a duplicate to queue behind it.
+TEST(TileScheduler, AWorkerRunningDryStealsTheNewestTileOfADeeperQueue) {
+  SchedulerOptions o = Small();
+  o.steal_queued = true;
+  TileScheduler s(o);
+  const auto a = s.AddWorker(1), b = s.AddWorker(1);
+  s.AddJob(1, 4);
+  const auto out = DispatchAll(s);  // a: 0 1 2, b: 3, then b takes a's tile 2
+  ASSERT_EQ(out.size(), 5u);
+  const auto& stolen = out.back();
+  EXPECT_EQ(stolen.worker, b);
+  EXPECT_EQ(stolen.tile, 2u);
+  EXPECT_TRUE(stolen.stolen);
+  EXPECT_FALSE(stolen.duplicate);
+  for (size_t i = 0; i + 1 < out.size(); ++i) EXPECT_FALSE(out[i].stolen || out[i].duplicate);
+  std::vector<TileScheduler::Revocation> rev;
+  s.TakeRevocations(rev);
+  ASSERT_EQ(rev.size(), 1u);
+  EXPECT_EQ(rev[0].worker, a);
+  EXPECT_EQ(rev[0].tile, 2u);
+  EXPECT_EQ(rev[0].attempt, out[2].attempt);
+  EXPECT_EQ(s.WorkerStatsOf(a).in_flight, 2u);
+  EXPECT_EQ(s.JobStatsOf(1).stolen, 1u);
+  EXPECT_EQ(s.JobStatsOf(1).duplicates_issued, 0u);
+  rev.clear();
+  s.TakeRevocations(rev);
+  EXPECT_TRUE(rev.empty());             // taken once
+  EXPECT_TRUE(DispatchAll(s).empty());  // 2 and 2: nothing moves
+  // a had started tile 2 before the revocation reached it: its result wins, b's is late.
+  EXPECT_EQ(s.Complete(a, 1, 2, out[2].attempt, 0), Outcome::kAccepted);
+  EXPECT_EQ(s.Complete(b, 1, 2, stolen.attempt, 0), Outcome::kLate);
+  // b is down to its last tile (3), a holds 0 and 1: one tile more is no imbalance to fix,
+  // so b gets a duplicate of a's oldest.
+  const auto dup = DispatchAll(s);
+  ASSERT_EQ(dup.size(), 1u);
+  EXPECT_EQ(dup[0].worker, b);
+  EXPECT_EQ(dup[0].tile, 0u);
+  EXPECT_TRUE(dup[0].duplicate);
+  EXPECT_FALSE(dup[0].stolen);
+  s.TakeRevocations(rev);
+  EXPECT_TRUE(rev.empty());  // a duplicate revokes nothing
+  EXPECT_EQ(s.Complete(a, 1, 0, out[0].attempt, 0), Outcome::kAccepted);
+  const auto last = DispatchAll(s);  // a holds 1 only: a duplicate of b's tile 3
+  ASSERT_EQ(last.size(), 1u);
+  EXPECT_EQ(last[0].worker, a);
+  EXPECT_EQ(last[0].tile, 3u);
+  EXPECT_TRUE(last[0].duplicate);
+  EXPECT_EQ(s.Complete(b, 1, 0, dup[0].attempt, 0), Outcome::kLate);
+  EXPECT_EQ(s.Complete(a, 1, 1, out[1].attempt, 0), Outcome::kAccepted);
+  EXPECT_EQ(s.Complete(a, 1, 3, last[0].attempt, 0), Outcome::kAccepted);
+  EXPECT_TRUE(s.Finished(1));
+}
+
+// The pool hands tiles out in the order given; an order that is not a permutation is refused.
+TEST(TileScheduler, PoolFollowsTheGivenOrder) {
+  TileScheduler s(Small());
+  s.AddWorker(1);
+  const std::vector<uint32_t> order{3, 1, 0, 2};
+  const std::vector<uint8_t> done{0, 1, 0, 0};  // tile 1 needs no worker
+  s.AddJob(1, 4, &done, &order);
+  const auto out = DispatchAll(s);
+  ASSERT_EQ(out.size(), 3u);
+  EXPECT_EQ(out[0].tile, 3u);
+  EXPECT_EQ(out[1].tile, 0u);
+  EXPECT_EQ(out[2].tile, 2u);
+  const std::vector<uint32_t> twice{0, 0, 1}, short_order{0, 1};
+  EXPECT_THROW(s.AddJob(2, 3, nullptr, &twice), std::invalid_argument);
+  EXPECT_THROW(s.AddJob(3, 3, nullptr, &short_order), std::invalid_argument);
+  EXPECT_FALSE(s.HasJob(2));
+  EXPECT_FALSE(s.HasJob(3));
+}
+
+// A finished or cancelled job's tiles are revoked from every worker that still holds them.
+TEST(TileScheduler, RemovingAJobRevokesTheTilesWorkersHold) {
+  TileScheduler s(Small());
+  const auto a = s.AddWorker(1), b = s.AddWorker(2);
+  s.AddJob(1, 100);
+  const auto out = DispatchAll(s);
+  ASSERT_EQ(out.size(), 9u);
+  std::vector<TileScheduler::Revocation> rev;
+  s.TakeRevocations(rev);
+  EXPECT_TRUE(rev.empty());
+  s.RemoveJob(1);
+  s.TakeRevocations(rev);
+  ASSERT_EQ(rev.size(), 9u);
+  std::set<uint64_t> attempts;
+  for (const auto& x : out) attempts.insert(x.attempt);
+  for (size_t i = 0; i < rev.size(); ++i) {
+    EXPECT_EQ(rev[i].job, 1u);
+    EXPECT_EQ(attempts.erase(rev[i].attempt), 1u);
+    if (i > 0) {
+      EXPECT_LE(rev[i - 1].worker, rev[i].worker);  // grouped by worker
+    }
+  }
+  EXPECT_EQ(s.WorkerStatsOf(a).in_flight, 0u);
+  EXPECT_EQ(s.WorkerStatsOf(b).in_flight, 0u);
 }
 
 TEST(TileScheduler, BusyWorkersAreRefilledInBatches) {
