@@ -225,6 +225,11 @@ std::vector<TileCosts> Costs(const SimulateArgs& a) {
     }
     if (j.value("width", 0) != a.width || j.value("height", 0) != a.height)
       throw Error(a.costs_in + " was measured for another frame size");
+    if (j.value("azimuth", 0.0) != a.azimuth || j.value("elevation", 0.0) != a.elevation ||
+        j.value("zoom", 1.0) != a.zoom || j.value("step", 0.5) != a.step ||
+        j.value("tf", std::string()) != a.tf)
+      throw Error(a.costs_in + " was measured for another view (azimuth, elevation, zoom, step " +
+                  "or --tf differ): pass the flags it was saved with");
     for (int tile : a.tiles) {
       bool found = false;
       for (const auto& t : j.at("tiles"))
