@@ -149,7 +149,7 @@ bool TileScheduler::Next(WorkerId id, Worker& w, Assignment& a, WorkerId& victim
     }
   }
   if (options_.steal_queued) {
-    // Nothing to take: a plain duplicate only for a worker about to run dry, one per thread.
+    // Nothing to take: plain duplicates only for a worker about to run dry, two per thread.
     if (steal_until == 0 || w.held.size() >= 2 * static_cast<size_t>(w.threads)) return false;
   }
   for (auto& [job_id, job] : jobs_) {
