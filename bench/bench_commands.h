@@ -54,6 +54,15 @@ struct SweepArgs {
 };
 int RunSweep(const SweepArgs& args);
 
+// The real zerocast-master driven by fake workers that answer at once (master_load.cpp).
+struct MasterLoadArgs {
+  std::string master, volume, token;
+  int master_pid = 0, workers = 96, frames = 5, width = 512, height = 1024, tile = 8;
+  double zoom = 1;
+  bool json = false;
+};
+int RunMasterLoad(const MasterLoadArgs& args);
+
 // Discrete-event simulation of a farm driving the master's real TileScheduler (farm_sim.cpp).
 struct SimulateArgs {
   std::string volume, csv, tf = "auto";

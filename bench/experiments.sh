@@ -58,6 +58,8 @@ run "$out/sim_512x1024_zoom_100m.txt" "$bench" simulate "$vm" --workers 1,16,96,
   --tiles 4,8,16 --zoom 2.2 --mbit 100 --measure-threads 1 --csv "$out/sim_512x1024_zoom2.2_100mbit.csv"
 run "$out/sim_4096.txt" "$bench" simulate "$vm" --size 4096x4096 --workers 1,16,96,1000 \
   --tiles 8,16,32 --measure-threads 2 --csv "$out/sim_4096x4096_1gbit.csv"
+# The real master's CPU per message under 96 fake workers (the simulator's --master-syscall-us).
+run "$out/master_load.txt" "$here/master_load.sh" "$build" "$vm" -- --zoom 2.2
 # The end of a 96-worker frame: steal vs duplicates and the pool's order, on one set of
 # measured costs (saved once, replayed), over the master's cost per message.
 run "$out/sim_costs.txt" "$bench" simulate "$vm" --workers 1 --tiles 8 --zoom 2.2 \

@@ -10,7 +10,8 @@
 // - the master's work per message: protobuf decode of a real TileResult of the tile's size,
 //   the pixel copy, encoding a real TileAssignment (timed up front), the scheduler calls
 //   (timed as they run in the simulation), plus a fixed per-message system cost (socket
-//   calls, event loop) given by --master-syscall-us;
+//   calls, event loop) given by --master-syscall-us; and its job set-up at submit (the tile
+//   grid and the background test, timed), before the first tile goes out;
 // - the worker's io thread: a fixed cost per message (--worker-io-us), and result packing
 //   (protobuf encode of the tile's pixels, timed);
 // - links: one-way latency plus serialization at a bandwidth, on each worker's link and on
@@ -50,6 +51,8 @@ struct TileCosts {
   double setup_seconds = 0;         // Scene construction per job per worker (as simulated)
   double cold_setup_seconds = 0, warm_setup_seconds = 0;  // without / with a reusable visibility
   double master_decode_seconds = 0, master_encode_seconds = 0, worker_pack_seconds = 0;
+  double master_submit_seconds = 0;         // the master's job set-up at submit (tiles, background)
+  double per_pixel_background_seconds = 0;  // the background test without culling, for reference
   size_t result_bytes = 0, assignment_bytes = 0;
 };
 
@@ -91,6 +94,15 @@ TileCosts MeasureCosts(const SimulateArgs& a, const render::CompressedSource& so
   c.setup_seconds = a.cold_setup ? c.cold_setup_seconds : c.warm_setup_seconds;
   c.rects = render::SplitIntoTiles(a.width, a.height, tile, tile);
   c.background = render::BackgroundTiles(scene->camera(), scene->delta(), c.rects);
+  // The master's work at submit, before the first tile goes out: the tile grid and the
+  // background test, as zerocast-master does them.
+  c.master_submit_seconds = MedianSeconds(3, [&] {
+    const auto rects = render::SplitIntoTiles(a.width, a.height, tile, tile);
+    DoNotOptimize(render::BackgroundTiles(scene->camera(), scene->delta(), rects).data());
+  });
+  c.per_pixel_background_seconds = MedianSeconds(3, [&] {
+    DoNotOptimize(render::BackgroundTilesPerPixel(scene->camera(), scene->delta(), c.rects).data());
+  });
   c.seconds.assign(c.rects.size(), 0.0);
   const int threads = std::max(1, a.measure_threads);
   std::vector<std::unique_ptr<render::SourceThread>> cells;
@@ -185,6 +197,7 @@ nlohmann::json CostsToJson(const TileCosts& c) {
           {"master_decode_seconds", c.master_decode_seconds},
           {"master_encode_seconds", c.master_encode_seconds},
           {"worker_pack_seconds", c.worker_pack_seconds},
+          {"master_submit_seconds", c.master_submit_seconds},
           {"result_bytes", c.result_bytes},
           {"assignment_bytes", c.assignment_bytes}};
 }
@@ -203,6 +216,7 @@ TileCosts CostsFromJson(const nlohmann::json& j) {
   c.master_decode_seconds = j.at("master_decode_seconds").get<double>();
   c.master_encode_seconds = j.at("master_encode_seconds").get<double>();
   c.worker_pack_seconds = j.at("worker_pack_seconds").get<double>();
+  c.master_submit_seconds = j.value("master_submit_seconds", 0.0);
   c.result_bytes = j.at("result_bytes").get<size_t>();
   c.assignment_bytes = j.at("assignment_bytes").get<size_t>();
   if (c.seconds.size() != c.rects.size() || c.background.size() != c.rects.size())
@@ -296,10 +310,12 @@ class Simulation {
     const std::vector<uint32_t> order = PoolOrder();
     sched_.AddJob(1, static_cast<uint32_t>(c_.rects.size()), &c_.background,
                   order.empty() ? nullptr : &order);
-    // The client's submit reaches the master at t = 0; the master dispatches to everyone.
-    MasterWork(0.0, [&](double now, std::vector<Sched::Assignment>& out) {
-      sched_.Dispatch(At(now), out);
-    });
+    // The client's submit reaches the master at t = 0; the master sets the job up (measured)
+    // and dispatches to everyone.
+    MasterWork(
+        0.0,
+        [&](double now, std::vector<Sched::Assignment>& out) { sched_.Dispatch(At(now), out); },
+        c_.master_submit_seconds);
     while (!events_.empty() && !done_) {
       Event e = events_.top();
       events_.pop();
@@ -646,10 +662,12 @@ int RunSimulate(const SimulateArgs& a) {
     std::fprintf(stderr,
                  "tile %dx%d: %zu tiles, %zu to workers (the rest miss the volume), measured "
                  "%.1f us/tile (sum %.3f s; p10 %.1f, p50 %.1f, p90 %.1f us), set-up %.1f ms, "
-                 "master decode %.2f us + encode %.2f us, result %zu B\n",
+                 "master decode %.2f us + encode %.2f us, submit %.2f ms (the per-pixel "
+                 "background test alone %.2f ms), result %zu B\n",
                  tile, tile, c.rects.size(), sorted.size(), mean_us, sum, pct(0.1), pct(0.5),
                  pct(0.9), 1e3 * c.setup_seconds, 1e6 * c.master_decode_seconds,
-                 1e6 * c.master_encode_seconds, c.result_bytes);
+                 1e6 * c.master_encode_seconds, 1e3 * c.master_submit_seconds,
+                 1e3 * c.per_pixel_background_seconds, c.result_bytes);
     double t1 = 0;
     for (int n : a.workers) {
       const size_t k = static_cast<size_t>(&c - costs.data());

@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "bench/bench_commands.h"
+#include "common/net/auth.h"
 #include "common/util/check.h"
 #include "common/util/strings.h"
 
@@ -137,8 +138,32 @@ int main(int argc, char** argv) {
   ce->add_option("--tf", cells.tf, "preset or .json, for --set visible")->capture_default_str();
   ce->add_option("--batch", cells.batch, "cells per request")->capture_default_str();
   ce->add_flag("--verify", cells.verify, "compare every fetched cell with a local decode");
+  zc::bench::MasterLoadArgs load;
+  std::string load_size = "512x1024", load_token_file;
+  CLI::App* ml = app.add_subcommand(
+      "master-load",
+      "The real zerocast-master under fake workers that answer at once: its CPU per message");
+  ml->add_option("--master", load.master, "HOST:PORT of a running zerocast-master")->required();
+  ml->add_option("--master-pid", load.master_pid, "its process id (CPU time from /proc)")
+      ->required();
+  ml->add_option("--volume", load.volume, "a volume the master serves")->required();
+  ml->add_option("--workers", load.workers, "fake workers")->capture_default_str();
+  ml->add_option("--frames", load.frames, "measured frames (after one warm-up frame)")
+      ->capture_default_str();
+  ml->add_option("--size", load_size, "frame WxH")->capture_default_str();
+  ml->add_option("--tile", load.tile, "square tile size")->capture_default_str();
+  ml->add_option("--zoom", load.zoom, "camera zoom")->capture_default_str();
+  ml->add_option("--token-file", load_token_file, "the master's shared secret");
+  ml->add_flag("--json", load.json, "print JSON");
   try {
     app.parse(argc, argv);
+    if (ml->parsed()) {
+      const auto s = zc::ParseSize(load_size, "--size");
+      load.width = static_cast<int>(s[0]);
+      load.height = static_cast<int>(s[1]);
+      if (!load_token_file.empty()) load.token = zc::net::ReadTokenFile(load_token_file);
+      return zc::bench::RunMasterLoad(load);
+    }
     if (ce->parsed()) {
       const auto slash = cells_part.find('/');
       if (slash == std::string::npos)

@@ -2,6 +2,8 @@
 
 #include <atomic>
 #include <bit>
+#include <cmath>
+#include <limits>
 #include <memory>
 #include <mutex>
 
@@ -19,18 +21,87 @@ std::vector<TileRect> SplitIntoTiles(int width, int height, int tw, int th) {
   return tiles;
 }
 
+namespace {
+
+// The box's image in plane coordinates (a, b) of DESIGN §3: a bounding rectangle of the
+// projected corners, widened by two pixels. Every ray whose (a, b) lies outside it misses the
+// box by far more than rounding could change (the hit set is the projection of a convex box:
+// inside the corners' hull). `valid` is false when no such bound exists (perspective with the
+// box reaching the eye's plane, or the eye inside the box).
+struct ImageBound {
+  bool valid = false;
+  double a0 = 0, a1 = 0, b0 = 0, b1 = 0;
+};
+
+ImageBound BoxImage(const Camera& camera) {
+  const Vec3d lo = camera.box_min(), hi = camera.box_max();
+  const Vec3d d = camera.view_dir(), r = camera.right(), u = camera.up();
+  ImageBound bound;
+  bound.a0 = bound.b0 = std::numeric_limits<double>::infinity();
+  bound.a1 = bound.b1 = -std::numeric_limits<double>::infinity();
+  for (int c = 0; c < 8; ++c) {
+    const Vec3d p{c & 1 ? hi.x : lo.x, c & 2 ? hi.y : lo.y, c & 4 ? hi.z : lo.z};
+    double a = 0, b = 0;
+    if (camera.perspective()) {
+      const Vec3d v = p - camera.eye();
+      const double z = Dot(d, v);
+      if (!(z > 1e-9 * camera.radius())) return {};  // behind or beside the eye: no bound
+      a = Dot(r, v) / z;
+      b = Dot(u, v) / z;
+    } else {
+      a = Dot(r, p - camera.center());
+      b = Dot(u, p - camera.center());
+    }
+    bound.a0 = std::min(bound.a0, a);
+    bound.a1 = std::max(bound.a1, a);
+    bound.b0 = std::min(bound.b0, b);
+    bound.b1 = std::max(bound.b1, b);
+  }
+  const double margin = 2 * camera.pixel_scale();
+  bound.a0 -= margin;
+  bound.a1 += margin;
+  bound.b0 -= margin;
+  bound.b1 += margin;
+  bound.valid = std::isfinite(bound.a0) && std::isfinite(bound.a1) && std::isfinite(bound.b0) &&
+                std::isfinite(bound.b1);
+  return bound;
+}
+
+// The renderer's own test: no pixel's ray has a sample inside the box.
+bool TileMisses(const Camera& camera, double delta, const TileRect& t) {
+  const Vec3d lo = camera.box_min(), hi = camera.box_max();
+  for (int y = t.y0; y < t.y1; ++y)
+    for (int x = t.x0; x < t.x1; ++x)
+      if (!SampleIndexRange(camera.PixelRay(x, y), lo, hi, delta).empty()) return false;
+  return true;
+}
+
+}  // namespace
+
 std::vector<uint8_t> BackgroundTiles(const Camera& camera, double delta,
                                      const std::vector<TileRect>& tiles) {
   std::vector<uint8_t> background(tiles.size(), 0);
-  const Vec3d lo = camera.box_min(), hi = camera.box_max();
+  const ImageBound bound = BoxImage(camera);
+  // Plane coordinates of pixel centers, as the camera computes them (DESIGN §3).
+  const double scale = camera.pixel_scale(), w2 = camera.width() / 2.0, h2 = camera.height() / 2.0;
+  const auto a_of = [&](int x) { return ((x + 0.5) - w2) * scale; };
+  const auto b_of = [&](int y) { return (h2 - (y + 0.5)) * scale; };
   for (size_t i = 0; i < tiles.size(); ++i) {
     const TileRect& t = tiles[i];
-    bool any = false;
-    for (int y = t.y0; y < t.y1 && !any; ++y)
-      for (int x = t.x0; x < t.x1 && !any; ++x)
-        any = !SampleIndexRange(camera.PixelRay(x, y), lo, hi, delta).empty();
-    background[i] = !any;
+    if (bound.valid && (a_of(t.x1 - 1) < bound.a0 || a_of(t.x0) > bound.a1 ||
+                        b_of(t.y0) < bound.b0 || b_of(t.y1 - 1) > bound.b1)) {
+      background[i] = 1;  // far outside the box's image: no ray of it can reach the box
+      continue;
+    }
+    background[i] = TileMisses(camera, delta, t);  // near or inside the image
   }
+  return background;
+}
+
+std::vector<uint8_t> BackgroundTilesPerPixel(const Camera& camera, double delta,
+                                             const std::vector<TileRect>& tiles) {
+  std::vector<uint8_t> background(tiles.size(), 0);
+  for (size_t i = 0; i < tiles.size(); ++i) background[i] = TileMisses(camera, delta, tiles[i]);
   return background;
 }
 

@@ -36,7 +36,13 @@ Frame RenderFrame(const Scene& scene, const FrameOptions& options);
 // write the background (0 with alpha) into every pixel of it and count nothing. It is the
 // renderer's own per-pixel test (an empty SampleIndexRange), so a farm master can fill these
 // tiles itself without changing a pixel. `delta` is the sample spacing (step × min spacing).
+// Tiles far outside the box's projected image (by two pixels) are flagged without tracing;
+// the others get the per-pixel test. Same result as BackgroundTilesPerPixel; 4.1 ms -> 0.31 ms
+// for a zoomed 512x1024 frame of 8x8 tiles (zerocast-bench simulate prints both).
 std::vector<uint8_t> BackgroundTiles(const Camera& camera, double delta,
                                      const std::vector<TileRect>& tiles);
+// The reference: the per-pixel test on every pixel of every tile.
+std::vector<uint8_t> BackgroundTilesPerPixel(const Camera& camera, double delta,
+                                             const std::vector<TileRect>& tiles);
 
 }  // namespace zc::render

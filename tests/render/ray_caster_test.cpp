@@ -279,6 +279,40 @@ TEST(RayCaster, BackgroundTilesAreExactlyTheTilesThatMissTheVolume) {
   }
 }
 
+// BackgroundTiles skips the per-pixel test for tiles far outside the box's projected image;
+// over random cameras (orthographic and perspective, straight up and down, the eye inside the
+// volume, 1-voxel and flat volumes, anisotropic spacing) and tile grids it flags exactly the
+// tiles the per-pixel test flags.
+TEST(RayCaster, BackgroundTilesEqualThePerPixelTestForRandomCameras) {
+  std::mt19937 rng(20261213);
+  const auto uniform = [&](double lo, double hi) {
+    return std::uniform_real_distribution<double>(lo, hi)(rng);
+  };
+  const auto pick = [&](int lo, int hi) { return std::uniform_int_distribution<int>(lo, hi)(rng); };
+  int flagged = 0, total = 0;
+  for (int round = 0; round < 400; ++round) {
+    const std::array<int64_t, 3> dims{pick(1, 40), pick(1, 40), pick(1, 40)};
+    const std::array<double, 3> spacing{uniform(0.3, 3), uniform(0.3, 3), uniform(0.3, 3)};
+    const double fovs[] = {0, 0, 20, 60, 120, 170};
+    const double elevations[] = {-90, 90, uniform(-90, 90), uniform(-90, 90)};
+    const CameraParams params{uniform(0, 360), elevations[pick(0, 3)], uniform(0.2, 6),
+                              fovs[pick(0, 5)]};
+    const int width = pick(1, 48), height = pick(1, 48);
+    const Camera camera(params, dims, spacing, width, height);
+    const double delta = uniform(0.05, 4);
+    const auto tiles = SplitIntoTiles(width, height, pick(1, 16), pick(1, 16));
+    const auto fast = BackgroundTiles(camera, delta, tiles);
+    const auto reference = BackgroundTilesPerPixel(camera, delta, tiles);
+    for (size_t i = 0; i < tiles.size(); ++i) {
+      ASSERT_EQ(fast[i], reference[i]) << "round " << round << " tile " << i;
+      flagged += fast[i];
+      ++total;
+    }
+  }
+  EXPECT_GT(flagged, total / 10);  // the views do leave plenty of background
+  EXPECT_LT(flagged, total);
+}
+
 TEST(RayCaster, LosslessCompressedRenderEqualsUncompressed) {
   const auto v = test::Phantom({33, 40, 27}, VoxelType::kU8, 255);
   const auto file = Compress(v, 1.0);
