@@ -74,6 +74,11 @@ struct SimulateArgs {
   double azimuth = 0, elevation = 0, step = 0.5, zoom = 1;
   double latency_s = 50e-6, bandwidth_bps = 1e9;
   double master_syscall_us = 10, worker_io_us = 10;
+  // zerocast-master --io-threads: with more than one, a message's system calls and parsing
+  // (master_syscall_us) run on one of these threads in parallel, and the scheduling strand pays
+  // master_serial_us per message (measured: bench/master_load.sh).
+  int master_io_threads = 1;
+  double master_serial_us = 2.5;
   bool cold_setup = false;  // every worker builds the job's visibility (first frame of a TF)
   bool steal = false;       // SchedulerOptions::steal_queued
   // Measured costs (per tile size) written to / replayed from a JSON file, so policies can be

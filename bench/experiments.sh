@@ -60,12 +60,14 @@ run "$out/sim_4096.txt" "$bench" simulate "$vm" --size 4096x4096 --workers 1,16,
   --tiles 8,16,32 --measure-threads 2 --csv "$out/sim_4096x4096_1gbit.csv"
 # The real master's CPU per message under 96 fake workers (the simulator's --master-syscall-us).
 run "$out/master_load.txt" "$here/master_load.sh" "$build" "$vm" -- --zoom 2.2
+run "$out/master_load_2threads.txt" "$here/master_load.sh" "$build" "$vm" --io-threads 2 -- --zoom 2.2
 # The end of a 96-worker frame: steal vs duplicates and the pool's order, on one set of
 # measured costs (saved once, replayed), over the master's cost per message.
 run "$out/sim_costs.txt" "$bench" simulate "$vm" --workers 1 --tiles 8 --zoom 2.2 \
   --measure-threads 1 --save-costs "$out/sim_costs_zoom2.2.json"
 for m in 2 5 10; do
-  for policy in "" --steal "--steal --order costliest" "--steal --order cheap-last"; do
+  for policy in "" --steal "--steal --order costliest" "--steal --order cheap-last" \
+    "--master-io-threads 4 --master-serial-us 2.5" "--master-io-threads 4 --master-serial-us 2.5 --steal"; do
     # shellcheck disable=SC2086  # $policy is a list of flags
     run "$out/sim_end_m${m}${policy// /_}.txt" "$bench" simulate "$vm" --workers 1,96 --tiles 8 \
       --zoom 2.2 --load-costs "$out/sim_costs_zoom2.2.json" --master-syscall-us "$m" \

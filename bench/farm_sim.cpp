@@ -283,6 +283,7 @@ std::vector<TileCosts> Costs(const SimulateArgs& a) {
 struct SimResult {
   double frame_seconds = 0;
   double master_busy = 0;                 // seconds the master's thread worked
+  double master_io_busy = 0;              // --master-io-threads > 1: its I/O threads' seconds
   double render = 0, idle = 0, pack = 0;  // thread-seconds over all workers, to the frame's end
   uint64_t duplicates = 0, late = 0, messages = 0;
   uint64_t stolen = 0, dropped = 0;  // tiles taken from deeper queues; revocations in time
@@ -339,6 +340,7 @@ class Simulation {
     SimResult r;
     r.frame_seconds = finish_;
     r.master_busy = master_busy_;
+    r.master_io_busy = master_io_busy_;
     r.messages = messages_;
     const auto js = sched_.JobStatsOf(1);
     r.duplicates = js.duplicates_issued;
@@ -376,6 +378,7 @@ class Simulation {
     double speed = 1;
     bool set_up = false;
     double io_free = 0, link_free = 0;
+    double message_ready = 0;  // the master has read its last result message (I/O stage)
     struct Done {
       uint32_t tile;
       uint64_t attempt;
@@ -430,7 +433,7 @@ class Simulation {
     const double cost =
         fixed_cost + sched +
         static_cast<double>(out.size() + revoked.size()) * c_.master_encode_seconds +
-        static_cast<double>(bursts) * a_.master_syscall_us * 1e-6;
+        static_cast<double>(bursts) * PerMessageOnStrand();
     master_free_ = start + cost;
     master_busy_ += cost;
     if (a_.timeline && dry_at_ < 0 && sched_.JobStatsOf(1).pending == 0) NotePoolDry(start);
@@ -442,7 +445,7 @@ class Simulation {
         double bytes = 0;
         for (size_t k = i; k < out.size() && out[k].worker == out[i].worker; ++k)
           bytes += static_cast<double>(c_.assignment_bytes);
-        leave = std::max(master_free_, master_out_free_) + bytes * 8.0 / a_.bandwidth_bps;
+        leave = std::max(IoStage(master_free_), master_out_free_) + bytes * 8.0 / a_.bandwidth_bps;
         master_out_free_ = leave;
         ++messages_;
       }
@@ -452,7 +455,7 @@ class Simulation {
     for (size_t i = 0; i < revoked.size(); ++i) {
       const bool first = i == 0 || revoked[i].worker != revoked[i - 1].worker;
       if (first) {
-        leave = std::max(master_free_, master_out_free_) + 64 * 8.0 / a_.bandwidth_bps;
+        leave = std::max(IoStage(master_free_), master_out_free_) + 64 * 8.0 / a_.bandwidth_bps;
         master_out_free_ = leave;
         ++messages_;
       }
@@ -549,6 +552,9 @@ class Simulation {
     while (w.free_threads > 0 && !w.queue.empty()) {
       const auto [tile, attempt, available] = w.queue.front();
       w.queue.pop_front();
+      // As the worker does: the queue runs low, so results held back for a batch go now.
+      if (!w.outbox.empty() && w.queue.size() < static_cast<size_t>(w.threads))
+        SendOutbox(std::max(t, available), w);
       --w.free_threads;
       if (a_.timeline) {  // the thread free longest takes it: its wait is idle time
         auto m = std::min_element(w.free_at.begin(), w.free_at.end());
@@ -567,13 +573,13 @@ class Simulation {
   void OnTileDone(double t, Worker& w, uint32_t tile, uint64_t attempt, double busy) {
     ++w.free_threads;
     if (a_.timeline) *std::max_element(w.free_at.begin(), w.free_at.end()) = t;
-    StartTiles(t, w);
     // As the worker does: results wait for a batch of the master's refill size, or go at once
-    // when the queue of tiles has run low.
+    // when the queue of tiles has run low; then the thread takes its next tile.
     w.outbox.push_back({tile, attempt, busy});
     const bool due = w.outbox.size() >= static_cast<size_t>(sched_.WorkerStatsOf(w.id).refill) ||
                      w.queue.size() < static_cast<size_t>(w.threads);
     if (due) SendOutbox(t, w);
+    StartTiles(t, w);
   }
 
   // Through the worker's io thread and link, then the master's link, as one message.
@@ -593,10 +599,27 @@ class Simulation {
     w.outbox.clear();
   }
 
+  // With --master-io-threads > 1 a message's system calls and parsing take one of the I/O
+  // threads (--master-syscall-us each, in parallel); the strand then pays --master-serial-us.
+  // With one thread, everything is the strand's: --master-syscall-us per message.
+  bool threaded_master() const { return a_.master_io_threads > 1; }
+  double PerMessageOnStrand() const {
+    return (threaded_master() ? a_.master_serial_us : a_.master_syscall_us) * 1e-6;
+  }
+  double IoStage(double t) {  // when a message that is ready at `t` has passed an I/O thread
+    if (!threaded_master()) return t;
+    if (io_free_.empty()) io_free_.assign(static_cast<size_t>(a_.master_io_threads), 0.0);
+    auto it = std::min_element(io_free_.begin(), io_free_.end());
+    *it = std::max(t, *it) + a_.master_syscall_us * 1e-6;
+    master_io_busy_ += a_.master_syscall_us * 1e-6;
+    return *it;
+  }
+
   void OnResult(double t, size_t wi, uint32_t tile, uint64_t attempt, double busy, bool first) {
-    const Worker& w = workers_[wi];
+    Worker& w = workers_[wi];
+    if (first) w.message_ready = IoStage(t);  // the batch's message through an I/O thread
     MasterWork(
-        t,
+        w.message_ready,
         [&](double now, std::vector<Sched::Assignment>& out) {
           if (sched_.Complete(w.id, 1, tile, attempt, busy) == Sched::Outcome::kAccepted &&
               sched_.Finished(1)) {
@@ -606,7 +629,7 @@ class Simulation {
           }
           sched_.DispatchTo(w.id, At(now), out);
         },
-        c_.master_decode_seconds + (first ? a_.master_syscall_us * 1e-6 : 0.0));
+        c_.master_decode_seconds + (first ? PerMessageOnStrand() : 0.0));
     if (done_) finish_ = master_free_;
   }
 
@@ -623,6 +646,8 @@ class Simulation {
   double dry_at_ = -1;
   std::vector<double> dry_queued_;
   double master_free_ = 0, master_out_free_ = 0, master_in_free_ = 0, master_busy_ = 0;
+  std::vector<double> io_free_;  // the master's I/O threads (--master-io-threads > 1)
+  double master_io_busy_ = 0;
   double finish_ = 0;
   bool done_ = false;
 };
@@ -683,12 +708,19 @@ int RunSimulate(const SimulateArgs& a) {
       std::printf(
           "%4dx%-4d tile %2d  workers %4d x %d: frame %8.4f s  speedup %7.2f  efficiency "
           "%5.1f%%  render %5.1f%% idle %5.1f%% pack %4.1f%%  master busy %5.1f%%  dup %llu  "
-          "stolen %llu (dropped %llu)\n",
+          "stolen %llu (dropped %llu)%s\n",
           a.width, a.height, tile, n, a.threads, r.frame_seconds, speedup, 100 * efficiency,
           100 * r.render / thread_seconds, 100 * r.idle / thread_seconds,
           100 * r.pack / thread_seconds, 100 * r.master_busy / r.frame_seconds,
           static_cast<unsigned long long>(r.duplicates), static_cast<unsigned long long>(r.stolen),
-          static_cast<unsigned long long>(r.dropped));
+          static_cast<unsigned long long>(r.dropped),
+          a.master_io_threads > 1
+              ? ("  master I/O threads busy " +
+                 std::to_string(std::lround(100 * r.master_io_busy /
+                                            (a.master_io_threads * r.frame_seconds))) +
+                 "%")
+                    .c_str()
+              : "");
       std::fflush(stdout);
       if (csv)
         std::fprintf(

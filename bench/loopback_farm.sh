@@ -1,6 +1,7 @@
 # Sourced by the loopback farm scripts (bench/cpu_validate.sh, bench/farm_sweep.sh): a master
 # on an ephemeral loopback port serving one volume as "vol", and 1-thread workers, all
-# stopped on exit. Needs $build and $volume set; sets $work, $zc, $address.
+# stopped on exit. Needs $build and $volume set (and optionally the array master_flags); sets
+# $work, $zc, $address.
 work=$(mktemp -d)
 pids=()
 cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; wait 2>/dev/null || true; rm -rf "$work"; }
@@ -8,7 +9,8 @@ trap cleanup EXIT
 mkdir -p "$work/vols"
 ln -s "$volume" "$work/vols/vol.zcv"
 zc="$build/client/zerocast"
-"$build/master/zerocast-master" --listen 127.0.0.1:0 --volumes "$work/vols" > "$work/master.log" 2>&1 &
+"$build/master/zerocast-master" --listen 127.0.0.1:0 --volumes "$work/vols" ${master_flags[@]+"${master_flags[@]}"} \
+  > "$work/master.log" 2>&1 &
 pids+=($!)
 address=
 for _ in $(seq 100); do

@@ -89,6 +89,14 @@ int main(int argc, char** argv) {
   sm->add_option("--master-syscall-us", sim.master_syscall_us,
                  "master's system cost per message (socket calls, event loop)")
       ->capture_default_str();
+  sm->add_option("--master-io-threads", sim.master_io_threads,
+                 "the master's network threads (zerocast-master --io-threads); above 1 the "
+                 "system cost per message runs on them in parallel")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1024));
+  sm->add_option("--master-serial-us", sim.master_serial_us,
+                 "with --master-io-threads > 1: the scheduling strand's cost per message")
+      ->capture_default_str();
   sm->add_option("--worker-io-us", sim.worker_io_us, "worker io thread's cost per message")
       ->capture_default_str();
   sm->add_option("--credits", sim.credits, "tiles in flight per worker thread")

@@ -52,6 +52,8 @@ struct Counters {
   uint64_t to_master = 0, from_master = 0, tiles = 0;
 };
 
+enum class Stats { kNone, kBefore, kAfter };
+
 class Load {
  public:
   Load(asio::io_context& io, const MasterLoadArgs& a) : io_(io), a_(a), beat_(io) {}
@@ -144,6 +146,18 @@ class Load {
       Send(s, e);
     } else if (m.has_list_reply()) {
       const auto j = nlohmann::json::parse(m.list_reply().json(), nullptr, false);
+      if (stats_ != Stats::kNone && j.is_object() && j.contains("master")) {
+        // The master's own account of its serial work (its strand), before / after.
+        const double serial = j["master"].value("serial_seconds", 0.0);
+        io_threads_ = j["master"].value("io_threads", 1);
+        if (stats_ == Stats::kBefore) {
+          serial0_ = serial;
+          stats_ = Stats::kNone;
+          return Submit();
+        }
+        Report(ProcessCpuSeconds(a_.master_pid) - cpu0_, serial - serial0_);
+        return Stop();
+      }
       if (j.is_object() && j.contains("workers") &&
           j["workers"].size() >= static_cast<size_t>(a_.workers))
         return Submit();
@@ -193,16 +207,20 @@ class Load {
       measuring_ = true;
       counted_ = {};
       cpu0_ = ProcessCpuSeconds(a_.master_pid);
+      return AskStats(Stats::kBefore);
     }
-    if (static_cast<int>(frame_seconds_.size()) == a_.frames) {
-      const double cpu = ProcessCpuSeconds(a_.master_pid) - cpu0_;
-      Report(cpu);
-      return Stop();
-    }
+    if (static_cast<int>(frame_seconds_.size()) == a_.frames) return AskStats(Stats::kAfter);
     Submit();
   }
 
-  void Report(double cpu) const {
+  void AskStats(Stats which) {
+    stats_ = which;
+    proto::Envelope l;
+    l.mutable_list_request()->set_what(proto::LIST_WORKERS);
+    client_->Deliver(l);
+  }
+
+  void Report(double cpu, double serial) const {
     double total = 0;
     for (double s : frame_seconds_) total += s;
     const double messages = static_cast<double>(counted_.to_master + counted_.from_master);
@@ -215,7 +233,10 @@ class Load {
                      {"master_cpu_seconds_per_frame", cpu / frames},
                      {"master_cpu_us_per_tile", 1e6 * cpu / static_cast<double>(counted_.tiles)},
                      {"master_cpu_us_per_message", 1e6 * cpu / messages},
-                     {"master_cpu_share", cpu / total}};
+                     {"master_cpu_share", cpu / total},
+                     {"master_io_threads", io_threads_},
+                     {"master_serial_seconds_per_frame", serial / frames},
+                     {"master_serial_us_per_message", 1e6 * serial / messages}};
     if (a_.json) {
       std::printf("%s\n", j.dump(2).c_str());
       return;
@@ -223,11 +244,13 @@ class Load {
     std::printf(
         "%d fake workers, %zu frames %dx%d of %dx%d tiles: %.0f tiles and %.0f messages per "
         "frame, frame %.4f s; master CPU %.4f s per frame (%.0f%% of the frame), %.2f us per "
-        "tile, %.2f us per message\n",
+        "tile, %.2f us per message, of which serial (its scheduling strand, %d io threads) "
+        "%.2f us\n",
         a_.workers, frame_seconds_.size(), a_.width, a_.height, a_.tile, a_.tile,
         j["tiles_per_frame"].get<double>(), j["messages_per_frame"].get<double>(), total / frames,
         cpu / frames, 100 * cpu / total, j["master_cpu_us_per_tile"].get<double>(),
-        j["master_cpu_us_per_message"].get<double>());
+        j["master_cpu_us_per_message"].get<double>(), io_threads_,
+        j["master_serial_us_per_message"].get<double>());
   }
 
   asio::io_context& io_;
@@ -235,7 +258,9 @@ class Load {
   asio::steady_timer beat_;
   std::vector<std::shared_ptr<net::Session>> sessions_;
   std::shared_ptr<net::Session> client_;
-  int ready_ = 0, channels_ = 3;
+  int ready_ = 0, channels_ = 3, io_threads_ = 1;
+  Stats stats_ = Stats::kNone;  // asking the master for its counters before / after
+  double serial0_ = 0;
   bool measuring_ = false, finished_ = false;
   Counters counted_;
   double cpu0_ = 0;

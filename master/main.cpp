@@ -2,6 +2,8 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
+#include <thread>
+#include <vector>
 
 #include "common/net/auth.h"
 #include "common/util/check.h"
@@ -36,6 +38,12 @@ int main(int argc, char** argv) {
                  "thread) tiles per thread (0 = full windows to the end)")
       ->capture_default_str()
       ->check(CLI::Range(0, 1024));
+  int io_threads = 1;
+  app.add_option("--io-threads", io_threads,
+                 "threads for the network (reading, parsing, writing connections); the "
+                 "scheduling stays on one")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 64));
   bool steal = false;
   app.add_flag("--steal", steal,
                "at the end of a frame a worker about to run dry takes queued tiles from deeper "
@@ -53,6 +61,7 @@ int main(int argc, char** argv) {
     o.refill_batch = refill;
     o.tail_credits = tail;
     o.steal = steal;
+    o.io_threads = io_threads;
     o.dead_after = std::chrono::milliseconds(static_cast<int64_t>(peer_timeout * 1000));
     if (!token_file.empty()) {
       o.token = zc::net::ReadTokenFile(token_file);
@@ -73,11 +82,15 @@ int main(int argc, char** argv) {
     std::printf("Listening on zc://%s\n", zc::net::FormatEndpoint(ep).c_str());
     std::fflush(stdout);
     zc::net::asio::signal_set signals(io, SIGINT, SIGTERM);
-    signals.async_wait([&](zc::net::error_code, int) {
-      master.Stop();
-      io.stop();
-    });
+    signals.async_wait(
+        zc::net::asio::bind_executor(master.executor(), [&](zc::net::error_code, int) {
+          master.Stop();
+          io.stop();
+        }));
+    std::vector<std::thread> threads;
+    for (int i = 1; i < io_threads; ++i) threads.emplace_back([&io] { io.run(); });
     io.run();
+    for (auto& t : threads) t.join();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "zerocast-master: error: %s\n", e.what());
     return 1;

@@ -80,10 +80,11 @@ struct Master::State {
 
   State(asio::io_context& io_context, MasterOptions o)
       : io(io_context),
+        strand(asio::make_strand(io_context)),
         options(std::move(o)),
         scheduler(SchedulerOptionsFrom(options)),
-        acceptor(io),
-        heartbeat_timer(io) {}
+        acceptor(strand),
+        heartbeat_timer(strand) {}
 
   static farm::SchedulerOptions SchedulerOptionsFrom(const MasterOptions& o) {
     farm::SchedulerOptions s;
@@ -96,6 +97,13 @@ struct Master::State {
   }
 
   asio::io_context& io;
+  // Every member below lives on this strand: the scheduler, the registry, the jobs. Each
+  // connection reads, parses, encodes nothing of the master's and writes on its own strand,
+  // so with --io-threads > 1 the system calls and parsing run in parallel and only the
+  // handlers below are serial.
+  asio::strand<asio::io_context::executor_type> strand;
+  uint64_t messages_in = 0;   // handled on the strand
+  double serial_seconds = 0;  // time the strand spent in message handlers and dispatches
   MasterOptions options;
   farm::TileScheduler scheduler;
   std::map<farm::TileScheduler::WorkerId, Peer*> workers;  // ready workers by scheduler id
@@ -156,8 +164,8 @@ struct Master::State {
   asio::awaitable<void> AcceptLoop() {
     while (!stopping) {
       error_code ec;
-      tcp::socket socket =
-          co_await acceptor.async_accept(asio::redirect_error(asio::use_awaitable, ec));
+      tcp::socket socket = co_await acceptor.async_accept(
+          asio::make_strand(io), asio::redirect_error(asio::use_awaitable, ec));
       if (ec) {
         if (stopping) co_return;
         continue;
@@ -170,8 +178,19 @@ struct Master::State {
       peer->nonce = net::MakeNonce();
       Peer* p = peer.get();
       peers[session.get()] = std::move(peer);
-      session->Start([this](net::Session& s, proto::Envelope m) { OnMessage(s, std::move(m)); },
-                     [this](net::Session& s, const std::string& why) { OnClose(s, why); });
+      // The session calls back on its own strand; the master's work moves to the master's.
+      session->Start(
+          [this](net::Session& s, proto::Envelope m) {
+            asio::post(strand, [this, keep = s.shared_from_this(), m = std::move(m)]() mutable {
+              const auto t0 = Clock::now();
+              ++messages_in;
+              OnMessage(*keep, std::move(m));
+              serial_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+            });
+          },
+          [this](net::Session& s, const std::string& why) {
+            asio::post(strand, [this, keep = s.shared_from_this(), why] { OnClose(*keep, why); });
+          });
       proto::Envelope challenge;
       *challenge.mutable_challenge() = net::MakeChallenge(p->nonce);
       session->Deliver(challenge);
@@ -301,7 +320,7 @@ struct Master::State {
         ++jt;
       }
     }
-    if (!stopping) asio::post(io, [this] { Dispatch(); });
+    if (!stopping) asio::post(strand, [this] { TimedDispatch(); });
   }
 
   // Ends a job with an error to its client (a worker's failure that no other worker can mend).
@@ -315,7 +334,7 @@ struct Master::State {
     jobs.erase(
         std::remove_if(jobs.begin(), jobs.end(), [id](const auto& j) { return j->id == id; }),
         jobs.end());
-    if (!stopping) asio::post(io, [this] { Dispatch(); });
+    if (!stopping) asio::post(strand, [this] { TimedDispatch(); });
   }
 
   void OnWorkerError(Peer& p, const proto::Error& e) {
@@ -497,6 +516,9 @@ struct Master::State {
     nlohmann::json j;
     const auto now = Clock::now();
     if (what == proto::LIST_WORKERS) {
+      j["master"] = {{"io_threads", options.io_threads},
+                     {"messages_handled", messages_in},
+                     {"serial_seconds", serial_seconds}};
       j["workers"] = nlohmann::json::array();
       for (const auto& [id, w] : workers) {
         const auto st = scheduler.WorkerStatsOf(id);
@@ -540,6 +562,12 @@ struct Master::State {
     proto::Envelope r;
     r.mutable_list_reply()->set_json(j.dump());
     p.session->Deliver(r);
+  }
+
+  void TimedDispatch() {
+    const auto t0 = Clock::now();
+    Dispatch();
+    serial_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
   }
 
   // Asks the scheduler for tiles for every worker with credit (or only `only`) and sends them.
@@ -705,7 +733,7 @@ struct Master::State {
         w->set_send_seconds(n.send);
         w->set_setup_seconds(n.setup);
       }
-      asio::co_spawn(io, SendFrame(job.client->session, frame, std::move(job.pixels)),
+      asio::co_spawn(strand, SendFrame(job.client->session, frame, std::move(job.pixels)),
                      asio::detached);
     }
     const uint64_t id = job.id;
@@ -721,7 +749,7 @@ struct Master::State {
     const size_t row_floats = static_cast<size_t>(meta->width()) * meta->channels();
     const uint32_t band = static_cast<uint32_t>(
         std::max<size_t>(1, (size_t{8} << 20) / (row_floats * sizeof(float))));
-    asio::steady_timer wait(io);
+    asio::steady_timer wait(strand);
     for (uint32_t row0 = 0; row0 < meta->height(); row0 += band) {
       while (session->accepting() && session->queued_frames() > 2) {
         wait.expires_after(std::chrono::milliseconds(2));
@@ -771,13 +799,17 @@ void Master::Start() {
   if (!fs::is_directory(s.options.volumes_dir))
     throw Error("--volumes '" + s.options.volumes_dir + "' is not a directory");
   s.ScanVolumes();
-  s.acceptor = net::Listen(s.io.get_executor(), s.options.listen);
-  asio::co_spawn(s.io, s.AcceptLoop(), asio::detached);
+  s.acceptor = net::Listen(s.strand, s.options.listen);
+  asio::co_spawn(s.strand, s.AcceptLoop(), asio::detached);
   s.ScheduleHeartbeatCheck();
 }
 
 tcp::endpoint Master::endpoint() const {
   return state_->acceptor.local_endpoint();
+}
+
+asio::any_io_executor Master::executor() const {
+  return state_->strand;
 }
 
 void Master::Stop() {

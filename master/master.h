@@ -28,6 +28,7 @@ struct MasterOptions {
   int tail_credits = 0;  // near the end of the pools, tiles per thread a worker may hold; 0 = off
   bool steal = false;    // end of frame: take queued tiles from deeper queues (revoking them)
   uint32_t chunk_bytes = 1u << 20;
+  int io_threads = 1;  // threads running the io_context (the caller runs them; recorded here)
 };
 
 class Master {
@@ -37,6 +38,8 @@ class Master {
   // Binds and starts accepting; throws zc::Error when the address cannot be used.
   void Start();
   tcp::endpoint endpoint() const;
+  // The strand the master's state lives on: call Stop (and nothing else) on it.
+  asio::any_io_executor executor() const;
   void Stop();
 
  private:

@@ -2,7 +2,6 @@
 //                 [--peers HOST:PORT]
 #include <CLI/CLI.hpp>
 #include <cctype>
-#include <csignal>
 #include <cstdio>
 
 #include "common/net/asio.h"
@@ -11,10 +10,6 @@
 #include "common/util/memory.h"
 #include "common/util/strings.h"
 #include "worker/worker.h"
-
-namespace {
-zc::worker::Worker* g_worker = nullptr;
-}
 
 int main(int argc, char** argv) {
   zc::KeepLargeBlocksInHeap();
@@ -62,10 +57,7 @@ int main(int argc, char** argv) {
       if (n <= 0) throw zc::Error("--cache-limit must be positive, got '" + cache_limit + "'");
       o.cache_limit = static_cast<uint64_t>(n) * unit;
     }
-    zc::worker::Worker worker(o);
-    g_worker = &worker;
-    std::signal(SIGINT, [](int) { g_worker->Stop(); });
-    std::signal(SIGTERM, [](int) { g_worker->Stop(); });
+    zc::worker::Worker worker(o);  // stops on SIGINT / SIGTERM
     return worker.Run();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "zerocast-worker: error: %s\n", e.what());

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <condition_variable>
+#include <csignal>
 #include <cstdio>
 #include <deque>
 #include <filesystem>
@@ -53,7 +54,8 @@ struct PartitionedVolume {
 };
 
 struct JobRender {
-  uint64_t id = 0;
+  uint64_t id = 0;      // the master's job id (a restarted master counts from 1 again)
+  uint64_t serial = 0;  // this worker's own, never reused: what render threads key on
   const render::VolumeSource* source = nullptr;  // what its tiles sample
   std::shared_ptr<const void> keep;              // owns `source` (a volume or a partition)
   std::unique_ptr<render::Scene> scene;
@@ -84,6 +86,7 @@ struct Worker::State {
   WorkerOptions options;
   asio::io_context io;
   asio::steady_timer heartbeat_timer, closed_signal;
+  asio::signal_set signals{io, SIGINT, SIGTERM};
   std::shared_ptr<net::Session> session;
   uint64_t generation = 0;
   bool stopping = false;
@@ -156,7 +159,11 @@ struct Worker::State {
     std::map<const render::VolumeSource*,
              std::pair<std::shared_ptr<const void>, std::unique_ptr<render::SourceThread>>>
         cells;
-    std::map<uint64_t, std::unique_ptr<render::TileWorker>> workers;
+    // Keyed by JobRender::serial, not the master's job id: after a master restart job 1 is
+    // another job, and a tile worker of the old one would render from its freed Scene. Each
+    // entry keeps its job (and so its Scene) alive as long as the tile worker exists.
+    std::map<uint64_t, std::pair<std::shared_ptr<JobRender>, std::unique_ptr<render::TileWorker>>>
+        workers;
     std::vector<float> pixels;
     // Where this thread's time goes, reported with each result: waiting for work (counted from
     // the job's arrival at the earliest), rendering, and everything else (set-up of a tile
@@ -174,24 +181,28 @@ struct Worker::State {
         tasks.pop_front();
         queued = tasks.size();
       }
+      // The queue runs low: results held back for a batch go now, so the master knows how few
+      // tiles this worker still has (it refills sooner, and takes no tile a thread is on).
+      if (queued.load() < static_cast<size_t>(options.threads)) FlushSoon();
       const auto got = Clock::now();
       const auto idle_from = std::max(wait_start, t.job->arrived);
       const double idle = got > idle_from ? seconds(got - idle_from) : 0.0;
 
-      if (!workers.count(t.job->id)) {
+      if (!workers.count(t.job->serial)) {
         if (!cells.count(t.job->source) && cells.size() >= 2) {
           workers.clear();  // they borrow the caches about to go
           cells.clear();
         }
-        if (workers.size() > 4) workers.erase(workers.begin());  // oldest job ids first
+        if (workers.size() > 4) workers.erase(workers.begin());  // oldest jobs first
         auto& c = cells[t.job->source];
         if (!c.second) {
           c.first = t.job->keep;
           c.second = t.job->source->OpenThread(t.job->scene->request().cell_cache_bytes);
         }
-        workers[t.job->id] = std::make_unique<render::TileWorker>(*t.job->scene, c.second.get());
+        workers[t.job->serial] = {
+            t.job, std::make_unique<render::TileWorker>(*t.job->scene, c.second.get())};
       }
-      auto& w = workers[t.job->id];
+      auto& w = workers[t.job->serial].second;
       auto* fetching = dynamic_cast<redist::PartitionedThread*>(cells[t.job->source].second.get());
       const int ch = t.job->scene->channels();
       pixels.resize(static_cast<size_t>(t.rect.width()) * t.rect.height() * ch);
@@ -199,7 +210,7 @@ struct Worker::State {
       try {
         w->RenderTile(t.rect, pixels.data());
       } catch (const std::exception& e) {  // a peer that cannot deliver a cell
-        workers.erase(t.job->id);
+        workers.erase(t.job->serial);
         ReportJobError(t.job->id, proto::ERROR_UNAVAILABLE, e.what());
         wait_start = Clock::now();
         continue;
@@ -253,6 +264,7 @@ struct Worker::State {
   std::atomic<uint32_t> result_batch{1};
   std::atomic<size_t> queued{0};  // tasks waiting for a render thread
   uint64_t tiles_dropped = 0;     // revoked before a thread took them (io thread)
+  uint64_t job_serial = 0;        // JobRender::serial of the last job (io thread)
 
   void HandOver(proto::TileResult result, uint64_t gen) {
     bool wake = false;
@@ -262,6 +274,16 @@ struct Worker::State {
       const bool due = outbox.size() >= result_batch.load() ||
                        queued.load() < static_cast<size_t>(options.threads);
       wake = due && !flush_posted;
+      flush_posted = flush_posted || wake;
+    }
+    if (wake) asio::post(io, [this] { FlushResults(); });
+  }
+
+  void FlushSoon() {
+    bool wake = false;
+    {
+      std::lock_guard lock(outbox_mutex);
+      wake = !outbox.empty() && !flush_posted;
       flush_posted = flush_posted || wake;
     }
     if (wake) asio::post(io, [this] { FlushResults(); });
@@ -558,6 +580,7 @@ struct Worker::State {
     if (!job) {
       job = std::make_shared<JobRender>();
       job->id = a.job_id();
+      job->serial = ++job_serial;
     }
     Submit(job, a.tile_index(), a.attempt(), rect, a.volume_sha256());
   }
@@ -720,6 +743,7 @@ struct Worker::State {
       for (auto& [sha, f] : fetches) f.out.close();  // the .part files stay for resuming
       fetches.clear();
     }
+    signals.cancel();  // nothing is left to interrupt: let io.run() return
   }
 };
 
@@ -741,6 +765,10 @@ int Worker::Run() {
     s.Log("serving cells to peers on " + s.cell_server->address().ToString());
   }
   for (int t = 0; t < s.options.threads; ++t) s.threads.emplace_back([&s] { s.RenderLoop(); });
+  // SIGINT / SIGTERM stop the worker from the io thread (a raw signal handler could not post).
+  s.signals.async_wait([this](error_code ec, int) {
+    if (!ec) Stop();
+  });
   asio::co_spawn(s.io, s.ConnectLoop(), asio::detached);
   s.Heartbeat();
   s.io.run();

@@ -177,10 +177,15 @@ struct Level1Term {
 
 // t[0..7]: the level-2 sums (t[0] = cell sum); level 2 is inverted the same sparse way, with
 // lanes = groups, giving every group's S0.
-__attribute__((target_clones("avx2", "default"))) void ReconstructCell(const int32_t* t,
-                                                                       const Level1Term* terms,
-                                                                       int count, int32_t lo,
-                                                                       int32_t hi, int32_t* out) {
+// The thread sanitizer instruments the clones' resolver, which the loader runs before the
+// sanitizer's runtime exists: no clones in that build (ZC_TSAN).
+#if defined(__SANITIZE_THREAD__)
+#define ZC_AVX2_CLONES
+#else
+#define ZC_AVX2_CLONES __attribute__((target_clones("avx2", "default")))
+#endif
+ZC_AVX2_CLONES void ReconstructCell(const int32_t* t, const Level1Term* terms, int count,
+                                    int32_t lo, int32_t hi, int32_t* out) {
   Lanes8 level2 = t[0] + Lanes8{};
   for (int k = 1; k < 8; ++k) {
     if (t[k] == 0) continue;

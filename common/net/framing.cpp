@@ -119,7 +119,12 @@ asio::awaitable<proto::Envelope> ReadFrame(tcp::socket& socket, uint32_t max_fra
 }
 
 asio::awaitable<proto::Envelope> FrameReader::Read(tcp::socket& socket, uint32_t max_frame) {
-  ZC_CHECK(max_frame <= kMaxFrameLimit);
+  const std::atomic<uint32_t> limit{max_frame};
+  co_return co_await Read(socket, limit);
+}
+
+asio::awaitable<proto::Envelope> FrameReader::Read(tcp::socket& socket,
+                                                   const std::atomic<uint32_t>& max_frame_now) {
   // (What each read is for is built in a named local: g++ 12 mishandles temporaries inside
   // co_await operands.)
   while (end_ - begin_ < kFrameHeaderBytes) {
@@ -129,6 +134,9 @@ asio::awaitable<proto::Envelope> FrameReader::Read(tcp::socket& socket, uint32_t
       doing = "in a frame header (" + Bytes(got) + " of " + Bytes(kFrameHeaderBytes) + ")";
     co_await Fill(socket, kFrameHeaderBytes, doing);
   }
+  // The limit as it is when the header is here (a handler may have raised it meanwhile).
+  const uint32_t max_frame = max_frame_now.load();
+  ZC_CHECK(max_frame <= kMaxFrameLimit);
   const uint32_t length = CheckedFrameLength(buffer_.get() + begin_, max_frame);
   const size_t frame = kFrameHeaderBytes + size_t{length};
   while (end_ - begin_ < frame) {

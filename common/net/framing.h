@@ -8,6 +8,7 @@
 // way; protocol versions are checked at Hello, so that is a bug or an attack either way).
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -88,6 +89,10 @@ asio::awaitable<proto::Envelope> ReadFrame(tcp::socket& socket,
 class FrameReader {
  public:
   asio::awaitable<proto::Envelope> Read(tcp::socket& socket, uint32_t max_frame = kDefaultMaxFrame);
+  // The same, with the limit read when the frame's header has arrived, not when the read
+  // starts: a session whose handler runs elsewhere may raise it while this read waits.
+  asio::awaitable<proto::Envelope> Read(tcp::socket& socket,
+                                        const std::atomic<uint32_t>& max_frame);
 
  private:
   asio::awaitable<void> Fill(tcp::socket& socket, size_t frame_bytes, const std::string& doing);

@@ -113,7 +113,7 @@ size_t Session::queued_frames() const {
 asio::awaitable<void> Session::Reader() {
   try {
     while (!stopped_) {
-      proto::Envelope message = co_await reader_.Read(socket_, max_frame_.load());
+      proto::Envelope message = co_await reader_.Read(socket_, max_frame_);
       last_receive_ = std::chrono::steady_clock::now();
       // After Close or Abort (even before they reach the executor) messages are dropped.
       if (stopped_ || closing_ || !on_message_ || !accepting()) continue;

@@ -28,6 +28,7 @@ assert 0 < j["tiles_per_frame"] <= 2 * 96, j
 assert j["messages_per_frame"] >= 2, j
 assert j["frame_seconds"] > 0 and j["master_cpu_seconds_per_frame"] >= 0, j
 assert j["master_cpu_us_per_message"] >= 0 and j["master_cpu_us_per_tile"] >= 0, j
+assert j["master_io_threads"] == 1 and j["master_serial_us_per_message"] > 0, j
 PY
 kill -0 "$master_pid"  # the master is still up after the fake workers left
 if "$build/bench/zerocast-bench" master-load --master "$address" --master-pid 999999999 \

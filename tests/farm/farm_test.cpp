@@ -456,8 +456,46 @@ TEST_F(Farm, WorkersReconnectAfterMasterRestart) {
   for (int i = 0; i < 100 && ReadText(P("master2.log")).find("Listening") == std::string::npos; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   WaitForWorkers(1);
-  const auto r = FarmRender("b.png", "--size 32x32");
-  EXPECT_EQ(r.status, 0) << r.out << ReadText(P("master2.log"));
+  // The new master numbers its jobs from 1 again: this job 1 is another view, and the worker
+  // must not render it with what it kept of the old job 1 (it did: its render threads keyed
+  // their per-job state on the master's job id, and the old job's Scene was freed).
+  const auto r = FarmRender("b.exr", "--size 32x32 --azimuth 90 --alpha");
+  ASSERT_EQ(r.status, 0) << r.out << ReadText(P("master2.log"));
+  ASSERT_EQ(LocalRender("b_local.exr", "--size 32x32 --azimuth 90 --alpha").status, 0);
+  EXPECT_TRUE(ExrPixels(P("b.exr")) == ExrPixels(P("b_local.exr")));
+}
+
+// Also with the network on 4 threads (--io-threads 4; the scheduling stays on one strand), a
+// worker killed mid-frame and one joining: every frame still bit-identical to its local render.
+TEST_F(Farm, NetworkOnSeveralThreadsKeepsEveryFrameExact) {
+  StartMaster("", {"--io-threads", "4", "--steal"});
+  StartWorker("a");
+  StartWorker("b", 2);
+  WaitForWorkers(2);
+  std::vector<std::thread> clients;
+  std::vector<Result> results(8);
+  const auto view = [](int c) {
+    return "--size 48x40 --tile 4x4 --alpha --step 0.2 --azimuth " + std::to_string(c * 45);
+  };
+  for (int c = 0; c < 8; ++c)
+    clients.emplace_back(
+        [&, c] { results[c] = FarmRender("n" + std::to_string(c) + ".exr", view(c)); });
+  StartWorker("c");  // joins while the jobs run
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  workers_.front()->Kill(SIGKILL);  // and "a" dies mid-job
+  for (auto& t : clients) t.join();
+  const auto w = RunCmd(std::string(ZC_CLI_PATH) + " workers --json --master " + address_);
+  ASSERT_EQ(w.status, 0) << w.out;
+  const auto j = nlohmann::json::parse(w.out);
+  EXPECT_EQ(j.at("master").at("io_threads"), 4);
+  EXPECT_GT(j["master"].at("messages_handled").get<uint64_t>(), 0u);
+  for (int c = 0; c < 8; ++c) {
+    ASSERT_EQ(results[c].status, 0) << results[c].out << ReadText(P("master.log"));
+    ASSERT_EQ(LocalRender("m" + std::to_string(c) + ".exr", view(c)).status, 0);
+    EXPECT_TRUE(ExrPixels(P("n" + std::to_string(c) + ".exr")) ==
+                ExrPixels(P("m" + std::to_string(c) + ".exr")))
+        << "client " << c;
+  }
 }
 
 TEST_F(Farm, TenConcurrentClientsEachGetTheirFrame) {

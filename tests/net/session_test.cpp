@@ -257,5 +257,37 @@ TEST(Session, ReportsItsPeerAndCanTightenTheFrameLimit) {
   EXPECT_THROW(a->Deliver(Chunk(100)), ProtocolError);
 }
 
+// The master handles messages on a strand of its own, after the session's reader has already
+// gone back to waiting: a limit raised by that handler must apply to the next frame. (The
+// reader used to take the limit when it started waiting, and refused the first big result
+// of a worker whose hello raised it.)
+TEST(Session, ALimitRaisedWhileTheReaderWaitsAppliesToTheNextFrame) {
+  asio::io_context io;
+  auto [a_socket, b_socket] = ConnectedPair(io);
+  SessionOptions small = Quiet();
+  small.max_frame = 64;
+  auto a = Session::Create(std::move(a_socket), Quiet());
+  auto b = Session::Create(std::move(b_socket), small);
+  Observer at_a;
+  std::vector<size_t> sizes;
+  int closes = 0;
+  a->Start(at_a.OnMessage(), at_a.OnClose());
+  b->Start(
+      [&](Session& self, proto::Envelope m) {
+        sizes.push_back(m.volume_chunk().data().size());
+        if (sizes.size() == 1) {  // "authenticated": raise the limit later, as a posted handler
+          asio::post(io, [&self, &a = a] {
+            self.set_max_frame(kDefaultMaxFrame);
+            EXPECT_TRUE(a->Deliver(Chunk(100000)));
+          });
+        }
+      },
+      [&](Session&, const std::string&) { ++closes; });
+  ASSERT_TRUE(a->Deliver(Chunk(10)));
+  ASSERT_TRUE(RunUntil(io, [&] { return sizes.size() == 2 || closes > 0; }));
+  EXPECT_EQ(closes, 0);
+  EXPECT_EQ(sizes, (std::vector<size_t>{10, 100000}));
+}
+
 }  // namespace
 }  // namespace zc::net
