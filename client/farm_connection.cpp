@@ -16,6 +16,9 @@ struct FarmConnection::Impl {
   net::asio::io_context io;
   net::tcp::socket socket{io};
   std::string master;
+  // When the client last said something: heartbeats are due 2 s after it, however much the
+  // master sends meanwhile (progress every 100 ms must not keep the client silent).
+  std::chrono::steady_clock::time_point last_sent = std::chrono::steady_clock::now();
 
   template <typename T>
   T Run(net::asio::awaitable<T> op) {
@@ -63,6 +66,7 @@ FarmConnection::~FarmConnection() = default;
 void FarmConnection::Send(const proto::Envelope& m) {
   try {
     impl_->Run(net::WriteFrame(impl_->socket, m));
+    impl_->last_sent = std::chrono::steady_clock::now();
   } catch (const std::exception& e) {
     throw Error("lost the connection to the master at " + impl_->master + ": " + e.what());
   }
@@ -72,17 +76,20 @@ proto::Envelope FarmConnection::Receive() {
   Impl& impl = *impl_;
   // A frame can take longer than the master's dead-peer timeout (10 s): while it waits, the
   // client says it is alive every 2 s, as workers do.
+  if (std::chrono::steady_clock::now() - impl.last_sent >= std::chrono::seconds(2))
+    Send(net::HeartbeatEnvelope());  // due already: messages kept arriving
   net::asio::steady_timer beat(impl.io);
   bool received = false;
   auto heartbeats = [&]() -> net::asio::awaitable<void> {
     while (!received) {
-      beat.expires_after(std::chrono::seconds(2));
+      beat.expires_at(impl.last_sent + std::chrono::seconds(2));
       net::error_code ec;
       co_await beat.async_wait(net::asio::redirect_error(net::asio::use_awaitable, ec));
       if (ec || received) co_return;
       const proto::Envelope h = net::HeartbeatEnvelope();
       try {
         co_await net::WriteFrame(impl.socket, h);
+        impl.last_sent = std::chrono::steady_clock::now();
       } catch (const std::exception&) {
         co_return;  // the read below reports the broken connection
       }

@@ -322,6 +322,21 @@ TEST_F(Farm, ClientWaitingLongerThanThePeerTimeoutGetsItsFrame) {
       << ReadText(P("master.log"));
 }
 
+// The same while progress keeps arriving: the client used to heartbeat only after 2 s without
+// a message from the master, so a job streaming progress (every 100 ms) for longer than the
+// peer timeout lost its client.
+TEST_F(Farm, ClientReceivingProgressLongerThanThePeerTimeoutGetsItsFrame) {
+  StartMaster("", {"--peer-timeout", "3"});
+  StartWorker("w");
+  WaitForWorkers(1);
+  const auto r = FarmRender("long.png", "--size 256x256 --tile 4x4 --step 0.002 --ert 1 --json");
+  ASSERT_EQ(r.status, 0) << r.out << ReadText(P("master.log"));
+  // The job streamed progress for longer than the timeout (else this test proves nothing).
+  EXPECT_GT(nlohmann::json::parse(r.out)["master_seconds"].get<double>(), 3.0) << r.out;
+  EXPECT_EQ(ReadText(P("master.log")).find("silent"), std::string::npos)
+      << ReadText(P("master.log"));
+}
+
 TEST_F(Farm, KilledWorkerMidFrameStillGivesTheSameFrame) {
   StartMaster();
   StartWorker("steady");
