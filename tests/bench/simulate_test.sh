@@ -14,14 +14,6 @@ view=(--size 128x128 --tiles 8 --measure-threads 1)
   --save-costs "$work/costs.json" > "$work/saved.json" 2> /dev/null
 "$bench" simulate "$work/head.zcv" "${view[@]}" --workers 1 --json \
   --load-costs "$work/costs.json" > "$work/loaded.json" 2> /dev/null
-python3 - "$work/saved.json" "$work/loaded.json" <<'PY'
-import json, sys
-def frame(path):
-    text = open(path).read()
-    return json.loads(text[text.index("["):])[0]["frame_seconds"]
-a, b = frame(sys.argv[1]), frame(sys.argv[2])
-assert a > 0 and abs(a - b) <= 0.02 * a, (a, b)
-PY
 # The replay uses the file: tiles twice as slow there give a frame twice as long.
 python3 - "$work/costs.json" "$work/slow.json" <<'PY'
 import json, sys
@@ -32,13 +24,14 @@ json.dump(j, open(sys.argv[2], "w"))
 PY
 "$bench" simulate "$work/head.zcv" "${view[@]}" --workers 1 --json \
   --load-costs "$work/slow.json" > "$work/slow_out.json" 2> /dev/null
-python3 - "$work/loaded.json" "$work/slow_out.json" <<'PY'
+python3 - "$work/saved.json" "$work/loaded.json" "$work/slow_out.json" <<'PY'
 import json, sys
 def frame(path):
     text = open(path).read()
     return json.loads(text[text.index("["):])[0]["frame_seconds"]
-a, b = frame(sys.argv[1]), frame(sys.argv[2])
-assert abs(b / a - 2) < 0.05, (a, b)
+saved, loaded, slow = (frame(p) for p in sys.argv[1:4])
+assert saved > 0 and abs(saved - loaded) <= 0.02 * saved, (saved, loaded)
+assert abs(slow / loaded - 2) < 0.05, (loaded, slow)
 PY
 if "$bench" simulate "$work/head.zcv" "${view[@]}" --workers 1 --zoom 2 \
     --load-costs "$work/costs.json" > /dev/null 2> "$work/err.txt"; then
