@@ -111,7 +111,8 @@ int main(int argc, char** argv) {
   sm->add_option("--order", sim.order,
                  "pool order: index, costliest (by tile cost) or cheap-last (the cheapest "
                  "quarter last)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::IsMember({"index", "costliest", "cheap-last"}));
   sm->add_option("--hint-costs", sim.hint_costs,
                  "a --save-costs file (e.g. of another view) whose tile costs give --order");
   sm->add_flag("--timeline", sim.timeline,

@@ -79,7 +79,7 @@ class Load {
     auto s = net::Session::Create(std::move(socket));
     s->Start([this, role, name](net::Session& session,
                                 proto::Envelope m) { OnMessage(session, role, name, m); },
-             [this, role](net::Session&, const std::string& reason) {
+             [this](net::Session&, const std::string& reason) {
                if (!finished_) Fail("the master closed a connection: " + reason);
              });
     sessions_.push_back(s);

@@ -327,13 +327,7 @@ struct Worker::State {
     }
     for (auto& [sha, list] : waiting) tiles_dropped += std::erase_if(list, revoked);
     // Results held back for a batch go now if the queue ran low (no hand-over may come).
-    bool flush = false;
-    {
-      std::lock_guard lock(outbox_mutex);
-      flush = !outbox.empty() && !flush_posted && left < static_cast<size_t>(options.threads);
-      flush_posted = flush_posted || flush;
-    }
-    if (flush) FlushResults();
+    if (left < static_cast<size_t>(options.threads)) FlushSoon();
   }
 
   void Enqueue(Task t) {
