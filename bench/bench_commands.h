@@ -67,7 +67,7 @@ int RunMasterLoad(const MasterLoadArgs& args);
 struct SimulateArgs {
   std::string volume, csv, tf = "auto";
   int width = 512, height = 1024, threads = 1, measure_threads = 2, credits = 8, refill = 0,
-      tail = 0;  // SchedulerOptions::tail_credits_per_thread (0 = full windows to the end)
+      tail = 1;  // SchedulerOptions::tail_credits_per_thread (0 = full windows to the end)
   std::vector<int> tiles{8};
   std::vector<int> workers{1, 2, 4, 16, 96, 1000};
   std::vector<double> speeds;  // per worker, cycled; empty = all 1
@@ -79,8 +79,9 @@ struct SimulateArgs {
   // master_serial_us per message (measured: bench/master_load.sh).
   int master_io_threads = 1;
   double master_serial_us = 2.5;
-  bool cold_setup = false;  // every worker builds the job's visibility (first frame of a TF)
-  bool steal = false;       // SchedulerOptions::steal_queued
+  bool cold_setup = false;      // every worker builds the job's visibility (first frame of a TF)
+  bool steal = false;           // SchedulerOptions::steal_queued
+  std::string pixels = "byte";  // results' pixel format: byte (PNG, TIFF output) or float (EXR)
   // Measured costs (per tile size) written to / replayed from a JSON file, so policies can be
   // compared on identical inputs on a noisy machine.
   std::string costs_out, costs_in;

@@ -74,6 +74,19 @@ for m in 2 5 10; do
       --timeline $policy
   done
 done
+# Protocol 6 (8-bit pixels on the wire) and the guided tail, on the same saved costs: the
+# pixel format × tail × the master's network threads, 10 us of system cost per message.
+for pixels in float byte; do
+  for tail in 0 1 2; do
+    for master in "--master-io-threads 1" "--master-io-threads 4 --master-serial-us 2.5" \
+      "--master-io-threads 4 --master-serial-us 5"; do
+      # shellcheck disable=SC2086  # $master is a list of flags
+      run "$out/sim_p6_${pixels}_tail${tail}${master// /_}.txt" "$bench" simulate "$vm" \
+        --workers 1,96 --tiles 8 --zoom 2.2 --load-costs "$out/sim_costs_zoom2.2.json" \
+        --master-syscall-us 10 --pixels "$pixels" --tail "$tail" --timeline $master
+    done
+  done
+done
 run "$out/sim_validate.txt" "$bench" simulate "$vm" --workers 1,2 --tiles 8 --zoom 2.2 \
   --latency-us 10 --master-syscall-us 12 --worker-io-us 12 --measure-threads 1
 run "$out/sim_cpu_validate.txt" "$here/cpu_validate.sh" "$build" "$vm" --workers 1,2,3,4

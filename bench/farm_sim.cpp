@@ -50,10 +50,15 @@ struct TileCosts {
   std::vector<uint8_t> background;  // tiles the master fills itself (as zerocast-master does)
   double setup_seconds = 0;         // Scene construction per job per worker (as simulated)
   double cold_setup_seconds = 0, warm_setup_seconds = 0;  // without / with a reusable visibility
+  int channels = 3;
   double master_decode_seconds = 0, master_encode_seconds = 0, worker_pack_seconds = 0;
   double master_submit_seconds = 0;         // the master's job set-up at submit (tiles, background)
   double per_pixel_background_seconds = 0;  // the background test without culling, for reference
-  size_t result_bytes = 0, assignment_bytes = 0;
+  size_t result_bytes = 0;
+  // An assignment message on the wire (protocol 6, from real encodings, never from a costs
+  // file): its frame without tiles, each tile, and what the job's first tile on a connection
+  // adds (the volume's identity and the job's parameters).
+  size_t batch_bytes = 0, tile_bytes = 0, first_tile_extra_bytes = 0;
 };
 
 proto::JobSubmit MakeJob(const SimulateArgs& a, int tile) {
@@ -78,6 +83,95 @@ double MedianSeconds(int repeats, F&& f) {
   std::vector<double> v;
   for (int r = 0; r < repeats; ++r) v.push_back(Seconds(f));
   return Median(v);
+}
+
+// The sizes of real assignment messages as zerocast-master encodes them (Assign): one batch of
+// one and of two tiles without the job's parameters, and one whose first tile carries them.
+void SetAssignmentBytes(const SimulateArgs& a, TileCosts& c) {
+  const auto frame_bytes = [&](int tiles, bool first) {
+    proto::Envelope e;
+    auto* batch = e.mutable_tile_assignments();
+    batch->set_result_batch(4);
+    for (int i = 0; i < tiles; ++i) {
+      auto* t = batch->add_tiles();
+      t->set_job_id(1);
+      t->set_tile_index(12345);
+      t->set_x0(100);
+      t->set_y0(200);
+      t->set_x1(100 + static_cast<uint32_t>(c.tile));
+      t->set_y1(200 + static_cast<uint32_t>(c.tile));
+      t->set_attempt(123456789);
+      if (first && i == 0) {
+        t->set_volume_sha256(std::string(64, 'a'));
+        *t->mutable_request() = MakeJob(a, c.tile);
+      }
+    }
+    return net::EncodeFrame(e, net::kDefaultMaxFrame).size();
+  };
+  c.tile_bytes = frame_bytes(2, false) - frame_bytes(1, false);
+  c.batch_bytes = frame_bytes(1, false) - c.tile_bytes;
+  c.first_tile_extra_bytes = frame_bytes(1, true) - frame_bytes(1, false);
+}
+
+// The messages of one tile size, encoded and decoded by the real code and timed on this
+// machine: the worker's packing of a result, the master's decoding and copying of it and its
+// encoding of an assignment, and the sizes on the wire. Measured on every run (also when the
+// tile costs are replayed), so they follow the current code and --pixels.
+void MeasureMessages(const SimulateArgs& a, TileCosts& c, int channels) {
+  const proto::PixelFormat format =
+      a.pixels == "float" ? proto::PIXEL_FORMAT_FLOAT32 : proto::PIXEL_FORMAT_UINT8;
+  const auto& r0 = c.rects.front();
+  std::vector<float> px(static_cast<size_t>(r0.width()) * r0.height() * channels, 0.5f);
+  proto::Envelope result;
+  auto* tr = result.mutable_tile_result();
+  tr->set_job_id(1);
+  tr->set_tile_index(12345);
+  tr->set_attempt(123456789);
+  tr->set_samples(1 << 20);
+  tr->set_busy_seconds(0.001);
+  const int n = 2000;
+  c.worker_pack_seconds =
+      MedianSeconds(3,
+                    [&] {
+                      for (int i = 0; i < n; ++i) {
+                        farm::EncodePixels(px, format, *tr->mutable_pixels());
+                        DoNotOptimize(net::EncodeFrame(result, net::kDefaultMaxFrame));
+                      }
+                    }) /
+      n;
+  const net::FrameBytes frame = net::EncodeFrame(result, net::kDefaultMaxFrame);
+  c.result_bytes = frame.size();
+  std::vector<char> image(px.size() * sizeof(float) * 4);
+  c.master_decode_seconds =
+      MedianSeconds(
+          3,
+          [&] {
+            for (int i = 0; i < n; ++i) {
+              proto::Envelope e;
+              ZC_CHECK(e.ParseFromArray(frame.data() + 4, static_cast<int>(frame.size() - 4)));
+              std::memcpy(image.data() + (i % 4) * px.size() * sizeof(float),
+                          e.tile_result().pixels().data(), e.tile_result().pixels().size());
+            }
+            DoNotOptimize(image[0]);
+          }) /
+      n;
+  SetAssignmentBytes(a, c);
+  proto::Envelope assign;
+  auto* ta = assign.mutable_tile_assignment();
+  ta->set_job_id(1);
+  ta->set_tile_index(12345);
+  ta->set_x0(100);
+  ta->set_y0(200);
+  ta->set_x1(108);
+  ta->set_y1(208);
+  ta->set_attempt(123456789);
+  c.master_encode_seconds =
+      MedianSeconds(3,
+                    [&] {
+                      for (int i = 0; i < n; ++i)
+                        DoNotOptimize(net::EncodeFrame(assign, net::kDefaultMaxFrame));
+                    }) /
+      n;
 }
 
 TileCosts MeasureCosts(const SimulateArgs& a, const render::CompressedSource& source, int tile) {
@@ -126,61 +220,8 @@ TileCosts MeasureCosts(const SimulateArgs& a, const render::CompressedSource& so
         },
         16);
   }
-  // Real messages of this tile size, encoded and decoded by the real code.
-  const auto& r0 = c.rects.front();
-  std::vector<float> px(static_cast<size_t>(r0.width()) * r0.height() * ch, 0.5f);
-  proto::Envelope result;
-  auto* tr = result.mutable_tile_result();
-  tr->set_job_id(1);
-  tr->set_tile_index(12345);
-  tr->set_attempt(123456789);
-  tr->set_samples(1 << 20);
-  tr->set_busy_seconds(0.001);
-  const int n = 2000;
-  c.worker_pack_seconds =
-      MedianSeconds(3,
-                    [&] {
-                      for (int i = 0; i < n; ++i) {
-                        tr->set_pixels(std::string(reinterpret_cast<const char*>(px.data()),
-                                                   px.size() * sizeof(float)));
-                        DoNotOptimize(net::EncodeFrame(result, net::kDefaultMaxFrame));
-                      }
-                    }) /
-      n;
-  const net::FrameBytes frame = net::EncodeFrame(result, net::kDefaultMaxFrame);
-  c.result_bytes = frame.size();
-  std::vector<float> image(px.size() * 4);
-  c.master_decode_seconds =
-      MedianSeconds(
-          3,
-          [&] {
-            for (int i = 0; i < n; ++i) {
-              proto::Envelope e;
-              ZC_CHECK(e.ParseFromArray(frame.data() + 4, static_cast<int>(frame.size() - 4)));
-              std::memcpy(image.data() + (i % 4) * px.size(), e.tile_result().pixels().data(),
-                          e.tile_result().pixels().size());
-            }
-            DoNotOptimize(image[0]);
-          }) /
-      n;
-  proto::Envelope assign;
-  auto* ta = assign.mutable_tile_assignment();
-  ta->set_job_id(1);
-  ta->set_tile_index(12345);
-  ta->set_x0(100);
-  ta->set_y0(200);
-  ta->set_x1(108);
-  ta->set_y1(208);
-  ta->set_attempt(123456789);
-  ta->set_volume_sha256(std::string(64, 'a'));
-  c.assignment_bytes = net::EncodeFrame(assign, net::kDefaultMaxFrame).size();
-  c.master_encode_seconds =
-      MedianSeconds(3,
-                    [&] {
-                      for (int i = 0; i < n; ++i)
-                        DoNotOptimize(net::EncodeFrame(assign, net::kDefaultMaxFrame));
-                    }) /
-      n;
+  c.channels = ch;
+  MeasureMessages(a, c, ch);
   return c;
 }
 
@@ -194,12 +235,8 @@ nlohmann::json CostsToJson(const TileCosts& c) {
           {"setup_seconds", c.setup_seconds},
           {"cold_setup_seconds", c.cold_setup_seconds},
           {"warm_setup_seconds", c.warm_setup_seconds},
-          {"master_decode_seconds", c.master_decode_seconds},
-          {"master_encode_seconds", c.master_encode_seconds},
-          {"worker_pack_seconds", c.worker_pack_seconds},
-          {"master_submit_seconds", c.master_submit_seconds},
-          {"result_bytes", c.result_bytes},
-          {"assignment_bytes", c.assignment_bytes}};
+          {"channels", c.channels},
+          {"master_submit_seconds", c.master_submit_seconds}};
 }
 
 TileCosts CostsFromJson(const nlohmann::json& j) {
@@ -213,12 +250,7 @@ TileCosts CostsFromJson(const nlohmann::json& j) {
   c.setup_seconds = j.at("setup_seconds").get<double>();
   c.cold_setup_seconds = j.at("cold_setup_seconds").get<double>();
   c.warm_setup_seconds = j.at("warm_setup_seconds").get<double>();
-  c.master_decode_seconds = j.at("master_decode_seconds").get<double>();
-  c.master_encode_seconds = j.at("master_encode_seconds").get<double>();
-  c.worker_pack_seconds = j.at("worker_pack_seconds").get<double>();
   c.master_submit_seconds = j.value("master_submit_seconds", 0.0);
-  c.result_bytes = j.at("result_bytes").get<size_t>();
-  c.assignment_bytes = j.at("assignment_bytes").get<size_t>();
   if (c.seconds.size() != c.rects.size() || c.background.size() != c.rects.size())
     throw Error("costs file: tile " + std::to_string(c.tile) + " has inconsistent lists");
   return c;
@@ -249,6 +281,7 @@ std::vector<TileCosts> Costs(const SimulateArgs& a) {
       for (const auto& t : j.at("tiles"))
         if (t.at("tile").get<int>() == tile) {
           all.push_back(CostsFromJson(t));
+          MeasureMessages(a, all.back(), t.value("channels", 3));
           found = true;
         }
       if (!found) throw Error(a.costs_in + " has no costs for tile size " + std::to_string(tile));
@@ -377,6 +410,7 @@ class Simulation {
     std::vector<double> free_at;  // --timeline: since when each thread is free (kBusy: not)
     double speed = 1;
     bool set_up = false;
+    bool knows_job = false;  // the master has sent it the job's parameters
     double io_free = 0, link_free = 0;
     double message_ready = 0;  // the master has read its last result message (I/O stage)
     struct Done {
@@ -437,30 +471,37 @@ class Simulation {
     master_free_ = start + cost;
     master_busy_ += cost;
     if (a_.timeline && dry_at_ < 0 && sched_.JobStatsOf(1).pending == 0) NotePoolDry(start);
-    double leave = 0;
-    for (size_t i = 0; i < out.size(); ++i) {
+    // As zerocast-master does: the scheduler's decisions first, then one message after the
+    // other, each leaving as soon as it is encoded (and, with I/O threads, while the strand
+    // encodes the next).
+    double ready = start + fixed_cost + sched;
+    for (size_t i = 0, k = 0; i < out.size(); i = k) {
+      Worker& w = workers_[by_id_.at(out[i].worker)];
+      double bytes = static_cast<double>(c_.batch_bytes);
+      for (k = i; k < out.size() && out[k].worker == out[i].worker; ++k)
+        bytes += static_cast<double>(c_.tile_bytes);
+      if (!w.knows_job) bytes += static_cast<double>(c_.first_tile_extra_bytes);
+      w.knows_job = true;
+      ready += static_cast<double>(k - i) * c_.master_encode_seconds + PerMessageOnStrand();
       // Out through the master's link (shared), then the wire's latency; a burst arrives whole.
-      const bool first = i == 0 || out[i].worker != out[i - 1].worker;
-      if (first) {
-        double bytes = 0;
-        for (size_t k = i; k < out.size() && out[k].worker == out[i].worker; ++k)
-          bytes += static_cast<double>(c_.assignment_bytes);
-        leave = std::max(IoStage(master_free_), master_out_free_) + bytes * 8.0 / a_.bandwidth_bps;
-        master_out_free_ = leave;
-        ++messages_;
-      }
-      Push({leave + a_.latency_s, 0, Kind::kAssignmentAtWorker, by_id_.at(out[i].worker),
-            out[i].tile, out[i].attempt, 0, first});
+      const double leave =
+          std::max(IoStage(ready), master_out_free_) + bytes * 8.0 / a_.bandwidth_bps;
+      master_out_free_ = leave;
+      ++messages_;
+      for (size_t j = i; j < k; ++j)
+        Push({leave + a_.latency_s, 0, Kind::kAssignmentAtWorker, by_id_.at(out[j].worker),
+              out[j].tile, out[j].attempt, 0, j == i});
     }
-    for (size_t i = 0; i < revoked.size(); ++i) {
-      const bool first = i == 0 || revoked[i].worker != revoked[i - 1].worker;
-      if (first) {
-        leave = std::max(IoStage(master_free_), master_out_free_) + 64 * 8.0 / a_.bandwidth_bps;
-        master_out_free_ = leave;
-        ++messages_;
-      }
-      Push({leave + a_.latency_s, 0, Kind::kRevokeAtWorker, by_id_.at(revoked[i].worker),
-            revoked[i].tile, revoked[i].attempt, 0, first});
+    for (size_t i = 0, k = 0; i < revoked.size(); i = k) {  // a few bytes per tile
+      k = i;
+      while (k < revoked.size() && revoked[k].worker == revoked[i].worker) ++k;
+      ready += static_cast<double>(k - i) * c_.master_encode_seconds + PerMessageOnStrand();
+      const double leave = std::max(IoStage(ready), master_out_free_) + 64 * 8.0 / a_.bandwidth_bps;
+      master_out_free_ = leave;
+      ++messages_;
+      for (size_t j = i; j < k; ++j)
+        Push({leave + a_.latency_s, 0, Kind::kRevokeAtWorker, by_id_.at(revoked[j].worker),
+              revoked[j].tile, revoked[j].attempt, 0, j == i});
     }
   }
 
@@ -684,15 +725,21 @@ int RunSimulate(const SimulateArgs& a) {
     const auto pct = [&](double q) {
       return 1e6 * sorted[static_cast<size_t>(q * static_cast<double>(sorted.size() - 1))];
     };
+    // (The per-pixel reference is measured only with the costs, not saved with them.)
+    const std::string per_pixel = c.per_pixel_background_seconds > 0
+                                      ? " (the per-pixel background test alone " +
+                                            std::to_string(1e3 * c.per_pixel_background_seconds) +
+                                            " ms)"
+                                      : "";
     std::fprintf(stderr,
                  "tile %dx%d: %zu tiles, %zu to workers (the rest miss the volume), measured "
                  "%.1f us/tile (sum %.3f s; p10 %.1f, p50 %.1f, p90 %.1f us), set-up %.1f ms, "
-                 "master decode %.2f us + encode %.2f us, submit %.2f ms (the per-pixel "
-                 "background test alone %.2f ms), result %zu B\n",
+                 "master decode %.2f us + encode %.2f us, submit %.2f ms%s, result %zu B, "
+                 "assignment %zu B + %zu B per tile (+%zu B with the job's first)\n",
                  tile, tile, c.rects.size(), sorted.size(), mean_us, sum, pct(0.1), pct(0.5),
                  pct(0.9), 1e3 * c.setup_seconds, 1e6 * c.master_decode_seconds,
-                 1e6 * c.master_encode_seconds, 1e3 * c.master_submit_seconds,
-                 1e3 * c.per_pixel_background_seconds, c.result_bytes);
+                 1e6 * c.master_encode_seconds, 1e3 * c.master_submit_seconds, per_pixel.c_str(),
+                 c.result_bytes, c.batch_bytes, c.tile_bytes, c.first_tile_extra_bytes);
     double t1 = 0;
     for (int n : a.workers) {
       const size_t k = static_cast<size_t>(&c - costs.data());

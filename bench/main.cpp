@@ -103,11 +103,16 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   sm->add_option("--refill", sim.refill, "refill batch (0 = half the window)")
       ->capture_default_str();
-  sm->add_option("--tail", sim.tail, "guided tail: tiles per thread at the end (0 = off)")
+  sm->add_option("--tail", sim.tail,
+                 "guided tail: tiles per thread at the end (0 = off; zerocast-master --tail)")
       ->capture_default_str();
   sm->add_flag("--steal", sim.steal,
                "end of frame: take queued tiles from deeper queues before duplicating "
                "(zerocast-master --steal)");
+  sm->add_option("--pixels", sim.pixels,
+                 "results' pixel format: byte (what a PNG or TIFF render sends) or float (EXR)")
+      ->check(CLI::IsMember({"byte", "float"}))
+      ->capture_default_str();
   sm->add_option("--order", sim.order,
                  "pool order: index, costliest (by tile cost) or cheap-last (the cheapest "
                  "quarter last)")

@@ -131,15 +131,18 @@ class Load {
       proto::Envelope e;
       auto* results = e.mutable_tile_results();
       for (const auto& t : m.tile_assignments().tiles()) {
-        if (t.has_request()) channels_ = t.request().alpha() ? 4 : 3;
+        if (t.has_request()) {
+          channels_ = t.request().alpha() ? 4 : 3;
+          sample_bytes_ = farm::SampleBytes(t.request().pixel_format());
+        }
         auto* r = results->add_tiles();
         r->set_job_id(t.job_id());
         r->set_tile_index(t.tile_index());
         r->set_attempt(t.attempt());
-        const size_t floats = static_cast<size_t>(t.x1() - t.x0()) * (t.y1() - t.y0()) *
-                              static_cast<size_t>(channels_);
-        r->set_pixels(std::string(floats * sizeof(float), '\0'));
-        r->set_samples(floats);
+        const size_t samples = static_cast<size_t>(t.x1() - t.x0()) * (t.y1() - t.y0()) *
+                               static_cast<size_t>(channels_);
+        r->set_pixels(std::string(samples * sample_bytes_, '\0'));
+        r->set_samples(samples);
         r->set_busy_seconds(1e-6);
       }
       if (measuring_) counted_.tiles += static_cast<uint64_t>(results->tiles_size());
@@ -259,7 +262,8 @@ class Load {
   std::vector<std::shared_ptr<net::Session>> sessions_;
   std::shared_ptr<net::Session> client_;
   int ready_ = 0, channels_ = 3, io_threads_ = 1;
-  Stats stats_ = Stats::kNone;  // asking the master for its counters before / after
+  size_t sample_bytes_ = sizeof(float);  // of the job's pixel format
+  Stats stats_ = Stats::kNone;           // asking the master for its counters before / after
   double serial0_ = 0;
   bool measuring_ = false, finished_ = false;
   Counters counted_;

@@ -141,6 +141,10 @@ void RegisterRender(CLI::App& app) {
       job.set_tile_width(static_cast<uint32_t>(tile[0]));
       job.set_tile_height(static_cast<uint32_t>(tile[1]));
       job.set_redistribute(args->redistribute);
+      // An 8-bit file stores bytes: the workers quantize (the same function as the image
+      // writer), and the frame crosses the network in a quarter of the bytes.
+      job.set_pixel_format(image::IsByteOutput(args->output) ? proto::PIXEL_FORMAT_UINT8
+                                                             : proto::PIXEL_FORMAT_FLOAT32);
       farm::ValidateJob(job);
       FarmConnection conn(args->master, args->token_file);
       const auto t0 = std::chrono::steady_clock::now();
@@ -153,6 +157,7 @@ void RegisterRender(CLI::App& app) {
       std::unique_ptr<ProgressBar> bar;
       // The frame arrives in bands of rows; the last band carries the totals.
       std::vector<float> pixels;
+      const size_t sample_bytes = farm::SampleBytes(job.pixel_format());
       uint32_t rows_received = 0;
       proto::FrameResult last;
       while (true) {
@@ -170,12 +175,17 @@ void RegisterRender(CLI::App& app) {
             band.height() != static_cast<uint32_t>(req.height) || band.row0() != rows_received ||
             band.row0() + band.rows() > band.height())
           throw Error("the master sent a frame band out of order or of the wrong size");
-        const size_t row_floats = static_cast<size_t>(band.width()) * band.channels();
-        if (band.pixels().size() != band.rows() * row_floats * sizeof(float))
+        const size_t row_samples = static_cast<size_t>(band.width()) * band.channels();
+        if (band.pixels().size() != band.rows() * row_samples * sample_bytes)
           throw Error("the master sent a frame band of the wrong size");
-        pixels.resize(static_cast<size_t>(band.height()) * row_floats);
-        std::memcpy(pixels.data() + band.row0() * row_floats, band.pixels().data(),
-                    band.pixels().size());
+        pixels.resize(static_cast<size_t>(band.height()) * row_samples);
+        float* to = pixels.data() + band.row0() * row_samples;
+        if (sample_bytes == 1) {  // b / 255 quantizes back to b when the image is written
+          const auto* from = reinterpret_cast<const uint8_t*>(band.pixels().data());
+          for (size_t i = 0; i < band.pixels().size(); ++i) to[i] = from[i] / 255.0f;
+        } else {
+          std::memcpy(to, band.pixels().data(), band.pixels().size());
+        }
         rows_received += band.rows();
         if (rows_received == band.height()) {
           m.mutable_frame_result()->clear_pixels();  // keep the totals, not a second copy

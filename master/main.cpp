@@ -32,10 +32,12 @@ int main(int argc, char** argv) {
                  "seconds of silence after which a worker or client is dropped")
       ->capture_default_str()
       ->check(CLI::Range(0.5, 3600.0));
-  int tail = 0;
-  app.add_option("--tail", tail,
-                 "near the end of the pool a worker holds at most max(this, tiles left per "
-                 "thread) tiles per thread (0 = full windows to the end)")
+  int tail = zc::master::MasterOptions{}.tail_credits;
+  app.add_option(
+         "--tail", tail,
+         "near the end of the pool a worker holds at most max(this, tiles left per "
+         "thread) tiles per thread (0 = full windows to the end; 1 lets a frame end with the "
+         "shallowest queues)")
       ->capture_default_str()
       ->check(CLI::Range(0, 1024));
   int io_threads = 1;

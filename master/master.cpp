@@ -48,7 +48,10 @@ struct Master::State {
     int threads = 1;
     farm::TileScheduler::WorkerId worker_id = 0;  // in the scheduler, once ready
     std::set<uint64_t> jobs_sent;                 // jobs whose request it has
+    std::vector<uint64_t> jobs_ended;             // of those, ended: named in its next batch
+    uint32_t jobs_held = 0;                       // what its heartbeat says it keeps
     uint64_t volume_bytes_sent = 0;
+    uint64_t pixel_bytes_received = 0;              // tile results' pixels, duplicates included
     uint64_t tiles_revoked = 0, tiles_dropped = 0;  // revocations sent; dropped (its heartbeat)
     double measured_speed = 0;  // samples/s of one thread, from the worker's hello
     double idle_seconds = 0, send_seconds = 0, setup_seconds = 0;  // reported by the worker
@@ -62,7 +65,8 @@ struct Master::State {
     VolumeEntry volume;
     std::vector<render::TileRect> tiles;
     int channels = 3;
-    std::vector<float> pixels;
+    size_t pixel_bytes = 3 * sizeof(float);  // channels × bytes per sample of its pixel_format
+    std::vector<uint8_t> pixels;             // the frame as it travels (rows top to bottom)
     uint32_t tiles_done = 0, background_tiles = 0;
     struct PerWorker {
       uint32_t tiles = 0;
@@ -114,7 +118,7 @@ struct Master::State {
   uint64_t next_job = 1;
   std::vector<farm::TileScheduler::Assignment> assignments;  // scratch for Dispatch
   std::vector<farm::TileScheduler::Revocation> revocations;  // scratch for Dispatch
-  std::vector<std::vector<float>> spare_pixels;              // frames sent, kept for reuse
+  std::vector<std::vector<uint8_t>> spare_pixels;            // frames sent, kept for reuse
   bool stopping = false;
 
   // ---- volumes ----
@@ -281,6 +285,7 @@ struct Master::State {
       if (m.has_volume_request()) return OnVolumeRequest(p, m.volume_request());
       if (m.has_heartbeat()) {
         p.tiles_dropped = m.heartbeat().tiles_dropped();
+        p.jobs_held = m.heartbeat().jobs_held();
         return;
       }
     } else {
@@ -314,13 +319,22 @@ struct Master::State {
     }
     for (auto jt = jobs.begin(); jt != jobs.end();) {
       if ((*jt)->client == p.get()) {  // its client is gone: nobody wants it
-        scheduler.RemoveJob((*jt)->id);
+        EndJob((*jt)->id);
         jt = jobs.erase(jt);
       } else {
         ++jt;
       }
     }
     if (!stopping) asio::post(strand, [this] { TimedDispatch(); });
+  }
+
+  // A job ends (finished, failed, cancelled, its client gone): its tiles leave the scheduler
+  // (which revokes those still out), and every worker it was sent to is told to forget it
+  // with its next batch (so a long-running worker does not keep every job's scene).
+  void EndJob(uint64_t id) {
+    scheduler.RemoveJob(id);
+    for (const auto& [worker, peer] : workers)
+      if (peer->jobs_sent.erase(id)) peer->jobs_ended.push_back(id);
   }
 
   // Ends a job with an error to its client (a worker's failure that no other worker can mend).
@@ -330,7 +344,7 @@ struct Master::State {
     std::fprintf(stderr, "zerocast-master: job %llu failed: %s\n",
                  static_cast<unsigned long long>(id), message.c_str());
     if (job->client) job->client->session->Deliver(net::ErrorEnvelope(code, message, id));
-    scheduler.RemoveJob(id);
+    EndJob(id);
     jobs.erase(
         std::remove_if(jobs.begin(), jobs.end(), [id](const auto& j) { return j->id == id; }),
         jobs.end());
@@ -426,16 +440,17 @@ struct Master::State {
         render::BackgroundTiles(camera, render::SampleDelta(req.step(), v->spacing), job->tiles);
     scheduler.AddJob(job->id, static_cast<uint32_t>(job->tiles.size()), &background);
     job->channels = req.alpha() ? 4 : 3;
+    job->pixel_bytes = static_cast<size_t>(job->channels) * farm::SampleBytes(req.pixel_format());
     // Every pixel belongs to one tile and the frame goes out only when all are done, so a
     // finished frame's buffer of the same size is reused as it is (no zeroing, no fresh pages).
-    const size_t floats = static_cast<size_t>(req.width()) * req.height() * job->channels;
+    const size_t bytes = static_cast<size_t>(req.width()) * req.height() * job->pixel_bytes;
     for (auto it = spare_pixels.begin(); it != spare_pixels.end(); ++it)
-      if (it->size() == floats) {
+      if (it->size() == bytes) {
         job->pixels = std::move(*it);
         spare_pixels.erase(it);
         break;
       }
-    if (job->pixels.size() != floats) job->pixels.assign(floats, 0.0f);
+    if (job->pixels.size() != bytes) job->pixels.assign(bytes, 0);
     FillBackground(*job, background);
     proto::Envelope a;
     a.mutable_job_accepted()->set_job_id(job->id);
@@ -458,17 +473,20 @@ struct Master::State {
   void FillBackground(Job& job, const std::vector<uint8_t>& background) {
     const auto& q = job.request;
     const float bg[3] = {q.background_r(), q.background_g(), q.background_b()};
-    float pixel[4] = {0, 0, 0, 0};
+    float sample[4] = {0, 0, 0, 0};
     if (!q.alpha())
-      for (int c = 0; c < 3; ++c) pixel[c] = 0.0f + (1.0f - 0.0f) * bg[c];
+      for (int c = 0; c < 3; ++c) sample[c] = 0.0f + (1.0f - 0.0f) * bg[c];
+    std::string pixel;  // as a worker would send it
+    farm::EncodePixels(std::span<const float>(sample, static_cast<size_t>(job.channels)),
+                       q.pixel_format(), pixel);
     const int w = static_cast<int>(q.width());
     for (size_t i = 0; i < background.size(); ++i) {
       if (!background[i]) continue;
       const auto& t = job.tiles[i];
       for (int y = t.y0; y < t.y1; ++y)
         for (int x = t.x0; x < t.x1; ++x)
-          std::memcpy(job.pixels.data() + (static_cast<size_t>(y) * w + x) * job.channels, pixel,
-                      sizeof(float) * static_cast<size_t>(job.channels));
+          std::memcpy(job.pixels.data() + (static_cast<size_t>(y) * w + x) * job.pixel_bytes,
+                      pixel.data(), job.pixel_bytes);
       ++job.tiles_done;
       ++job.background_tiles;
     }
@@ -500,7 +518,7 @@ struct Master::State {
       if ((*jt)->client && (*jt)->client != &p)
         (*jt)->client->session->Deliver(net::ErrorEnvelope(
             proto::ERROR_CANCELLED, "job " + std::to_string(id) + " was cancelled", id));
-      scheduler.RemoveJob(id);
+      EndJob(id);
       jobs.erase(jt);
       proto::Envelope ok;
       ok.mutable_list_reply()->set_json(nlohmann::json{{"cancelled", id}}.dump());
@@ -532,11 +550,13 @@ struct Master::State {
              {"tiles_in_flight", st.in_flight},
              {"tiles_revoked", w->tiles_revoked},
              {"tiles_dropped", w->tiles_dropped},
+             {"jobs_held", w->jobs_held},
              {"busy_seconds", st.busy_seconds},
              {"idle_seconds", w->idle_seconds},
              {"send_seconds", w->send_seconds},
              {"setup_seconds", w->setup_seconds},
              {"volume_bytes_sent", w->volume_bytes_sent},
+             {"pixel_bytes_received", w->pixel_bytes_received},
              {"measured_samples_per_second", w->measured_speed},
              {"cell_server", w->cell_server.port()
                                  ? net::HostPort{w->cell_server.host(),
@@ -589,6 +609,9 @@ struct Master::State {
           Assign(*w->second, *job, assignments[i], *batch->add_tiles());
       if (batch->tiles_size() > 0) {
         batch->set_result_batch(static_cast<uint32_t>(scheduler.WorkerStatsOf(id).refill));
+        auto& ended = w->second->jobs_ended;
+        for (const uint64_t job : ended) batch->add_ended_jobs(job);
+        ended.clear();
         w->second->session->Deliver(e);
       }
     }
@@ -608,8 +631,9 @@ struct Master::State {
     }
   }
 
-  // Fills one tile of an assignment message; the job's parameters go with its first tile on
-  // each connection.
+  // Fills one tile of an assignment message; the job's parameters and volume go with its first
+  // tile on each connection (later tiles are ~30 bytes instead of ~100: the first windows of
+  // a 96-worker frame leave the master's link 3x sooner).
   void Assign(Peer& p, const Job& job, const farm::TileScheduler::Assignment& as,
               proto::TileAssignment& a) {
     const auto& r = job.tiles[as.tile];
@@ -620,8 +644,8 @@ struct Master::State {
     a.set_x1(static_cast<uint32_t>(r.x1));
     a.set_y1(static_cast<uint32_t>(r.y1));
     a.set_attempt(as.attempt);
-    a.set_volume_sha256(job.volume.sha256);
     if (p.jobs_sent.insert(job.id).second) {
+      a.set_volume_sha256(job.volume.sha256);
       *a.mutable_request() = job.request;
       if (!job.members.empty()) *a.mutable_plan() = PlanFor(job, p.worker_id);
     }
@@ -658,10 +682,10 @@ struct Master::State {
       pw.setup += r.setup_seconds();
       pw.busy += r.busy_seconds();
     }
+    p.pixel_bytes_received += r.pixels().size();
     if (job && r.tile_index() < job->tiles.size()) {  // a wrong size never marks a tile done
       const auto& t = job->tiles[r.tile_index()];
-      const size_t expect =
-          static_cast<size_t>(t.width()) * t.height() * job->channels * sizeof(float);
+      const size_t expect = static_cast<size_t>(t.width()) * t.height() * job->pixel_bytes;
       if (r.pixels().size() != expect) {
         p.session->Deliver(
             net::ErrorEnvelope(proto::ERROR_BAD_REQUEST, "tile result has the wrong size"));
@@ -673,12 +697,13 @@ struct Master::State {
         scheduler.Complete(p.worker_id, r.job_id(), r.tile_index(), r.attempt(), r.busy_seconds());
     if (job && outcome == farm::TileScheduler::Outcome::kAccepted) {
       const auto& t = job->tiles[r.tile_index()];
-      const float* src = reinterpret_cast<const float*>(r.pixels().data());
-      const int w = static_cast<int>(job->request.width());
+      const char* src = r.pixels().data();
+      const size_t w = job->request.width(),
+                   row = static_cast<size_t>(t.width()) * job->pixel_bytes;
       for (int y = 0; y < t.height(); ++y)
-        std::memcpy(job->pixels.data() + (static_cast<size_t>(t.y0 + y) * w + t.x0) * job->channels,
-                    src + static_cast<size_t>(y) * t.width() * job->channels,
-                    static_cast<size_t>(t.width()) * job->channels * sizeof(float));
+        std::memcpy(
+            job->pixels.data() + (static_cast<size_t>(t.y0 + y) * w + t.x0) * job->pixel_bytes,
+            src + static_cast<size_t>(y) * row, row);
       ++job->tiles_done;
       ++job->per_worker[p.name].tiles;
       auto& tot = job->totals;
@@ -737,7 +762,7 @@ struct Master::State {
                      asio::detached);
     }
     const uint64_t id = job.id;
-    scheduler.RemoveJob(id);
+    EndJob(id);
     jobs.erase(
         std::remove_if(jobs.begin(), jobs.end(), [id](const auto& j) { return j->id == id; }),
         jobs.end());
@@ -745,10 +770,9 @@ struct Master::State {
 
   asio::awaitable<void> SendFrame(std::shared_ptr<net::Session> session,
                                   std::shared_ptr<proto::FrameResult> meta,
-                                  std::vector<float> pixels) {
-    const size_t row_floats = static_cast<size_t>(meta->width()) * meta->channels();
-    const uint32_t band = static_cast<uint32_t>(
-        std::max<size_t>(1, (size_t{8} << 20) / (row_floats * sizeof(float))));
+                                  std::vector<uint8_t> pixels) {
+    const size_t row_bytes = pixels.size() / meta->height();
+    const uint32_t band = static_cast<uint32_t>(std::max<size_t>(1, (size_t{8} << 20) / row_bytes));
     asio::steady_timer wait(strand);
     for (uint32_t row0 = 0; row0 < meta->height(); row0 += band) {
       while (session->accepting() && session->queued_frames() > 2) {
@@ -766,7 +790,7 @@ struct Master::State {
       f->set_channels(meta->channels());
       f->set_row0(row0);
       f->set_rows(rows);
-      f->set_pixels(pixels.data() + row0 * row_floats, rows * row_floats * sizeof(float));
+      f->set_pixels(pixels.data() + row0 * row_bytes, rows * row_bytes);
       session->Deliver(e);
     }
     if (spare_pixels.size() < 2) spare_pixels.push_back(std::move(pixels));

@@ -25,7 +25,7 @@ struct MasterOptions {
   std::chrono::milliseconds min_lease{10000};  // tile lease: max(this, 20× mean tile time)
   int credits_per_thread = 8;                  // tiles in flight per worker thread
   int refill_batch = 0;  // a busy worker is refilled this many at a time; 0 = half its window
-  int tail_credits = 0;  // near the end of the pools, tiles per thread a worker may hold; 0 = off
+  int tail_credits = 1;  // near the end of the pools, tiles per thread a worker may hold; 0 = off
   bool steal = false;    // end of frame: take queued tiles from deeper queues (revoking them)
   uint32_t chunk_bytes = 1u << 20;
   int io_threads = 1;  // threads running the io_context (the caller runs them; recorded here)

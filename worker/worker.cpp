@@ -54,10 +54,12 @@ struct PartitionedVolume {
 };
 
 struct JobRender {
-  uint64_t id = 0;      // the master's job id (a restarted master counts from 1 again)
-  uint64_t serial = 0;  // this worker's own, never reused: what render threads key on
-  const render::VolumeSource* source = nullptr;  // what its tiles sample
-  std::shared_ptr<const void> keep;              // owns `source` (a volume or a partition)
+  uint64_t id = 0;         // the master's job id (a restarted master counts from 1 again)
+  uint64_t serial = 0;     // this worker's own, never reused: what render threads key on
+  std::string volume_sha;  // named by the job's first tile on this connection (protocol 6)
+  proto::PixelFormat pixel_format = proto::PIXEL_FORMAT_FLOAT32;  // how its results travel
+  const render::VolumeSource* source = nullptr;                   // what its tiles sample
+  std::shared_ptr<const void> keep;  // owns `source` (a volume or a partition)
   std::unique_ptr<render::Scene> scene;
   Clock::time_point arrived = Clock::now();  // its first tile reached this worker
   double setup_seconds = 0;                  // arrival → scene ready (volume fetch included)
@@ -223,8 +225,7 @@ struct Worker::State {
       r->set_job_id(t.job->id);
       r->set_tile_index(t.tile);
       r->set_attempt(t.attempt);
-      r->set_pixels(
-          std::string(reinterpret_cast<const char*>(pixels.data()), pixels.size() * sizeof(float)));
+      farm::EncodePixels(pixels, t.job->pixel_format, *r->mutable_pixels());
       r->set_samples(c.samples);
       r->set_samples_skipped(c.samples_skipped);
       r->set_cells_decoded(c.cells_decoded);
@@ -565,6 +566,14 @@ struct Worker::State {
   }
 
   // ---- tiles ----
+  // The master says a job ended: its parameters and scene go (tiles of it still queued or
+  // rendering keep their JobRender alive until they are done; their revocations follow).
+  void ForgetJob(uint64_t id) {
+    jobs.erase(id);
+    job_requests.erase(id);
+    job_plans.erase(id);
+  }
+
   void OnTile(const proto::TileAssignment& a) {
     if (a.has_request()) job_requests[a.job_id()] = a.request();
     if (a.has_plan() && !job_plans.count(a.job_id())) OnPlan(a.plan());
@@ -576,7 +585,12 @@ struct Worker::State {
       job->id = a.job_id();
       job->serial = ++job_serial;
     }
-    Submit(job, a.tile_index(), a.attempt(), rect, a.volume_sha256());
+    if (!a.volume_sha256().empty()) job->volume_sha = a.volume_sha256();
+    if (job->volume_sha.empty() && !job_plans.count(a.job_id())) {
+      Log("tile of job " + std::to_string(a.job_id()) + " names no volume; ignored");
+      return;
+    }
+    Submit(job, a.tile_index(), a.attempt(), rect, job->volume_sha);
   }
 
   void Submit(std::shared_ptr<JobRender> job, uint32_t tile, uint64_t attempt,
@@ -616,6 +630,7 @@ struct Worker::State {
       try {
         job->scene = std::make_unique<render::Scene>(
             *job->source, farm::ToRenderRequest(req->second, *job->source), *visibility);
+        job->pixel_format = req->second.pixel_format();
         *visibility = job->scene->visibility();
         job->setup_seconds = std::chrono::duration<double>(Clock::now() - job->arrived).count();
       } catch (const Error& e) {
@@ -662,6 +677,7 @@ struct Worker::State {
       Log("connected to " + options.master.ToString());
     } else if (m.has_tile_assignments()) {
       result_batch = std::max<uint32_t>(1, m.tile_assignments().result_batch());
+      for (const uint64_t id : m.tile_assignments().ended_jobs()) ForgetJob(id);
       for (const auto& a : m.tile_assignments().tiles()) OnTile(a);
     } else if (m.has_tile_assignment()) {
       OnTile(m.tile_assignment());
@@ -687,6 +703,7 @@ struct Worker::State {
       if (session) {
         proto::Envelope h = net::HeartbeatEnvelope();
         h.mutable_heartbeat()->set_tiles_dropped(tiles_dropped);
+        h.mutable_heartbeat()->set_jobs_held(static_cast<uint32_t>(jobs.size()));
         session->Deliver(h);
       }
       Heartbeat();

@@ -4,6 +4,7 @@
 
 #include "common/render/presets.h"
 #include "common/util/check.h"
+#include "common/util/quantize.h"
 #include "common/util/strings.h"
 
 namespace zc::farm {
@@ -36,6 +37,29 @@ void ValidateJob(const proto::JobSubmit& j) {
   const render::RenderRequest r = BasicRequest(j);
   render::ValidateRequest(r);
   if (j.transfer_function_json().empty()) throw Error("the job carries no transfer function");
+  SampleBytes(j.pixel_format());
+}
+
+size_t SampleBytes(proto::PixelFormat format) {
+  switch (format) {
+    case proto::PIXEL_FORMAT_FLOAT32:
+      return sizeof(float);
+    case proto::PIXEL_FORMAT_UINT8:
+      return 1;
+    default:
+      throw Error("unknown pixel format " + std::to_string(static_cast<int>(format)) +
+                  " (a newer client?)");
+  }
+}
+
+void EncodePixels(std::span<const float> samples, proto::PixelFormat format, std::string& out) {
+  if (SampleBytes(format) == 1) {
+    out.resize(samples.size());
+    for (size_t i = 0; i < samples.size(); ++i)
+      out[i] = static_cast<char>(QuantizeToByte(samples[i]));
+  } else {
+    out.assign(reinterpret_cast<const char*>(samples.data()), samples.size_bytes());
+  }
 }
 
 render::TransferFunction ResolveTransferFunction(const std::string& spec,

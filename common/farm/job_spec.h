@@ -3,6 +3,7 @@
 // worker (which renders it), so all three agree on every field.
 #pragma once
 
+#include <span>
 #include <string>
 
 #include "common/render/ray_caster.h"
@@ -27,5 +28,12 @@ render::RenderRequest ToRenderRequest(const proto::JobSubmit& job,
 render::TransferFunction ResolveTransferFunction(const std::string& spec,
                                                  const render::VolumeSource& source,
                                                  proto::Shade shade);
+
+// Bytes per sample of a pixel format (4 or 1); throws zc::Error on an unknown one.
+size_t SampleBytes(proto::PixelFormat format);
+
+// Samples as they travel in `format` (TileResult.pixels): float32 as they are, or the bytes an
+// 8-bit image file stores (zc::QuantizeToByte). Replaces `out`.
+void EncodePixels(std::span<const float> samples, proto::PixelFormat format, std::string& out);
 
 }  // namespace zc::farm

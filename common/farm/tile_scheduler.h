@@ -35,10 +35,12 @@ struct SchedulerOptions {
   bool end_of_frame_duplicates = true;
   // Guided tail: once the pools run low, a worker may hold at most
   // max(tail_credits_per_thread, ceil(pending tiles / all workers' threads)) tiles per thread,
-  // so the frame does not end with some workers' queues deep and others empty. 0 = off (the
-  // default: in the simulation of 96 workers it cut duplicates 3× but its smaller refills
-  // loaded the master more and the frame got slower; see docs/experiments.md).
-  int tail_credits_per_thread = 0;
+  // so the frame does not end with some workers' queues deep and others empty. 0 = off (full
+  // windows to the end). The default, 1, was better or equal in every simulated farm (4 to 96
+  // workers, 8×8 and 16×16 tiles, two views; docs/experiments.md): at 96 workers with a
+  // master on 4 network threads 85% → 96% efficiency, with one network thread unchanged
+  // (~86%), at 16 workers 95% → 98% in the default view.
+  int tail_credits_per_thread = 1;
   // With nothing pending, a worker about to run dry (no more tiles than threads) first takes
   // tiles, up to two per thread, from workers that hold at least two more than it does: each
   // one the holder's newest (the likeliest still queued); the holder gets its credit back and

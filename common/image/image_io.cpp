@@ -37,6 +37,14 @@ OutputKind KindForExtension(const std::string& path) {
               "' (use .png, .tif, .tiff or .exr)");
 }
 
+}  // namespace
+
+bool IsByteOutput(const std::string& path) {
+  return KindForExtension(path) == OutputKind::kByte;
+}
+
+namespace {
+
 bool IsTiff(const std::string& path) {
   const std::string ext = Extension(path);
   return ext == ".tif" || ext == ".tiff";
@@ -169,8 +177,7 @@ void WriteImage(const std::string& path, const FloatImage& image,
   }
   std::vector<uint8_t> bytes(count);
   for (size_t i = 0; i < count; ++i) {
-    const float x = image.pixels[i];
-    bytes[i] = std::isnan(x) ? uint8_t{0} : ToByte(x);
+    bytes[i] = ToByte(image.pixels[i]);
   }
   WritePixels(path, spec, bytes.data());
 }

@@ -6,6 +6,8 @@
 #include <utility>
 #include <vector>
 
+#include "common/util/quantize.h"
+
 namespace zc::image {
 
 // A decoded 2-D image: channels interleaved, rows top to bottom, native endianness.
@@ -46,10 +48,13 @@ void WriteImage2D(const std::string& path, const Image2D& image);
 // attribute except OIIO's own "oiio:*", with TIFF's packed ImageDescription unpacked.
 std::vector<std::pair<std::string, std::string>> ReadImageMetadata(const std::string& path);
 
-// 8-bit quantization used for every 8-bit output.
+// 8-bit quantization used for every 8-bit output (zc::QuantizeToByte; NaN → 0).
 inline uint8_t ToByte(float x) {
-  const float c = x < 0.f ? 0.f : (x > 1.f ? 1.f : x);
-  return static_cast<uint8_t>(c * 255.f + 0.5f);
+  return QuantizeToByte(x);
 }
+
+// True when WriteImage stores `path` as 8-bit samples (.png, .tif, .tiff), false for .exr;
+// throws zc::Error on an unknown extension.
+bool IsByteOutput(const std::string& path);
 
 }  // namespace zc::image

@@ -1,5 +1,5 @@
 zc_add_test_suite(zc_farm_tests farm_test.cpp)
-target_link_libraries(zc_farm_tests PRIVATE zc::codec OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json)
+target_link_libraries(zc_farm_tests PRIVATE zc::codec zc::image OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json)
 target_compile_definitions(zc_farm_tests PRIVATE
   ZC_CLI_PATH="$<TARGET_FILE:zerocast>"
   ZC_MASTER_PATH="$<TARGET_FILE:zerocast-master>"

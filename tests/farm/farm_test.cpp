@@ -22,6 +22,7 @@
 
 #include "common/codec/encoder.h"
 #include "common/codec/zcv_file.h"
+#include "common/image/image_io.h"
 #include "tests/codec/test_volumes.h"
 #include "tests/run_command.h"
 
@@ -195,6 +196,44 @@ TEST_F(Farm, FrameIsBitIdenticalToLocalRenderForSeveralTileSizes) {
       EXPECT_GT(background, 0u);
       EXPECT_LT(background, 14u * 16u);
       EXPECT_EQ(tiles + background, 14u * 16u);
+    }
+  }
+}
+
+// An 8-bit output (PNG, TIFF) travels as the bytes the file stores (protocol 6): the file is
+// the local render's, byte for byte, and the master receives a quarter of an EXR frame's bytes.
+TEST_F(Farm, EightBitOutputTravelsAsBytesAndIsTheLocalFile) {
+  StartMaster();
+  StartWorker("a");
+  WaitForWorkers(1);
+  const auto pixel_bytes = [&] {
+    const auto w = RunCmd(std::string(ZC_CLI_PATH) + " workers --json --master " + address_);
+    EXPECT_EQ(w.status, 0) << w.out;
+    return nlohmann::json::parse(w.out)["workers"][0].at("pixel_bytes_received").get<uint64_t>();
+  };
+  for (const char* flags : {"--shade", "--alpha --shade"}) {
+    const std::string view =
+        std::string("--size 64x48 --azimuth 35 --elevation 20 --tile 8x8 ") + flags;
+    SCOPED_TRACE(view);
+    uint64_t received[3] = {};
+    const char* outs[3] = {"farm.exr", "farm.png", "farm.tif"};
+    for (int i = 0; i < 3; ++i) {
+      const uint64_t before = pixel_bytes();
+      const auto r = FarmRender(outs[i], view);
+      ASSERT_EQ(r.status, 0) << r.out << ReadText(P("master.log"));
+      received[i] = pixel_bytes() - before;
+    }
+    // One worker gets no duplicates: the same tiles, 4 bytes a sample against 1.
+    EXPECT_GT(received[1], 0u);
+    EXPECT_EQ(received[0], 4 * received[1]);
+    EXPECT_EQ(received[2], received[1]);
+    for (const char* ext : {".png", ".tif"}) {
+      ASSERT_EQ(LocalRender(std::string("local") + ext, view).status, 0);
+      const auto farm = zc::image::ReadImage(P(std::string("farm") + ext));
+      const auto local = zc::image::ReadImage(P(std::string("local") + ext));
+      EXPECT_EQ(farm.bits, 8);
+      EXPECT_EQ(farm.channels, local.channels);
+      EXPECT_TRUE(farm.data == local.data) << ext;
     }
   }
 }
@@ -581,6 +620,27 @@ TEST_F(Farm, CancelStopsAJobAndFreesTheWorkers) {
 }  // namespace
 
 namespace {
+
+// A worker forgets the jobs that ended (protocol 6): the master names them in the worker's
+// next batch, so after five frames it keeps the last one's scene, not all five (a daemon
+// rendering an animation kept every frame's scene and tables before).
+TEST_F(Farm, WorkersForgetEndedJobs) {
+  StartMaster();
+  StartWorker("w");
+  WaitForWorkers(1);
+  for (int i = 0; i < 5; ++i)
+    ASSERT_EQ(FarmRender("f" + std::to_string(i) + ".png",
+                         "--size 32x32 --azimuth " + std::to_string(10 * i))
+                  .status,
+              0);
+  // Its heartbeat (every 2 s) reports what it keeps: wait for one sent after the last frame.
+  std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+  const auto w = RunCmd(std::string(ZC_CLI_PATH) + " workers --json --master " + address_);
+  ASSERT_EQ(w.status, 0) << w.out;
+  EXPECT_EQ(nlohmann::json::parse(w.out)["workers"][0].at("jobs_held").get<uint32_t>(), 1u)
+      << w.out;
+  EXPECT_EQ(FarmRender("f5.png", "--size 32x32").status, 0);  // and it still renders
+}
 
 // A float RGBA frame larger than one 64 MiB message arrives in bands, bit-identical.
 TEST_F(Farm, FrameLargerThanOneMessage) {

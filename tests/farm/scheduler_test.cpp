@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <deque>
 #include <map>
 #include <set>
 #include <vector>
@@ -18,10 +19,13 @@ using std::chrono::seconds;
 const TileScheduler::TimePoint kT0{};
 
 // 3 tiles per thread, refilled one at a time: small numbers to reason about.
+// Small windows, refilled one tile at a time, full to the end (the guided tail, on by
+// default, has its own tests).
 SchedulerOptions Small() {
   SchedulerOptions o;
   o.credits_per_thread = 3;
   o.refill_batch = 1;
+  o.tail_credits_per_thread = 0;
   return o;
 }
 
@@ -30,6 +34,39 @@ std::vector<TileScheduler::Assignment> DispatchAll(TileScheduler& s,
   std::vector<TileScheduler::Assignment> out;
   s.Dispatch(now, out);
   return out;
+}
+
+// The default (tail_credits_per_thread = 1): workers of 1 and 2 threads finishing in turn;
+// once the pool is dry none holds more than one tile per thread (with full windows, as
+// before, each would still hold up to 8 queued behind its threads), and every tile is done.
+TEST(TileScheduler, ByDefaultAFrameEndsWithOneTilePerThreadAtMost) {
+  SchedulerOptions o;
+  o.end_of_frame_duplicates = false;
+  TileScheduler s(o);
+  const std::vector<TileScheduler::WorkerId> ids{s.AddWorker(1), s.AddWorker(2), s.AddWorker(1)};
+  s.AddJob(1, 300);
+  std::map<TileScheduler::WorkerId, std::deque<TileScheduler::Assignment>> held;
+  for (const auto& x : DispatchAll(s)) held[x.worker].push_back(x);
+  bool checked = false;
+  for (size_t turn = 0; !s.Finished(1); ++turn) {
+    ASSERT_LT(turn, 10000u);
+    const auto id = ids[turn % ids.size()];
+    auto& mine = held[id];
+    if (mine.empty()) continue;
+    const auto t = mine.front();
+    mine.pop_front();
+    ASSERT_EQ(s.Complete(id, 1, t.tile, t.attempt, 0.001), Outcome::kAccepted);
+    std::vector<TileScheduler::Assignment> more;
+    s.DispatchTo(id, kT0, more);
+    for (const auto& x : more) mine.push_back(x);
+    if (s.JobStatsOf(1).pending == 0) {
+      for (const auto w : ids)
+        EXPECT_LE(held[w].size(), static_cast<size_t>(s.WorkerStatsOf(w).threads)) << w;
+      checked = true;
+    }
+  }
+  EXPECT_TRUE(checked);
+  EXPECT_EQ(s.JobStatsOf(1).done, 300u);
 }
 
 // Near the end of the pool a worker holds at most the tiles left per thread (at least

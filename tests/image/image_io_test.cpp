@@ -41,6 +41,9 @@ TEST(ImageIo, ToByteRoundsAndClamps) {
   EXPECT_EQ(ToByte(7.0f), 255);
   EXPECT_EQ(ToByte(0.5f), 128);
   for (int k = 0; k < 256; ++k) EXPECT_EQ(ToByte(static_cast<float>(k) / 255.0f), k);
+  EXPECT_EQ(ToByte(std::nanf("")), 0);
+  EXPECT_EQ(ToByte(std::numeric_limits<float>::infinity()), 255);
+  EXPECT_EQ(ToByte(-std::numeric_limits<float>::infinity()), 0);
 }
 
 TEST(ImageIo, PngAndTiffStoreToByteOfEveryPixel) {
