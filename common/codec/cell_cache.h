@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <cstdlib>
 #include <memory>
 #include <vector>
 
@@ -22,7 +23,12 @@ class CellCache {
   const float* Get(int64_t block, int cell) {
     const uint64_t key =
         static_cast<uint64_t>(block) * kCellsPerBlock + static_cast<uint64_t>(cell);
-    const size_t set = static_cast<size_t>(Hash(key) & set_mask_);
+    // The block picks a run of 64 sets (hashed), the cell its set in the run: a block's cells
+    // lie side by side, as in an uncompressed volume, not scattered over the cache (with a
+    // hash of the whole key a warm frame took 1.10× the uncompressed source's time, 1.05×
+    // with this; docs/render.md).
+    const size_t set = static_cast<size_t>(
+        ((Hash(static_cast<uint64_t>(block)) << 6) | static_cast<uint64_t>(cell)) & set_mask_);
     Way* w = &ways_[2 * set];
     if (w[0].key == key) {
       ++hits_;
@@ -59,8 +65,11 @@ class CellCache {
   size_t stride_;
   uint64_t set_mask_;
   std::vector<Way> ways_;
-  std::vector<uint8_t> lru_;         // per set: the way to replace next
-  std::unique_ptr<float[]> values_;  // left uninitialized: pages are touched only when used
+  std::vector<uint8_t> lru_;  // per set: the way to replace next
+  struct Free {
+    void operator()(float* p) const { std::free(p); }
+  };
+  std::unique_ptr<float, Free> values_;  // left uninitialized: pages are touched only when used
   uint64_t hits_ = 0, misses_ = 0;
 };
 
