@@ -8,12 +8,14 @@
 # side: master A with one worker, master B with two, frames alternating A/B, medians and the
 # median of the paired ratios.
 #   bench/farm_bench.sh BUILD_DIR VOLUME.zcv [render flags...]     (REPEATS=5 rounds)
+#   MASTER_FLAGS="--tail 0" bench/farm_bench.sh ...                  (flags for both masters)
 set -euo pipefail
 build=$1 volume=$2
 shift 2
 flags=("$@")
 [ ${#flags[@]} -gt 0 ] || flags=(--size 512x1024 --tile 8x8)
 repeats=${REPEATS:-5}
+read -ra master_flags <<< "${MASTER_FLAGS:-}"
 work=$(mktemp -d)
 pids=()
 cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; wait 2>/dev/null || true; rm -rf "$work"; }
@@ -23,7 +25,8 @@ ln -s "$(readlink -f "$volume")" "$work/vols/vol.zcv"
 zc="$build/client/zerocast"
 
 start_master() {  # name; prints its address
-  "$build/master/zerocast-master" --listen 127.0.0.1:0 --volumes "$work/vols" > "$work/master-$1.log" 2>&1 &
+  "$build/master/zerocast-master" --listen 127.0.0.1:0 --volumes "$work/vols" \
+    ${master_flags[@]+"${master_flags[@]}"} > "$work/master-$1.log" 2>&1 &
   pids+=($!)
   for _ in $(seq 100); do
     a=$(sed -n 's/^Listening on zc:\/\///p' "$work/master-$1.log")
