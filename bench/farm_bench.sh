@@ -24,13 +24,14 @@ mkdir -p "$work/vols"
 ln -s "$(readlink -f "$volume")" "$work/vols/vol.zcv"
 zc="$build/client/zerocast"
 
-start_master() {  # name; prints its address
+start_master() {  # name; sets $address (not called in a $(...) subshell: its pid must reach
+                  # $pids, or the cleanup leaves the master running)
   "$build/master/zerocast-master" --listen 127.0.0.1:0 --volumes "$work/vols" \
     ${master_flags[@]+"${master_flags[@]}"} > "$work/master-$1.log" 2>&1 &
   pids+=($!)
   for _ in $(seq 100); do
-    a=$(sed -n 's/^Listening on zc:\/\///p' "$work/master-$1.log")
-    [ -n "$a" ] && { echo "$a"; return 0; }
+    address=$(sed -n 's/^Listening on zc:\/\///p' "$work/master-$1.log")
+    [ -n "$address" ] && return 0
     sleep 0.1
   done
   echo "farm_bench.sh: master $1 did not start" >&2
@@ -57,8 +58,10 @@ sent_bytes() {  # address: volume bytes the master has sent to its workers
   "$zc" workers --json --master "$1" | python3 -c 'import json,sys; print(sum(w["volume_bytes_sent"] for w in json.load(sys.stdin)["workers"]))'
 }
 
-a=$(start_master a)
-b=$(start_master b)
+start_master a
+a=$address
+start_master b
+b=$address
 start_worker solo "$a"
 wait_workers "$a" 1
 cold_start=$(date +%s.%N)

@@ -78,13 +78,6 @@ proto::JobSubmit MakeJob(const SimulateArgs& a, int tile) {
   return job;
 }
 
-template <typename F>
-double MedianSeconds(int repeats, F&& f) {
-  std::vector<double> v;
-  for (int r = 0; r < repeats; ++r) v.push_back(Seconds(f));
-  return Median(v);
-}
-
 // The sizes of real assignment messages as zerocast-master encodes them (Assign): one batch of
 // one and of two tiles without the job's parameters, and one whose first tile carries them.
 void SetAssignmentBytes(const SimulateArgs& a, TileCosts& c) {

@@ -108,6 +108,34 @@ int RunRenderBench(const RenderBenchArgs& a) {
     std::fprintf(stderr, "%-34s %8.3f s vs %8.3f s  ratio %.3f\n",
                  "compressed_vs_uncompressed_warm", t_c, t_d, t_c / t_d);
   }
+  {
+    // A worker's next frame of the same transfer function: caches kept and the scene (baked
+    // TF, visibility) built once, so only the rendering is timed (as VTK's Render() after
+    // its first frame). The scene's own cost is reported beside it.
+    double scene_c = 0, scene_d = 0;
+    std::unique_ptr<render::Scene> sc, sd;
+    scene_c = MedianSeconds(3, [&] { sc = std::make_unique<render::Scene>(compressed, req); });
+    scene_d = MedianSeconds(3, [&] { sd = std::make_unique<render::Scene>(dense, req); });
+    std::vector<std::unique_ptr<render::SourceThread>> warm_c, warm_d;
+    const auto frame = [&](const render::Scene& scene, auto* warm) {
+      render::FrameOptions o;
+      o.threads = a.threads;
+      o.tile_width = o.tile_height = a.tile;
+      o.thread_cells = warm;
+      return render::RenderFrame(scene, o);
+    };
+    frame(*sc, &warm_c);
+    frame(*sd, &warm_d);
+    const auto [t_c, t_d] =
+        CompareInterleaved([&] { frame(*sc, &warm_c); }, [&] { frame(*sd, &warm_d); }, a.repeats);
+    out["compressed_vs_uncompressed_scene_reused"] = {{"seconds_a", t_c},
+                                                      {"seconds_b", t_d},
+                                                      {"ratio", t_c / t_d},
+                                                      {"scene_seconds_a", scene_c},
+                                                      {"scene_seconds_b", scene_d}};
+    std::fprintf(stderr, "%-34s %8.3f s vs %8.3f s  ratio %.3f (scene %.3f s / %.3f s)\n",
+                 "compressed_vs_uncompressed_scene", t_c, t_d, t_c / t_d, scene_c, scene_d);
+  }
   auto no_skip = req;
   no_skip.skipping = false;
   pair("skipping_on_vs_off", compressed, req, a.threads, compressed, no_skip, a.threads);

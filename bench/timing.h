@@ -20,6 +20,13 @@ inline double Median(std::vector<double> v) {
   return v.empty() ? 0.0 : v[v.size() / 2];
 }
 
+// Median seconds of `repeats` runs of f.
+inline double MedianSeconds(int repeats, const std::function<void()>& f) {
+  std::vector<double> v;
+  for (int r = 0; r < repeats; ++r) v.push_back(Seconds(f));
+  return Median(v);
+}
+
 // Runs a and b alternately `repeats` times; returns their median seconds.
 inline std::pair<double, double> CompareInterleaved(const std::function<void()>& a,
                                                     const std::function<void()>& b, int repeats) {
