@@ -8,3 +8,6 @@ add_dependencies(zc_farm_tests zerocast zerocast-master zerocast-worker)
 
 zc_add_test_suite(zc_scheduler_tests scheduler_test.cpp)
 target_link_libraries(zc_scheduler_tests PRIVATE zc::scheduler)
+
+zc_add_test_suite(zc_job_spec_tests job_spec_test.cpp)
+target_link_libraries(zc_job_spec_tests PRIVATE zc::farm)
