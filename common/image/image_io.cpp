@@ -1,40 +1,58 @@
+// The image API, without OpenImageIO: the work is done by the zc_image_oiio module, loaded
+// on first use (dlopen), so OpenImageIO's ~260 shared libraries (~110 MB resident here) are
+// mapped only by a process that reads or writes an image, and only from then on.
 #include "common/image/image_io.h"
 
-#include <OpenImageIO/imageio.h>
+#include <dlfcn.h>
 
-#include <cmath>
-#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
-#include <limits>
-#include <memory>
-#include <random>
+#include <string>
+#include <vector>
 
-#include <nlohmann/json.hpp>
-
+#include "common/image/formats.h"
+#include "common/image/plugin_api.h"
 #include "common/util/check.h"
-#include "common/util/strings.h"
 
 namespace zc::image {
 namespace {
 
-namespace fs = std::filesystem;
-
-// TIFF keeps no arbitrary attributes, so WriteImage stores the pairs as JSON in
-// ImageDescription under this key; ReadImageMetadata unpacks them again.
-constexpr const char* kPackedKey = "zerocast_metadata";
-
-enum class OutputKind { kByte, kFloat };
-
-std::string Extension(const std::string& path) {
-  return ToLower(fs::path(path).extension().string());
+// Where the module is looked for: $ZC_IMAGE_PLUGIN if set (only there); else next to the
+// running executable; else where this build put it.
+const plugin::Api& Plugin() {
+  static const plugin::Api* api = [] {
+    std::vector<std::string> candidates;
+    std::string tried;
+    if (const char* env = std::getenv("ZC_IMAGE_PLUGIN"); env && *env) {
+      candidates.emplace_back(env);
+    } else {
+      std::error_code ec;
+      const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+      if (!ec) candidates.push_back((exe.parent_path() / "libzc_image_oiio.so").string());
+      candidates.emplace_back(ZC_IMAGE_PLUGIN_PATH);
+    }
+    for (const std::string& path : candidates) {
+      void* handle = ::dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+      if (!handle) {
+        const char* why = ::dlerror();
+        tried += "\n  " + (why ? std::string(why) : path);
+        continue;
+      }
+      using Entry = const plugin::Api* (*)();
+      const auto entry = reinterpret_cast<Entry>(::dlsym(handle, "zc_image_plugin"));
+      const plugin::Api* found = entry ? entry() : nullptr;
+      if (found && found->version == plugin::kVersion) return found;
+      tried += "\n  " + path + ": not this build's image module (version " +
+               (found ? std::to_string(found->version) : std::string("none")) + ")";
+    }
+    throw Error("cannot load the image module (OpenImageIO); set ZC_IMAGE_PLUGIN to its path:" +
+                tried);
+  }();
+  return *api;
 }
 
-OutputKind KindForExtension(const std::string& path) {
-  const std::string ext = Extension(path);
-  if (ext == ".png" || ext == ".tif" || ext == ".tiff") return OutputKind::kByte;
-  if (ext == ".exr") return OutputKind::kFloat;
-  throw Error("cannot write image '" + path + "': unknown extension '" + ext +
-              "' (use .png, .tif, .tiff or .exr)");
+void Check(const std::string& error) {
+  if (!error.empty()) throw Error(error);
 }
 
 }  // namespace
@@ -43,188 +61,24 @@ bool IsByteOutput(const std::string& path) {
   return KindForExtension(path) == OutputKind::kByte;
 }
 
-namespace {
-
-bool IsTiff(const std::string& path) {
-  const std::string ext = Extension(path);
-  return ext == ".tif" || ext == ".tiff";
-}
-
-std::string LastOiioError(const std::string& specific) {
-  std::string msg = specific.empty() ? OIIO::geterror() : specific;
-  while (!msg.empty() && (msg.back() == '\n' || msg.back() == ' ')) msg.pop_back();
-  return msg.empty() ? "unknown OpenImageIO error" : msg;
-}
-
-std::unique_ptr<OIIO::ImageInput> OpenInput(const std::string& path) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) throw Error("cannot open image '" + path + "': no such file");
-  // Samples exactly as stored: without this OIIO premultiplies colour by an unassociated alpha.
-  OIIO::ImageSpec config;
-  config.attribute("oiio:UnassociatedAlpha", 1);
-  auto in = OIIO::ImageInput::open(path, &config);
-  if (!in) throw Error("cannot read image '" + path + "': " + LastOiioError(""));
-  return in;
-}
-
-// A temporary name beside `path` with the same extension, so OIIO picks the same format.
-std::string TempPathFor(const std::string& path) {
-  const fs::path p(path);
-  std::random_device rd;
-  std::string name = ".";
-  name += p.stem().string();
-  name += ".tmp-";
-  name += std::to_string(rd());
-  name += p.extension().string();
-  return (p.parent_path() / name).string();
-}
-
-// Writes through a temporary file beside `path` (same extension, so the same format) and
-// renames it into place.
-void WritePixels(const std::string& path, const OIIO::ImageSpec& spec, const void* pixels) {
-  const fs::path parent = fs::path(path).parent_path();
-  std::error_code ec;
-  if (!parent.empty() && !fs::is_directory(parent, ec))
-    throw Error("cannot write image '" + path + "': directory '" + parent.string() +
-                "' does not exist");
-  const std::string tmp = TempPathFor(path);
-  auto out = OIIO::ImageOutput::create(tmp);
-  if (!out) throw Error("cannot write image '" + path + "': " + LastOiioError(""));
-  bool ok = out->open(tmp, spec) && out->write_image(spec.format, pixels);
-  std::string why = ok ? "" : LastOiioError(out->geterror());
-  ok = out->close() && ok;
-  if (!ok) {
-    if (why.empty()) why = LastOiioError(out->geterror());
-    std::remove(tmp.c_str());
-    throw Error("cannot write image '" + path + "': " + why);
-  }
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw Error("cannot write image '" + path + "': " + ec.message());
-  }
-}
-
-}  // namespace
-
 Image2D ReadImage(const std::string& path) {
-  auto in = OpenInput(path);
-  const OIIO::ImageSpec& spec = in->spec();
-  if (spec.width <= 0 || spec.height <= 0)
-    throw Error("image '" + path + "' has invalid size " + std::to_string(spec.width) + "x" +
-                std::to_string(spec.height));
-  if (spec.depth > 1)
-    throw Error("image '" + path + "' is a 3-D image (depth " + std::to_string(spec.depth) +
-                "); only 2-D slices are supported");
-  if (spec.nchannels < 1 || spec.nchannels > 4)
-    throw Error("image '" + path + "' has " + std::to_string(spec.nchannels) +
-                " channels; only gray, gray+alpha, RGB and RGBA are supported");
-  Image2D img;
-  if (spec.format == OIIO::TypeDesc::UINT8) {
-    img.bits = 8;
-  } else if (spec.format == OIIO::TypeDesc::UINT16) {
-    img.bits = 16;
-  } else {
-    throw Error("image '" + path + "' has sample format '" + std::string(spec.format.c_str()) +
-                "'; only 8- and 16-bit unsigned integer images are supported");
-  }
-  img.width = spec.width;
-  img.height = spec.height;
-  img.channels = spec.nchannels;
-  const uint64_t bytes = static_cast<uint64_t>(img.width) * static_cast<uint64_t>(img.height) *
-                         static_cast<uint64_t>(img.channels) * static_cast<uint64_t>(img.bits / 8);
-  if (bytes > (uint64_t{1} << 40))
-    throw Error("image '" + path + "' is too large (" + std::to_string(bytes) + " bytes)");
-  img.data.resize(static_cast<size_t>(bytes));
-  if (!in->read_image(0, 0, 0, img.channels, spec.format, img.data.data()))
-    throw Error("cannot decode image '" + path + "': " + LastOiioError(in->geterror()));
-  in->close();
-  return img;
+  Image2D out;
+  Check(Plugin().read_image(path, out));
+  return out;
 }
 
 void WriteImage(const std::string& path, const FloatImage& image,
                 const std::vector<std::pair<std::string, std::string>>& metadata) {
-  const OutputKind kind = KindForExtension(path);
-  if (image.width <= 0 || image.height <= 0)
-    throw Error("cannot write image '" + path + "': invalid size " + std::to_string(image.width) +
-                "x" + std::to_string(image.height));
-  if (image.channels < 1 || image.channels > 4)
-    throw Error("cannot write image '" + path + "': " + std::to_string(image.channels) +
-                " channels (1 to 4 supported)");
-  const size_t count = static_cast<size_t>(image.width) * static_cast<size_t>(image.height) *
-                       static_cast<size_t>(image.channels);
-  if (image.pixels.size() != count)
-    throw Error("cannot write image '" + path + "': " + std::to_string(image.pixels.size()) +
-                " pixel values for a " + std::to_string(image.width) + "x" +
-                std::to_string(image.height) + "x" + std::to_string(image.channels) + " image");
-
-  OIIO::ImageSpec spec(image.width, image.height, image.channels,
-                       kind == OutputKind::kByte ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT);
-  if (image.channels == 4) spec.alpha_channel = 3;
-  // PNG has no associated alpha: store the bytes as they are (ToByte of every sample, DESIGN §3)
-  // rather than letting OIIO divide colour by alpha.
-  if (Extension(path) == ".png") spec.attribute("oiio:UnassociatedAlpha", 1);
-  for (const auto& [key, value] : metadata) spec.attribute(key, value);
-  if (IsTiff(path) && !metadata.empty()) {
-    nlohmann::json packed = nlohmann::json::array();
-    for (const auto& [key, value] : metadata) packed.push_back({key, value});
-    spec.attribute("ImageDescription", nlohmann::json{{kPackedKey, packed}}.dump());
-  }
-
-  if (kind == OutputKind::kFloat) {
-    WritePixels(path, spec, image.pixels.data());
-    return;
-  }
-  std::vector<uint8_t> bytes(count);
-  for (size_t i = 0; i < count; ++i) {
-    bytes[i] = ToByte(image.pixels[i]);
-  }
-  WritePixels(path, spec, bytes.data());
+  Check(Plugin().write_image(path, image, metadata));
 }
 
 void WriteImage2D(const std::string& path, const Image2D& image) {
-  if (KindForExtension(path) != OutputKind::kByte)
-    throw Error("cannot write image '" + path +
-                "': integer images need .png, .tif or .tiff, not '" + Extension(path) + "'");
-  if (image.width <= 0 || image.height <= 0 || image.channels < 1 || image.channels > 4 ||
-      (image.bits != 8 && image.bits != 16))
-    throw Error("cannot write image '" + path + "': unsupported " + std::to_string(image.width) +
-                "x" + std::to_string(image.height) + " " + std::to_string(image.channels) +
-                "-channel " + std::to_string(image.bits) + "-bit image");
-  const size_t bytes = static_cast<size_t>(image.width) * static_cast<size_t>(image.height) *
-                       static_cast<size_t>(image.channels) * static_cast<size_t>(image.bits / 8);
-  if (image.data.size() != bytes)
-    throw Error("cannot write image '" + path + "': " + std::to_string(image.data.size()) +
-                " bytes of pixels, expected " + std::to_string(bytes));
-  OIIO::ImageSpec spec(image.width, image.height, image.channels,
-                       image.bits == 8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::UINT16);
-  if (image.channels == 4) spec.alpha_channel = 3;
-  if (image.channels == 2) spec.alpha_channel = 1;
-  spec.attribute("oiio:UnassociatedAlpha", 1);  // plain samples, never premultiplied
-  WritePixels(path, spec, image.data.data());
+  Check(Plugin().write_image_2d(path, image));
 }
 
 std::vector<std::pair<std::string, std::string>> ReadImageMetadata(const std::string& path) {
-  auto in = OpenInput(path);
   std::vector<std::pair<std::string, std::string>> out;
-  for (const OIIO::ParamValue& p : in->spec().extra_attribs) {
-    if (p.type() != OIIO::TypeDesc::STRING) continue;
-    const std::string name = p.name().string();
-    if (name.rfind("oiio:", 0) == 0) continue;
-    const std::string value = p.get_string();
-    if (name == "ImageDescription") {
-      const nlohmann::json j = nlohmann::json::parse(value, nullptr, false);
-      if (j.is_object() && j.contains(kPackedKey) && j[kPackedKey].is_array()) {
-        for (const auto& kv : j[kPackedKey]) {
-          if (kv.is_array() && kv.size() == 2 && kv[0].is_string() && kv[1].is_string())
-            out.emplace_back(kv[0].get<std::string>(), kv[1].get<std::string>());
-        }
-        continue;
-      }
-    }
-    out.emplace_back(name, value);
-  }
-  in->close();
+  Check(Plugin().read_metadata(path, out));
   return out;
 }
 

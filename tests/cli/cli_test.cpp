@@ -168,6 +168,25 @@ TEST_F(Cli, RenderWritesImageJsonAndProvenance) {
   EXPECT_TRUE(zc::image::ReadImage(P("a.png")).data == zc::image::ReadImage(P("b.png")).data);
 }
 
+// The image module (OpenImageIO) is loaded only to write the image: a render maps none of
+// its libraries, and a missing module is a clear error that names the way to point at it.
+TEST_F(Cli, ImageModuleIsLoadedOnlyToWriteAndAMissingOneIsAClearError) {
+  const auto v = zc::test::Phantom({20, 18, 16}, zc::volume::VoxelType::kU16, 4000);
+  zc::volume::WriteVolume(v, P("vol.nrrd"));
+  ASSERT_EQ(RunCli("compress " + P("vol.nrrd") + " -o " + P("vol.zcv") + " --quiet").status, 0);
+  auto r = zc::test::RunCommand("ZC_IMAGE_PLUGIN=" + P("no_such_module.so") + " " +
+                                std::string(ZC_CLI_PATH) + " render " + P("vol.zcv") + " -o " +
+                                P("x.png") + " --size 16x16");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("cannot load the image module"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("ZC_IMAGE_PLUGIN"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(P("x.png")));
+  // The executable itself does not link OpenImageIO.
+  r = zc::test::RunCommand("ldd " + std::string(ZC_CLI_PATH));
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_EQ(r.out.find("libOpenImageIO"), std::string::npos) << r.out;
+}
+
 TEST_F(Cli, RenderRefusesBadArguments) {
   const auto v = zc::test::Phantom({12, 12, 12}, zc::volume::VoxelType::kU8, 255);
   zc::volume::WriteVolume(v, P("vol.nii"));

@@ -484,9 +484,16 @@ TEST_F(Farm, WorkerJoiningMidJobTakesTiles) {
   StartMaster();
   StartWorker("early");
   WaitForWorkers(1);
-  const std::string view = "--size 192x192 --tile 4x4 --step 0.1 --json";
+  // A job of small, slow tiles (one worker: several seconds here); the late worker starts as
+  // soon as the master lists the job, not after a fixed delay (a faster renderer once
+  // finished the frame before a worker started 300 ms in could join).
+  const std::string view = "--size 256x256 --tile 4x4 --step 0.02 --json";
   std::thread late([&] {
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    for (int i = 0; i < 200; ++i) {
+      const auto jobs = RunCmd(std::string(ZC_CLI_PATH) + " jobs --json --master " + address_);
+      if (jobs.out.find("\"id\":") != std::string::npos) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
     StartWorker("late");
   });
   const auto r = FarmRender("farm.png", view);
