@@ -78,6 +78,20 @@ proto::JobSubmit MakeJob(const SimulateArgs& a, int tile) {
   return job;
 }
 
+// One tile of an assignment as zerocast-master fills it (Assign), without the job's
+// parameters.
+proto::TileAssignment SampleAssignment(int tile) {
+  proto::TileAssignment t;
+  t.set_job_id(1);
+  t.set_tile_index(12345);
+  t.set_x0(100);
+  t.set_y0(200);
+  t.set_x1(100 + static_cast<uint32_t>(tile));
+  t.set_y1(200 + static_cast<uint32_t>(tile));
+  t.set_attempt(123456789);
+  return t;
+}
+
 // The sizes of real assignment messages as zerocast-master encodes them (Assign): one batch of
 // one and of two tiles without the job's parameters, and one whose first tile carries them.
 void SetAssignmentBytes(const SimulateArgs& a, TileCosts& c) {
@@ -87,13 +101,7 @@ void SetAssignmentBytes(const SimulateArgs& a, TileCosts& c) {
     batch->set_result_batch(4);
     for (int i = 0; i < tiles; ++i) {
       auto* t = batch->add_tiles();
-      t->set_job_id(1);
-      t->set_tile_index(12345);
-      t->set_x0(100);
-      t->set_y0(200);
-      t->set_x1(100 + static_cast<uint32_t>(c.tile));
-      t->set_y1(200 + static_cast<uint32_t>(c.tile));
-      t->set_attempt(123456789);
+      *t = SampleAssignment(c.tile);
       if (first && i == 0) {
         t->set_volume_sha256(std::string(64, 'a'));
         *t->mutable_request() = MakeJob(a, c.tile);
@@ -150,14 +158,7 @@ void MeasureMessages(const SimulateArgs& a, TileCosts& c, int channels) {
       n;
   SetAssignmentBytes(a, c);
   proto::Envelope assign;
-  auto* ta = assign.mutable_tile_assignment();
-  ta->set_job_id(1);
-  ta->set_tile_index(12345);
-  ta->set_x0(100);
-  ta->set_y0(200);
-  ta->set_x1(108);
-  ta->set_y1(208);
-  ta->set_attempt(123456789);
+  *assign.mutable_tile_assignment() = SampleAssignment(c.tile);
   c.master_encode_seconds =
       MedianSeconds(3,
                     [&] {

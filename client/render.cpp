@@ -84,10 +84,12 @@ void RegisterRender(CLI::App& app) {
   args->flags.Add(cmd);
   cmd->callback([args] {
     if (args->shade && args->no_shade) throw Error("--shade and --no-shade contradict each other");
-    const std::string out_lower = ToLower(args->output);
-    if (!(EndsWith(out_lower, ".png") || EndsWith(out_lower, ".exr") ||
-          EndsWith(out_lower, ".tif") || EndsWith(out_lower, ".tiff")))
-      throw Error("--output '" + args->output + "': expected a .png, .exr or .tif file");
+    // The image writer's own list of formats, checked before the (possibly long) render.
+    try {
+      (void)image::IsByteOutput(args->output);
+    } catch (const Error& e) {
+      throw Error(std::string("--output: ") + e.what());
+    }
     render::RenderRequest req;
     const auto size = ParseSize(args->size, "--size");
     if (size[0] > 65536 || size[1] > 65536) throw Error("--size: at most 65536x65536");

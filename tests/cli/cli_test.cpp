@@ -181,6 +181,11 @@ TEST_F(Cli, ImageModuleIsLoadedOnlyToWriteAndAMissingOneIsAClearError) {
   EXPECT_NE(r.out.find("cannot load the image module"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("ZC_IMAGE_PLUGIN"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(P("x.png")));
+  // An output the writer does not know is refused before anything renders, by its list.
+  r = RunCli("render " + P("vol.zcv") + " -o " + P("x.jpg") + " --size 16x16");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("--output"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("'.jpg' (use .png, .tif, .tiff or .exr)"), std::string::npos) << r.out;
   // The executable itself does not link OpenImageIO.
   r = zc::test::RunCommand("ldd " + std::string(ZC_CLI_PATH));
   ASSERT_EQ(r.status, 0) << r.out;
