@@ -4,7 +4,6 @@
 # A loopback master serves FILE as "vol", one 1-thread worker renders FRAMES small frames,
 # each at another azimuth (a job of its own); every 20 frames it prints the worker's VmRSS
 # and the jobs it says it holds (`workers --json` → jobs_held).
-# shellcheck source=bench/loopback_farm.sh
 set -euo pipefail
 build=$(readlink -f "$1")
 volume=$(readlink -f "$2")
@@ -14,6 +13,7 @@ shift $(($# >= 3 ? 3 : 2))
 flags=("$@")
 [ ${#flags[@]} -gt 0 ] || flags=(--size 64x64)
 here=$(cd "$(dirname "$0")" && pwd)
+# shellcheck source=bench/loopback_farm.sh
 source "$here/loopback_farm.sh"
 start_worker 1
 wait_workers 1
