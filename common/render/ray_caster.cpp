@@ -6,13 +6,23 @@
 #include <limits>
 
 #include "common/codec/format.h"
+#include "common/render/sample_kernels.h"
 #include "common/util/check.h"
 
 namespace zc::render {
 namespace {
 
-constexpr int kBrickEdge = 5;  // a cell plus the +1 apron a trilinear sample reads
+using kernels::kBrickEdge;
+
+#if defined(__SSE4_1__)
+#define ZC_RENDER_PACKETS 1
+#include <smmintrin.h>
+#else
+#define ZC_RENDER_PACKETS 0
+#endif
 constexpr int kBrickVoxels = kBrickEdge * kBrickEdge * kBrickEdge;
+// What a packet's idle lanes read: finite values, never composited (their weight is 0).
+alignas(16) constexpr float kZeroBrick[kBrickVoxels] = {};
 
 // x^p for the specular term: exact repeated multiplication for integer p (the default 20), so
 // every machine computes the same bits; std::pow otherwise.
@@ -114,35 +124,33 @@ struct TileWorker::Impl {
         vpv(sc.source().values_per_voxel()),
         n(sc.source().dims()),
         s(sc.source().spacing()) {
-    const auto bc = source.block_counts();
+    bc = source.block_counts();
     cell_grid = {bc[0] * 4, bc[1] * 4, bc[2] * 4};
     box_hi = camera().box_max();
+    for (int a = 0; a < 3; ++a) top[a] = static_cast<double>(n[a] - 1);
+    narrow = n[0] <= INT32_MAX && n[1] <= INT32_MAX && n[2] <= INT32_MAX;
+    // The thread's bricks outlive this worker: later frames and jobs of the source reuse them.
     const size_t slots = 4096;
-    keys.assign(slots, -1);
-    bricks.reset(new float[slots * kBrickVoxels * vpv]);  // uninitialized until assembled
+    BrickCache& cache = thread->bricks();
+    if (cache.keys.empty()) {
+      cache.keys.assign(slots + 4, -1);  // + a private slot per packet lane
+      cache.values.reset(new float[(slots + 4) * kBrickVoxels * vpv]);  // set when assembled
+    }
+    keys = cache.keys.data();
+    bricks = cache.values.get();
     mask = slots - 1;
     ert_enabled = sc.request().ert < 1.0;
     if (sc.request().track_visible_cells)
       visible.assign(static_cast<size_t>(bc[0] * bc[1] * bc[2]), 0);
     shading = sc.request().tf.shading();
+    packets = ZC_RENDER_PACKETS && vpv == 1 && !shading.enabled && visible.empty() && narrow;
   }
 
   const Camera& camera() const { return scene.camera(); }
 
   // Sample position → clamped voxel coordinates: base voxel and fractions (DESIGN §3).
-  // Voxel coordinate q on axis a → clamped base voxel and fraction (DESIGN §3).
-  void Split(int a, double q, int64_t* base, float* frac) const {
-    const double top = static_cast<double>(n[a] - 1);
-    q = q < 0.0 ? 0.0 : (q > top ? top : q);
-    int64_t i = static_cast<int64_t>(q);
-    if (i > n[a] - 1) i = n[a] - 1;
-    *base = i;
-    *frac = static_cast<float>(q - static_cast<double>(i));
-  }
-
-  // Sample position → clamped voxel coordinates: base voxel and fractions.
   void VoxelCoords(const Vec3d& p, int64_t* base, float* frac) const {
-    for (int a = 0; a < 3; ++a) Split(a, p[a] / s[a] - 0.5, &base[a], &frac[a]);
+    for (int a = 0; a < 3; ++a) kernels::SplitAxis(p[a] / s[a] - 0.5, top[a], &base[a], &frac[a]);
   }
 
   // Per ray, voxel coordinates of sample k are q0 + k·dq (q = p/s − ½ with p = o + k·Δ·ω,
@@ -158,9 +166,12 @@ struct TileWorker::Impl {
     }
     return rc;
   }
-  void SampleCoords(const RayCoords& rc, int64_t k, int64_t* base, float* frac) const {
-    const double kd = static_cast<double>(k);
-    for (int a = 0; a < 3; ++a) Split(a, rc.q0[a] + kd * rc.dq[a], &base[a], &frac[a]);
+  __attribute__((always_inline)) void SampleCoords(const RayCoords& rc, int64_t k, int64_t* base,
+                                                   float* frac) const {
+#if ZC_RENDER_SSE2
+    if (narrow) return kernels::Split3Sse2(rc.q0, rc.dq, top, k, base, frac);
+#endif
+    kernels::Split3Scalar(rc.q0, rc.dq, top, k, base, frac);
   }
 
   __attribute__((always_inline)) const float* Brick(int64_t cx, int64_t cy, int64_t cz) {
@@ -168,15 +179,22 @@ struct TileWorker::Impl {
     if (key == last_key) return last_brick;
     uint64_t h = static_cast<uint64_t>(key) * 0x9E3779B97F4A7C15ull;
     const size_t slot = static_cast<size_t>(h >> 40) & mask;
-    float* brick = bricks.get() + slot * kBrickVoxels * vpv;
+    float* brick = bricks + slot * kBrickVoxels * vpv;
     if (keys[slot] != key) {
       ++counters.bricks_assembled;
+      keys[slot] = -1;  // a cell fetch that throws must not leave a half-written brick named
       Assemble(cx, cy, cz, brick);
       keys[slot] = key;
     }
     last_key = key;
     last_brick = brick;
     return brick;
+  }
+
+  // The scalar path's current cell and last brick looked up are no longer trusted.
+  void ForgetCurrentBrick() {
+    cur_cell_xyz[0] = cur_cell_xyz[1] = cur_cell_xyz[2] = -1;
+    last_key = -1;
   }
 
   // Fills a 5³ brick of voxels (4cx..4cx+4, ...) clamped to the volume, from ≤ 8 cells.
@@ -221,23 +239,20 @@ struct TileWorker::Impl {
               }
         }
   }
-  int64_t n_blocks_x() const { return cell_grid[0] / 4; }
-  int64_t n_blocks_y() const { return cell_grid[1] / 4; }
+  int64_t n_blocks_x() const {
+    return cell_grid[0] / 4;
+  }
+  int64_t n_blocks_y() const {
+    return cell_grid[1] / 4;
+  }
 
   // Trilinear interpolation of channel `ch` at a base voxel and fractions.
-  __attribute__((always_inline)) float Interpolate(const int64_t* base, const float* f, int ch) {
+  float Interpolate(const int64_t* base, const float* f, int ch) {
     const float* b = Brick(base[0] >> 2, base[1] >> 2, base[2] >> 2);
     const int lx = static_cast<int>(base[0] & 3), ly = static_cast<int>(base[1] & 3),
               lz = static_cast<int>(base[2] & 3);
     const float* p = b + (lx + kBrickEdge * (ly + kBrickEdge * lz)) * vpv + ch;
-    const int sx = vpv, sy = kBrickEdge * vpv, sz = kBrickEdge * kBrickEdge * vpv;
-    const float c00 = p[0] + (p[sx] - p[0]) * f[0];
-    const float c10 = p[sy] + (p[sy + sx] - p[sy]) * f[0];
-    const float c01 = p[sz] + (p[sz + sx] - p[sz]) * f[0];
-    const float c11 = p[sz + sy] + (p[sz + sy + sx] - p[sz + sy]) * f[0];
-    const float c0 = c00 + (c10 - c00) * f[1];
-    const float c1 = c01 + (c11 - c01) * f[1];
-    return c0 + (c1 - c0) * f[2];
+    return vpv == 1 ? Trilinear<1>(p, f) : Trilinear<4>(p, f);
   }
 
   float ValueAt(const Vec3d& p) {
@@ -278,80 +293,88 @@ struct TileWorker::Impl {
   }
 
   void RenderPixel(int x, int y, float* out) {
-    const Ray ray = camera().PixelRay(x, y);
-    const SampleRange range = SampleIndexRange(ray, camera().box_min(), box_hi, scene.delta());
-    const BakedTransferFunction& table = scene.table();
-    const double delta = scene.delta();
-    const float ert = static_cast<float>(scene.request().ert);
-    float cr = 0, cg = 0, cb = 0, ca = 0;
-    const auto bc = source.block_counts();
-    const RayCoords rc = CoordsOf(ray);
-    for (int64_t k = range.first; k <= range.last; ++k) {
-      int64_t base[3];
-      float f[3];
-      SampleCoords(rc, k, base, f);
-      // Consecutive samples mostly stay in one cell: its visibility is checked once.
-      const int64_t cell_key =
-          (base[0] >> 2) + cell_grid[0] * ((base[1] >> 2) + cell_grid[1] * (base[2] >> 2));
-      int64_t block = 0;
-      int cell = 0;
-      if (cell_key != last_visible_cell) {
-        const int64_t bx = base[0] >> 4, by = base[1] >> 4, bz = base[2] >> 4;
-        block = bx + bc[0] * (by + bc[1] * bz);
-        cell = codec::CellIndex(static_cast<int>((base[0] >> 2) & 3),
-                                static_cast<int>((base[1] >> 2) & 3),
-                                static_cast<int>((base[2] >> 2) & 3));
-        int64_t lo[3], hi[3];
-        int shift = 0;
-        if (!scene.BlockVisible(block))
-          shift = 4;
-        else if (!scene.SupercellVisible(block, cell >> 3))
-          shift = 3;
-        else if (!scene.CellVisible(block, cell))
-          shift = 2;
-        if (shift) {
-          for (int a = 0; a < 3; ++a) {
-            lo[a] = (base[a] >> shift) << shift;
-            hi[a] = lo[a] + (int64_t{1} << shift);
-          }
-          const int64_t end = RegionEnd(rc, k, range.last, lo, hi);
-          counters.samples_skipped += static_cast<uint64_t>(end - k + 1);
-          k = end;
-          continue;
-        }
-        last_visible_cell = cell_key;
-        last_block = block;
-        last_cell = cell;
-      } else {
-        block = last_block;
-        cell = last_cell;
-      }
-      ++counters.samples;
-      const float value = Interpolate(base, f, vpv - 1);
-      const Rgba c = table.Lookup(value);
-      if (!(c.a > 0.0f)) continue;
-      if (!visible.empty()) visible[block] |= 1ull << cell;
-      float r, g, b;
-      if (vpv == 4) {
-        r = Interpolate(base, f, 0) * (1.0f / 255.0f);
-        g = Interpolate(base, f, 1) * (1.0f / 255.0f);
-        b = Interpolate(base, f, 2) * (1.0f / 255.0f);
-      } else {
-        r = c.r;
-        g = c.g;
-        b = c.b;
-      }
-      if (shading.enabled) Shade(SamplePoint(ray, k, delta), ray.dir, &r, &g, &b);
-      const float w = (1.0f - ca) * c.a;
-      cr += w * r;
-      cg += w * g;
-      cb += w * b;
-      ca += w;
-      if (ert_enabled && ca >= ert) {
-        ++counters.rays_terminated;
-        break;
-      }
+    if (vpv == 1)
+      RenderRay<1>(x, y, out);
+    else
+      RenderRay<4>(x, y, out);
+  }
+
+  // Trilinear interpolation of the classification value (the last of kVpv per voxel) at p.
+  template <int kVpv>
+  __attribute__((always_inline)) static float ClassValue(const float* p, const float* f) {
+    if constexpr (kVpv == 1) {
+#if ZC_RENDER_SSE2
+      return kernels::TrilinearSse2(p, f);
+#else
+      return kernels::TrilinearScalar(p, f);
+#endif
+    } else {
+      return Trilinear<kVpv>(p + kVpv - 1, f);
     }
+  }
+  template <int kVpv>
+  __attribute__((always_inline)) static float Trilinear(const float* p, const float* f) {
+    constexpr int sx = kVpv, sy = kBrickEdge * kVpv, sz = kBrickEdge * kBrickEdge * kVpv;
+    const float c00 = p[0] + (p[sx] - p[0]) * f[0];
+    const float c10 = p[sy] + (p[sy + sx] - p[sy]) * f[0];
+    const float c01 = p[sz] + (p[sz + sx] - p[sz]) * f[0];
+    const float c11 = p[sz + sy] + (p[sz + sy + sx] - p[sz + sy]) * f[0];
+    const float c0 = c00 + (c10 - c00) * f[1];
+    const float c1 = c01 + (c11 - c01) * f[1];
+    return c0 + (c1 - c0) * f[2];
+  }
+
+  // Front-to-back sums C (r, g, b) and A of one ray.
+  struct Accum {
+#if ZC_RENDER_SSE2
+    __m128 rgb = _mm_setzero_ps();  // lanes r, g, b (the fourth is unused)
+#else
+    float rgb[3] = {0, 0, 0};
+#endif
+    float a = 0;
+  };
+
+  // Composites one classified sample: w = (1 − A)·α′, C += w·rgb, A += w (DESIGN §3). With
+  // α′ = 0, w = 0 leaves every sum as it was.
+#if ZC_RENDER_SSE2
+  __attribute__((always_inline)) static void Composite(Accum* acc, __m128 rgba, float alpha) {
+    const float w = (1.0f - acc->a) * alpha;
+    acc->rgb = _mm_add_ps(acc->rgb, _mm_mul_ps(_mm_set1_ps(w), rgba));
+    acc->a += w;
+  }
+#else
+  __attribute__((always_inline)) static void Composite(Accum* acc, const float* rgba, float alpha) {
+    const float w = (1.0f - acc->a) * alpha;
+    for (int i = 0; i < 3; ++i) acc->rgb[i] += w * rgba[i];
+    acc->a += w;
+  }
+#endif
+
+  // Ray k-th sample's cell (cx, cy, cz) entered: returns 0 when it is visible, else the log2
+  // edge of the invisible region (block 4, supercell 3, cell 2) it lies in; block and cell out.
+  int InvisibleShift(int64_t cx, int64_t cy, int64_t cz, int64_t* block, int* cell) const {
+    *block = (cx >> 2) + bc[0] * ((cy >> 2) + bc[1] * (cz >> 2));
+    *cell = codec::CellIndex(static_cast<int>(cx & 3), static_cast<int>(cy & 3),
+                             static_cast<int>(cz & 3));
+    if (!scene.BlockVisible(*block)) return 4;
+    if (!scene.SupercellVisible(*block, *cell >> 3)) return 3;
+    if (!scene.CellVisible(*block, *cell)) return 2;
+    return 0;
+  }
+
+  // The last sample index ≥ k of the invisible region of edge 2^shift holding sample k's base.
+  int64_t SkipEnd(const RayCoords& rc, int64_t k, int64_t last, const int64_t* base,
+                  int shift) const {
+    int64_t lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = (base[a] >> shift) << shift;
+      hi[a] = lo[a] + (int64_t{1} << shift);
+    }
+    return RegionEnd(rc, k, last, lo, hi);
+  }
+
+  // Writes a ray's pixel from its sums: C + (1 − A)·background, or C and A with --alpha.
+  void Finish(float cr, float cg, float cb, float ca, float* out) const {
     const auto& bg = scene.request().background;
     if (scene.request().alpha) {
       out[0] = cr;
@@ -364,6 +387,326 @@ struct TileWorker::Impl {
       out[2] = cb + (1.0f - ca) * bg[2];
     }
   }
+
+  // One ray, DESIGN §3: samples k in the box, front to back. `cur_*` is the cell of the last
+  // sample taken and its brick; a sample in another cell first asks the visibility masks and
+  // skips the invisible region it entered (exactly: RegionEnd uses the sampler's coordinates).
+  template <int kVpv>
+  void RenderRay(int x, int y, float* out) {
+    const Ray ray = camera().PixelRay(x, y);
+    const SampleRange range = SampleIndexRange(ray, camera().box_min(), box_hi, scene.delta());
+    const BakedTransferFunction::View table = scene.table().view();
+    const float ert = ert_enabled ? static_cast<float>(scene.request().ert) : INFINITY;
+    const RayCoords rc = CoordsOf(ray);
+    // The plain path composites transparent samples too (w = 0 leaves every sum as it was):
+    // no branch on the data to mispredict.
+    const bool plain = kVpv == 1 && !shading.enabled && visible.empty();
+    uint64_t samples = 0, skipped = 0;
+    Accum acc;
+    for (int64_t k = range.first; k <= range.last; ++k) {
+      int64_t base[3];
+      float f[3];
+      SampleCoords(rc, k, base, f);
+      const int64_t cx = base[0] >> 2, cy = base[1] >> 2, cz = base[2] >> 2;
+      if (cx != cur_cell_xyz[0] || cy != cur_cell_xyz[1] || cz != cur_cell_xyz[2]) {
+        int64_t block;
+        int cell;
+        if (const int shift = InvisibleShift(cx, cy, cz, &block, &cell)) {
+          const int64_t end = SkipEnd(rc, k, range.last, base, shift);
+          skipped += static_cast<uint64_t>(end - k + 1);
+          k = end;
+          continue;
+        }
+        cur_cell_xyz[0] = cx;
+        cur_cell_xyz[1] = cy;
+        cur_cell_xyz[2] = cz;
+        cur_block = block;
+        cur_cell = cell;
+        cur_brick = Brick(cx, cy, cz);
+      }
+      ++samples;
+      const float* p =
+          cur_brick +
+          ((base[0] & 3) + kBrickEdge * ((base[1] & 3) + kBrickEdge * (base[2] & 3))) * kVpv;
+      float tf_f;
+      const Rgba* entry = table.Entry(ClassValue<kVpv>(p, f), &tf_f);
+#if ZC_RENDER_SSE2
+      __m128 c = kernels::LerpRgbaSse2(&entry[0].r, &entry[1].r, tf_f);
+      const float alpha = _mm_cvtss_f32(_mm_shuffle_ps(c, c, _MM_SHUFFLE(3, 3, 3, 3)));
+#else
+      float c[4];
+      kernels::LerpRgbaScalar(&entry[0].r, &entry[1].r, tf_f, c);
+      const float alpha = c[3];
+#endif
+      if (!plain) {
+        if (!(alpha > 0.0f)) continue;
+        if (!visible.empty()) visible[cur_block] |= 1ull << cur_cell;
+        float rgb[4];
+#if ZC_RENDER_SSE2
+        _mm_storeu_ps(rgb, c);
+#else
+        for (int i = 0; i < 4; ++i) rgb[i] = c[i];
+#endif
+        if constexpr (kVpv == 4)
+          for (int ch = 0; ch < 3; ++ch) rgb[ch] = Trilinear<4>(p + ch, f) * (1.0f / 255.0f);
+        if (shading.enabled) {
+          Shade(SamplePoint(ray, k, scene.delta()), ray.dir, &rgb[0], &rgb[1], &rgb[2]);
+          cur_brick = Brick(cx, cy, cz);  // the gradient's bricks may have evicted it
+        }
+#if ZC_RENDER_SSE2
+        c = _mm_loadu_ps(rgb);
+#else
+        for (int i = 0; i < 3; ++i) c[i] = rgb[i];
+#endif
+      }
+      Composite(&acc, c, alpha);
+      if (acc.a >= ert) {
+        ++counters.rays_terminated;
+        break;
+      }
+    }
+    counters.samples += samples;
+    counters.samples_skipped += skipped;
+#if ZC_RENDER_SSE2
+    alignas(16) float rgb[4];
+    _mm_store_ps(rgb, acc.rgb);
+#else
+    const float* rgb = acc.rgb;
+#endif
+    Finish(rgb[0], rgb[1], rgb[2], acc.a, out);
+  }
+
+#if ZC_RENDER_PACKETS
+  // Four rays in SSE lanes, for the plain path (one value per voxel, no shading, no visible-cell
+  // tracking, narrow dimensions). Every lane performs exactly RenderRay's operations on its own
+  // ray, in the same order — only several rays share an instruction — so each pixel has the
+  // scalar path's bits. The lanes step through k together; a lane takes sample k when k is in
+  // its range and not inside a region it skips; a lane that enters another cell asks the
+  // visibility masks alone (the same InvisibleShift/SkipEnd as RenderRay).
+  static constexpr int kLanes = 4;
+
+  // The brick of cell (cx, cy, cz) for lane l, never evicting a brick another lane reads: on a
+  // miss whose slot another lane holds, the lane's private slot (after the cache's) takes it.
+  const float* LaneBrick(int l, int64_t cx, int64_t cy, int64_t cz) {
+    const int64_t key = cx + cell_grid[0] * (cy + cell_grid[1] * cz);
+    const uint64_t h = static_cast<uint64_t>(key) * 0x9E3779B97F4A7C15ull;
+    size_t slot = static_cast<size_t>(h >> 40) & mask;
+    if (keys[slot] != key) {
+      for (int j = 0; j < kLanes; ++j)
+        if (j != l && lane_slot[j] == slot) slot = mask + 1 + static_cast<size_t>(l);
+      ++counters.bricks_assembled;
+      keys[slot] = -1;
+      Assemble(cx, cy, cz, bricks + slot * kBrickVoxels);
+      keys[slot] = key;
+    }
+    lane_slot[l] = slot;
+    return bricks + slot * kBrickVoxels;
+  }
+
+  void RenderPacket(int x0, int y, int lanes, float* out, int channels) {
+    const BakedTransferFunction::View table = scene.table().view();
+    const float ert = ert_enabled ? static_cast<float>(scene.request().ert) : INFINITY;
+    RayCoords rc[kLanes];
+    int64_t next[kLanes], last[kLanes];  // a lane takes samples next..last
+    __m128i cur_v[3];                    // per axis, the lanes' current cells (-1: none)
+    const float* brick[kLanes];          // the current cell's brick
+    const float* ptr[kLanes];            // what the lane reads this step: brick or kZeroBrick
+    unsigned live = 0;                   // lanes with samples left
+    alignas(16) double q0[3][kLanes], dq[3][kLanes];
+    for (int l = 0; l < kLanes; ++l) {
+      next[l] = 0;
+      last[l] = -1;
+      if (l < lanes) {
+        const Ray ray = camera().PixelRay(x0 + l, y);
+        const SampleRange range = SampleIndexRange(ray, camera().box_min(), box_hi, scene.delta());
+        rc[l] = CoordsOf(ray);
+        next[l] = range.first;
+        last[l] = range.last;
+        if (range.first <= range.last) live |= 1u << l;
+      } else {
+        rc[l] = rc[0];
+      }
+      for (int a = 0; a < 3; ++a) {
+        q0[a][l] = rc[l].q0[a];
+        dq[a][l] = rc[l].dq[a];
+      }
+      brick[l] = ptr[l] = kZeroBrick;
+      lane_slot[l] = SIZE_MAX;
+    }
+    const __m128d zero_d = _mm_setzero_pd();
+    __m128d top_d[3];
+    for (int a = 0; a < 3; ++a) {
+      top_d[a] = _mm_set1_pd(top[a]);
+      cur_v[a] = _mm_set1_epi32(-1);
+    }
+    __m128 acc_r = _mm_setzero_ps(), acc_g = acc_r, acc_b = acc_r, acc_a = acc_r;
+    const __m128 one = _mm_set1_ps(1.0f), ert_v = _mm_set1_ps(ert);
+    const __m128 vmin_v = _mm_set1_ps(table.vmin_f), inv_v = _mm_set1_ps(table.inv_width);
+    const __m128 entries_f_v = _mm_set1_ps(table.entries_f);
+    const __m128i entries_max = _mm_set1_epi32(table.entries - 1);
+    const __m128i lane_bits = _mm_set_epi32(8, 4, 2, 1), three = _mm_set1_epi32(3);
+    uint64_t samples = 0, skipped = 0;
+    unsigned act = 0;  // lanes taking sample k
+    // The lanes change only at events: a lane's range starts or ends, a skip ends (the next
+    // k ≥ event re-derives them), a skip starts or ERT stops a lane (handled where they happen).
+    int64_t k = INT64_MAX, event = INT64_MIN;
+    for (int l = 0; l < kLanes; ++l)
+      if (live >> l & 1) k = std::min(k, next[l]);
+    auto set_act = [&](unsigned bits) {
+      act = bits;
+      for (int l = 0; l < kLanes; ++l) ptr[l] = (act >> l & 1) ? brick[l] : kZeroBrick;
+    };
+    while (live) {
+      if (k >= event) {
+        for (int l = 0; l < kLanes; ++l)
+          if ((live >> l & 1) && k > last[l]) live &= ~(1u << l);
+        if (!live) break;
+        unsigned bits = 0;
+        event = INT64_MAX;
+        int64_t resume = INT64_MAX;
+        for (int l = 0; l < kLanes; ++l) {
+          if (!(live >> l & 1)) continue;
+          if (next[l] <= k) {
+            bits |= 1u << l;
+            event = std::min(event, last[l] + 1);
+          } else {
+            event = std::min(event, next[l]);
+            resume = std::min(resume, next[l]);
+          }
+        }
+        set_act(bits);
+        if (!bits) {  // every live lane skips: jump to the first that resumes
+          k = resume;
+          continue;
+        }
+      }
+      // Coordinates of sample k for the four lanes: Split3Sse2's operations, lane pairs.
+      const __m128d kd = _mm_set1_pd(static_cast<double>(k));
+      __m128i base_v[3];
+      __m128 frac_v[3];
+      for (int a = 0; a < 3; ++a) {
+        __m128d lo = _mm_add_pd(_mm_load_pd(&q0[a][0]), _mm_mul_pd(kd, _mm_load_pd(&dq[a][0])));
+        __m128d hi = _mm_add_pd(_mm_load_pd(&q0[a][2]), _mm_mul_pd(kd, _mm_load_pd(&dq[a][2])));
+        lo = _mm_min_pd(top_d[a], _mm_max_pd(zero_d, lo));
+        hi = _mm_min_pd(top_d[a], _mm_max_pd(zero_d, hi));
+        const __m128i ilo = _mm_cvttpd_epi32(lo), ihi = _mm_cvttpd_epi32(hi);
+        base_v[a] = _mm_unpacklo_epi64(ilo, ihi);
+        frac_v[a] = _mm_movelh_ps(_mm_cvtpd_ps(_mm_sub_pd(lo, _mm_cvtepi32_pd(ilo))),
+                                  _mm_cvtpd_ps(_mm_sub_pd(hi, _mm_cvtepi32_pd(ihi))));
+      }
+      // Lanes that entered another cell: visibility, then skip or fetch the brick.
+      __m128i same = _mm_set1_epi32(-1), cell_v[3];
+      for (int a = 0; a < 3; ++a) {
+        cell_v[a] = _mm_srai_epi32(base_v[a], 2);
+        same = _mm_and_si128(same, _mm_cmpeq_epi32(cell_v[a], cur_v[a]));
+      }
+      if (unsigned changed =
+              ~static_cast<unsigned>(_mm_movemask_ps(_mm_castsi128_ps(same))) & act) {
+        unsigned entered = 0;  // lanes whose new cell is visible
+        alignas(16) int32_t base[3][kLanes];
+        for (int a = 0; a < 3; ++a) _mm_store_si128(reinterpret_cast<__m128i*>(base[a]), base_v[a]);
+        for (; changed; changed &= changed - 1) {
+          const int l = std::countr_zero(changed);
+          const int64_t cx = base[0][l] >> 2, cy = base[1][l] >> 2, cz = base[2][l] >> 2;
+          int64_t block;
+          int cell;
+          if (const int shift = InvisibleShift(cx, cy, cz, &block, &cell)) {
+            const int64_t b64[3] = {base[0][l], base[1][l], base[2][l]};
+            const int64_t end = SkipEnd(rc[l], k, last[l], b64, shift);
+            skipped += static_cast<uint64_t>(end - k + 1);
+            next[l] = end + 1;
+            if (next[l] > last[l])
+              live &= ~(1u << l);
+            else
+              event = std::min(event, next[l]);
+            act &= ~(1u << l);
+            ptr[l] = kZeroBrick;
+            continue;
+          }
+          entered |= 1u << l;
+          brick[l] = ptr[l] = LaneBrick(l, cx, cy, cz);
+        }
+        // Their cells become current, in registers (no stores into a vector read next step).
+        const __m128i m = _mm_cmpeq_epi32(
+            _mm_and_si128(_mm_set1_epi32(static_cast<int>(entered)), lane_bits), lane_bits);
+        for (int a = 0; a < 3; ++a) cur_v[a] = _mm_blendv_epi8(cur_v[a], cell_v[a], m);
+        if (!act) {
+          ++k;
+          event = std::min(event, k);  // re-derive the lanes at the next step
+          continue;
+        }
+      }
+      samples += static_cast<uint64_t>(std::popcount(act));
+      // Brick offsets (bx & 3) + 5·((by & 3) + 5·(bz & 3)); idle lanes read the zero brick.
+      const __m128i ox = _mm_and_si128(base_v[0], three), oy = _mm_and_si128(base_v[1], three),
+                    oz = _mm_and_si128(base_v[2], three);
+      const __m128i yz = _mm_add_epi32(oy, _mm_add_epi32(_mm_slli_epi32(oz, 2), oz));
+      const __m128i off = _mm_add_epi32(ox, _mm_add_epi32(_mm_slli_epi32(yz, 2), yz));
+      alignas(16) int32_t offs[kLanes];
+      _mm_store_si128(reinterpret_cast<__m128i*>(offs), off);
+      __m128 v1[kLanes], v2[kLanes];
+      for (int l = 0; l < kLanes; ++l) {
+        const float* p = ptr[l] + offs[l];
+        constexpr int sy = kBrickEdge, sz = kBrickEdge * kBrickEdge;
+        v1[l] = _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(p)),
+                             reinterpret_cast<const __m64*>(p + sy));
+        v2[l] = _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(p + sz)),
+                             reinterpret_cast<const __m64*>(p + sz + sy));
+      }
+      // Transposed: corner vectors across lanes (p0, p1, psy, psy1) and (psz … pszy1).
+      _MM_TRANSPOSE4_PS(v1[0], v1[1], v1[2], v1[3]);
+      _MM_TRANSPOSE4_PS(v2[0], v2[1], v2[2], v2[3]);
+      const __m128 fx = frac_v[0], fy = frac_v[1], fz = frac_v[2];
+      const __m128 c00 = _mm_add_ps(v1[0], _mm_mul_ps(_mm_sub_ps(v1[1], v1[0]), fx));
+      const __m128 c10 = _mm_add_ps(v1[2], _mm_mul_ps(_mm_sub_ps(v1[3], v1[2]), fx));
+      const __m128 c01 = _mm_add_ps(v2[0], _mm_mul_ps(_mm_sub_ps(v2[1], v2[0]), fx));
+      const __m128 c11 = _mm_add_ps(v2[2], _mm_mul_ps(_mm_sub_ps(v2[3], v2[2]), fx));
+      const __m128 c0 = _mm_add_ps(c00, _mm_mul_ps(_mm_sub_ps(c10, c00), fy));
+      const __m128 c1 = _mm_add_ps(c01, _mm_mul_ps(_mm_sub_ps(c11, c01), fy));
+      const __m128 value = _mm_add_ps(c0, _mm_mul_ps(_mm_sub_ps(c1, c0), fz));
+      // The table's Position and Entry (BakedTransferFunction::View), lane by lane the same.
+      __m128 pos = _mm_mul_ps(_mm_sub_ps(value, vmin_v), inv_v);
+      pos = _mm_and_ps(pos, _mm_cmpge_ps(pos, _mm_setzero_ps()));  // !(p >= 0) → 0, NaN too
+      pos = _mm_min_ps(entries_f_v, pos);
+      const __m128i idx = _mm_min_epi32(_mm_cvttps_epi32(pos), entries_max);
+      const __m128 tf_f = _mm_sub_ps(pos, _mm_cvtepi32_ps(idx));
+      alignas(16) int32_t idxs[kLanes];
+      alignas(16) float tfs[kLanes];
+      _mm_store_si128(reinterpret_cast<__m128i*>(idxs), idx);
+      _mm_store_ps(tfs, tf_f);
+      __m128 c[kLanes];
+      for (int l = 0; l < kLanes; ++l) {
+        const Rgba* e = table.table + idxs[l];
+        c[l] = kernels::LerpRgbaSse2(&e[0].r, &e[1].r, tfs[l]);
+      }
+      _MM_TRANSPOSE4_PS(c[0], c[1], c[2], c[3]);  // now r, g, b, α across lanes
+      // Composite (w = 0 on idle lanes leaves their sums as they are).
+      const __m128 act_mask = _mm_castsi128_ps(_mm_cmpeq_epi32(
+          _mm_and_si128(_mm_set1_epi32(static_cast<int>(act)), lane_bits), lane_bits));
+      const __m128 w = _mm_and_ps(_mm_mul_ps(_mm_sub_ps(one, acc_a), c[3]), act_mask);
+      acc_r = _mm_add_ps(acc_r, _mm_mul_ps(w, c[0]));
+      acc_g = _mm_add_ps(acc_g, _mm_mul_ps(w, c[1]));
+      acc_b = _mm_add_ps(acc_b, _mm_mul_ps(w, c[2]));
+      acc_a = _mm_add_ps(acc_a, w);
+      if (const unsigned stop =
+              static_cast<unsigned>(_mm_movemask_ps(_mm_cmpge_ps(acc_a, ert_v))) & act) {
+        counters.rays_terminated += static_cast<uint64_t>(std::popcount(stop));
+        live &= ~stop;
+        set_act(act & ~stop);
+      }
+      ++k;
+    }
+    counters.samples += samples;
+    counters.samples_skipped += skipped;
+    ForgetCurrentBrick();  // the scalar path's: the lanes' bricks may have replaced it
+    alignas(16) float r[kLanes], g[kLanes], b[kLanes], a[kLanes];
+    _mm_store_ps(r, acc_r);
+    _mm_store_ps(g, acc_g);
+    _mm_store_ps(b, acc_b);
+    _mm_store_ps(a, acc_a);
+    for (int l = 0; l < lanes; ++l) Finish(r[l], g[l], b[l], a[l], out + l * channels);
+  }
+#endif
 
   // Two-sided Blinn–Phong with a headlight (DESIGN §3): light and eye along −ω, so h = −ω.
   void Shade(const Vec3d& p, const Vec3d& dir, float* r, float* g, float* b) {
@@ -399,13 +742,19 @@ struct TileWorker::Impl {
   std::array<double, 3> s;
   std::array<int64_t, 3> cell_grid{};
   Vec3d box_hi;
-  std::vector<int64_t> keys;
-  std::unique_ptr<float[]> bricks;
+  int64_t* keys = nullptr;  // the thread's BrickCache
+  float* bricks = nullptr;
   size_t mask = 0;
   int64_t last_key = -1;
   const float* last_brick = nullptr;
-  int64_t last_visible_cell = -1, last_block = 0;
-  int last_cell = 0;
+  bool packets = false;  // RenderPacket serves this scene (see there)
+  size_t lane_slot[4] = {SIZE_MAX, SIZE_MAX, SIZE_MAX, SIZE_MAX};
+  std::array<int64_t, 3> bc{};
+  double top[3] = {0, 0, 0};  // n − 1 per axis: the clamp of voxel coordinates
+  bool narrow = true;         // every dimension fits the 32-bit conversion of Split3Sse2
+  int64_t cur_cell_xyz[3] = {-1, -1, -1}, cur_block = 0;
+  int cur_cell = 0;
+  const float* cur_brick = nullptr;
   bool ert_enabled = true;
   ShadingParams shading;
   TileCounters counters;
@@ -421,13 +770,24 @@ TileWorker::~TileWorker() = default;
 
 void TileWorker::RenderTile(const TileRect& rect, float* pixels) {
   const int ch = impl_->scene.channels();
+  impl_->ForgetCurrentBrick();  // another worker of the thread may have replaced it
   float px[4];
-  for (int y = rect.y0; y < rect.y1; ++y)
+  for (int y = rect.y0; y < rect.y1; ++y) {
+#if ZC_RENDER_PACKETS
+    if (impl_->packets) {
+      float* row = pixels + static_cast<size_t>(y - rect.y0) * rect.width() * ch;
+      for (int x = rect.x0; x < rect.x1; x += Impl::kLanes)
+        impl_->RenderPacket(x, y, std::min(Impl::kLanes, rect.x1 - x),
+                            row + static_cast<size_t>(x - rect.x0) * ch, ch);
+      continue;
+    }
+#endif
     for (int x = rect.x0; x < rect.x1; ++x) {
       impl_->RenderPixel(x, y, px);
       float* out = pixels + (static_cast<size_t>(y - rect.y0) * rect.width() + (x - rect.x0)) * ch;
       for (int c = 0; c < ch; ++c) out[c] = px[c];
     }
+  }
 }
 
 const std::vector<uint64_t>& TileWorker::visible_cells() const {

@@ -80,21 +80,37 @@ class BakedTransferFunction {
   BakedTransferFunction(const TransferFunction& tf, double value_min, double value_max,
                         double step_ratio, int entries = 4096);
 
-  // p = (value − float(vmin)) · inv_width clamped to [0, entries], NaN → 0; monotone in value.
-  float Position(float value) const {
-    float p = (value - vmin_f_) * inv_width_;
-    if (!(p >= 0.0f)) p = 0.0f;
-    if (p > entries_f_) p = entries_f_;
-    return p;
-  }
+  // What Lookup reads, by value: a sampler's inner loop keeps it in registers.
+  struct View {
+    float vmin_f, inv_width, entries_f;
+    int entries;
+    const Rgba* table;
+    // p = (value − float(vmin)) · inv_width clamped to [0, entries], NaN → 0; monotone.
+    float Position(float value) const {
+      float p = (value - vmin_f) * inv_width;
+      if (!(p >= 0.0f)) p = 0.0f;
+      if (p > entries_f) p = entries_f;
+      return p;
+    }
+    // The entry T[i] Lookup starts from (T[i + 1] follows it) and the fraction f.
+    const Rgba* Entry(float value, float* f) const {
+      const float p = Position(value);
+      int i = static_cast<int>(p);
+      if (i > entries - 1) i = entries - 1;
+      *f = p - static_cast<float>(i);
+      return table + i;
+    }
+  };
+  View view() const { return {vmin_f_, inv_width_, entries_f_, entries_, table_.data()}; }
+
+  float Position(float value) const { return view().Position(value); }
+  const Rgba* Entry(float value, float* f) const { return view().Entry(value, f); }
 
   Rgba Lookup(float value) const {
-    const float p = Position(value);
-    int i = static_cast<int>(p);
-    if (i > entries_ - 1) i = entries_ - 1;
-    const float f = p - static_cast<float>(i);
-    const Rgba& lo = table_[static_cast<size_t>(i)];
-    const Rgba& hi = table_[static_cast<size_t>(i) + 1];
+    float f;
+    const Rgba* e = Entry(value, &f);
+    const Rgba& lo = e[0];
+    const Rgba& hi = e[1];
     return {lo.r + (hi.r - lo.r) * f, lo.g + (hi.g - lo.g) * f, lo.b + (hi.b - lo.b) * f,
             lo.a + (hi.a - lo.a) * f};
   }

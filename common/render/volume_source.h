@@ -24,13 +24,25 @@ struct ValueRange {
   double min = 0, max = 0;
 };
 
+// A thread's 5³ sample bricks (a 4³ cell and the +1 apron a trilinear sample reads, in data
+// units), assembled by the ray caster from Cell()s. They depend on the source alone, so they
+// live with the thread's decoded cells and serve its later frames and jobs.
+struct BrickCache {
+  std::vector<int64_t> keys;        // the cell each slot holds, −1 = none
+  std::unique_ptr<float[]> values;  // slots × 125 × values_per_voxel
+};
+
 class SourceThread {
  public:
   virtual ~SourceThread() = default;
+  BrickCache& bricks() { return bricks_; }
   // 64 × values_per_voxel floats, x fastest, stored units; valid until the next call.
   virtual const float* Cell(int64_t block, int cell) = 0;
   virtual uint64_t cells_decoded() const = 0;
   virtual uint64_t cell_hits() const = 0;
+
+ private:
+  BrickCache bricks_;
 };
 
 class VolumeSource {

@@ -387,17 +387,137 @@ TEST(RayCaster, ExtremesRenderFinitePixels) {
     auto req = Request(c.w, c.h, tf);
     req.step = c.step;
     req.camera = {c.az, c.el, c.zoom, c.fov};
-    req.tf.set_shading({true, 0.3, 0.7, 0.2, 20});
-    const Frame f = Render(ds, req);
-    float sum = 0;
-    for (float p : f.pixels) {
-      ASSERT_TRUE(std::isfinite(p));
-      sum += p;
+    for (bool shade : {true, false}) {  // unshaded, the four-ray packets render it
+      SCOPED_TRACE(shade ? "shaded" : "unshaded");
+      req.tf.set_shading({shade, 0.3, 0.7, 0.2, 20});
+      const Frame f = Render(ds, req);
+      float sum = 0;
+      for (float p : f.pixels) {
+        ASSERT_TRUE(std::isfinite(p));
+        sum += p;
+      }
+      // At step 64 (64 voxel spacings) no sample need land inside this small box.
+      if (c.step < 64) {
+        EXPECT_GT(sum, 0.0f) << "nothing visible";
+      }
     }
-    // At step 64 (64 voxel spacings) no sample need land inside this small box.
-    if (c.step < 64) {
-      EXPECT_GT(sum, 0.0f) << "nothing visible";
-    }
+  }
+}
+
+// Unshaded scalar volumes are rendered four rays at a time (SSE lanes); tracking visible cells
+// takes the one-ray path. Both must give the same bits and count the same samples, whatever
+// the camera, the step, the image width (partial packets) or the lossy data's empty space.
+TEST(RayCaster, FourRayPacketsGiveTheOneRayPathsBits) {
+  const auto v = test::Phantom({37, 30, 26}, VoxelType::kU16, 4000);
+  const auto file = Compress(v, 0.07);
+  const CompressedSource src(file->volume());
+  const auto one = test::MakeVolume({1, 1, 1}, VoxelType::kU16,
+                                    [](int64_t, int64_t, int64_t, int) { return 7.0; });
+  const DenseSource one_src(one);
+  const auto tf = TransferFunction(
+      {{0, 0, 0, 0, 0}, {1500, 1, 0.5, 0.2, 0}, {2600, 1, 0.9, 0.8, 0.3}, {4000, 1, 1, 1, 0.9}},
+      {});
+  struct Case {
+    const char* name;
+    const VolumeSource* src;
+    int w, h, tile;
+    double step, az, el, zoom, fov, ert;
+    bool alpha;
+  };
+  const Case cases[] = {
+      {"default", &src, 61, 47, 16, 0.5, 33, 21, 1, 0, 0.99, false},
+      {"partial packets", &src, 23, 19, 7, 0.5, 200, -15, 1.3, 0, 0.99, false},
+      {"no early termination", &src, 40, 40, 16, 0.5, 10, 5, 1, 0, 1.0, true},
+      {"straight down", &src, 32, 32, 8, 0.5, 37, 90, 1, 0, 0.99, false},
+      {"axis parallel", &src, 32, 32, 16, 1, 90, 0, 1, 0, 0.99, false},
+      {"tiny step", &src, 9, 9, 4, 0.01, 0, 0, 1, 0, 0.99, false},
+      {"huge step", &src, 33, 17, 16, 7, 45, 45, 1, 0, 0.99, false},
+      {"perspective inside", &src, 30, 22, 16, 0.5, 10, 5, 8, 60, 0.99, true},
+      {"perspective outside", &src, 27, 27, 16, 0.3, 250, -60, 1.5, 40, 0.9, false},
+      {"one voxel", &one_src, 13, 11, 16, 0.5, 10, 10, 1, 0, 0.99, false},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    auto req = Request(c.w, c.h, c.src == &one_src ? Constant(0, 10, 0.3) : tf);
+    req.step = c.step;
+    req.camera = {c.az, c.el, c.zoom, c.fov};
+    req.ert = c.ert;
+    req.alpha = c.alpha;
+    const Frame packets = Render(*c.src, req, c.tile, 2);
+    req.track_visible_cells = true;
+    const Frame rays = Render(*c.src, req, c.tile, 1);
+    ASSERT_EQ(packets.pixels.size(), rays.pixels.size());
+    EXPECT_EQ(std::memcmp(packets.pixels.data(), rays.pixels.data(), rays.pixels.size() * 4), 0);
+    EXPECT_EQ(packets.counters.samples, rays.counters.samples);
+    EXPECT_EQ(packets.counters.samples_skipped, rays.counters.samples_skipped);
+    EXPECT_EQ(packets.counters.rays_terminated, rays.counters.rays_terminated);
+    EXPECT_GT(rays.counters.samples, 0u);
+  }
+}
+
+// A thread's bricks live with its decoded cells: the next frame of the same source (another
+// camera, as a worker's next job) assembles only the bricks the first did not, and the pixels
+// are a fresh renderer's.
+TEST(RayCaster, BricksOutliveTheFrameWithTheThreadsCells) {
+  const auto v = test::Phantom({30, 28, 26}, VoxelType::kU16, 4000);
+  const auto file = Compress(v, 0.07);
+  const CompressedSource src(file->volume());
+  auto req = Request(40, 40, TransferFunction({{0, 0, 0, 0, 0}, {4000, 1, 1, 1, 0.5}}, {}));
+  std::vector<std::unique_ptr<SourceThread>> cells;
+  FrameOptions o;
+  o.threads = 1;
+  o.thread_cells = &cells;
+  const Frame first = RenderFrame(Scene(src, req), o);
+  EXPECT_GT(first.counters.bricks_assembled, 0u);
+  const Frame again = RenderFrame(Scene(src, req), o);
+  EXPECT_EQ(again.counters.bricks_assembled, 0u);
+  EXPECT_EQ(again.pixels, first.pixels);
+  req.camera.azimuth_deg = 90;
+  req.tf.set_shading({true, 0.3, 0.7, 0.2, 20});  // the one-ray path shares them too
+  const Frame turned = RenderFrame(Scene(src, req), o);
+  const Frame fresh = Render(src, req, 16, 1);
+  EXPECT_LT(turned.counters.bricks_assembled, fresh.counters.bricks_assembled);
+  EXPECT_EQ(std::memcmp(turned.pixels.data(), fresh.pixels.data(), fresh.pixels.size() * 4), 0);
+}
+
+// A farm worker's thread renders tiles of several jobs, one after the other, with one tile
+// worker per job over the thread's cells and bricks. A job's next tile must not trust a brick
+// that another job's tiles replaced. Here job A's rays start inside the volume and stop in their
+// first cell (everything is opaque), which stays A's current cell between its tiles, while job
+// B sees through the whole 96³ volume: 3.4 times as many cells as the bricks have slots.
+TEST(RayCaster, TileWorkersSharingAThreadsBricksRenderTheirOwnPixels) {
+  std::mt19937 rng(5);  // noise: no two bricks alike
+  const auto v = test::MakeVolume(
+      {96, 96, 96}, VoxelType::kU16,
+      [&](int64_t, int64_t, int64_t, int) { return static_cast<double>(rng() % 4001); });
+  const DenseSource src(v);
+  for (bool shade : {true, false}) {
+    SCOPED_TRACE(shade ? "one-ray path" : "packets");
+    auto tf = TransferFunction({{0, 0, 0, 0, 1}, {4000, 1, 1, 1, 1}}, {});
+    tf.set_shading({shade, 0.3, 0.7, 0.2, 20});
+    auto ra = Request(24, 24, tf);
+    ra.camera = {10, 5, 8, 60};  // perspective, the eye inside the volume
+    auto rb = Request(32, 32, TransferFunction({{0, 1, 1, 1, 0.01}, {4000, 1, 1, 1, 0.01}}, {}));
+    rb.ert = 1;
+    rb.step = 1;
+    rb.camera.azimuth_deg = 90;
+    rb.camera.elevation_deg = 30;
+    const Scene sa(src, ra), sb(src, rb);
+    const auto cells = src.OpenThread(size_t{16} << 20);
+    TileWorker wa(sa, cells.get()), wb(sb, cells.get());
+    const Frame fresh = Render(src, ra, 16, 1);
+    std::vector<float> px(3), b_frame(32 * 32 * 3);
+    int wrong = 0;
+    for (int y = 0; y < 24; y += 5)
+      for (int x = 0; x < 24; x += 5) {
+        for (int again = 0; again < 2; ++again) {
+          wa.RenderTile({x, y, x + 1, y + 1}, px.data());
+          wrong += std::memcmp(px.data(), &fresh.pixels[(y * 24 + x) * 3], 12) != 0;
+          wb.RenderTile({0, 0, 32, 32}, b_frame.data());  // B's whole frame: every cell
+        }
+      }
+    EXPECT_EQ(wrong, 0) << "pixels of 50 renders";
+    EXPECT_GT(wb.TakeCounters().bricks_assembled, 40000u);  // slots were reused, many times
   }
 }
 
