@@ -133,8 +133,8 @@ struct TileWorker::Impl {
     const size_t slots = 4096;
     BrickCache& cache = thread->bricks();
     if (cache.keys.empty()) {
-      cache.keys.assign(slots + 4, -1);  // + a private slot per packet lane
-      cache.values.reset(new float[(slots + 4) * kBrickVoxels * vpv]);  // set when assembled
+      cache.keys.assign(slots + 8, -1);  // + a private slot per packet lane
+      cache.values.reset(new float[(slots + 8) * kBrickVoxels * vpv]);  // set when assembled
     }
     keys = cache.keys.data();
     bricks = cache.values.get();
@@ -263,8 +263,10 @@ struct TileWorker::Impl {
   }
 
   // Largest k' ≥ k (≤ last) whose base voxel stays in [lo, hi) on every axis, given that k's
-  // does. Base voxels move monotonically along a ray, so a galloping + binary search on the
-  // very coordinates the sampler computes is exact.
+  // does. Base voxels move monotonically along a ray, so the samples inside are k..k' and a
+  // search on the very coordinates the sampler computes is exact. Where the ray's q0 + k·dq
+  // meets the region's faces gives the answer to within a sample or two: the predicate checks
+  // it and the step next to it (a gallop and bisection take over should it be further off).
   int64_t RegionEnd(const RayCoords& rc, int64_t k, int64_t last, const int64_t* lo,
                     const int64_t* hi) const {
     auto inside = [&](int64_t kk) {
@@ -274,22 +276,40 @@ struct TileWorker::Impl {
       return base[0] >= lo[0] && base[0] < hi[0] && base[1] >= lo[1] && base[1] < hi[1] &&
              base[2] >= lo[2] && base[2] < hi[2];
     };
-    int64_t good = k, step = 1;
-    while (true) {
-      const int64_t cand = good + step;
-      if (cand > last || !inside(cand)) break;
-      good = cand;
-      step *= 2;
+    // Bisection between an inside `good` and an outside `bad`.
+    auto bisect = [&](int64_t good, int64_t bad) {
+      while (bad - good > 1) {
+        const int64_t mid = good + (bad - good) / 2;
+        if (inside(mid))
+          good = mid;
+        else
+          bad = mid;
+      }
+      return good;
+    };
+    // The first crossing of a face the base voxel can cross (clamping keeps it in [0, top]).
+    double cross = static_cast<double>(last);
+    for (int a = 0; a < 3; ++a) {
+      const double d = rc.dq[a];
+      if (d > 0 && static_cast<double>(hi[a]) <= top[a])
+        cross = std::min(cross, (static_cast<double>(hi[a]) - rc.q0[a]) / d);
+      else if (d < 0 && lo[a] > 0)
+        cross = std::min(cross, (static_cast<double>(lo[a]) - rc.q0[a]) / d);
     }
-    int64_t bad = std::min(good + step, last + 1);
-    while (bad - good > 1) {
-      const int64_t mid = good + (bad - good) / 2;
-      if (inside(mid))
-        good = mid;
-      else
-        bad = mid;
+    cross = std::floor(cross);  // ≤ last
+    const int64_t g = cross >= static_cast<double>(k) ? static_cast<int64_t>(cross) : k;
+    if (inside(g)) {
+      if (g == last || !inside(g + 1)) return g;
+      int64_t step = 2;  // further off than estimated: gallop on from g + 1
+      int64_t good = g + 1;
+      while (good + step <= last && inside(good + step)) {
+        good += step;
+        step *= 2;
+      }
+      return good + step > last ? bisect(good, last + 1) : bisect(good, good + step);
     }
-    return good;
+    if (inside(g - 1)) return g - 1;  // g > k here: k is inside
+    return bisect(k, g - 1);
   }
 
   void RenderPixel(int x, int y, float* out) {
@@ -477,13 +497,14 @@ struct TileWorker::Impl {
   }
 
 #if ZC_RENDER_PACKETS
-  // Four rays in SSE lanes, for the plain path (one value per voxel, no shading, no visible-cell
-  // tracking, narrow dimensions). Every lane performs exactly RenderRay's operations on its own
-  // ray, in the same order — only several rays share an instruction — so each pixel has the
-  // scalar path's bits. The lanes step through k together; a lane takes sample k when k is in
-  // its range and not inside a region it skips; a lane that enters another cell asks the
+  // Eight rays in SSE lanes (two vectors of four), for the plain path (one value per voxel, no
+  // shading, no visible-cell tracking, narrow dimensions). Every lane performs exactly RenderRay's
+  // operations on its own ray, in the same order — only several rays share an instruction — so each
+  // pixel has the scalar path's bits. The lanes step through k together; a lane takes sample k when
+  // k is in its range and not inside a region it skips; a lane that enters another cell asks the
   // visibility masks alone (the same InvisibleShift/SkipEnd as RenderRay).
-  static constexpr int kLanes = 4;
+  static constexpr int kHalves = 1;  // SSE vectors of four lanes per packet
+  static constexpr int kLanes = 4 * kHalves;
 
   // The brick of cell (cx, cy, cz) for lane l, never evicting a brick another lane reads: on a
   // miss whose slot another lane holds, the lane's private slot (after the cache's) takes it.
@@ -504,11 +525,11 @@ struct TileWorker::Impl {
   }
 
   void RenderPacket(int x0, int y, int lanes, float* out, int channels) {
+    constexpr int H = kHalves;
     const BakedTransferFunction::View table = scene.table().view();
     const float ert = ert_enabled ? static_cast<float>(scene.request().ert) : INFINITY;
     RayCoords rc[kLanes];
     int64_t next[kLanes], last[kLanes];  // a lane takes samples next..last
-    __m128i cur_v[3];                    // per axis, the lanes' current cells (-1: none)
     const float* brick[kLanes];          // the current cell's brick
     const float* ptr[kLanes];            // what the lane reads this step: brick or kZeroBrick
     unsigned live = 0;                   // lanes with samples left
@@ -535,16 +556,23 @@ struct TileWorker::Impl {
     }
     const __m128d zero_d = _mm_setzero_pd();
     __m128d top_d[3];
+    __m128i cur_v[3][H];  // per axis, the lanes' current cells (-1: none)
     for (int a = 0; a < 3; ++a) {
       top_d[a] = _mm_set1_pd(top[a]);
-      cur_v[a] = _mm_set1_epi32(-1);
+      for (int h = 0; h < H; ++h) cur_v[a][h] = _mm_set1_epi32(-1);
     }
-    __m128 acc_r = _mm_setzero_ps(), acc_g = acc_r, acc_b = acc_r, acc_a = acc_r;
+    __m128 acc_r[H], acc_g[H], acc_b[H], acc_a[H];
+    for (int h = 0; h < H; ++h) acc_r[h] = acc_g[h] = acc_b[h] = acc_a[h] = _mm_setzero_ps();
     const __m128 one = _mm_set1_ps(1.0f), ert_v = _mm_set1_ps(ert);
     const __m128 vmin_v = _mm_set1_ps(table.vmin_f), inv_v = _mm_set1_ps(table.inv_width);
     const __m128 entries_f_v = _mm_set1_ps(table.entries_f);
     const __m128i entries_max = _mm_set1_epi32(table.entries - 1);
     const __m128i lane_bits = _mm_set_epi32(8, 4, 2, 1), three = _mm_set1_epi32(3);
+    // Half h's four lanes of a lane bitmask, as a vector mask.
+    const auto half_mask = [&](unsigned bits, int h) {
+      return _mm_cmpeq_epi32(
+          _mm_and_si128(_mm_set1_epi32(static_cast<int>(bits >> (4 * h))), lane_bits), lane_bits);
+    };
     uint64_t samples = 0, skipped = 0;
     unsigned act = 0;  // lanes taking sample k
     // The lanes change only at events: a lane's range starts or ends, a skip ends (the next
@@ -552,7 +580,7 @@ struct TileWorker::Impl {
     int64_t k = INT64_MAX, event = INT64_MIN;
     for (int l = 0; l < kLanes; ++l)
       if (live >> l & 1) k = std::min(k, next[l]);
-    auto set_act = [&](unsigned bits) {
+    const auto set_act = [&](unsigned bits) {
       act = bits;
       for (int l = 0; l < kLanes; ++l) ptr[l] = (act >> l & 1) ? brick[l] : kZeroBrick;
     };
@@ -580,31 +608,38 @@ struct TileWorker::Impl {
           continue;
         }
       }
-      // Coordinates of sample k for the four lanes: Split3Sse2's operations, lane pairs.
+      // Coordinates of sample k, Split3Sse2's operations on lane pairs.
       const __m128d kd = _mm_set1_pd(static_cast<double>(k));
-      __m128i base_v[3];
-      __m128 frac_v[3];
-      for (int a = 0; a < 3; ++a) {
-        __m128d lo = _mm_add_pd(_mm_load_pd(&q0[a][0]), _mm_mul_pd(kd, _mm_load_pd(&dq[a][0])));
-        __m128d hi = _mm_add_pd(_mm_load_pd(&q0[a][2]), _mm_mul_pd(kd, _mm_load_pd(&dq[a][2])));
-        lo = _mm_min_pd(top_d[a], _mm_max_pd(zero_d, lo));
-        hi = _mm_min_pd(top_d[a], _mm_max_pd(zero_d, hi));
-        const __m128i ilo = _mm_cvttpd_epi32(lo), ihi = _mm_cvttpd_epi32(hi);
-        base_v[a] = _mm_unpacklo_epi64(ilo, ihi);
-        frac_v[a] = _mm_movelh_ps(_mm_cvtpd_ps(_mm_sub_pd(lo, _mm_cvtepi32_pd(ilo))),
-                                  _mm_cvtpd_ps(_mm_sub_pd(hi, _mm_cvtepi32_pd(ihi))));
-      }
+      __m128i base_v[3][H], cell_v[3][H];
+      __m128 frac_v[3][H];
+      for (int a = 0; a < 3; ++a)
+        for (int h = 0; h < H; ++h) {
+          const double* q = &q0[a][4 * h];
+          const double* d = &dq[a][4 * h];
+          __m128d lo = _mm_add_pd(_mm_load_pd(q), _mm_mul_pd(kd, _mm_load_pd(d)));
+          __m128d hi = _mm_add_pd(_mm_load_pd(q + 2), _mm_mul_pd(kd, _mm_load_pd(d + 2)));
+          lo = _mm_min_pd(top_d[a], _mm_max_pd(zero_d, lo));
+          hi = _mm_min_pd(top_d[a], _mm_max_pd(zero_d, hi));
+          const __m128i ilo = _mm_cvttpd_epi32(lo), ihi = _mm_cvttpd_epi32(hi);
+          base_v[a][h] = _mm_unpacklo_epi64(ilo, ihi);
+          cell_v[a][h] = _mm_srai_epi32(base_v[a][h], 2);
+          frac_v[a][h] = _mm_movelh_ps(_mm_cvtpd_ps(_mm_sub_pd(lo, _mm_cvtepi32_pd(ilo))),
+                                       _mm_cvtpd_ps(_mm_sub_pd(hi, _mm_cvtepi32_pd(ihi))));
+        }
       // Lanes that entered another cell: visibility, then skip or fetch the brick.
-      __m128i same = _mm_set1_epi32(-1), cell_v[3];
-      for (int a = 0; a < 3; ++a) {
-        cell_v[a] = _mm_srai_epi32(base_v[a], 2);
-        same = _mm_and_si128(same, _mm_cmpeq_epi32(cell_v[a], cur_v[a]));
+      unsigned same_bits = 0;
+      for (int h = 0; h < H; ++h) {
+        __m128i same = _mm_set1_epi32(-1);
+        for (int a = 0; a < 3; ++a)
+          same = _mm_and_si128(same, _mm_cmpeq_epi32(cell_v[a][h], cur_v[a][h]));
+        same_bits |= static_cast<unsigned>(_mm_movemask_ps(_mm_castsi128_ps(same))) << (4 * h);
       }
-      if (unsigned changed =
-              ~static_cast<unsigned>(_mm_movemask_ps(_mm_castsi128_ps(same))) & act) {
-        unsigned entered = 0;  // lanes whose new cell is visible
+      if (unsigned changed = ~same_bits & act) {
         alignas(16) int32_t base[3][kLanes];
-        for (int a = 0; a < 3; ++a) _mm_store_si128(reinterpret_cast<__m128i*>(base[a]), base_v[a]);
+        for (int a = 0; a < 3; ++a)
+          for (int h = 0; h < H; ++h)
+            _mm_store_si128(reinterpret_cast<__m128i*>(&base[a][4 * h]), base_v[a][h]);
+        unsigned entered = 0;  // lanes whose new cell is visible
         for (; changed; changed &= changed - 1) {
           const int l = std::countr_zero(changed);
           const int64_t cx = base[0][l] >> 2, cy = base[1][l] >> 2, cz = base[2][l] >> 2;
@@ -627,9 +662,10 @@ struct TileWorker::Impl {
           brick[l] = ptr[l] = LaneBrick(l, cx, cy, cz);
         }
         // Their cells become current, in registers (no stores into a vector read next step).
-        const __m128i m = _mm_cmpeq_epi32(
-            _mm_and_si128(_mm_set1_epi32(static_cast<int>(entered)), lane_bits), lane_bits);
-        for (int a = 0; a < 3; ++a) cur_v[a] = _mm_blendv_epi8(cur_v[a], cell_v[a], m);
+        for (int h = 0; h < H; ++h) {
+          const __m128i m = half_mask(entered, h);
+          for (int a = 0; a < 3; ++a) cur_v[a][h] = _mm_blendv_epi8(cur_v[a][h], cell_v[a][h], m);
+        }
         if (!act) {
           ++k;
           event = std::min(event, k);  // re-derive the lanes at the next step
@@ -637,59 +673,64 @@ struct TileWorker::Impl {
         }
       }
       samples += static_cast<uint64_t>(std::popcount(act));
-      // Brick offsets (bx & 3) + 5·((by & 3) + 5·(bz & 3)); idle lanes read the zero brick.
-      const __m128i ox = _mm_and_si128(base_v[0], three), oy = _mm_and_si128(base_v[1], three),
-                    oz = _mm_and_si128(base_v[2], three);
-      const __m128i yz = _mm_add_epi32(oy, _mm_add_epi32(_mm_slli_epi32(oz, 2), oz));
-      const __m128i off = _mm_add_epi32(ox, _mm_add_epi32(_mm_slli_epi32(yz, 2), yz));
-      alignas(16) int32_t offs[kLanes];
-      _mm_store_si128(reinterpret_cast<__m128i*>(offs), off);
-      __m128 v1[kLanes], v2[kLanes];
-      for (int l = 0; l < kLanes; ++l) {
-        const float* p = ptr[l] + offs[l];
-        constexpr int sy = kBrickEdge, sz = kBrickEdge * kBrickEdge;
-        v1[l] = _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(p)),
-                             reinterpret_cast<const __m64*>(p + sy));
-        v2[l] = _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(p + sz)),
-                             reinterpret_cast<const __m64*>(p + sz + sy));
+      for (int h = 0; h < H; ++h) {
+        // Brick offsets (bx & 3) + 5·((by & 3) + 5·(bz & 3)); idle lanes read the zero brick.
+        const __m128i ox = _mm_and_si128(base_v[0][h], three),
+                      oy = _mm_and_si128(base_v[1][h], three),
+                      oz = _mm_and_si128(base_v[2][h], three);
+        const __m128i yz = _mm_add_epi32(oy, _mm_add_epi32(_mm_slli_epi32(oz, 2), oz));
+        const __m128i off = _mm_add_epi32(ox, _mm_add_epi32(_mm_slli_epi32(yz, 2), yz));
+        alignas(16) int32_t offs[4];
+        _mm_store_si128(reinterpret_cast<__m128i*>(offs), off);
+        __m128 v1[4], v2[4];
+        for (int i = 0; i < 4; ++i) {
+          const float* p = ptr[4 * h + i] + offs[i];
+          constexpr int sy = kBrickEdge, sz = kBrickEdge * kBrickEdge;
+          v1[i] = _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(p)),
+                               reinterpret_cast<const __m64*>(p + sy));
+          v2[i] =
+              _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(p + sz)),
+                           reinterpret_cast<const __m64*>(p + sz + sy));
+        }
+        // Transposed: corner vectors across lanes (p0, p1, psy, psy1) and (psz … pszy1).
+        _MM_TRANSPOSE4_PS(v1[0], v1[1], v1[2], v1[3]);
+        _MM_TRANSPOSE4_PS(v2[0], v2[1], v2[2], v2[3]);
+        const __m128 fx = frac_v[0][h], fy = frac_v[1][h], fz = frac_v[2][h];
+        const __m128 c00 = _mm_add_ps(v1[0], _mm_mul_ps(_mm_sub_ps(v1[1], v1[0]), fx));
+        const __m128 c10 = _mm_add_ps(v1[2], _mm_mul_ps(_mm_sub_ps(v1[3], v1[2]), fx));
+        const __m128 c01 = _mm_add_ps(v2[0], _mm_mul_ps(_mm_sub_ps(v2[1], v2[0]), fx));
+        const __m128 c11 = _mm_add_ps(v2[2], _mm_mul_ps(_mm_sub_ps(v2[3], v2[2]), fx));
+        const __m128 c0 = _mm_add_ps(c00, _mm_mul_ps(_mm_sub_ps(c10, c00), fy));
+        const __m128 c1 = _mm_add_ps(c01, _mm_mul_ps(_mm_sub_ps(c11, c01), fy));
+        const __m128 value = _mm_add_ps(c0, _mm_mul_ps(_mm_sub_ps(c1, c0), fz));
+        // The table's Position and Entry (BakedTransferFunction::View), lane by lane the same.
+        __m128 pos = _mm_mul_ps(_mm_sub_ps(value, vmin_v), inv_v);
+        pos = _mm_and_ps(pos, _mm_cmpge_ps(pos, _mm_setzero_ps()));  // !(p >= 0) → 0, NaN too
+        pos = _mm_min_ps(entries_f_v, pos);
+        const __m128i idx = _mm_min_epi32(_mm_cvttps_epi32(pos), entries_max);
+        const __m128 tf_f = _mm_sub_ps(pos, _mm_cvtepi32_ps(idx));
+        alignas(16) int32_t idxs[4];
+        alignas(16) float tfs[4];
+        _mm_store_si128(reinterpret_cast<__m128i*>(idxs), idx);
+        _mm_store_ps(tfs, tf_f);
+        __m128 c[4];
+        for (int i = 0; i < 4; ++i) {
+          const Rgba* e = table.table + idxs[i];
+          c[i] = kernels::LerpRgbaSse2(&e[0].r, &e[1].r, tfs[i]);
+        }
+        _MM_TRANSPOSE4_PS(c[0], c[1], c[2], c[3]);  // now r, g, b, α across lanes
+        // Composite (w = 0 on idle lanes leaves their sums as they are).
+        const __m128 w = _mm_and_ps(_mm_mul_ps(_mm_sub_ps(one, acc_a[h]), c[3]),
+                                    _mm_castsi128_ps(half_mask(act, h)));
+        acc_r[h] = _mm_add_ps(acc_r[h], _mm_mul_ps(w, c[0]));
+        acc_g[h] = _mm_add_ps(acc_g[h], _mm_mul_ps(w, c[1]));
+        acc_b[h] = _mm_add_ps(acc_b[h], _mm_mul_ps(w, c[2]));
+        acc_a[h] = _mm_add_ps(acc_a[h], w);
       }
-      // Transposed: corner vectors across lanes (p0, p1, psy, psy1) and (psz … pszy1).
-      _MM_TRANSPOSE4_PS(v1[0], v1[1], v1[2], v1[3]);
-      _MM_TRANSPOSE4_PS(v2[0], v2[1], v2[2], v2[3]);
-      const __m128 fx = frac_v[0], fy = frac_v[1], fz = frac_v[2];
-      const __m128 c00 = _mm_add_ps(v1[0], _mm_mul_ps(_mm_sub_ps(v1[1], v1[0]), fx));
-      const __m128 c10 = _mm_add_ps(v1[2], _mm_mul_ps(_mm_sub_ps(v1[3], v1[2]), fx));
-      const __m128 c01 = _mm_add_ps(v2[0], _mm_mul_ps(_mm_sub_ps(v2[1], v2[0]), fx));
-      const __m128 c11 = _mm_add_ps(v2[2], _mm_mul_ps(_mm_sub_ps(v2[3], v2[2]), fx));
-      const __m128 c0 = _mm_add_ps(c00, _mm_mul_ps(_mm_sub_ps(c10, c00), fy));
-      const __m128 c1 = _mm_add_ps(c01, _mm_mul_ps(_mm_sub_ps(c11, c01), fy));
-      const __m128 value = _mm_add_ps(c0, _mm_mul_ps(_mm_sub_ps(c1, c0), fz));
-      // The table's Position and Entry (BakedTransferFunction::View), lane by lane the same.
-      __m128 pos = _mm_mul_ps(_mm_sub_ps(value, vmin_v), inv_v);
-      pos = _mm_and_ps(pos, _mm_cmpge_ps(pos, _mm_setzero_ps()));  // !(p >= 0) → 0, NaN too
-      pos = _mm_min_ps(entries_f_v, pos);
-      const __m128i idx = _mm_min_epi32(_mm_cvttps_epi32(pos), entries_max);
-      const __m128 tf_f = _mm_sub_ps(pos, _mm_cvtepi32_ps(idx));
-      alignas(16) int32_t idxs[kLanes];
-      alignas(16) float tfs[kLanes];
-      _mm_store_si128(reinterpret_cast<__m128i*>(idxs), idx);
-      _mm_store_ps(tfs, tf_f);
-      __m128 c[kLanes];
-      for (int l = 0; l < kLanes; ++l) {
-        const Rgba* e = table.table + idxs[l];
-        c[l] = kernels::LerpRgbaSse2(&e[0].r, &e[1].r, tfs[l]);
-      }
-      _MM_TRANSPOSE4_PS(c[0], c[1], c[2], c[3]);  // now r, g, b, α across lanes
-      // Composite (w = 0 on idle lanes leaves their sums as they are).
-      const __m128 act_mask = _mm_castsi128_ps(_mm_cmpeq_epi32(
-          _mm_and_si128(_mm_set1_epi32(static_cast<int>(act)), lane_bits), lane_bits));
-      const __m128 w = _mm_and_ps(_mm_mul_ps(_mm_sub_ps(one, acc_a), c[3]), act_mask);
-      acc_r = _mm_add_ps(acc_r, _mm_mul_ps(w, c[0]));
-      acc_g = _mm_add_ps(acc_g, _mm_mul_ps(w, c[1]));
-      acc_b = _mm_add_ps(acc_b, _mm_mul_ps(w, c[2]));
-      acc_a = _mm_add_ps(acc_a, w);
-      if (const unsigned stop =
-              static_cast<unsigned>(_mm_movemask_ps(_mm_cmpge_ps(acc_a, ert_v))) & act) {
+      unsigned stop = 0;
+      for (int h = 0; h < H; ++h)
+        stop |= static_cast<unsigned>(_mm_movemask_ps(_mm_cmpge_ps(acc_a[h], ert_v))) << (4 * h);
+      if ((stop &= act)) {
         counters.rays_terminated += static_cast<uint64_t>(std::popcount(stop));
         live &= ~stop;
         set_act(act & ~stop);
@@ -700,10 +741,12 @@ struct TileWorker::Impl {
     counters.samples_skipped += skipped;
     ForgetCurrentBrick();  // the scalar path's: the lanes' bricks may have replaced it
     alignas(16) float r[kLanes], g[kLanes], b[kLanes], a[kLanes];
-    _mm_store_ps(r, acc_r);
-    _mm_store_ps(g, acc_g);
-    _mm_store_ps(b, acc_b);
-    _mm_store_ps(a, acc_a);
+    for (int h = 0; h < H; ++h) {
+      _mm_store_ps(r + 4 * h, acc_r[h]);
+      _mm_store_ps(g + 4 * h, acc_g[h]);
+      _mm_store_ps(b + 4 * h, acc_b[h]);
+      _mm_store_ps(a + 4 * h, acc_a[h]);
+    }
     for (int l = 0; l < lanes; ++l) Finish(r[l], g[l], b[l], a[l], out + l * channels);
   }
 #endif
@@ -747,8 +790,8 @@ struct TileWorker::Impl {
   size_t mask = 0;
   int64_t last_key = -1;
   const float* last_brick = nullptr;
-  bool packets = false;  // RenderPacket serves this scene (see there)
-  size_t lane_slot[4] = {SIZE_MAX, SIZE_MAX, SIZE_MAX, SIZE_MAX};
+  bool packets = false;      // RenderPacket serves this scene (see there)
+  size_t lane_slot[8] = {};  // RenderPacket's lanes: the brick slot each reads
   std::array<int64_t, 3> bc{};
   double top[3] = {0, 0, 0};  // n − 1 per axis: the clamp of voxel coordinates
   bool narrow = true;         // every dimension fits the 32-bit conversion of Split3Sse2
