@@ -1,6 +1,7 @@
 #include "common/render/ray_caster.h"
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <cmath>
 #include <limits>
@@ -17,10 +18,27 @@ using kernels::kBrickEdge;
 #if defined(__SSE4_1__)
 #define ZC_RENDER_PACKETS 1
 #include <smmintrin.h>
+#if defined(__GNUC__) && defined(__x86_64__)
+#define ZC_RENDER_AVX2 1  // compiled with a target attribute, used where the CPU has it
+#include <immintrin.h>
+#else
+#define ZC_RENDER_AVX2 0
+#endif
 #else
 #define ZC_RENDER_PACKETS 0
 #endif
 constexpr int kBrickVoxels = kBrickEdge * kBrickEdge * kBrickEdge;
+std::atomic<int> g_max_packet_lanes{8};
+
+// The widest packet this build and CPU can run.
+int CpuPacketLanes() {
+#if ZC_RENDER_AVX2
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  if (avx2) return 8;
+#endif
+  return ZC_RENDER_PACKETS ? 4 : 1;
+}
+
 // What a packet's idle lanes read: finite values, never composited (their weight is 0).
 alignas(16) constexpr float kZeroBrick[kBrickVoxels] = {};
 
@@ -39,6 +57,10 @@ float PowShininess(float x, double p) {
 }
 
 }  // namespace
+
+void SetMaxPacketLanes(int lanes) {
+  g_max_packet_lanes = lanes;
+}
 
 void ValidateRequest(const RenderRequest& r) {
   if (r.width <= 0 || r.height <= 0 || r.width > 65536 || r.height > 65536)
@@ -133,8 +155,8 @@ struct TileWorker::Impl {
     const size_t slots = 4096;
     BrickCache& cache = thread->bricks();
     if (cache.keys.empty()) {
-      cache.keys.assign(slots + 8, -1);  // + a private slot per packet lane
-      cache.values.reset(new float[(slots + 8) * kBrickVoxels * vpv]);  // set when assembled
+      cache.keys.assign(slots + kMaxLanes, -1);  // + a private slot per packet lane
+      cache.values.reset(new float[(slots + kMaxLanes) * kBrickVoxels * vpv]);  // set when built
     }
     keys = cache.keys.data();
     bricks = cache.values.get();
@@ -143,7 +165,9 @@ struct TileWorker::Impl {
     if (sc.request().track_visible_cells)
       visible.assign(static_cast<size_t>(bc[0] * bc[1] * bc[2]), 0);
     shading = sc.request().tf.shading();
-    packets = ZC_RENDER_PACKETS && vpv == 1 && !shading.enabled && visible.empty() && narrow;
+    if (ZC_RENDER_PACKETS && vpv == 1 && !shading.enabled && visible.empty() && narrow)
+      packet_lanes = std::min(g_max_packet_lanes.load(std::memory_order_relaxed), CpuPacketLanes());
+    if (packet_lanes < 4) packet_lanes = 1;
   }
 
   const Camera& camera() const { return scene.camera(); }
@@ -344,6 +368,8 @@ struct TileWorker::Impl {
     return c0 + (c1 - c0) * f[2];
   }
 
+  static constexpr int kMaxLanes = 8;  // the widest packet of rays (see RenderPacket)
+
   // Front-to-back sums C (r, g, b) and A of one ray.
   struct Accum {
 #if ZC_RENDER_SSE2
@@ -497,14 +523,132 @@ struct TileWorker::Impl {
   }
 
 #if ZC_RENDER_PACKETS
-  // Eight rays in SSE lanes (two vectors of four), for the plain path (one value per voxel, no
-  // shading, no visible-cell tracking, narrow dimensions). Every lane performs exactly RenderRay's
-  // operations on its own ray, in the same order — only several rays share an instruction — so each
-  // pixel has the scalar path's bits. The lanes step through k together; a lane takes sample k when
-  // k is in its range and not inside a region it skips; a lane that enters another cell asks the
-  // visibility masks alone (the same InvisibleShift/SkipEnd as RenderRay).
-  static constexpr int kHalves = 1;  // SSE vectors of four lanes per packet
-  static constexpr int kLanes = 4 * kHalves;
+  // Packets of rays in SIMD lanes, for the plain path (one value per voxel, no shading, no
+  // visible-cell tracking, narrow dimensions): four in SSE4.1 vectors, eight in AVX2 ones where
+  // the CPU has them. Every lane performs exactly RenderRay's operations on its own ray, in the
+  // same order — only several rays share an instruction — so each pixel has the one-ray path's
+  // bits. The lanes step through k together; a lane takes sample k when k is in its range and
+  // not inside a region it skips; a lane that enters another cell asks the visibility masks
+  // alone (InvisibleShift and SkipEnd, as RenderRay does).
+  // The scalar side of a packet of L rays: their coordinates, ranges and skips, bricks, and
+  // which lanes take sample k. The lanes change only at events (a lane's range starts or ends,
+  // a skip ends: the first step at k ≥ event re-derives them) and where a skip starts or ERT
+  // stops a lane.
+  template <int L>
+  struct Lanes {
+    RayCoords rc[L];
+    alignas(32) double q0[3][L], dq[3][L];  // rc by axis, for vector loads
+    int64_t next[L], last[L];               // a lane takes samples next..last
+    const float* brick[L];                  // the lane's current cell's brick
+    const float* ptr[L];                    // what it reads this step: brick or kZeroBrick
+    unsigned live = 0, act = 0;             // lanes with samples left; lanes taking sample k
+    int64_t k = INT64_MAX, event = INT64_MIN;
+    uint64_t samples = 0, skipped = 0;
+  };
+
+  template <int L>
+  void StartLanes(Lanes<L>* p, int x0, int y, int lanes) {
+    for (int l = 0; l < L; ++l) {
+      p->next[l] = 0;
+      p->last[l] = -1;
+      if (l < lanes) {
+        const Ray ray = camera().PixelRay(x0 + l, y);
+        const SampleRange range = SampleIndexRange(ray, camera().box_min(), box_hi, scene.delta());
+        p->rc[l] = CoordsOf(ray);
+        p->next[l] = range.first;
+        p->last[l] = range.last;
+        if (range.first <= range.last) {
+          p->live |= 1u << l;
+          p->k = std::min(p->k, range.first);
+        }
+      } else {
+        p->rc[l] = p->rc[0];  // an unused lane: finite coordinates, never taken
+      }
+      for (int a = 0; a < 3; ++a) {
+        p->q0[a][l] = p->rc[l].q0[a];
+        p->dq[a][l] = p->rc[l].dq[a];
+      }
+      p->brick[l] = p->ptr[l] = kZeroBrick;
+    }
+    for (size_t& slot : lane_slot) slot = SIZE_MAX;
+  }
+
+  template <int L>
+  static void SetAct(Lanes<L>* p, unsigned bits) {
+    p->act = bits;
+    for (int l = 0; l < L; ++l) p->ptr[l] = (bits >> l & 1) ? p->brick[l] : kZeroBrick;
+  }
+
+  // Before sample k: at an event, which lanes take it (jumping k over samples no lane takes).
+  // False once every lane is done.
+  template <int L>
+  static bool PrepareStep(Lanes<L>* p) {
+    while (p->live) {
+      if (p->k < p->event) return true;
+      for (int l = 0; l < L; ++l)
+        if ((p->live >> l & 1) && p->k > p->last[l]) p->live &= ~(1u << l);
+      unsigned bits = 0;
+      int64_t event = INT64_MAX, resume = INT64_MAX;
+      for (int l = 0; l < L; ++l) {
+        if (!(p->live >> l & 1)) continue;
+        if (p->next[l] <= p->k) {
+          bits |= 1u << l;
+          event = std::min(event, p->last[l] + 1);
+        } else {
+          event = std::min(event, p->next[l]);
+          resume = std::min(resume, p->next[l]);
+        }
+      }
+      p->event = event;
+      SetAct(p, bits);
+      if (bits) return true;
+      if (p->live) p->k = resume;  // every live lane skips: on to the first that resumes
+    }
+    return false;
+  }
+
+  // Lanes `changed` took sample k in another cell than their current one (base: voxel
+  // coordinates by axis). An invisible cell starts a skip; a visible one becomes current.
+  // Returns the lanes whose new cell is visible.
+  template <int L>
+  unsigned EnterCells(Lanes<L>* p, unsigned changed, const int32_t (*base)[L]) {
+    unsigned entered = 0;
+    for (; changed; changed &= changed - 1) {
+      const int l = std::countr_zero(changed);
+      const int64_t cx = base[0][l] >> 2, cy = base[1][l] >> 2, cz = base[2][l] >> 2;
+      int64_t block;
+      int cell;
+      if (const int shift = InvisibleShift(cx, cy, cz, &block, &cell)) {
+        const int64_t b64[3] = {base[0][l], base[1][l], base[2][l]};
+        const int64_t end = SkipEnd(p->rc[l], p->k, p->last[l], b64, shift);
+        p->skipped += static_cast<uint64_t>(end - p->k + 1);
+        p->next[l] = end + 1;
+        if (p->next[l] > p->last[l])
+          p->live &= ~(1u << l);
+        else
+          p->event = std::min(p->event, p->next[l]);
+        p->act &= ~(1u << l);
+        p->ptr[l] = kZeroBrick;
+        continue;
+      }
+      entered |= 1u << l;
+      p->brick[l] = p->ptr[l] = LaneBrick(l, cx, cy, cz);
+    }
+    if (!p->act) {  // every lane skips from k on: re-derive them at the next step
+      ++p->k;
+      p->event = std::min(p->event, p->k);
+    }
+    return entered;
+  }
+
+  template <int L>
+  void FinishLanes(const Lanes<L>& p, const float (*sums)[L], int lanes, float* out, int channels) {
+    counters.samples += p.samples;
+    counters.samples_skipped += p.skipped;
+    ForgetCurrentBrick();  // the one-ray path's: the lanes' bricks may have replaced it
+    for (int l = 0; l < lanes; ++l)
+      Finish(sums[0][l], sums[1][l], sums[2][l], sums[3][l], out + l * channels);
+  }
 
   // The brick of cell (cx, cy, cz) for lane l, never evicting a brick another lane reads: on a
   // miss whose slot another lane holds, the lane's private slot (after the cache's) takes it.
@@ -513,7 +657,7 @@ struct TileWorker::Impl {
     const uint64_t h = static_cast<uint64_t>(key) * 0x9E3779B97F4A7C15ull;
     size_t slot = static_cast<size_t>(h >> 40) & mask;
     if (keys[slot] != key) {
-      for (int j = 0; j < kLanes; ++j)
+      for (int j = 0; j < kMaxLanes; ++j)
         if (j != l && lane_slot[j] == slot) slot = mask + 1 + static_cast<size_t>(l);
       ++counters.bricks_assembled;
       keys[slot] = -1;
@@ -524,231 +668,254 @@ struct TileWorker::Impl {
     return bricks + slot * kBrickVoxels;
   }
 
-  void RenderPacket(int x0, int y, int lanes, float* out, int channels) {
-    constexpr int H = kHalves;
-    const BakedTransferFunction::View table = scene.table().view();
-    const float ert = ert_enabled ? static_cast<float>(scene.request().ert) : INFINITY;
-    RayCoords rc[kLanes];
-    int64_t next[kLanes], last[kLanes];  // a lane takes samples next..last
-    const float* brick[kLanes];          // the current cell's brick
-    const float* ptr[kLanes];            // what the lane reads this step: brick or kZeroBrick
-    unsigned live = 0;                   // lanes with samples left
-    alignas(16) double q0[3][kLanes], dq[3][kLanes];
-    for (int l = 0; l < kLanes; ++l) {
-      next[l] = 0;
-      last[l] = -1;
-      if (l < lanes) {
-        const Ray ray = camera().PixelRay(x0 + l, y);
-        const SampleRange range = SampleIndexRange(ray, camera().box_min(), box_hi, scene.delta());
-        rc[l] = CoordsOf(ray);
-        next[l] = range.first;
-        last[l] = range.last;
-        if (range.first <= range.last) live |= 1u << l;
-      } else {
-        rc[l] = rc[0];
-      }
-      for (int a = 0; a < 3; ++a) {
-        q0[a][l] = rc[l].q0[a];
-        dq[a][l] = rc[l].dq[a];
-      }
-      brick[l] = ptr[l] = kZeroBrick;
-      lane_slot[l] = SIZE_MAX;
+  // Four lanes' (p0, p1, psy, psy1) and (psz, psz1, pszy, pszy1) at p[i], transposed: v1[c]
+  // and v2[c] hold corner c of the four lanes.
+  static void LoadCorners(const float* const* p, __m128* v1, __m128* v2) {
+    constexpr int sy = kBrickEdge, sz = kBrickEdge * kBrickEdge;
+    for (int i = 0; i < 4; ++i) {
+      const auto* q = p[i];
+      v1[i] = _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(q)),
+                           reinterpret_cast<const __m64*>(q + sy));
+      v2[i] = _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(q + sz)),
+                           reinterpret_cast<const __m64*>(q + sz + sy));
     }
+    _MM_TRANSPOSE4_PS(v1[0], v1[1], v1[2], v1[3]);
+    _MM_TRANSPOSE4_PS(v2[0], v2[1], v2[2], v2[3]);
+  }
+
+  // Four lanes' interpolated table entries (the Lookup of their positions), transposed into
+  // r, g, b, α across the lanes.
+  static void LoadEntries(const Rgba* table, const int32_t* idx, const float* f, __m128* c) {
+    for (int i = 0; i < 4; ++i) {
+      const Rgba* e = table + idx[i];
+      c[i] = kernels::LerpRgbaSse2(&e[0].r, &e[1].r, f[i]);
+    }
+    _MM_TRANSPOSE4_PS(c[0], c[1], c[2], c[3]);
+  }
+
+  void RenderPacket(int x0, int y, int lanes, float* out, int channels) {
+    constexpr int L = 4;
+    Lanes<L> p;
+    StartLanes(&p, x0, y, lanes);
+    const BakedTransferFunction::View table = scene.table().view();
     const __m128d zero_d = _mm_setzero_pd();
     __m128d top_d[3];
-    __m128i cur_v[3][H];  // per axis, the lanes' current cells (-1: none)
+    __m128i cur_v[3];  // per axis, the lanes' current cells (-1: none)
     for (int a = 0; a < 3; ++a) {
       top_d[a] = _mm_set1_pd(top[a]);
-      for (int h = 0; h < H; ++h) cur_v[a][h] = _mm_set1_epi32(-1);
+      cur_v[a] = _mm_set1_epi32(-1);
     }
-    __m128 acc_r[H], acc_g[H], acc_b[H], acc_a[H];
-    for (int h = 0; h < H; ++h) acc_r[h] = acc_g[h] = acc_b[h] = acc_a[h] = _mm_setzero_ps();
-    const __m128 one = _mm_set1_ps(1.0f), ert_v = _mm_set1_ps(ert);
+    __m128 acc_r = _mm_setzero_ps(), acc_g = acc_r, acc_b = acc_r, acc_a = acc_r;
+    const __m128 one = _mm_set1_ps(1.0f),
+                 ert_v =
+                     _mm_set1_ps(ert_enabled ? static_cast<float>(scene.request().ert) : INFINITY);
     const __m128 vmin_v = _mm_set1_ps(table.vmin_f), inv_v = _mm_set1_ps(table.inv_width);
     const __m128 entries_f_v = _mm_set1_ps(table.entries_f);
     const __m128i entries_max = _mm_set1_epi32(table.entries - 1);
     const __m128i lane_bits = _mm_set_epi32(8, 4, 2, 1), three = _mm_set1_epi32(3);
-    // Half h's four lanes of a lane bitmask, as a vector mask.
-    const auto half_mask = [&](unsigned bits, int h) {
-      return _mm_cmpeq_epi32(
-          _mm_and_si128(_mm_set1_epi32(static_cast<int>(bits >> (4 * h))), lane_bits), lane_bits);
-    };
-    uint64_t samples = 0, skipped = 0;
-    unsigned act = 0;  // lanes taking sample k
-    // The lanes change only at events: a lane's range starts or ends, a skip ends (the next
-    // k ≥ event re-derives them), a skip starts or ERT stops a lane (handled where they happen).
-    int64_t k = INT64_MAX, event = INT64_MIN;
-    for (int l = 0; l < kLanes; ++l)
-      if (live >> l & 1) k = std::min(k, next[l]);
-    const auto set_act = [&](unsigned bits) {
-      act = bits;
-      for (int l = 0; l < kLanes; ++l) ptr[l] = (act >> l & 1) ? brick[l] : kZeroBrick;
-    };
-    while (live) {
-      if (k >= event) {
-        for (int l = 0; l < kLanes; ++l)
-          if ((live >> l & 1) && k > last[l]) live &= ~(1u << l);
-        if (!live) break;
-        unsigned bits = 0;
-        event = INT64_MAX;
-        int64_t resume = INT64_MAX;
-        for (int l = 0; l < kLanes; ++l) {
-          if (!(live >> l & 1)) continue;
-          if (next[l] <= k) {
-            bits |= 1u << l;
-            event = std::min(event, last[l] + 1);
-          } else {
-            event = std::min(event, next[l]);
-            resume = std::min(resume, next[l]);
-          }
-        }
-        set_act(bits);
-        if (!bits) {  // every live lane skips: jump to the first that resumes
-          k = resume;
-          continue;
-        }
+    while (PrepareStep(&p)) {
+      // Coordinates of sample k: Split3Sse2's operations on lane pairs.
+      const __m128d kd = _mm_set1_pd(static_cast<double>(p.k));
+      __m128i base_v[3], cell_v[3];
+      __m128 frac_v[3];
+      for (int a = 0; a < 3; ++a) {
+        __m128d lo = _mm_add_pd(_mm_load_pd(p.q0[a]), _mm_mul_pd(kd, _mm_load_pd(p.dq[a])));
+        __m128d hi = _mm_add_pd(_mm_load_pd(p.q0[a] + 2), _mm_mul_pd(kd, _mm_load_pd(p.dq[a] + 2)));
+        lo = _mm_min_pd(top_d[a], _mm_max_pd(zero_d, lo));
+        hi = _mm_min_pd(top_d[a], _mm_max_pd(zero_d, hi));
+        const __m128i ilo = _mm_cvttpd_epi32(lo), ihi = _mm_cvttpd_epi32(hi);
+        base_v[a] = _mm_unpacklo_epi64(ilo, ihi);
+        cell_v[a] = _mm_srai_epi32(base_v[a], 2);
+        frac_v[a] = _mm_movelh_ps(_mm_cvtpd_ps(_mm_sub_pd(lo, _mm_cvtepi32_pd(ilo))),
+                                  _mm_cvtpd_ps(_mm_sub_pd(hi, _mm_cvtepi32_pd(ihi))));
       }
-      // Coordinates of sample k, Split3Sse2's operations on lane pairs.
-      const __m128d kd = _mm_set1_pd(static_cast<double>(k));
-      __m128i base_v[3][H], cell_v[3][H];
-      __m128 frac_v[3][H];
-      for (int a = 0; a < 3; ++a)
-        for (int h = 0; h < H; ++h) {
-          const double* q = &q0[a][4 * h];
-          const double* d = &dq[a][4 * h];
-          __m128d lo = _mm_add_pd(_mm_load_pd(q), _mm_mul_pd(kd, _mm_load_pd(d)));
-          __m128d hi = _mm_add_pd(_mm_load_pd(q + 2), _mm_mul_pd(kd, _mm_load_pd(d + 2)));
-          lo = _mm_min_pd(top_d[a], _mm_max_pd(zero_d, lo));
-          hi = _mm_min_pd(top_d[a], _mm_max_pd(zero_d, hi));
-          const __m128i ilo = _mm_cvttpd_epi32(lo), ihi = _mm_cvttpd_epi32(hi);
-          base_v[a][h] = _mm_unpacklo_epi64(ilo, ihi);
-          cell_v[a][h] = _mm_srai_epi32(base_v[a][h], 2);
-          frac_v[a][h] = _mm_movelh_ps(_mm_cvtpd_ps(_mm_sub_pd(lo, _mm_cvtepi32_pd(ilo))),
-                                       _mm_cvtpd_ps(_mm_sub_pd(hi, _mm_cvtepi32_pd(ihi))));
-        }
-      // Lanes that entered another cell: visibility, then skip or fetch the brick.
-      unsigned same_bits = 0;
-      for (int h = 0; h < H; ++h) {
-        __m128i same = _mm_set1_epi32(-1);
-        for (int a = 0; a < 3; ++a)
-          same = _mm_and_si128(same, _mm_cmpeq_epi32(cell_v[a][h], cur_v[a][h]));
-        same_bits |= static_cast<unsigned>(_mm_movemask_ps(_mm_castsi128_ps(same))) << (4 * h);
-      }
-      if (unsigned changed = ~same_bits & act) {
-        alignas(16) int32_t base[3][kLanes];
-        for (int a = 0; a < 3; ++a)
-          for (int h = 0; h < H; ++h)
-            _mm_store_si128(reinterpret_cast<__m128i*>(&base[a][4 * h]), base_v[a][h]);
-        unsigned entered = 0;  // lanes whose new cell is visible
-        for (; changed; changed &= changed - 1) {
-          const int l = std::countr_zero(changed);
-          const int64_t cx = base[0][l] >> 2, cy = base[1][l] >> 2, cz = base[2][l] >> 2;
-          int64_t block;
-          int cell;
-          if (const int shift = InvisibleShift(cx, cy, cz, &block, &cell)) {
-            const int64_t b64[3] = {base[0][l], base[1][l], base[2][l]};
-            const int64_t end = SkipEnd(rc[l], k, last[l], b64, shift);
-            skipped += static_cast<uint64_t>(end - k + 1);
-            next[l] = end + 1;
-            if (next[l] > last[l])
-              live &= ~(1u << l);
-            else
-              event = std::min(event, next[l]);
-            act &= ~(1u << l);
-            ptr[l] = kZeroBrick;
-            continue;
-          }
-          entered |= 1u << l;
-          brick[l] = ptr[l] = LaneBrick(l, cx, cy, cz);
-        }
+      __m128i same = _mm_set1_epi32(-1);
+      for (int a = 0; a < 3; ++a) same = _mm_and_si128(same, _mm_cmpeq_epi32(cell_v[a], cur_v[a]));
+      if (const unsigned changed =
+              ~static_cast<unsigned>(_mm_movemask_ps(_mm_castsi128_ps(same))) & p.act) {
+        alignas(16) int32_t base[3][L];
+        for (int a = 0; a < 3; ++a) _mm_store_si128(reinterpret_cast<__m128i*>(base[a]), base_v[a]);
+        const unsigned entered = EnterCells(&p, changed, base);
         // Their cells become current, in registers (no stores into a vector read next step).
-        for (int h = 0; h < H; ++h) {
-          const __m128i m = half_mask(entered, h);
-          for (int a = 0; a < 3; ++a) cur_v[a][h] = _mm_blendv_epi8(cur_v[a][h], cell_v[a][h], m);
-        }
-        if (!act) {
-          ++k;
-          event = std::min(event, k);  // re-derive the lanes at the next step
-          continue;
-        }
+        const __m128i m = _mm_cmpeq_epi32(
+            _mm_and_si128(_mm_set1_epi32(static_cast<int>(entered)), lane_bits), lane_bits);
+        for (int a = 0; a < 3; ++a) cur_v[a] = _mm_blendv_epi8(cur_v[a], cell_v[a], m);
+        if (!p.act) continue;
       }
-      samples += static_cast<uint64_t>(std::popcount(act));
-      for (int h = 0; h < H; ++h) {
-        // Brick offsets (bx & 3) + 5·((by & 3) + 5·(bz & 3)); idle lanes read the zero brick.
-        const __m128i ox = _mm_and_si128(base_v[0][h], three),
-                      oy = _mm_and_si128(base_v[1][h], three),
-                      oz = _mm_and_si128(base_v[2][h], three);
-        const __m128i yz = _mm_add_epi32(oy, _mm_add_epi32(_mm_slli_epi32(oz, 2), oz));
-        const __m128i off = _mm_add_epi32(ox, _mm_add_epi32(_mm_slli_epi32(yz, 2), yz));
-        alignas(16) int32_t offs[4];
-        _mm_store_si128(reinterpret_cast<__m128i*>(offs), off);
-        __m128 v1[4], v2[4];
-        for (int i = 0; i < 4; ++i) {
-          const float* p = ptr[4 * h + i] + offs[i];
-          constexpr int sy = kBrickEdge, sz = kBrickEdge * kBrickEdge;
-          v1[i] = _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(p)),
-                               reinterpret_cast<const __m64*>(p + sy));
-          v2[i] =
-              _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(p + sz)),
-                           reinterpret_cast<const __m64*>(p + sz + sy));
-        }
-        // Transposed: corner vectors across lanes (p0, p1, psy, psy1) and (psz … pszy1).
-        _MM_TRANSPOSE4_PS(v1[0], v1[1], v1[2], v1[3]);
-        _MM_TRANSPOSE4_PS(v2[0], v2[1], v2[2], v2[3]);
-        const __m128 fx = frac_v[0][h], fy = frac_v[1][h], fz = frac_v[2][h];
-        const __m128 c00 = _mm_add_ps(v1[0], _mm_mul_ps(_mm_sub_ps(v1[1], v1[0]), fx));
-        const __m128 c10 = _mm_add_ps(v1[2], _mm_mul_ps(_mm_sub_ps(v1[3], v1[2]), fx));
-        const __m128 c01 = _mm_add_ps(v2[0], _mm_mul_ps(_mm_sub_ps(v2[1], v2[0]), fx));
-        const __m128 c11 = _mm_add_ps(v2[2], _mm_mul_ps(_mm_sub_ps(v2[3], v2[2]), fx));
-        const __m128 c0 = _mm_add_ps(c00, _mm_mul_ps(_mm_sub_ps(c10, c00), fy));
-        const __m128 c1 = _mm_add_ps(c01, _mm_mul_ps(_mm_sub_ps(c11, c01), fy));
-        const __m128 value = _mm_add_ps(c0, _mm_mul_ps(_mm_sub_ps(c1, c0), fz));
-        // The table's Position and Entry (BakedTransferFunction::View), lane by lane the same.
-        __m128 pos = _mm_mul_ps(_mm_sub_ps(value, vmin_v), inv_v);
-        pos = _mm_and_ps(pos, _mm_cmpge_ps(pos, _mm_setzero_ps()));  // !(p >= 0) → 0, NaN too
-        pos = _mm_min_ps(entries_f_v, pos);
-        const __m128i idx = _mm_min_epi32(_mm_cvttps_epi32(pos), entries_max);
-        const __m128 tf_f = _mm_sub_ps(pos, _mm_cvtepi32_ps(idx));
-        alignas(16) int32_t idxs[4];
-        alignas(16) float tfs[4];
-        _mm_store_si128(reinterpret_cast<__m128i*>(idxs), idx);
-        _mm_store_ps(tfs, tf_f);
-        __m128 c[4];
-        for (int i = 0; i < 4; ++i) {
-          const Rgba* e = table.table + idxs[i];
-          c[i] = kernels::LerpRgbaSse2(&e[0].r, &e[1].r, tfs[i]);
-        }
-        _MM_TRANSPOSE4_PS(c[0], c[1], c[2], c[3]);  // now r, g, b, α across lanes
-        // Composite (w = 0 on idle lanes leaves their sums as they are).
-        const __m128 w = _mm_and_ps(_mm_mul_ps(_mm_sub_ps(one, acc_a[h]), c[3]),
-                                    _mm_castsi128_ps(half_mask(act, h)));
-        acc_r[h] = _mm_add_ps(acc_r[h], _mm_mul_ps(w, c[0]));
-        acc_g[h] = _mm_add_ps(acc_g[h], _mm_mul_ps(w, c[1]));
-        acc_b[h] = _mm_add_ps(acc_b[h], _mm_mul_ps(w, c[2]));
-        acc_a[h] = _mm_add_ps(acc_a[h], w);
-      }
-      unsigned stop = 0;
-      for (int h = 0; h < H; ++h)
-        stop |= static_cast<unsigned>(_mm_movemask_ps(_mm_cmpge_ps(acc_a[h], ert_v))) << (4 * h);
-      if ((stop &= act)) {
+      p.samples += static_cast<uint64_t>(std::popcount(p.act));
+      // Brick offsets (bx & 3) + 5·((by & 3) + 5·(bz & 3)); idle lanes read the zero brick.
+      const __m128i ox = _mm_and_si128(base_v[0], three), oy = _mm_and_si128(base_v[1], three),
+                    oz = _mm_and_si128(base_v[2], three);
+      const __m128i yz = _mm_add_epi32(oy, _mm_add_epi32(_mm_slli_epi32(oz, 2), oz));
+      const __m128i off = _mm_add_epi32(ox, _mm_add_epi32(_mm_slli_epi32(yz, 2), yz));
+      alignas(16) int32_t offs[L];
+      _mm_store_si128(reinterpret_cast<__m128i*>(offs), off);
+      const float* at[L];
+      for (int l = 0; l < L; ++l) at[l] = p.ptr[l] + offs[l];
+      __m128 v1[4], v2[4];
+      LoadCorners(at, v1, v2);
+      const __m128 fx = frac_v[0], fy = frac_v[1], fz = frac_v[2];
+      const __m128 c00 = _mm_add_ps(v1[0], _mm_mul_ps(_mm_sub_ps(v1[1], v1[0]), fx));
+      const __m128 c10 = _mm_add_ps(v1[2], _mm_mul_ps(_mm_sub_ps(v1[3], v1[2]), fx));
+      const __m128 c01 = _mm_add_ps(v2[0], _mm_mul_ps(_mm_sub_ps(v2[1], v2[0]), fx));
+      const __m128 c11 = _mm_add_ps(v2[2], _mm_mul_ps(_mm_sub_ps(v2[3], v2[2]), fx));
+      const __m128 c0 = _mm_add_ps(c00, _mm_mul_ps(_mm_sub_ps(c10, c00), fy));
+      const __m128 c1 = _mm_add_ps(c01, _mm_mul_ps(_mm_sub_ps(c11, c01), fy));
+      const __m128 value = _mm_add_ps(c0, _mm_mul_ps(_mm_sub_ps(c1, c0), fz));
+      // The table's Position and Entry (BakedTransferFunction::View), lane by lane the same.
+      __m128 pos = _mm_mul_ps(_mm_sub_ps(value, vmin_v), inv_v);
+      pos = _mm_and_ps(pos, _mm_cmpge_ps(pos, _mm_setzero_ps()));  // !(p >= 0) → 0, NaN too
+      pos = _mm_min_ps(entries_f_v, pos);
+      const __m128i idx = _mm_min_epi32(_mm_cvttps_epi32(pos), entries_max);
+      alignas(16) int32_t idxs[L];
+      alignas(16) float tfs[L];
+      _mm_store_si128(reinterpret_cast<__m128i*>(idxs), idx);
+      _mm_store_ps(tfs, _mm_sub_ps(pos, _mm_cvtepi32_ps(idx)));
+      __m128 c[4];
+      LoadEntries(table.table, idxs, tfs, c);
+      // Composite (w = 0 on idle lanes leaves their sums as they are).
+      const __m128 taking = _mm_castsi128_ps(_mm_cmpeq_epi32(
+          _mm_and_si128(_mm_set1_epi32(static_cast<int>(p.act)), lane_bits), lane_bits));
+      const __m128 w = _mm_and_ps(_mm_mul_ps(_mm_sub_ps(one, acc_a), c[3]), taking);
+      acc_r = _mm_add_ps(acc_r, _mm_mul_ps(w, c[0]));
+      acc_g = _mm_add_ps(acc_g, _mm_mul_ps(w, c[1]));
+      acc_b = _mm_add_ps(acc_b, _mm_mul_ps(w, c[2]));
+      acc_a = _mm_add_ps(acc_a, w);
+      if (const unsigned stop =
+              static_cast<unsigned>(_mm_movemask_ps(_mm_cmpge_ps(acc_a, ert_v))) & p.act) {
         counters.rays_terminated += static_cast<uint64_t>(std::popcount(stop));
-        live &= ~stop;
-        set_act(act & ~stop);
+        p.live &= ~stop;
+        SetAct(&p, p.act & ~stop);
       }
-      ++k;
+      ++p.k;
     }
-    counters.samples += samples;
-    counters.samples_skipped += skipped;
-    ForgetCurrentBrick();  // the scalar path's: the lanes' bricks may have replaced it
-    alignas(16) float r[kLanes], g[kLanes], b[kLanes], a[kLanes];
-    for (int h = 0; h < H; ++h) {
-      _mm_store_ps(r + 4 * h, acc_r[h]);
-      _mm_store_ps(g + 4 * h, acc_g[h]);
-      _mm_store_ps(b + 4 * h, acc_b[h]);
-      _mm_store_ps(a + 4 * h, acc_a[h]);
-    }
-    for (int l = 0; l < lanes; ++l) Finish(r[l], g[l], b[l], a[l], out + l * channels);
+    alignas(16) float sums[4][L];
+    _mm_store_ps(sums[0], acc_r);
+    _mm_store_ps(sums[1], acc_g);
+    _mm_store_ps(sums[2], acc_b);
+    _mm_store_ps(sums[3], acc_a);
+    FinishLanes(p, sums, lanes, out, channels);
   }
+
+#if ZC_RENDER_AVX2
+  // RenderPacket on eight lanes: the same operations in 256-bit vectors (no FMA: each multiply
+  // and add rounds as the scalar definition does).
+  __attribute__((target("avx2"))) void RenderPacketAvx2(int x0, int y, int lanes, float* out,
+                                                        int channels) {
+    constexpr int L = 8;
+    Lanes<L> p;
+    StartLanes(&p, x0, y, lanes);
+    const BakedTransferFunction::View table = scene.table().view();
+    const __m256d zero_d = _mm256_setzero_pd();
+    __m256d top_d[3];
+    __m256i cur_v[3];
+    for (int a = 0; a < 3; ++a) {
+      top_d[a] = _mm256_set1_pd(top[a]);
+      cur_v[a] = _mm256_set1_epi32(-1);
+    }
+    __m256 acc_r = _mm256_setzero_ps(), acc_g = acc_r, acc_b = acc_r, acc_a = acc_r;
+    const __m256 one = _mm256_set1_ps(1.0f),
+                 ert_v = _mm256_set1_ps(ert_enabled ? static_cast<float>(scene.request().ert)
+                                                    : INFINITY);
+    const __m256 vmin_v = _mm256_set1_ps(table.vmin_f), inv_v = _mm256_set1_ps(table.inv_width);
+    const __m256 entries_f_v = _mm256_set1_ps(table.entries_f);
+    const __m256i entries_max = _mm256_set1_epi32(table.entries - 1);
+    const __m256i lane_bits = _mm256_set_epi32(128, 64, 32, 16, 8, 4, 2, 1),
+                  three = _mm256_set1_epi32(3);
+    while (PrepareStep(&p)) {
+      const __m256d kd = _mm256_set1_pd(static_cast<double>(p.k));
+      __m256i base_v[3], cell_v[3];
+      __m256 frac_v[3];
+      for (int a = 0; a < 3; ++a) {
+        __m256d lo =
+            _mm256_add_pd(_mm256_load_pd(p.q0[a]), _mm256_mul_pd(kd, _mm256_load_pd(p.dq[a])));
+        __m256d hi = _mm256_add_pd(_mm256_load_pd(p.q0[a] + 4),
+                                   _mm256_mul_pd(kd, _mm256_load_pd(p.dq[a] + 4)));
+        lo = _mm256_min_pd(top_d[a], _mm256_max_pd(zero_d, lo));
+        hi = _mm256_min_pd(top_d[a], _mm256_max_pd(zero_d, hi));
+        const __m128i ilo = _mm256_cvttpd_epi32(lo), ihi = _mm256_cvttpd_epi32(hi);
+        base_v[a] = _mm256_set_m128i(ihi, ilo);
+        cell_v[a] = _mm256_srai_epi32(base_v[a], 2);
+        frac_v[a] = _mm256_set_m128(_mm256_cvtpd_ps(_mm256_sub_pd(hi, _mm256_cvtepi32_pd(ihi))),
+                                    _mm256_cvtpd_ps(_mm256_sub_pd(lo, _mm256_cvtepi32_pd(ilo))));
+      }
+      __m256i same = _mm256_set1_epi32(-1);
+      for (int a = 0; a < 3; ++a)
+        same = _mm256_and_si256(same, _mm256_cmpeq_epi32(cell_v[a], cur_v[a]));
+      if (const unsigned changed =
+              ~static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(same))) & p.act) {
+        alignas(32) int32_t base[3][L];
+        for (int a = 0; a < 3; ++a)
+          _mm256_store_si256(reinterpret_cast<__m256i*>(base[a]), base_v[a]);
+        const unsigned entered = EnterCells(&p, changed, base);
+        const __m256i m = _mm256_cmpeq_epi32(
+            _mm256_and_si256(_mm256_set1_epi32(static_cast<int>(entered)), lane_bits), lane_bits);
+        for (int a = 0; a < 3; ++a) cur_v[a] = _mm256_blendv_epi8(cur_v[a], cell_v[a], m);
+        if (!p.act) continue;
+      }
+      p.samples += static_cast<uint64_t>(std::popcount(p.act));
+      const __m256i ox = _mm256_and_si256(base_v[0], three),
+                    oy = _mm256_and_si256(base_v[1], three),
+                    oz = _mm256_and_si256(base_v[2], three);
+      const __m256i yz = _mm256_add_epi32(oy, _mm256_add_epi32(_mm256_slli_epi32(oz, 2), oz));
+      const __m256i off = _mm256_add_epi32(ox, _mm256_add_epi32(_mm256_slli_epi32(yz, 2), yz));
+      alignas(32) int32_t offs[L];
+      _mm256_store_si256(reinterpret_cast<__m256i*>(offs), off);
+      const float* at[L];
+      for (int l = 0; l < L; ++l) at[l] = p.ptr[l] + offs[l];
+      __m128 v1[8], v2[8];
+      LoadCorners(at, v1, v2);
+      LoadCorners(at + 4, v1 + 4, v2 + 4);
+      __m256 c1v[4], c2v[4];  // corner vectors of all eight lanes
+      for (int c = 0; c < 4; ++c) {
+        c1v[c] = _mm256_set_m128(v1[4 + c], v1[c]);
+        c2v[c] = _mm256_set_m128(v2[4 + c], v2[c]);
+      }
+      const __m256 fx = frac_v[0], fy = frac_v[1], fz = frac_v[2];
+      const __m256 c00 = _mm256_add_ps(c1v[0], _mm256_mul_ps(_mm256_sub_ps(c1v[1], c1v[0]), fx));
+      const __m256 c10 = _mm256_add_ps(c1v[2], _mm256_mul_ps(_mm256_sub_ps(c1v[3], c1v[2]), fx));
+      const __m256 c01 = _mm256_add_ps(c2v[0], _mm256_mul_ps(_mm256_sub_ps(c2v[1], c2v[0]), fx));
+      const __m256 c11 = _mm256_add_ps(c2v[2], _mm256_mul_ps(_mm256_sub_ps(c2v[3], c2v[2]), fx));
+      const __m256 c0 = _mm256_add_ps(c00, _mm256_mul_ps(_mm256_sub_ps(c10, c00), fy));
+      const __m256 c1 = _mm256_add_ps(c01, _mm256_mul_ps(_mm256_sub_ps(c11, c01), fy));
+      const __m256 value = _mm256_add_ps(c0, _mm256_mul_ps(_mm256_sub_ps(c1, c0), fz));
+      __m256 pos = _mm256_mul_ps(_mm256_sub_ps(value, vmin_v), inv_v);
+      pos = _mm256_and_ps(pos, _mm256_cmp_ps(pos, _mm256_setzero_ps(), _CMP_GE_OQ));
+      pos = _mm256_min_ps(entries_f_v, pos);
+      const __m256i idx = _mm256_min_epi32(_mm256_cvttps_epi32(pos), entries_max);
+      alignas(32) int32_t idxs[L];
+      alignas(32) float tfs[L];
+      _mm256_store_si256(reinterpret_cast<__m256i*>(idxs), idx);
+      _mm256_store_ps(tfs, _mm256_sub_ps(pos, _mm256_cvtepi32_ps(idx)));
+      __m128 e[8];
+      LoadEntries(table.table, idxs, tfs, e);
+      LoadEntries(table.table, idxs + 4, tfs + 4, e + 4);
+      __m256 rgba[4];
+      for (int c = 0; c < 4; ++c) rgba[c] = _mm256_set_m128(e[4 + c], e[c]);
+      const __m256 taking = _mm256_castsi256_ps(_mm256_cmpeq_epi32(
+          _mm256_and_si256(_mm256_set1_epi32(static_cast<int>(p.act)), lane_bits), lane_bits));
+      const __m256 w = _mm256_and_ps(_mm256_mul_ps(_mm256_sub_ps(one, acc_a), rgba[3]), taking);
+      acc_r = _mm256_add_ps(acc_r, _mm256_mul_ps(w, rgba[0]));
+      acc_g = _mm256_add_ps(acc_g, _mm256_mul_ps(w, rgba[1]));
+      acc_b = _mm256_add_ps(acc_b, _mm256_mul_ps(w, rgba[2]));
+      acc_a = _mm256_add_ps(acc_a, w);
+      if (const unsigned stop =
+              static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(acc_a, ert_v, _CMP_GE_OQ))) &
+              p.act) {
+        counters.rays_terminated += static_cast<uint64_t>(std::popcount(stop));
+        p.live &= ~stop;
+        SetAct(&p, p.act & ~stop);
+      }
+      ++p.k;
+    }
+    alignas(32) float sums[4][L];
+    _mm256_store_ps(sums[0], acc_r);
+    _mm256_store_ps(sums[1], acc_g);
+    _mm256_store_ps(sums[2], acc_b);
+    _mm256_store_ps(sums[3], acc_a);
+    FinishLanes(p, sums, lanes, out, channels);
+  }
+#endif
 #endif
 
   // Two-sided Blinn–Phong with a headlight (DESIGN §3): light and eye along −ω, so h = −ω.
@@ -790,8 +957,8 @@ struct TileWorker::Impl {
   size_t mask = 0;
   int64_t last_key = -1;
   const float* last_brick = nullptr;
-  bool packets = false;      // RenderPacket serves this scene (see there)
-  size_t lane_slot[8] = {};  // RenderPacket's lanes: the brick slot each reads
+  int packet_lanes = 1;      // 8: RenderPacketAvx2, 4: RenderPacket, 1: RenderPixel
+  size_t lane_slot[8] = {};  // a packet's lanes: the brick slot each reads
   std::array<int64_t, 3> bc{};
   double top[3] = {0, 0, 0};  // n − 1 per axis: the clamp of voxel coordinates
   bool narrow = true;         // every dimension fits the 32-bit conversion of Split3Sse2
@@ -817,11 +984,18 @@ void TileWorker::RenderTile(const TileRect& rect, float* pixels) {
   float px[4];
   for (int y = rect.y0; y < rect.y1; ++y) {
 #if ZC_RENDER_PACKETS
-    if (impl_->packets) {
+    if (const int lanes = impl_->packet_lanes; lanes > 1) {
       float* row = pixels + static_cast<size_t>(y - rect.y0) * rect.width() * ch;
-      for (int x = rect.x0; x < rect.x1; x += Impl::kLanes)
-        impl_->RenderPacket(x, y, std::min(Impl::kLanes, rect.x1 - x),
-                            row + static_cast<size_t>(x - rect.x0) * ch, ch);
+      for (int x = rect.x0; x < rect.x1; x += lanes) {
+        float* out = row + static_cast<size_t>(x - rect.x0) * ch;
+#if ZC_RENDER_AVX2
+        if (lanes == 8) {
+          impl_->RenderPacketAvx2(x, y, std::min(8, rect.x1 - x), out, ch);
+          continue;
+        }
+#endif
+        impl_->RenderPacket(x, y, std::min(4, rect.x1 - x), out, ch);
+      }
       continue;
     }
 #endif

@@ -36,6 +36,11 @@ inline double SampleDelta(double step, const std::array<double, 3>& spacing) {
   return step * std::min({spacing[0], spacing[1], spacing[2]});
 }
 
+// The widest packet of rays a TileWorker made afterwards may trace together: 8 (AVX2, where
+// the CPU has it), 4 (SSE4.1) or 1 (one ray at a time). Every width gives the same pixels and
+// counters (tests compare them); the default, 8, is the fastest.
+void SetMaxPacketLanes(int lanes);
+
 // Throws zc::Error naming the flag for steps, sizes, ert or background out of range.
 void ValidateRequest(const RenderRequest& request);
 

@@ -404,10 +404,11 @@ TEST(RayCaster, ExtremesRenderFinitePixels) {
   }
 }
 
-// Unshaded scalar volumes are rendered four rays at a time (SSE lanes); tracking visible cells
-// takes the one-ray path. Both must give the same bits and count the same samples, whatever
-// the camera, the step, the image width (partial packets) or the lossy data's empty space.
-TEST(RayCaster, FourRayPacketsGiveTheOneRayPathsBits) {
+// Unshaded scalar volumes are rendered eight rays at a time (AVX2 lanes, where the CPU has
+// them) or four (SSE4.1); tracking visible cells takes the one-ray path. All must give the same
+// bits and count the same samples, whatever the camera, the step, the image width (partial
+// packets) or the lossy data's empty space.
+TEST(RayCaster, RayPacketsGiveTheOneRayPathsBits) {
   const auto v = test::Phantom({37, 30, 26}, VoxelType::kU16, 4000);
   const auto file = Compress(v, 0.07);
   const CompressedSource src(file->volume());
@@ -443,15 +444,21 @@ TEST(RayCaster, FourRayPacketsGiveTheOneRayPathsBits) {
     req.camera = {c.az, c.el, c.zoom, c.fov};
     req.ert = c.ert;
     req.alpha = c.alpha;
-    const Frame packets = Render(*c.src, req, c.tile, 2);
     req.track_visible_cells = true;
     const Frame rays = Render(*c.src, req, c.tile, 1);
-    ASSERT_EQ(packets.pixels.size(), rays.pixels.size());
-    EXPECT_EQ(std::memcmp(packets.pixels.data(), rays.pixels.data(), rays.pixels.size() * 4), 0);
-    EXPECT_EQ(packets.counters.samples, rays.counters.samples);
-    EXPECT_EQ(packets.counters.samples_skipped, rays.counters.samples_skipped);
-    EXPECT_EQ(packets.counters.rays_terminated, rays.counters.rays_terminated);
     EXPECT_GT(rays.counters.samples, 0u);
+    req.track_visible_cells = false;
+    for (int lanes : {8, 4}) {
+      SCOPED_TRACE(lanes);
+      SetMaxPacketLanes(lanes);
+      const Frame packets = Render(*c.src, req, c.tile, 2);
+      ASSERT_EQ(packets.pixels.size(), rays.pixels.size());
+      EXPECT_EQ(std::memcmp(packets.pixels.data(), rays.pixels.data(), rays.pixels.size() * 4), 0);
+      EXPECT_EQ(packets.counters.samples, rays.counters.samples);
+      EXPECT_EQ(packets.counters.samples_skipped, rays.counters.samples_skipped);
+      EXPECT_EQ(packets.counters.rays_terminated, rays.counters.rays_terminated);
+    }
+    SetMaxPacketLanes(8);
   }
 }
 
