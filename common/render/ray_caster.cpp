@@ -223,6 +223,8 @@ struct TileWorker::Impl {
 
   // Fills a 5³ brick of voxels (4cx..4cx+4, ...) clamped to the volume, from ≤ 8 cells.
   __attribute__((noinline)) void Assemble(int64_t cx, int64_t cy, int64_t cz, float* brick) {
+    if (vpv == 1 && 4 * cx + 4 <= n[0] - 1 && 4 * cy + 4 <= n[1] - 1 && 4 * cz + 4 <= n[2] - 1)
+      return AssembleInterior(cx, cy, cz, brick);
     const int64_t c[3] = {cx, cy, cz};
     int64_t voxel[3][kBrickEdge];
     for (int a = 0; a < 3; ++a)
@@ -261,6 +263,28 @@ struct TileWorker::Impl {
                 for (int ch = 0; ch + 1 < vpv; ++ch) out[ch] = in[ch];
                 out[vpv - 1] = in[vpv - 1] * scale + offset;
               }
+        }
+  }
+  // Assemble for a scalar brick clear of the volume's far faces (no clamping): the cell and its
+  // +x, +y, +z neighbours give whole rows of 4 (or the one voxel of the apron), the same
+  // value · scale + offset per voxel.
+  void AssembleInterior(int64_t cx, int64_t cy, int64_t cz, float* brick) {
+    const float scale = source.value_scale(), offset = source.value_offset();
+    for (int dz = 0; dz < 2; ++dz)
+      for (int dy = 0; dy < 2; ++dy)
+        for (int dx = 0; dx < 2; ++dx) {
+          const int64_t x = cx + dx, y = cy + dy, z = cz + dz;  // the source cell
+          const int64_t block = (x >> 2) + n_blocks_x() * ((y >> 2) + n_blocks_y() * (z >> 2));
+          const float* values =
+              thread->Cell(block, codec::CellIndex(static_cast<int>(x & 3), static_cast<int>(y & 3),
+                                                   static_cast<int>(z & 3)));
+          const int rows_y = dy ? 1 : 4, rows_z = dz ? 1 : 4, width = dx ? 1 : 4;
+          for (int lz = 0; lz < rows_z; ++lz)
+            for (int ly = 0; ly < rows_y; ++ly) {
+              const float* in = values + 4 * ly + 16 * lz;
+              float* out = brick + 4 * dx + kBrickEdge * (4 * dy + ly + kBrickEdge * (4 * dz + lz));
+              for (int lx = 0; lx < width; ++lx) out[lx] = in[lx] * scale + offset;
+            }
         }
   }
   int64_t n_blocks_x() const {
