@@ -665,6 +665,16 @@ struct TileWorker::Impl {
     return entered;
   }
 
+  // The lanes of `reached` (A ≥ ert after sample k) that were taking samples stop there.
+  template <int L>
+  void StopLanes(Lanes<L>* p, unsigned reached) {
+    if (const unsigned stop = reached & p->act) {
+      counters.rays_terminated += static_cast<uint64_t>(std::popcount(stop));
+      p->live &= ~stop;
+      SetAct(p, p->act & ~stop);
+    }
+  }
+
   template <int L>
   void FinishLanes(const Lanes<L>& p, const float (*sums)[L], int lanes, float* out, int channels) {
     counters.samples += p.samples;
@@ -805,12 +815,7 @@ struct TileWorker::Impl {
       acc_g = _mm_add_ps(acc_g, _mm_mul_ps(w, c[1]));
       acc_b = _mm_add_ps(acc_b, _mm_mul_ps(w, c[2]));
       acc_a = _mm_add_ps(acc_a, w);
-      if (const unsigned stop =
-              static_cast<unsigned>(_mm_movemask_ps(_mm_cmpge_ps(acc_a, ert_v))) & p.act) {
-        counters.rays_terminated += static_cast<uint64_t>(std::popcount(stop));
-        p.live &= ~stop;
-        SetAct(&p, p.act & ~stop);
-      }
+      StopLanes(&p, static_cast<unsigned>(_mm_movemask_ps(_mm_cmpge_ps(acc_a, ert_v))));
       ++p.k;
     }
     alignas(16) float sums[4][L];
@@ -923,13 +928,8 @@ struct TileWorker::Impl {
       acc_g = _mm256_add_ps(acc_g, _mm256_mul_ps(w, rgba[1]));
       acc_b = _mm256_add_ps(acc_b, _mm256_mul_ps(w, rgba[2]));
       acc_a = _mm256_add_ps(acc_a, w);
-      if (const unsigned stop =
-              static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(acc_a, ert_v, _CMP_GE_OQ))) &
-              p.act) {
-        counters.rays_terminated += static_cast<uint64_t>(std::popcount(stop));
-        p.live &= ~stop;
-        SetAct(&p, p.act & ~stop);
-      }
+      StopLanes(&p,
+                static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(acc_a, ert_v, _CMP_GE_OQ))));
       ++p.k;
     }
     alignas(32) float sums[4][L];
