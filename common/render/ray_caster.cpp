@@ -554,6 +554,22 @@ struct TileWorker::Impl {
   // bits. The lanes step through k together; a lane takes sample k when k is in its range and
   // not inside a region it skips; a lane that enters another cell asks the visibility masks
   // alone (InvisibleShift and SkipEnd, as RenderRay does).
+  // A packet's pixels: lane l is pixel (x0 + l % pw, y0 + l / pw) if that lies within w × h,
+  // written at out + (l / pw)·row_stride + (l % pw)·channels.
+  struct PacketRect {
+    int x0, y0, w, h, pw;
+    float* out;
+    size_t row_stride;
+    int channels;
+    bool Has(int l) const { return l % pw < w && l / pw < h; }
+    int X(int l) const { return x0 + l % pw; }
+    int Y(int l) const { return y0 + l / pw; }
+    float* Out(int l) const {
+      return out + static_cast<size_t>(l / pw) * row_stride +
+             static_cast<size_t>(l % pw) * channels;
+    }
+  };
+
   // The scalar side of a packet of L rays: their coordinates, ranges and skips, bricks, and
   // which lanes take sample k. The lanes change only at events (a lane's range starts or ends,
   // a skip ends: the first step at k ≥ event re-derives them) and where a skip starts or ERT
@@ -571,12 +587,12 @@ struct TileWorker::Impl {
   };
 
   template <int L>
-  void StartLanes(Lanes<L>* p, int x0, int y, int lanes) {
+  void StartLanes(Lanes<L>* p, const PacketRect& r) {
     for (int l = 0; l < L; ++l) {
       p->next[l] = 0;
       p->last[l] = -1;
-      if (l < lanes) {
-        const Ray ray = camera().PixelRay(x0 + l, y);
+      if (r.Has(l)) {
+        const Ray ray = camera().PixelRay(r.X(l), r.Y(l));
         const SampleRange range = SampleIndexRange(ray, camera().box_min(), box_hi, scene.delta());
         p->rc[l] = CoordsOf(ray);
         p->next[l] = range.first;
@@ -676,12 +692,12 @@ struct TileWorker::Impl {
   }
 
   template <int L>
-  void FinishLanes(const Lanes<L>& p, const float (*sums)[L], int lanes, float* out, int channels) {
+  void FinishLanes(const Lanes<L>& p, const float (*sums)[L], const PacketRect& r) {
     counters.samples += p.samples;
     counters.samples_skipped += p.skipped;
     ForgetCurrentBrick();  // the one-ray path's: the lanes' bricks may have replaced it
-    for (int l = 0; l < lanes; ++l)
-      Finish(sums[0][l], sums[1][l], sums[2][l], sums[3][l], out + l * channels);
+    for (int l = 0; l < L; ++l)
+      if (r.Has(l)) Finish(sums[0][l], sums[1][l], sums[2][l], sums[3][l], r.Out(l));
   }
 
   // The brick of cell (cx, cy, cz) for lane l, never evicting a brick another lane reads: on a
@@ -727,10 +743,10 @@ struct TileWorker::Impl {
     _MM_TRANSPOSE4_PS(c[0], c[1], c[2], c[3]);
   }
 
-  void RenderPacket(int x0, int y, int lanes, float* out, int channels) {
+  void RenderPacket(const PacketRect& r) {
     constexpr int L = 4;
     Lanes<L> p;
-    StartLanes(&p, x0, y, lanes);
+    StartLanes(&p, r);
     const BakedTransferFunction::View table = scene.table().view();
     const __m128d zero_d = _mm_setzero_pd();
     __m128d top_d[3];
@@ -823,17 +839,16 @@ struct TileWorker::Impl {
     _mm_store_ps(sums[1], acc_g);
     _mm_store_ps(sums[2], acc_b);
     _mm_store_ps(sums[3], acc_a);
-    FinishLanes(p, sums, lanes, out, channels);
+    FinishLanes(p, sums, r);
   }
 
 #if ZC_RENDER_AVX2
   // RenderPacket on eight lanes: the same operations in 256-bit vectors (no FMA: each multiply
   // and add rounds as the scalar definition does).
-  __attribute__((target("avx2"))) void RenderPacketAvx2(int x0, int y, int lanes, float* out,
-                                                        int channels) {
+  __attribute__((target("avx2"))) void RenderPacketAvx2(const PacketRect& r) {
     constexpr int L = 8;
     Lanes<L> p;
-    StartLanes(&p, x0, y, lanes);
+    StartLanes(&p, r);
     const BakedTransferFunction::View table = scene.table().view();
     const __m256d zero_d = _mm256_setzero_pd();
     __m256d top_d[3];
@@ -937,7 +952,7 @@ struct TileWorker::Impl {
     _mm256_store_ps(sums[1], acc_g);
     _mm256_store_ps(sums[2], acc_b);
     _mm256_store_ps(sums[3], acc_a);
-    FinishLanes(p, sums, lanes, out, channels);
+    FinishLanes(p, sums, r);
   }
 #endif
 #endif
@@ -1008,18 +1023,29 @@ void TileWorker::RenderTile(const TileRect& rect, float* pixels) {
   float px[4];
   for (int y = rect.y0; y < rect.y1; ++y) {
 #if ZC_RENDER_PACKETS
+    // Packets of 4 × 2 pixels (AVX2) or 2 × 2 (SSE4.1): compact, so their rays stay together.
     if (const int lanes = impl_->packet_lanes; lanes > 1) {
-      float* row = pixels + static_cast<size_t>(y - rect.y0) * rect.width() * ch;
-      for (int x = rect.x0; x < rect.x1; x += lanes) {
-        float* out = row + static_cast<size_t>(x - rect.x0) * ch;
+      const int pw = lanes == 8 ? 4 : 2;
+      const size_t stride = static_cast<size_t>(rect.width()) * ch;
+      for (int x = rect.x0; x < rect.x1; x += pw) {
+        const Impl::PacketRect packet{
+            x,
+            y,
+            std::min(pw, rect.x1 - x),
+            std::min(2, rect.y1 - y),
+            pw,
+            pixels + (y - rect.y0) * stride + static_cast<size_t>(x - rect.x0) * ch,
+            stride,
+            ch};
 #if ZC_RENDER_AVX2
         if (lanes == 8) {
-          impl_->RenderPacketAvx2(x, y, std::min(8, rect.x1 - x), out, ch);
+          impl_->RenderPacketAvx2(packet);
           continue;
         }
 #endif
-        impl_->RenderPacket(x, y, std::min(4, rect.x1 - x), out, ch);
+        impl_->RenderPacket(packet);
       }
+      ++y;  // the packets took two rows
       continue;
     }
 #endif
