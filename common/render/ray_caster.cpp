@@ -300,7 +300,7 @@ struct TileWorker::Impl {
     const int lx = static_cast<int>(base[0] & 3), ly = static_cast<int>(base[1] & 3),
               lz = static_cast<int>(base[2] & 3);
     const float* p = b + (lx + kBrickEdge * (ly + kBrickEdge * lz)) * vpv + ch;
-    return vpv == 1 ? Trilinear<1>(p, f) : Trilinear<4>(p, f);
+    return vpv == 1 ? kernels::TrilinearStrided<1>(p, f) : kernels::TrilinearStrided<4>(p, f);
   }
 
   float ValueAt(const Vec3d& p) {
@@ -377,21 +377,9 @@ struct TileWorker::Impl {
       return kernels::TrilinearScalar(p, f);
 #endif
     } else {
-      return Trilinear<kVpv>(p + kVpv - 1, f);
+      return kernels::TrilinearStrided<kVpv>(p + kVpv - 1, f);
     }
   }
-  template <int kVpv>
-  __attribute__((always_inline)) static float Trilinear(const float* p, const float* f) {
-    constexpr int sx = kVpv, sy = kBrickEdge * kVpv, sz = kBrickEdge * kBrickEdge * kVpv;
-    const float c00 = p[0] + (p[sx] - p[0]) * f[0];
-    const float c10 = p[sy] + (p[sy + sx] - p[sy]) * f[0];
-    const float c01 = p[sz] + (p[sz + sx] - p[sz]) * f[0];
-    const float c11 = p[sz + sy] + (p[sz + sy + sx] - p[sz + sy]) * f[0];
-    const float c0 = c00 + (c10 - c00) * f[1];
-    const float c1 = c01 + (c11 - c01) * f[1];
-    return c0 + (c1 - c0) * f[2];
-  }
-
   static constexpr int kMaxLanes = 8;  // the widest packet of rays (see RenderPacket)
 
   // Front-to-back sums C (r, g, b) and A of one ray.
@@ -518,7 +506,8 @@ struct TileWorker::Impl {
         for (int i = 0; i < 4; ++i) rgb[i] = c[i];
 #endif
         if constexpr (kVpv == 4)
-          for (int ch = 0; ch < 3; ++ch) rgb[ch] = Trilinear<4>(p + ch, f) * (1.0f / 255.0f);
+          for (int ch = 0; ch < 3; ++ch)
+            rgb[ch] = kernels::TrilinearStrided<4>(p + ch, f) * (1.0f / 255.0f);
         if (shading.enabled) {
           Shade(SamplePoint(ray, k, scene.delta()), ray.dir, &rgb[0], &rgb[1], &rgb[2]);
           cur_brick = Brick(cx, cy, cz);  // the gradient's bricks may have evicted it

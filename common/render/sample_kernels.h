@@ -6,7 +6,7 @@
 //
 //   SplitAxis     voxel coordinate → clamped base voxel and fraction (one axis);
 //   Split3        the same for x, y, z of sample k: q = q0 + k·dq;
-//   Trilinear     trilinear interpolation in a 5×5×5 brick of one value per voxel;
+//   Trilinear     trilinear interpolation in a 5×5×5 brick (Strided: of several values);
 //   LerpRgba      the baked table's interpolation between two entries.
 #pragma once
 
@@ -38,16 +38,21 @@ inline void Split3Scalar(const double* q0, const double* dq, const double* top, 
   for (int a = 0; a < 3; ++a) SplitAxis(q0[a] + kd * dq[a], top[a], &base[a], &frac[a]);
 }
 
-// c00 = p0 + (p1 − p0)·fx for the four x-edges, then along y, then along z.
-inline float TrilinearScalar(const float* p, const float* f) {
-  constexpr int sy = kBrickEdge, sz = kBrickEdge * kBrickEdge;
-  const float c00 = p[0] + (p[1] - p[0]) * f[0];
-  const float c10 = p[sy] + (p[sy + 1] - p[sy]) * f[0];
-  const float c01 = p[sz] + (p[sz + 1] - p[sz]) * f[0];
-  const float c11 = p[sz + sy] + (p[sz + sy + 1] - p[sz + sy]) * f[0];
+// c00 = p0 + (p1 − p0)·fx for the four x-edges, then along y, then along z, in a brick of
+// kStride floats per voxel (p points at the channel interpolated).
+template <int kStride>
+inline float TrilinearStrided(const float* p, const float* f) {
+  constexpr int sx = kStride, sy = kBrickEdge * kStride, sz = kBrickEdge * kBrickEdge * kStride;
+  const float c00 = p[0] + (p[sx] - p[0]) * f[0];
+  const float c10 = p[sy] + (p[sy + sx] - p[sy]) * f[0];
+  const float c01 = p[sz] + (p[sz + sx] - p[sz]) * f[0];
+  const float c11 = p[sz + sy] + (p[sz + sy + sx] - p[sz + sy]) * f[0];
   const float c0 = c00 + (c10 - c00) * f[1];
   const float c1 = c01 + (c11 - c01) * f[1];
   return c0 + (c1 - c0) * f[2];
+}
+inline float TrilinearScalar(const float* p, const float* f) {
+  return TrilinearStrided<1>(p, f);
 }
 
 // out[c] = lo[c] + (hi[c] − lo[c])·f for c = 0..3.
