@@ -3,6 +3,7 @@
 #include <atomic>
 #include <bit>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -105,6 +106,22 @@ std::vector<uint8_t> BackgroundTilesPerPixel(const Camera& camera, double delta,
   return background;
 }
 
+TileQueue::TileQueue(int64_t tiles, int threads) {
+  const int count = (std::max(1, threads) + 1) / 2;
+  bands_.resize(static_cast<size_t>(count));
+  for (int b = 0; b < count; ++b) bands_[b] = {tiles * b / count, tiles * (b + 1) / count};
+}
+
+int64_t TileQueue::Next(int thread) {
+  std::lock_guard lock(mutex_);
+  Band& own = bands_[static_cast<size_t>(thread / 2)];
+  if (own.front < own.back) return thread % 2 == 0 ? own.front++ : --own.back;
+  Band* victim = nullptr;
+  for (Band& b : bands_)
+    if (b.back - b.front > (victim ? victim->back - victim->front : 0)) victim = &b;
+  return victim ? --victim->back : -1;
+}
+
 Frame RenderFrame(const Scene& scene, const FrameOptions& options) {
   const RenderRequest& req = scene.request();
   Frame frame;
@@ -117,46 +134,28 @@ Frame RenderFrame(const Scene& scene, const FrameOptions& options) {
   const int threads =
       static_cast<int>(std::min<int64_t>(options.threads > 0 ? options.threads : HardwareThreads(),
                                          std::max<int64_t>(1, frame.tiles)));
-  // Each thread starts on its own contiguous band of tiles (so its private cell cache sees a
-  // compact part of the volume) and, when done, steals tiles from the far end of the largest
-  // remaining band: dynamic balance with few cells decoded twice.
-  struct Band {
-    int64_t front, back;  // remaining tiles [front, back)
-  };
-  std::vector<Band> bands(threads);
-  for (int t = 0; t < threads; ++t)
-    bands[t] = {frame.tiles * t / threads, frame.tiles * (t + 1) / threads};
-  std::mutex band_mutex;
-  auto next_tile = [&](int t) -> int64_t {
-    std::lock_guard lock(band_mutex);
-    if (bands[t].front < bands[t].back) return bands[t].front++;
-    int victim = -1;
-    int64_t most = 0;
-    for (int v = 0; v < threads; ++v)
-      if (bands[v].back - bands[v].front > most) {
-        most = bands[v].back - bands[v].front;
-        victim = v;
-      }
-    return victim < 0 ? -1 : --bands[victim].back;
-  };
+  TileQueue queue(frame.tiles, threads);
   std::vector<std::unique_ptr<TileWorker>> workers(threads);
   if (options.thread_cells && options.thread_cells->size() < static_cast<size_t>(threads))
     options.thread_cells->resize(static_cast<size_t>(threads));
   std::atomic<int64_t> done{0};
-  ParallelForWithThread(threads, threads, [&](int64_t body, int thread) {
+  ParallelForWithThread(threads, threads, [&](int64_t body, int) {
     // One TileWorker per body, not per thread: a loaded machine may run both bodies on one
     // thread, one after the other, and the second must not replace the first's counters.
     auto& worker = workers[static_cast<size_t>(body)];
     if (options.thread_cells) {
-      auto& cells = (*options.thread_cells)[thread];
+      // By body, not by OS thread: body b is TileQueue thread b every frame and starts on the
+      // same tiles, so its cells are the ones it used last frame (whichever OS thread runs it;
+      // one at a time).
+      auto& cells = (*options.thread_cells)[static_cast<size_t>(body)];
       if (!cells) cells = scene.source().OpenThread(req.cell_cache_bytes);
       worker = std::make_unique<TileWorker>(scene, cells.get());
     } else {
       worker = std::make_unique<TileWorker>(scene);
     }
     std::vector<float> px;
-    for (int64_t t = next_tile(static_cast<int>(body)); t >= 0;
-         t = next_tile(static_cast<int>(body))) {
+    for (int64_t t = queue.Next(static_cast<int>(body)); t >= 0;
+         t = queue.Next(static_cast<int>(body))) {
       const TileRect& r = tiles[t];
       px.resize(static_cast<size_t>(r.width()) * r.height() * frame.channels);
       worker->RenderTile(r, px.data());
@@ -177,6 +176,11 @@ Frame RenderFrame(const Scene& scene, const FrameOptions& options) {
     if (visible.size() < v.size()) visible.resize(v.size(), 0);
     for (size_t i = 0; i < v.size(); ++i) visible[i] |= v[i];
   }
+  fprintf(stderr, "DBG frame decoded %llu hits %llu bricks %llu samples %llu\n",
+          (unsigned long long)frame.counters.cells_decoded,
+          (unsigned long long)frame.counters.cache_hits,
+          (unsigned long long)frame.counters.bricks_assembled,
+          (unsigned long long)frame.counters.samples);
   for (uint64_t bits : visible)
     frame.cells_with_visible_samples += static_cast<uint64_t>(std::popcount(bits));
   return frame;

@@ -3,6 +3,7 @@
 
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <vector>
 
 #include "common/render/ray_caster.h"
@@ -16,6 +17,7 @@ struct FrameOptions {
   std::function<void(int64_t, int64_t)> progress;
   // Optional per-thread decoded-cell caches that outlive the frame (of the scene's source):
   // grown to `threads` entries on first use and reused by later frames, as a farm worker does.
+  // Entry i serves the frame's i-th TileQueue thread, which starts where it did last frame.
   std::vector<std::unique_ptr<SourceThread>>* thread_cells = nullptr;
 };
 
@@ -29,6 +31,26 @@ struct Frame {
 
 // The tiles of a frame, row-major.
 std::vector<TileRect> SplitIntoTiles(int width, int height, int tile_width, int tile_height);
+
+// The order in which a frame's threads take its tiles (RenderFrame's dynamic pool). Threads
+// work in pairs on contiguous bands of tiles, one from each end, so each thread's private cell
+// cache sees a compact part of the volume and a pair's caches meet along one line only (two
+// threads: one band, two ends; the head with an opaque TF then decodes 1.57 cells per visible
+// cell instead of 1.64, 1.50 on one thread). A thread whose band is done takes tiles from the
+// far end of the largest remaining band. Thread-safe; each tile is handed out once.
+class TileQueue {
+ public:
+  TileQueue(int64_t tiles, int threads);
+  // The next tile for `thread` (0 ≤ thread < threads), or −1 when none is left.
+  int64_t Next(int thread);
+
+ private:
+  struct Band {
+    int64_t front, back;  // remaining tiles [front, back)
+  };
+  std::vector<Band> bands_;
+  std::mutex mutex_;
+};
 
 Frame RenderFrame(const Scene& scene, const FrameOptions& options);
 

@@ -208,6 +208,48 @@ TEST(RayCaster, FrameCountersDoNotDependOnHowThreadsRanTheBodies) {
   EXPECT_EQ(wrong, 0) << "of 300 frames rendered on 2 threads beside 4 busy ones";
 }
 
+// The frame's tile pool: every tile exactly once, whatever order the threads ask in; two
+// threads take one band from its two ends (each a contiguous run: their caches meet along one
+// line), four take two bands in pairs until one runs out.
+TEST(RayCaster, TileQueueHandsOutEveryTileOnceInBandsFromBothEnds) {
+  std::mt19937 rng(11);
+  for (int threads = 1; threads <= 5; ++threads)
+    for (const int64_t tiles : {0, 1, 2, 7, 100})
+      for (int order = 0; order < 20; ++order) {
+        TileQueue queue(tiles, threads);
+        std::vector<std::vector<int64_t>> got(static_cast<size_t>(threads));
+        std::vector<int> live(static_cast<size_t>(threads));
+        for (int t = 0; t < threads; ++t) live[t] = t;
+        std::vector<int> seen(static_cast<size_t>(tiles), 0);
+        while (!live.empty()) {
+          const size_t pick = rng() % live.size();
+          const int64_t tile = queue.Next(live[pick]);
+          if (tile < 0) {
+            live.erase(live.begin() + static_cast<std::ptrdiff_t>(pick));
+            continue;
+          }
+          ASSERT_LT(tile, tiles);
+          ++seen[static_cast<size_t>(tile)];
+          got[static_cast<size_t>(live[pick])].push_back(tile);
+        }
+        for (int64_t t = 0; t < tiles; ++t) EXPECT_EQ(seen[t], 1) << "tile " << t;
+        if (threads == 2 && tiles > 0) {
+          // Thread 0 counts up from 0, thread 1 down from the last: a prefix and the rest.
+          for (size_t i = 0; i < got[0].size(); ++i) EXPECT_EQ(got[0][i], static_cast<int64_t>(i));
+          for (size_t i = 0; i < got[1].size(); ++i)
+            EXPECT_EQ(got[1][i], tiles - 1 - static_cast<int64_t>(i));
+        }
+      }
+  TileQueue four(100, 4);
+  EXPECT_EQ(four.Next(0), 0);
+  EXPECT_EQ(four.Next(1), 49);
+  EXPECT_EQ(four.Next(2), 50);
+  EXPECT_EQ(four.Next(3), 99);
+  for (int i = 0; i < 48; ++i) four.Next(0);  // band 0 is done: 0..48 and 49 handed out
+  EXPECT_EQ(four.Next(1), 98);                // thread 1 helps band 1, from its far end
+  EXPECT_EQ(four.Next(2), 51);
+}
+
 // A worker's successive jobs share the visibility when only the camera or the colours change,
 // and the frames are those of fresh scenes; a different opacity, step or source is not shared.
 TEST(RayCaster, VisibilityIsReusedOnlyWhenItStillHolds) {
