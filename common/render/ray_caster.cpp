@@ -270,6 +270,9 @@ struct TileWorker::Impl {
   // value · scale + offset per voxel.
   void AssembleInterior(int64_t cx, int64_t cy, int64_t cz, float* brick) {
     const float scale = source.value_scale(), offset = source.value_offset();
+#if ZC_RENDER_SSE2
+    const __m128 scale_v = _mm_set1_ps(scale), offset_v = _mm_set1_ps(offset);
+#endif
     for (int dz = 0; dz < 2; ++dz)
       for (int dy = 0; dy < 2; ++dy)
         for (int dx = 0; dx < 2; ++dx) {
@@ -278,12 +281,20 @@ struct TileWorker::Impl {
           const float* values =
               thread->Cell(block, codec::CellIndex(static_cast<int>(x & 3), static_cast<int>(y & 3),
                                                    static_cast<int>(z & 3)));
-          const int rows_y = dy ? 1 : 4, rows_z = dz ? 1 : 4, width = dx ? 1 : 4;
+          const int rows_y = dy ? 1 : 4, rows_z = dz ? 1 : 4;
           for (int lz = 0; lz < rows_z; ++lz)
             for (int ly = 0; ly < rows_y; ++ly) {
               const float* in = values + 4 * ly + 16 * lz;
               float* out = brick + 4 * dx + kBrickEdge * (4 * dy + ly + kBrickEdge * (4 * dz + lz));
-              for (int lx = 0; lx < width; ++lx) out[lx] = in[lx] * scale + offset;
+              if (dx) {
+                out[0] = in[0] * scale + offset;
+                continue;
+              }
+#if ZC_RENDER_SSE2
+              _mm_storeu_ps(out, _mm_add_ps(_mm_mul_ps(_mm_loadu_ps(in), scale_v), offset_v));
+#else
+              for (int lx = 0; lx < 4; ++lx) out[lx] = in[lx] * scale + offset;
+#endif
             }
         }
   }
