@@ -94,17 +94,33 @@ int RunRenderBench(const RenderBenchArgs& a) {
   auto [fc, fd] =
       pair("compressed_vs_uncompressed", compressed, req, a.threads, dense, req, a.threads);
   out["compressed_vs_uncompressed"]["identical_pixels"] = fc.pixels == fd.pixels;
+  // The lossy volume's samples differ (its noise makes more cells visible): per sample, the
+  // ratio is the source's own cost.
+  const auto per_sample = [&](nlohmann::json& j, double t_c, double t_d) {
+    const double c = static_cast<double>(std::max<uint64_t>(1, fc.counters.samples)),
+                 d = static_cast<double>(std::max<uint64_t>(1, fd.counters.samples));
+    j["samples_a"] = fc.counters.samples;
+    j["samples_b"] = fd.counters.samples;
+    j["ns_per_sample_a"] = t_c * a.threads / c * 1e9;
+    j["ns_per_sample_b"] = t_d * a.threads / d * 1e9;
+    j["ratio_per_sample"] = (t_c / c) / (t_d / d);
+  };
+  per_sample(out["compressed_vs_uncompressed"], out["compressed_vs_uncompressed"]["seconds_a"],
+             out["compressed_vs_uncompressed"]["seconds_b"]);
   out["compressed_vs_uncompressed"]["image_psnr_db"] = ImagePsnr(fc.pixels, fd.pixels);
   {
     // Steady state, as on a farm worker: decoded-cell caches kept from frame to frame.
     std::vector<std::unique_ptr<render::SourceThread>> warm_c, warm_d;
     RenderOnce(compressed, req, a.threads, a.tile, &warm_c);
     RenderOnce(dense, req, a.threads, a.tile, &warm_d);
+    render::Frame last;
     const auto [t_c, t_d] =
-        CompareInterleaved([&] { RenderOnce(compressed, req, a.threads, a.tile, &warm_c); },
+        CompareInterleaved([&] { last = RenderOnce(compressed, req, a.threads, a.tile, &warm_c); },
                            [&] { RenderOnce(dense, req, a.threads, a.tile, &warm_d); }, a.repeats);
-    out["compressed_vs_uncompressed_warm"] = {
-        {"seconds_a", t_c}, {"seconds_b", t_d}, {"ratio", t_c / t_d}};
+    auto& j = out["compressed_vs_uncompressed_warm"];
+    j = {{"seconds_a", t_c}, {"seconds_b", t_d}, {"ratio", t_c / t_d}};
+    j["cells_decoded_a"] = last.counters.cells_decoded;  // the last warm frame's
+    per_sample(j, t_c, t_d);
     std::fprintf(stderr, "%-34s %8.3f s vs %8.3f s  ratio %.3f\n",
                  "compressed_vs_uncompressed_warm", t_c, t_d, t_c / t_d);
   }
@@ -128,11 +144,13 @@ int RunRenderBench(const RenderBenchArgs& a) {
     frame(*sd, &warm_d);
     const auto [t_c, t_d] =
         CompareInterleaved([&] { frame(*sc, &warm_c); }, [&] { frame(*sd, &warm_d); }, a.repeats);
-    out["compressed_vs_uncompressed_scene_reused"] = {{"seconds_a", t_c},
-                                                      {"seconds_b", t_d},
-                                                      {"ratio", t_c / t_d},
-                                                      {"scene_seconds_a", scene_c},
-                                                      {"scene_seconds_b", scene_d}};
+    auto& j = out["compressed_vs_uncompressed_scene_reused"];
+    j = {{"seconds_a", t_c},
+         {"seconds_b", t_d},
+         {"ratio", t_c / t_d},
+         {"scene_seconds_a", scene_c},
+         {"scene_seconds_b", scene_d}};
+    per_sample(j, t_c, t_d);
     std::fprintf(stderr, "%-34s %8.3f s vs %8.3f s  ratio %.3f (scene %.3f s / %.3f s)\n",
                  "compressed_vs_uncompressed_scene", t_c, t_d, t_c / t_d, scene_c, scene_d);
   }
