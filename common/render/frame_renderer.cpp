@@ -3,7 +3,6 @@
 #include <atomic>
 #include <bit>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -176,11 +175,6 @@ Frame RenderFrame(const Scene& scene, const FrameOptions& options) {
     if (visible.size() < v.size()) visible.resize(v.size(), 0);
     for (size_t i = 0; i < v.size(); ++i) visible[i] |= v[i];
   }
-  fprintf(stderr, "DBG frame decoded %llu hits %llu bricks %llu samples %llu\n",
-          (unsigned long long)frame.counters.cells_decoded,
-          (unsigned long long)frame.counters.cache_hits,
-          (unsigned long long)frame.counters.bricks_assembled,
-          (unsigned long long)frame.counters.samples);
   for (uint64_t bits : visible)
     frame.cells_with_visible_samples += static_cast<uint64_t>(std::popcount(bits));
   return frame;
