@@ -41,6 +41,12 @@ int CpuPacketLanes() {
 
 // What a packet's idle lanes read: finite values, never composited (their weight is 0).
 alignas(16) constexpr float kZeroBrick[kBrickVoxels] = {};
+// A brick's 8 parts: part q = dx + 2·dy + 4·dz holds the voxels that come from cell
+// (cx + dx, cy + dy, cz + dz): brick x in 0..3 (dx = 0) or 4 (dx = 1), and so on. A sample whose
+// base voxel sits at local index 3 on the axes of pattern P = (lx = 3) + 2·(ly = 3) + 4·(lz = 3)
+// reads the parts q ⊆ P: kPartsRead[P].
+constexpr uint8_t kPartsRead[8] = {0x01, 0x03, 0x05, 0x0F, 0x11, 0x33, 0x55, 0xFF};
+constexpr uint8_t kAllParts = 0xFF;
 
 // x^p for the specular term: exact repeated multiplication for integer p (the default 20), so
 // every machine computes the same bits; std::pow otherwise.
@@ -156,9 +162,11 @@ struct TileWorker::Impl {
     BrickCache& cache = thread->bricks();
     if (cache.keys.empty()) {
       cache.keys.assign(slots + kMaxLanes, -1);  // + a private slot per packet lane
+      cache.parts.assign(slots + kMaxLanes, 0);
       cache.values.reset(new float[(slots + kMaxLanes) * kBrickVoxels * vpv]);  // set when built
     }
     keys = cache.keys.data();
+    parts = cache.parts.data();
     bricks = cache.values.get();
     mask = slots - 1;
     ert_enabled = sc.request().ert < 1.0;
@@ -207,12 +215,28 @@ struct TileWorker::Impl {
     if (keys[slot] != key) {
       ++counters.bricks_assembled;
       keys[slot] = -1;  // a cell fetch that throws must not leave a half-written brick named
-      Assemble(cx, cy, cz, brick);
+      Assemble(cx, cy, cz, slot);
       keys[slot] = key;
     }
     last_key = key;
     last_brick = brick;
+    last_slot = slot;
     return brick;
+  }
+
+  // Makes the parts `read` of the brick in `slot` (of cell cx, cy, cz) hold their values.
+  __attribute__((always_inline)) void EnsureParts(size_t slot, int64_t cx, int64_t cy, int64_t cz,
+                                                  unsigned read) {
+    if (const unsigned missing = read & ~static_cast<unsigned>(parts[slot]))
+      FillParts(slot, cx, cy, cz, missing);
+  }
+  __attribute__((noinline)) void FillParts(size_t slot, int64_t cx, int64_t cy, int64_t cz,
+                                           unsigned missing) {
+    for (; missing; missing &= missing - 1) {
+      const int q = std::countr_zero(missing);
+      AssemblePart(cx, cy, cz, bricks + slot * kBrickVoxels, q);
+      parts[slot] = static_cast<uint8_t>(parts[slot] | (1u << q));
+    }
   }
 
   // The scalar path's current cell and last brick looked up are no longer trusted.
@@ -221,10 +245,19 @@ struct TileWorker::Impl {
     last_key = -1;
   }
 
-  // Fills a 5³ brick of voxels (4cx..4cx+4, ...) clamped to the volume, from ≤ 8 cells.
-  __attribute__((noinline)) void Assemble(int64_t cx, int64_t cy, int64_t cz, float* brick) {
-    if (vpv == 1 && 4 * cx + 4 <= n[0] - 1 && 4 * cy + 4 <= n[1] - 1 && 4 * cz + 4 <= n[2] - 1)
-      return AssembleInterior(cx, cy, cz, brick);
+  // Fills the brick in `slot` with voxels (4cx..4cx+4, ...) clamped to the volume, from ≤ 8
+  // cells. A scalar brick clear of the far faces gets its own cell's part only: the others
+  // come when a sample reads them (EnsureParts), so a cell whose rays stop before its last
+  // voxel plane never decodes its neighbours for it (the opaque head view on two threads:
+  // 36 909 cells decoded before, DESIGN's "only cells the rays touch").
+  __attribute__((noinline)) void Assemble(int64_t cx, int64_t cy, int64_t cz, size_t slot) {
+    float* brick = bricks + slot * kBrickVoxels * vpv;
+    if (vpv == 1 && 4 * cx + 4 <= n[0] - 1 && 4 * cy + 4 <= n[1] - 1 && 4 * cz + 4 <= n[2] - 1) {
+      AssemblePart(cx, cy, cz, brick, 0);
+      parts[slot] = 1;
+      return;
+    }
+    parts[slot] = kAllParts;
     const int64_t c[3] = {cx, cy, cz};
     int64_t voxel[3][kBrickEdge];
     for (int a = 0; a < 3; ++a)
@@ -265,38 +298,35 @@ struct TileWorker::Impl {
               }
         }
   }
-  // Assemble for a scalar brick clear of the volume's far faces (no clamping): the cell and its
-  // +x, +y, +z neighbours give whole rows of 4 (or the one voxel of the apron), the same
-  // value · scale + offset per voxel.
-  void AssembleInterior(int64_t cx, int64_t cy, int64_t cz, float* brick) {
+  // Part q = dx + 2·dy + 4·dz of a scalar brick clear of the volume's far faces (no clamping):
+  // cell (cx + dx, cy + dy, cz + dz) gives whole rows of 4 (or the one voxel of the apron), the
+  // same value · scale + offset per voxel.
+  void AssemblePart(int64_t cx, int64_t cy, int64_t cz, float* brick, int q) {
     const float scale = source.value_scale(), offset = source.value_offset();
+    const int dx = q & 1, dy = q >> 1 & 1, dz = q >> 2 & 1;
+    const int64_t x = cx + dx, y = cy + dy, z = cz + dz;  // the source cell
+    const int64_t block = (x >> 2) + n_blocks_x() * ((y >> 2) + n_blocks_y() * (z >> 2));
+    const float* values =
+        thread->Cell(block, codec::CellIndex(static_cast<int>(x & 3), static_cast<int>(y & 3),
+                                             static_cast<int>(z & 3)));
+    const int rows_y = dy ? 1 : 4, rows_z = dz ? 1 : 4;
 #if ZC_RENDER_SSE2
     const __m128 scale_v = _mm_set1_ps(scale), offset_v = _mm_set1_ps(offset);
 #endif
-    for (int dz = 0; dz < 2; ++dz)
-      for (int dy = 0; dy < 2; ++dy)
-        for (int dx = 0; dx < 2; ++dx) {
-          const int64_t x = cx + dx, y = cy + dy, z = cz + dz;  // the source cell
-          const int64_t block = (x >> 2) + n_blocks_x() * ((y >> 2) + n_blocks_y() * (z >> 2));
-          const float* values =
-              thread->Cell(block, codec::CellIndex(static_cast<int>(x & 3), static_cast<int>(y & 3),
-                                                   static_cast<int>(z & 3)));
-          const int rows_y = dy ? 1 : 4, rows_z = dz ? 1 : 4;
-          for (int lz = 0; lz < rows_z; ++lz)
-            for (int ly = 0; ly < rows_y; ++ly) {
-              const float* in = values + 4 * ly + 16 * lz;
-              float* out = brick + 4 * dx + kBrickEdge * (4 * dy + ly + kBrickEdge * (4 * dz + lz));
-              if (dx) {
-                out[0] = in[0] * scale + offset;
-                continue;
-              }
-#if ZC_RENDER_SSE2
-              _mm_storeu_ps(out, _mm_add_ps(_mm_mul_ps(_mm_loadu_ps(in), scale_v), offset_v));
-#else
-              for (int lx = 0; lx < 4; ++lx) out[lx] = in[lx] * scale + offset;
-#endif
-            }
+    for (int lz = 0; lz < rows_z; ++lz)
+      for (int ly = 0; ly < rows_y; ++ly) {
+        const float* in = values + 4 * ly + 16 * lz;
+        float* out = brick + 4 * dx + kBrickEdge * (4 * dy + ly + kBrickEdge * (4 * dz + lz));
+        if (dx) {
+          out[0] = in[0] * scale + offset;
+          continue;
         }
+#if ZC_RENDER_SSE2
+        _mm_storeu_ps(out, _mm_add_ps(_mm_mul_ps(_mm_loadu_ps(in), scale_v), offset_v));
+#else
+        for (int lx = 0; lx < 4; ++lx) out[lx] = in[lx] * scale + offset;
+#endif
+      }
   }
   int64_t n_blocks_x() const {
     return cell_grid[0] / 4;
@@ -310,6 +340,8 @@ struct TileWorker::Impl {
     const float* b = Brick(base[0] >> 2, base[1] >> 2, base[2] >> 2);
     const int lx = static_cast<int>(base[0] & 3), ly = static_cast<int>(base[1] & 3),
               lz = static_cast<int>(base[2] & 3);
+    EnsureParts(last_slot, base[0] >> 2, base[1] >> 2, base[2] >> 2,
+                kPartsRead[(lx == 3) | (ly == 3) << 1 | (lz == 3) << 2]);
     const float* p = b + (lx + kBrickEdge * (ly + kBrickEdge * lz)) * vpv + ch;
     return vpv == 1 ? kernels::TrilinearStrided<1>(p, f) : kernels::TrilinearStrided<4>(p, f);
   }
@@ -492,8 +524,12 @@ struct TileWorker::Impl {
         cur_block = block;
         cur_cell = cell;
         cur_brick = Brick(cx, cy, cz);
+        cur_slot = last_slot;
       }
       ++samples;
+      EnsureParts(
+          cur_slot, cx, cy, cz,
+          kPartsRead[((base[0] & 3) == 3) | ((base[1] & 3) == 3) << 1 | ((base[2] & 3) == 3) << 2]);
       const float* p =
           cur_brick +
           ((base[0] & 3) + kBrickEdge * ((base[1] & 3) + kBrickEdge * (base[2] & 3))) * kVpv;
@@ -522,6 +558,7 @@ struct TileWorker::Impl {
         if (shading.enabled) {
           Shade(SamplePoint(ray, k, scene.delta()), ray.dir, &rgb[0], &rgb[1], &rgb[2]);
           cur_brick = Brick(cx, cy, cz);  // the gradient's bricks may have evicted it
+          cur_slot = last_slot;
         }
 #if ZC_RENDER_SSE2
         c = _mm_loadu_ps(rgb);
@@ -582,6 +619,10 @@ struct TileWorker::Impl {
     const float* brick[L];                  // the lane's current cell's brick
     const float* ptr[L];                    // what it reads this step: brick or kZeroBrick
     unsigned live = 0, act = 0;             // lanes with samples left; lanes taking sample k
+    // The parts of the lane's brick holding values, in the low byte; the upper bytes are ones
+    // (they cancel the byte shuffle's upper bytes in the check of RenderPacket).
+    alignas(32) int32_t parts[L];
+    unsigned whole = 0;  // lanes whose brick holds every part: nothing to check
     int64_t k = INT64_MAX, event = INT64_MIN;
     uint64_t samples = 0, skipped = 0;
   };
@@ -609,7 +650,9 @@ struct TileWorker::Impl {
         p->dq[a][l] = p->rc[l].dq[a];
       }
       p->brick[l] = p->ptr[l] = kZeroBrick;
+      p->parts[l] = LaneParts(kAllParts);
     }
+    p->whole = (1u << L) - 1;
     for (size_t& slot : lane_slot) slot = SIZE_MAX;
   }
 
@@ -673,12 +716,34 @@ struct TileWorker::Impl {
       }
       entered |= 1u << l;
       p->brick[l] = p->ptr[l] = LaneBrick(l, cx, cy, cz);
+      p->parts[l] = LaneParts(parts[lane_slot[l]]);
+      if (parts[lane_slot[l]] == kAllParts)
+        p->whole |= 1u << l;
+      else
+        p->whole &= ~(1u << l);
     }
     if (!p->act) {  // every lane skips from k on: re-derive them at the next step
       ++p->k;
       p->event = std::min(p->event, p->k);
     }
     return entered;
+  }
+
+  // Lanes `lanes` (base voxels `base`) read parts of their brick that miss values: fill them.
+  static int32_t LaneParts(uint8_t parts) {
+    return static_cast<int32_t>(0xFFFFFF00u | parts);
+  }
+  template <int L>
+  void FillLaneParts(Lanes<L>* p, unsigned lanes, const int32_t (*base)[L]) {
+    for (; lanes; lanes &= lanes - 1) {
+      const int l = std::countr_zero(lanes);
+      const int32_t bx = base[0][l], by = base[1][l], bz = base[2][l];
+      const size_t slot = lane_slot[l];
+      EnsureParts(slot, bx >> 2, by >> 2, bz >> 2,
+                  kPartsRead[((bx & 3) == 3) | ((by & 3) == 3) << 1 | ((bz & 3) == 3) << 2]);
+      p->parts[l] = LaneParts(parts[slot]);
+      if (parts[slot] == kAllParts) p->whole |= 1u << l;
+    }
   }
 
   // The lanes of `reached` (A ≥ ert after sample k) that were taking samples stop there.
@@ -711,7 +776,7 @@ struct TileWorker::Impl {
         if (j != l && lane_slot[j] == slot) slot = mask + 1 + static_cast<size_t>(l);
       ++counters.bricks_assembled;
       keys[slot] = -1;
-      Assemble(cx, cy, cz, bricks + slot * kBrickVoxels);
+      Assemble(cx, cy, cz, slot);
       keys[slot] = key;
     }
     lane_slot[l] = slot;
@@ -763,6 +828,7 @@ struct TileWorker::Impl {
     const __m128 entries_f_v = _mm_set1_ps(table.entries_f);
     const __m128i entries_max = _mm_set1_epi32(table.entries - 1);
     const __m128i lane_bits = _mm_set_epi32(8, 4, 2, 1), three = _mm_set1_epi32(3);
+    __m128i parts_v = _mm_load_si128(reinterpret_cast<const __m128i*>(p.parts));
     while (PrepareStep(&p)) {
       // Coordinates of sample k: Split3Sse2's operations on lane pairs.
       const __m128d kd = _mm_set1_pd(static_cast<double>(p.k));
@@ -790,12 +856,36 @@ struct TileWorker::Impl {
         const __m128i m = _mm_cmpeq_epi32(
             _mm_and_si128(_mm_set1_epi32(static_cast<int>(entered)), lane_bits), lane_bits);
         for (int a = 0; a < 3; ++a) cur_v[a] = _mm_blendv_epi8(cur_v[a], cell_v[a], m);
+        parts_v = _mm_blendv_epi8(
+            parts_v, _mm_setr_epi32(p.parts[0], p.parts[1], p.parts[2], p.parts[3]), m);
         if (!p.act) continue;
       }
       p.samples += static_cast<uint64_t>(std::popcount(p.act));
       // Brick offsets (bx & 3) + 5·((by & 3) + 5·(bz & 3)); idle lanes read the zero brick.
       const __m128i ox = _mm_and_si128(base_v[0], three), oy = _mm_and_si128(base_v[1], three),
                     oz = _mm_and_si128(base_v[2], three);
+      // Lanes with a brick that misses parts: the parts each reads (kPartsRead of its pattern,
+      // by a byte shuffle) against those it holds.
+      if (p.act & ~p.whole) {
+        const __m128i taking_i = _mm_cmpeq_epi32(
+            _mm_and_si128(_mm_set1_epi32(static_cast<int>(p.act)), lane_bits), lane_bits);
+        const __m128i parts_read = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(kPartsRead));
+        const __m128i pattern = _mm_or_si128(
+            _mm_srli_epi32(_mm_cmpeq_epi32(ox, three), 31),
+            _mm_or_si128(_mm_slli_epi32(_mm_srli_epi32(_mm_cmpeq_epi32(oy, three), 31), 1),
+                         _mm_slli_epi32(_mm_srli_epi32(_mm_cmpeq_epi32(oz, three), 31), 2)));
+        const __m128i missing = _mm_and_si128(
+            _mm_andnot_si128(parts_v, _mm_shuffle_epi8(parts_read, pattern)), taking_i);
+        if (!_mm_testz_si128(missing, missing)) {
+          alignas(16) int32_t b[3][L];
+          for (int a = 0; a < 3; ++a) _mm_store_si128(reinterpret_cast<__m128i*>(b[a]), base_v[a]);
+          FillLaneParts(&p,
+                        static_cast<unsigned>(_mm_movemask_ps(
+                            _mm_castsi128_ps(_mm_cmpgt_epi32(missing, _mm_setzero_si128())))),
+                        b);
+          parts_v = _mm_setr_epi32(p.parts[0], p.parts[1], p.parts[2], p.parts[3]);
+        }
+      }
       const __m128i yz = _mm_add_epi32(oy, _mm_add_epi32(_mm_slli_epi32(oz, 2), oz));
       const __m128i off = _mm_add_epi32(ox, _mm_add_epi32(_mm_slli_epi32(yz, 2), yz));
       alignas(16) int32_t offs[L];
@@ -866,6 +956,7 @@ struct TileWorker::Impl {
     const __m256i entries_max = _mm256_set1_epi32(table.entries - 1);
     const __m256i lane_bits = _mm256_set_epi32(128, 64, 32, 16, 8, 4, 2, 1),
                   three = _mm256_set1_epi32(3);
+    __m256i parts_v = _mm256_load_si256(reinterpret_cast<const __m256i*>(p.parts));
     while (PrepareStep(&p)) {
       const __m256d kd = _mm256_set1_pd(static_cast<double>(p.k));
       __m256i base_v[3], cell_v[3];
@@ -895,12 +986,41 @@ struct TileWorker::Impl {
         const __m256i m = _mm256_cmpeq_epi32(
             _mm256_and_si256(_mm256_set1_epi32(static_cast<int>(entered)), lane_bits), lane_bits);
         for (int a = 0; a < 3; ++a) cur_v[a] = _mm256_blendv_epi8(cur_v[a], cell_v[a], m);
+        parts_v =
+            _mm256_blendv_epi8(parts_v,
+                               _mm256_setr_epi32(p.parts[0], p.parts[1], p.parts[2], p.parts[3],
+                                                 p.parts[4], p.parts[5], p.parts[6], p.parts[7]),
+                               m);
         if (!p.act) continue;
       }
       p.samples += static_cast<uint64_t>(std::popcount(p.act));
       const __m256i ox = _mm256_and_si256(base_v[0], three),
                     oy = _mm256_and_si256(base_v[1], three),
                     oz = _mm256_and_si256(base_v[2], three);
+      if (p.act & ~p.whole) {
+        const __m256i taking_i = _mm256_cmpeq_epi32(
+            _mm256_and_si256(_mm256_set1_epi32(static_cast<int>(p.act)), lane_bits), lane_bits);
+        const __m256i parts_read = _mm256_broadcastsi128_si256(
+            _mm_loadl_epi64(reinterpret_cast<const __m128i*>(kPartsRead)));
+        const __m256i pattern = _mm256_or_si256(
+            _mm256_srli_epi32(_mm256_cmpeq_epi32(ox, three), 31),
+            _mm256_or_si256(
+                _mm256_slli_epi32(_mm256_srli_epi32(_mm256_cmpeq_epi32(oy, three), 31), 1),
+                _mm256_slli_epi32(_mm256_srli_epi32(_mm256_cmpeq_epi32(oz, three), 31), 2)));
+        const __m256i missing = _mm256_and_si256(
+            _mm256_andnot_si256(parts_v, _mm256_shuffle_epi8(parts_read, pattern)), taking_i);
+        if (!_mm256_testz_si256(missing, missing)) {
+          alignas(32) int32_t b[3][L];
+          for (int a = 0; a < 3; ++a)
+            _mm256_store_si256(reinterpret_cast<__m256i*>(b[a]), base_v[a]);
+          FillLaneParts(&p,
+                        static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(
+                            _mm256_cmpgt_epi32(missing, _mm256_setzero_si256())))),
+                        b);
+          parts_v = _mm256_setr_epi32(p.parts[0], p.parts[1], p.parts[2], p.parts[3], p.parts[4],
+                                      p.parts[5], p.parts[6], p.parts[7]);
+        }
+      }
       const __m256i yz = _mm256_add_epi32(oy, _mm256_add_epi32(_mm256_slli_epi32(oz, 2), oz));
       const __m256i off = _mm256_add_epi32(ox, _mm256_add_epi32(_mm256_slli_epi32(yz, 2), yz));
       alignas(32) int32_t offs[L];
@@ -992,6 +1112,8 @@ struct TileWorker::Impl {
   std::array<int64_t, 3> cell_grid{};
   Vec3d box_hi;
   int64_t* keys = nullptr;  // the thread's BrickCache
+  uint8_t* parts = nullptr;
+  size_t last_slot = 0, cur_slot = 0;
   float* bricks = nullptr;
   size_t mask = 0;
   int64_t last_key = -1;

@@ -29,6 +29,7 @@ struct ValueRange {
 // live with the thread's decoded cells and serve its later frames and jobs.
 struct BrickCache {
   std::vector<int64_t> keys;        // the cell each slot holds, −1 = none
+  std::vector<uint8_t> parts;       // per slot: its parts holding values (ray_caster.cpp)
   std::unique_ptr<float[]> values;  // slots × 125 × values_per_voxel
 };
 

@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <random>
 #include <thread>
@@ -527,6 +528,35 @@ TEST(RayCaster, BricksOutliveTheFrameWithTheThreadsCells) {
   const Frame fresh = Render(src, req, 16, 1);
   EXPECT_LT(turned.counters.bricks_assembled, fresh.counters.bricks_assembled);
   EXPECT_EQ(std::memcmp(turned.pixels.data(), fresh.pixels.data(), fresh.pixels.size() * 4), 0);
+}
+
+// A brick holds its own cell's voxels and gets each part of its +1 apron (from a neighbouring
+// cell) only when a sample reads it. Here every ray stops at its first sample, at voxel plane 0
+// of the cells it enters: the cells behind are never decoded (their apron parts are never
+// read), so the frame decodes the cells holding its samples and, for the bricks at the far x
+// and y faces (assembled whole: their apron is clamped), the ones behind those.
+TEST(RayCaster, RaysStoppingInACellDoNotDecodeTheCellsBehindIt) {
+  const int64_t n = 64;
+  const auto v =
+      test::MakeVolume({n, n, n}, VoxelType::kU16, [](int64_t x, int64_t y, int64_t z, int) {
+        return static_cast<double>(1000 + (x * 7 + y * 13 + z * 5) % 50);
+      });
+  const auto file = Compress(v, 0.07);
+  const CompressedSource src(file->volume());
+  for (const double azimuth : {0.0, 90.0, 180.0, 270.0}) {
+    auto req = Request(96, 96, Constant(0, 65535, 1.0));
+    req.camera.azimuth_deg = azimuth;
+    req.track_visible_cells = true;  // the one-ray path
+    const Frame one = Render(src, req, 16, 1);
+    req.track_visible_cells = false;  // ray packets where the CPU has them
+    const Frame packets = Render(src, req, 16, 1);
+    // 16 × 16 cells hold the samples; the far faces' bricks add at most 31 (az 0 and 90: 287;
+    // a brick assembled with its whole apron decodes 512).
+    EXPECT_EQ(one.cells_with_visible_samples, 256u) << azimuth;
+    EXPECT_LE(one.counters.cells_decoded, 256u + 31u) << azimuth;
+    EXPECT_EQ(packets.counters.cells_decoded, one.counters.cells_decoded) << azimuth;
+    EXPECT_EQ(packets.pixels, one.pixels) << azimuth;
+  }
 }
 
 // A farm worker's thread renders tiles of several jobs, one after the other, with one tile
