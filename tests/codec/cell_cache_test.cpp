@@ -1,0 +1,77 @@
+#include "common/codec/cell_cache.h"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "common/codec/encoder.h"
+#include "common/codec/zcv_file.h"
+#include "tests/codec/test_volumes.h"
+
+namespace zc::codec {
+namespace {
+
+using volume::VoxelType;
+
+std::unique_ptr<ZcvFile> Compressed(const volume::Volume& v, double target) {
+  EncodeOptions o;
+  o.target = target;
+  return ZcvFile::FromBytes(SerializeZcv(Encode(v, o)), "test.zcv");
+}
+
+bool SameAsDecoded(const CompressedVolume& v, int64_t block, int cell, const float* got) {
+  std::vector<float> want(static_cast<size_t>(kVoxelsPerCell * v.ValuesPerVoxel()));
+  v.DecodeCellValues(block, cell, want.data());
+  return std::memcmp(want.data(), got, want.size() * sizeof(float)) == 0;
+}
+
+// Whatever the order and however often cells are evicted, Get gives the cell's own decoded
+// values; every lookup is a hit or a decode.
+TEST(CellCache, GivesEachCellsDecodedValuesUnderEviction) {
+  const auto file = Compressed(test::Phantom({40, 36, 33}, VoxelType::kU16, 4000), 0.07);
+  const CompressedVolume& v = file->volume();
+  const int64_t cells = v.block_count() * kCellsPerBlock;
+  for (const size_t budget : {size_t{1}, size_t{20000}, size_t{16} << 20}) {
+    CellCache cache(v, budget);
+    ASSERT_GE(cache.capacity_cells(), 2u);
+    std::mt19937 rng(3);
+    int wrong = 0;
+    const int lookups = 20000;
+    for (int i = 0; i < lookups; ++i) {
+      const int64_t key = static_cast<int64_t>(rng() % static_cast<uint64_t>(cells));
+      const int64_t block = key / kCellsPerBlock;
+      const int cell = static_cast<int>(key % kCellsPerBlock);
+      wrong += !SameAsDecoded(v, block, cell, cache.Get(block, cell));
+    }
+    EXPECT_EQ(wrong, 0) << "budget " << budget;
+    EXPECT_EQ(cache.hits() + cache.misses(), static_cast<uint64_t>(lookups));
+    if (cache.capacity_cells() >= static_cast<size_t>(cells))
+      EXPECT_LE(cache.misses(), static_cast<uint64_t>(cells)) << "a cache that holds them all";
+    else
+      EXPECT_GT(cache.misses(), static_cast<uint64_t>(cache.capacity_cells()));
+  }
+}
+
+// The cache stays within its budget, and two blocks' cells (each set has two ways, so they fit
+// wherever the blocks hash) are decoded once: the second pass only hits.
+TEST(CellCache, StaysWithinItsBudgetAndKeepsASmallWorkingSet) {
+  const auto file = Compressed(test::Phantom({64, 64, 64}, VoxelType::kU16, 4000), 0.07);
+  const CompressedVolume& v = file->volume();
+  const size_t budget = size_t{1} << 20;
+  CellCache cache(v, budget);
+  const size_t per_cell = kVoxelsPerCell * sizeof(float);
+  EXPECT_LE(cache.capacity_cells() * per_cell, budget);
+  EXPECT_GE(cache.capacity_cells() * per_cell * 4, budget) << "uses at least a quarter of it";
+  for (int pass = 0; pass < 2; ++pass)
+    for (int64_t block = 0; block < 2; ++block)
+      for (int cell = 0; cell < kCellsPerBlock; ++cell) cache.Get(block, cell);
+  EXPECT_EQ(cache.misses(), 2u * kCellsPerBlock);
+  EXPECT_EQ(cache.hits(), 2u * kCellsPerBlock);
+  cache.ResetCounters();
+  EXPECT_EQ(cache.hits() + cache.misses(), 0u);
+}
+
+}  // namespace
+}  // namespace zc::codec
