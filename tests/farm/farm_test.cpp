@@ -45,7 +45,14 @@ class Process {
     if (posix_spawn(&pid_, argv[0], &fa, nullptr, argv.data(), environ) != 0) pid_ = -1;
     posix_spawn_file_actions_destroy(&fa);
   }
-  ~Process() { Kill(SIGTERM); }
+  ~Process() {
+    Signal(SIGCONT);  // a stopped process would not see the SIGTERM
+    Kill(SIGTERM);
+  }
+  // Sends `sig` and returns (SIGSTOP, SIGCONT).
+  void Signal(int sig) {
+    if (pid_ > 0) ::kill(pid_, sig);
+  }
   void Kill(int sig) {
     if (pid_ <= 0) return;
     ::kill(pid_, sig);
@@ -486,17 +493,32 @@ TEST_F(Farm, WorkerJoiningMidJobTakesTiles) {
   StartMaster();
   StartWorker("early");
   WaitForWorkers(1);
-  // A job of small, slow tiles (one worker: several seconds here); the late worker starts as
-  // soon as the master lists the job, not after a fixed delay (a faster renderer once
-  // finished the frame before a worker started 300 ms in could join).
+  // A job of small, slow tiles; the late worker starts once the master lists the job. The early
+  // worker is held (SIGSTOP) from then until the late one has rendered a tile: a renderer fast
+  // enough to finish the frame before a joining worker could take a tile made this test fail
+  // now and then (a fixed delay once, a race with the worker's start-up later).
   const std::string view = "--size 256x256 --tile 4x4 --step 0.02 --json";
+  Process* early = workers_.front().get();
   std::thread late([&] {
     for (int i = 0; i < 200; ++i) {
       const auto jobs = RunCmd(std::string(ZC_CLI_PATH) + " jobs --json --master " + address_);
       if (jobs.out.find("\"id\":") != std::string::npos) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
+    early->Signal(SIGSTOP);
     StartWorker("late");
+    for (int i = 0; i < 500; ++i) {  // ≤ 10 s; the early worker resumes in any case
+      const auto r = RunCmd(std::string(ZC_CLI_PATH) + " workers --json --master " + address_);
+      const auto j = nlohmann::json::parse(r.out, nullptr, false);
+      bool took = false;
+      if (j.is_object() && j.contains("workers"))
+        for (const auto& w : j["workers"])
+          took = took || (w.contains("name") && w["name"] == "late" && w.contains("tiles_done") &&
+                          w["tiles_done"].get<int64_t>() > 0);
+      if (took) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    early->Signal(SIGCONT);
   });
   const auto r = FarmRender("farm.png", view);
   late.join();
