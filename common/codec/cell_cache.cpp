@@ -10,31 +10,58 @@
 namespace zc::codec {
 
 CellCache::CellCache(const CompressedVolume& volume, size_t capacity_bytes)
-    : volume_(volume), stride_(static_cast<size_t>(kVoxelsPerCell * volume.ValuesPerVoxel())) {
-  const size_t per_cell = stride_ * sizeof(float) + sizeof(Way);
-  size_t sets = std::max<size_t>(1, capacity_bytes / per_cell / 2);
-  sets = std::bit_floor(sets);
-  set_mask_ = sets - 1;
-  ways_.resize(2 * sets);
-  lru_.assign(sets, 0);
-  // In 2 MiB pages where the kernel offers them (transparent huge pages on request): the
-  // slots of neighbouring cells lie anywhere in the cache, and with 4 KiB pages a brick's
-  // 8 cells cost up to 8 TLB misses.
-  const size_t bytes = 2 * sets * stride_ * sizeof(float);
+    : volume_(volume),
+      stride_(static_cast<size_t>(kVoxelsPerCell * volume.ValuesPerVoxel())),
+      budget_(capacity_bytes) {
+  // Half the budget first: a frame whose cells fit never pays for the rest (its first touch
+  // made fresh frames 1.16-1.21x the uncompressed source's time instead of 1.09x, docs/render.md).
   constexpr size_t kHuge = size_t{2} << 20;
+  const bool halve = budget_ >= 2 * kHuge;
+  Allocate(halve ? budget_ / 2 : budget_);
+  whole_budget_ = !halve;
+}
+
+void CellCache::Allocate(size_t capacity_bytes) {
+  // One allocation within `capacity_bytes`: a run of 64 sets of 2 ways costs 128 slots of
+  // values, 128 keys and 64 replacement bytes. From 2 MiB on it is whole 2 MiB pages where the
+  // kernel offers them (transparent huge pages on request): a frame's cells lie anywhere in
+  // the cache, with 4 KiB pages a brick's cells cost a TLB miss each, and this VM's 4 KiB page
+  // faults cost ~11 µs (16 MiB: 46 ms against 1 ms in huge pages).
+  constexpr size_t kHuge = size_t{2} << 20;
+  memory_.reset();
+  const size_t run_bytes = 128 * (stride_ * sizeof(float) + sizeof(Way)) + 64;
+  const size_t avail = capacity_bytes >= kHuge ? capacity_bytes / kHuge * kHuge : capacity_bytes;
+  runs_ = std::max<size_t>(1, avail / run_bytes);
+  sets_ = 64 * runs_;
+  const size_t value_bytes = 2 * sets_ * stride_ * sizeof(float);
+  const size_t bytes = value_bytes + 2 * sets_ * sizeof(Way) + sets_;
   void* p = nullptr;
   if (bytes >= kHuge) {
-    if (posix_memalign(&p, kHuge, (bytes + kHuge - 1) / kHuge * kHuge) != 0) throw std::bad_alloc();
-    ::madvise(p, bytes, MADV_HUGEPAGE);  // advice only: 4 KiB pages if refused
+    const size_t rounded = (bytes + kHuge - 1) / kHuge * kHuge;
+    if (posix_memalign(&p, kHuge, rounded) != 0) throw std::bad_alloc();
+    ::madvise(p, rounded, MADV_HUGEPAGE);  // advice only: 4 KiB pages if refused
   } else {
     p = std::malloc(bytes);
     if (!p) throw std::bad_alloc();
   }
-  values_.reset(static_cast<float*>(p));
+  memory_.reset(static_cast<char*>(p));
+  values_ = reinterpret_cast<float*>(memory_.get());
+  ways_ = reinterpret_cast<Way*>(memory_.get() + value_bytes);
+  lru_ = reinterpret_cast<uint8_t*>(ways_ + 2 * sets_);
+  std::uninitialized_fill_n(ways_, 2 * sets_, Way{});
+  std::fill_n(lru_, sets_, uint8_t{0});
+  misses_here_ = 0;
 }
 
 const float* CellCache::Miss(int64_t block, int cell, uint64_t key, size_t set) {
   ++misses_;
+  // Twice as many decodes as cells held: the working set does not fit. Take the whole budget
+  // (once; what was held goes).
+  if (++misses_here_ > 4 * sets_ && !whole_budget_) {
+    Allocate(budget_);
+    whole_budget_ = true;
+    set = SetOf(static_cast<uint64_t>(block), cell);
+  }
   const size_t way = 2 * set + lru_[set];
   lru_[set] ^= 1;
   ways_[way].key = key;

@@ -1,6 +1,8 @@
 // A bounded cache of decoded cells, one per rendering thread (not thread-safe by design:
 // threads never share one, so lookups take no locks). Storage stays in CompressedVolume; the
-// cache is a policy over it: 2-way set-associative, least recently used way replaced.
+// cache is a policy over it: 2-way set-associative, least recently used way replaced. It starts
+// with half its budget and takes the whole once it has decoded twice as many cells as it holds
+// (a working set that does not fit: the next frames find them).
 #pragma once
 
 #include <cstdint>
@@ -17,6 +19,8 @@ class CellCache {
   static constexpr size_t kDefaultBytes = size_t{16} << 20;  // DESIGN §6: 16 MiB per thread
 
   explicit CellCache(const CompressedVolume& volume, size_t capacity_bytes = kDefaultBytes);
+  CellCache(const CellCache&) = delete;
+  CellCache& operator=(const CellCache&) = delete;
 
   // Decoded values of the cell (CompressedVolume::DecodeCellValues layout); the pointer stays
   // valid until the next Get.
@@ -27,8 +31,7 @@ class CellCache {
     // lie side by side, as in an uncompressed volume, not scattered over the cache (with a
     // hash of the whole key a warm frame took 1.10× the uncompressed source's time, 1.05×
     // with this; docs/render.md).
-    const size_t set = static_cast<size_t>(
-        ((Hash(static_cast<uint64_t>(block)) << 6) | static_cast<uint64_t>(cell)) & set_mask_);
+    const size_t set = SetOf(static_cast<uint64_t>(block), cell);
     Way* w = &ways_[2 * set];
     if (w[0].key == key) {
       ++hits_;
@@ -46,7 +49,7 @@ class CellCache {
   uint64_t hits() const { return hits_; }
   uint64_t misses() const { return misses_; }  // = cells decoded
   void ResetCounters() { hits_ = misses_ = 0; }
-  size_t capacity_cells() const { return ways_.size(); }
+  size_t capacity_cells() const { return 2 * sets_; }
 
  private:
   struct Way {
@@ -58,18 +61,27 @@ class CellCache {
     k ^= k >> 29;
     return k;
   }
-  float* Slot(size_t way) { return values_.get() + way * stride_; }
+  size_t SetOf(uint64_t block, int cell) const {
+    const uint64_t run = ((Hash(block) >> 32) * runs_) >> 32;  // uniform in [0, runs_)
+    return static_cast<size_t>(run << 6 | static_cast<uint64_t>(cell));
+  }
+  float* Slot(size_t way) { return values_ + way * stride_; }
+  void Allocate(size_t capacity_bytes);
   const float* Miss(int64_t block, int cell, uint64_t key, size_t set);
 
   const CompressedVolume& volume_;
   size_t stride_;
-  uint64_t set_mask_;
-  std::vector<Way> ways_;
-  std::vector<uint8_t> lru_;  // per set: the way to replace next
+  size_t budget_;
+  uint64_t runs_ = 1, sets_ = 64;  // runs of 64 sets
+  uint64_t misses_here_ = 0;       // since the last allocation
+  bool whole_budget_ = false;      // allocated with all of budget_
   struct Free {
-    void operator()(float* p) const { std::free(p); }
+    void operator()(char* p) const { std::free(p); }
   };
-  std::unique_ptr<float, Free> values_;  // left uninitialized: pages are touched only when used
+  std::unique_ptr<char, Free> memory_;  // the values, then the ways, then the replacement bits
+  float* values_ = nullptr;             // uninitialized: pages are touched only when used
+  Way* ways_ = nullptr;
+  uint8_t* lru_ = nullptr;  // per set: the way to replace next
   uint64_t hits_ = 0, misses_ = 0;
 };
 

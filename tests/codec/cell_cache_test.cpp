@@ -73,5 +73,34 @@ TEST(CellCache, StaysWithinItsBudgetAndKeepsASmallWorkingSet) {
   EXPECT_EQ(cache.hits() + cache.misses(), 0u);
 }
 
+// A working set larger than the first half of the budget: the cache takes the whole budget once
+// it has decoded twice what it holds, and then keeps most of the set.
+TEST(CellCache, TakesItsWholeBudgetForAWorkingSetThatDoesNotFitTheHalf) {
+  const auto file = Compressed(test::Phantom({128, 128, 96}, VoxelType::kU16, 4000), 0.07);
+  const CompressedVolume& v = file->volume();
+  const size_t budget = size_t{8} << 20;
+  CellCache cache(v, budget);
+  const size_t first = cache.capacity_cells();
+  const size_t per_cell = kVoxelsPerCell * sizeof(float);
+  EXPECT_LE(first * per_cell, budget / 2);
+  const int64_t working = static_cast<int64_t>(first) * 5 / 4;  // 1.25 × the first capacity
+  ASSERT_LE(working, v.block_count() * kCellsPerBlock);
+  std::vector<uint64_t> misses;
+  for (int pass = 0; pass < 4; ++pass) {
+    const uint64_t before = cache.misses();
+    for (int64_t c = 0; c < working; ++c) {
+      const float* got = cache.Get(c / kCellsPerBlock, static_cast<int>(c % kCellsPerBlock));
+      if (c % 997 == 0)
+        EXPECT_TRUE(
+            SameAsDecoded(v, c / kCellsPerBlock, static_cast<int>(c % kCellsPerBlock), got));
+    }
+    misses.push_back(cache.misses() - before);
+  }
+  EXPECT_GT(cache.capacity_cells(), first * 3 / 2);
+  EXPECT_LE(cache.capacity_cells() * per_cell, budget);
+  EXPECT_EQ(misses[0], static_cast<uint64_t>(working));
+  EXPECT_LT(misses[3] * 5, static_cast<uint64_t>(working)) << "the grown cache keeps most of it";
+}
+
 }  // namespace
 }  // namespace zc::codec
