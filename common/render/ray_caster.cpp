@@ -47,6 +47,10 @@ alignas(16) constexpr float kZeroBrick[kBrickVoxels] = {};
 // reads the parts q ⊆ P: kPartsRead[P].
 constexpr uint8_t kPartsRead[8] = {0x01, 0x03, 0x05, 0x0F, 0x11, 0x33, 0x55, 0xFF};
 constexpr uint8_t kAllParts = 0xFF;
+// The parts a sample with base voxel (bx, by, bz) reads.
+constexpr unsigned PartsRead(int64_t bx, int64_t by, int64_t bz) {
+  return kPartsRead[((bx & 3) == 3) | ((by & 3) == 3) << 1 | ((bz & 3) == 3) << 2];
+}
 
 // x^p for the specular term: exact repeated multiplication for integer p (the default 20), so
 // every machine computes the same bits; std::pow otherwise.
@@ -248,8 +252,8 @@ struct TileWorker::Impl {
   // Fills the brick in `slot` with voxels (4cx..4cx+4, ...) clamped to the volume, from ≤ 8
   // cells. A scalar brick clear of the far faces gets its own cell's part only: the others
   // come when a sample reads them (EnsureParts), so a cell whose rays stop before its last
-  // voxel plane never decodes its neighbours for it (the opaque head view on two threads:
-  // 36 909 cells decoded before, DESIGN's "only cells the rays touch").
+  // voxel plane never decodes its neighbours for it (docs/render.md: 1.56x -> 1.39x cells per
+  // visible cell for the opaque head view).
   __attribute__((noinline)) void Assemble(int64_t cx, int64_t cy, int64_t cz, size_t slot) {
     float* brick = bricks + slot * kBrickVoxels * vpv;
     if (vpv == 1 && 4 * cx + 4 <= n[0] - 1 && 4 * cy + 4 <= n[1] - 1 && 4 * cz + 4 <= n[2] - 1) {
@@ -341,7 +345,7 @@ struct TileWorker::Impl {
     const int lx = static_cast<int>(base[0] & 3), ly = static_cast<int>(base[1] & 3),
               lz = static_cast<int>(base[2] & 3);
     EnsureParts(last_slot, base[0] >> 2, base[1] >> 2, base[2] >> 2,
-                kPartsRead[(lx == 3) | (ly == 3) << 1 | (lz == 3) << 2]);
+                PartsRead(base[0], base[1], base[2]));
     const float* p = b + (lx + kBrickEdge * (ly + kBrickEdge * lz)) * vpv + ch;
     return vpv == 1 ? kernels::TrilinearStrided<1>(p, f) : kernels::TrilinearStrided<4>(p, f);
   }
@@ -527,9 +531,7 @@ struct TileWorker::Impl {
         cur_slot = last_slot;
       }
       ++samples;
-      EnsureParts(
-          cur_slot, cx, cy, cz,
-          kPartsRead[((base[0] & 3) == 3) | ((base[1] & 3) == 3) << 1 | ((base[2] & 3) == 3) << 2]);
+      EnsureParts(cur_slot, cx, cy, cz, PartsRead(base[0], base[1], base[2]));
       const float* p =
           cur_brick +
           ((base[0] & 3) + kBrickEdge * ((base[1] & 3) + kBrickEdge * (base[2] & 3))) * kVpv;
@@ -729,18 +731,18 @@ struct TileWorker::Impl {
     return entered;
   }
 
-  // Lanes `lanes` (base voxels `base`) read parts of their brick that miss values: fill them.
+  // A lane's entry of Lanes::parts for a brick holding `parts`.
   static int32_t LaneParts(uint8_t parts) {
     return static_cast<int32_t>(0xFFFFFF00u | parts);
   }
+  // Lanes `lanes` (base voxels `base`) read parts of their brick that miss values: fill them.
   template <int L>
   void FillLaneParts(Lanes<L>* p, unsigned lanes, const int32_t (*base)[L]) {
     for (; lanes; lanes &= lanes - 1) {
       const int l = std::countr_zero(lanes);
       const int32_t bx = base[0][l], by = base[1][l], bz = base[2][l];
       const size_t slot = lane_slot[l];
-      EnsureParts(slot, bx >> 2, by >> 2, bz >> 2,
-                  kPartsRead[((bx & 3) == 3) | ((by & 3) == 3) << 1 | ((bz & 3) == 3) << 2]);
+      EnsureParts(slot, bx >> 2, by >> 2, bz >> 2, PartsRead(bx, by, bz));
       p->parts[l] = LaneParts(parts[slot]);
       if (parts[slot] == kAllParts) p->whole |= 1u << l;
     }
