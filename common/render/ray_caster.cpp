@@ -39,8 +39,6 @@ int CpuPacketLanes() {
   return ZC_RENDER_PACKETS ? 4 : 1;
 }
 
-// What a packet's idle lanes read: finite values, never composited (their weight is 0).
-alignas(16) constexpr float kZeroBrick[kBrickVoxels] = {};
 // A brick's 8 parts: part q = dx + 2·dy + 4·dz holds the voxels that come from cell
 // (cx + dx, cy + dy, cz + dz): brick x in 0..3 (dx = 0) or 4 (dx = 1), and so on. A sample whose
 // base voxel sits at local index 3 on the axes of pattern P = (lx = 3) + 2·(ly = 3) + 4·(lz = 3)
@@ -121,6 +119,20 @@ Visibility::Visibility(const VolumeSource& source, const BakedTransferFunction& 
         if (visible(source.CellRange(b, c))) cell_visible_[b] |= 1ull << c;
     }
   }
+  const int64_t gx = bc[0] * 4, gy = bc[1] * 4;
+  cell_shift_.assign(static_cast<size_t>(nb * 64), 0);
+  for (int64_t b = 0; b < nb; ++b) {
+    const int64_t bx = b % bc[0], by = b / bc[0] % bc[1], bz = b / bc[0] / bc[1];
+    for (int c = 0; c < 64; ++c) {
+      const auto [lx, ly, lz] = codec::CellCoords(c);
+      const int shift = !BlockVisible(b)               ? 4
+                        : !SupercellVisible(b, c >> 3) ? 3
+                        : !CellVisible(b, c)           ? 2
+                                                       : 0;
+      cell_shift_[static_cast<size_t>(4 * bx + lx + gx * (4 * by + ly + gy * (4 * bz + lz)))] =
+          static_cast<uint8_t>(shift);
+    }
+  }
 }
 
 // AnyVisible reads only which entries have α > 0 and where the table's value range puts a
@@ -167,8 +179,13 @@ struct TileWorker::Impl {
     if (cache.keys.empty()) {
       cache.keys.assign(slots + kMaxLanes, -1);  // + a private slot per packet lane
       cache.parts.assign(slots + kMaxLanes, 0);
-      cache.values.reset(new float[(slots + kMaxLanes) * kBrickVoxels * vpv]);  // set when built
+      // Values are set when a brick is built; after the slots, the zero brick that a packet's
+      // idle lanes read (finite values, never composited: their weight is 0).
+      const size_t floats = (slots + kMaxLanes) * kBrickVoxels * vpv;
+      cache.values.reset(new float[floats + kBrickVoxels]);
+      std::fill_n(cache.values.get() + floats, kBrickVoxels, 0.0f);
     }
+    zero_brick = static_cast<int32_t>((slots + kMaxLanes) * kBrickVoxels * vpv);
     keys = cache.keys.data();
     parts = cache.parts.data();
     bricks = cache.values.get();
@@ -211,7 +228,7 @@ struct TileWorker::Impl {
   }
 
   __attribute__((always_inline)) const float* Brick(int64_t cx, int64_t cy, int64_t cz) {
-    const int64_t key = cx + cell_grid[0] * (cy + cell_grid[1] * cz);
+    const int64_t key = CellKey(cx, cy, cz);
     if (key == last_key) return last_brick;
     uint64_t h = static_cast<uint64_t>(key) * 0x9E3779B97F4A7C15ull;
     const size_t slot = static_cast<size_t>(h >> 40) & mask;
@@ -455,16 +472,9 @@ struct TileWorker::Impl {
   }
 #endif
 
-  // Ray k-th sample's cell (cx, cy, cz) entered: returns 0 when it is visible, else the log2
-  // edge of the invisible region (block 4, supercell 3, cell 2) it lies in; block and cell out.
-  int InvisibleShift(int64_t cx, int64_t cy, int64_t cz, int64_t* block, int* cell) const {
-    *block = (cx >> 2) + bc[0] * ((cy >> 2) + bc[1] * (cz >> 2));
-    *cell = codec::CellIndex(static_cast<int>(cx & 3), static_cast<int>(cy & 3),
-                             static_cast<int>(cz & 3));
-    if (!scene.BlockVisible(*block)) return 4;
-    if (!scene.SupercellVisible(*block, *cell >> 3)) return 3;
-    if (!scene.CellVisible(*block, *cell)) return 2;
-    return 0;
+  // Cell (cx, cy, cz)'s key in the cell grid: the brick cache's and Visibility::InvisibleShift's.
+  int64_t CellKey(int64_t cx, int64_t cy, int64_t cz) const {
+    return cx + cell_grid[0] * (cy + cell_grid[1] * cz);
   }
 
   // The last sample index ≥ k of the invisible region of edge 2^shift holding sample k's base.
@@ -514,9 +524,7 @@ struct TileWorker::Impl {
       SampleCoords(rc, k, base, f);
       const int64_t cx = base[0] >> 2, cy = base[1] >> 2, cz = base[2] >> 2;
       if (cx != cur_cell_xyz[0] || cy != cur_cell_xyz[1] || cz != cur_cell_xyz[2]) {
-        int64_t block;
-        int cell;
-        if (const int shift = InvisibleShift(cx, cy, cz, &block, &cell)) {
+        if (const int shift = scene.InvisibleShift(CellKey(cx, cy, cz))) {
           const int64_t end = SkipEnd(rc, k, range.last, base, shift);
           skipped += static_cast<uint64_t>(end - k + 1);
           k = end;
@@ -525,8 +533,6 @@ struct TileWorker::Impl {
         cur_cell_xyz[0] = cx;
         cur_cell_xyz[1] = cy;
         cur_cell_xyz[2] = cz;
-        cur_block = block;
-        cur_cell = cell;
         cur_brick = Brick(cx, cy, cz);
         cur_slot = last_slot;
       }
@@ -547,7 +553,10 @@ struct TileWorker::Impl {
 #endif
       if (!plain) {
         if (!(alpha > 0.0f)) continue;
-        if (!visible.empty()) visible[cur_block] |= 1ull << cur_cell;
+        if (!visible.empty())
+          visible[(cx >> 2) + bc[0] * ((cy >> 2) + bc[1] * (cz >> 2))] |=
+              1ull << codec::CellIndex(static_cast<int>(cx & 3), static_cast<int>(cy & 3),
+                                       static_cast<int>(cz & 3));
         float rgb[4];
 #if ZC_RENDER_SSE2
         _mm_storeu_ps(rgb, c);
@@ -592,7 +601,7 @@ struct TileWorker::Impl {
   // same order — only several rays share an instruction — so each pixel has the one-ray path's
   // bits. The lanes step through k together; a lane takes sample k when k is in its range and
   // not inside a region it skips; a lane that enters another cell asks the visibility masks
-  // alone (InvisibleShift and SkipEnd, as RenderRay does).
+  // alone (Visibility::InvisibleShift and SkipEnd, as RenderRay does).
   // A packet's pixels: lane l is pixel (x0 + l % pw, y0 + l / pw) if that lies within w × h,
   // written at out + (l / pw)·row_stride + (l % pw)·channels.
   struct PacketRect {
@@ -618,9 +627,10 @@ struct TileWorker::Impl {
     RayCoords rc[L];
     alignas(32) double q0[3][L], dq[3][L];  // rc by axis, for vector loads
     int64_t next[L], last[L];               // a lane takes samples next..last
-    const float* brick[L];                  // the lane's current cell's brick
-    const float* ptr[L];                    // what it reads this step: brick or kZeroBrick
-    unsigned live = 0, act = 0;             // lanes with samples left; lanes taking sample k
+    // The lane's current brick as an offset in bricks (the zero brick before its first cell).
+    // Idle lanes read it too (finite values, weight 0): no choice per step of what to read.
+    alignas(32) int32_t brick[L];
+    unsigned live = 0, act = 0;  // lanes with samples left; lanes taking sample k
     // The parts of the lane's brick holding values, in the low byte; the upper bytes are ones
     // (they cancel the byte shuffle's upper bytes in the check of RenderPacket).
     alignas(32) int32_t parts[L];
@@ -651,17 +661,11 @@ struct TileWorker::Impl {
         p->q0[a][l] = p->rc[l].q0[a];
         p->dq[a][l] = p->rc[l].dq[a];
       }
-      p->brick[l] = p->ptr[l] = kZeroBrick;
+      p->brick[l] = zero_brick;
       p->parts[l] = LaneParts(kAllParts);
     }
     p->whole = (1u << L) - 1;
     for (size_t& slot : lane_slot) slot = SIZE_MAX;
-  }
-
-  template <int L>
-  static void SetAct(Lanes<L>* p, unsigned bits) {
-    p->act = bits;
-    for (int l = 0; l < L; ++l) p->ptr[l] = (bits >> l & 1) ? p->brick[l] : kZeroBrick;
   }
 
   // Before sample k: at an event, which lanes take it (jumping k over samples no lane takes).
@@ -685,7 +689,7 @@ struct TileWorker::Impl {
         }
       }
       p->event = event;
-      SetAct(p, bits);
+      p->act = bits;
       if (bits) return true;
       if (p->live) p->k = resume;  // every live lane skips: on to the first that resumes
     }
@@ -701,9 +705,8 @@ struct TileWorker::Impl {
     for (; changed; changed &= changed - 1) {
       const int l = std::countr_zero(changed);
       const int64_t cx = base[0][l] >> 2, cy = base[1][l] >> 2, cz = base[2][l] >> 2;
-      int64_t block;
-      int cell;
-      if (const int shift = InvisibleShift(cx, cy, cz, &block, &cell)) {
+      const int64_t key = CellKey(cx, cy, cz);
+      if (const int shift = scene.InvisibleShift(key)) {
         const int64_t b64[3] = {base[0][l], base[1][l], base[2][l]};
         const int64_t end = SkipEnd(p->rc[l], p->k, p->last[l], b64, shift);
         p->skipped += static_cast<uint64_t>(end - p->k + 1);
@@ -713,11 +716,10 @@ struct TileWorker::Impl {
         else
           p->event = std::min(p->event, p->next[l]);
         p->act &= ~(1u << l);
-        p->ptr[l] = kZeroBrick;
         continue;
       }
       entered |= 1u << l;
-      p->brick[l] = p->ptr[l] = LaneBrick(l, cx, cy, cz);
+      p->brick[l] = LaneBrick(l, key, cx, cy, cz);
       p->parts[l] = LaneParts(parts[lane_slot[l]]);
       if (parts[lane_slot[l]] == kAllParts)
         p->whole |= 1u << l;
@@ -754,7 +756,7 @@ struct TileWorker::Impl {
     if (const unsigned stop = reached & p->act) {
       counters.rays_terminated += static_cast<uint64_t>(std::popcount(stop));
       p->live &= ~stop;
-      SetAct(p, p->act & ~stop);
+      p->act &= ~stop;
     }
   }
 
@@ -769,8 +771,8 @@ struct TileWorker::Impl {
 
   // The brick of cell (cx, cy, cz) for lane l, never evicting a brick another lane reads: on a
   // miss whose slot another lane holds, the lane's private slot (after the cache's) takes it.
-  const float* LaneBrick(int l, int64_t cx, int64_t cy, int64_t cz) {
-    const int64_t key = cx + cell_grid[0] * (cy + cell_grid[1] * cz);
+  // Returns the brick's offset in `bricks`.
+  int32_t LaneBrick(int l, int64_t key, int64_t cx, int64_t cy, int64_t cz) {
     const uint64_t h = static_cast<uint64_t>(key) * 0x9E3779B97F4A7C15ull;
     size_t slot = static_cast<size_t>(h >> 40) & mask;
     if (keys[slot] != key) {
@@ -782,15 +784,15 @@ struct TileWorker::Impl {
       keys[slot] = key;
     }
     lane_slot[l] = slot;
-    return bricks + slot * kBrickVoxels;
+    return static_cast<int32_t>(slot * kBrickVoxels);
   }
 
-  // Four lanes' (p0, p1, psy, psy1) and (psz, psz1, pszy, pszy1) at p[i], transposed: v1[c]
-  // and v2[c] hold corner c of the four lanes.
-  static void LoadCorners(const float* const* p, __m128* v1, __m128* v2) {
+  // Four lanes' (p0, p1, psy, psy1) and (psz, psz1, pszy, pszy1) at base + at[i], transposed:
+  // v1[c] and v2[c] hold corner c of the four lanes.
+  static void LoadCorners(const float* base, const int32_t* at, __m128* v1, __m128* v2) {
     constexpr int sy = kBrickEdge, sz = kBrickEdge * kBrickEdge;
     for (int i = 0; i < 4; ++i) {
-      const auto* q = p[i];
+      const float* q = base + at[i];
       v1[i] = _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(q)),
                            reinterpret_cast<const __m64*>(q + sy));
       v2[i] = _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(q + sz)),
@@ -831,6 +833,7 @@ struct TileWorker::Impl {
     const __m128i entries_max = _mm_set1_epi32(table.entries - 1);
     const __m128i lane_bits = _mm_set_epi32(8, 4, 2, 1), three = _mm_set1_epi32(3);
     __m128i parts_v = _mm_load_si128(reinterpret_cast<const __m128i*>(p.parts));
+    __m128i brick_v = _mm_set1_epi32(zero_brick);  // the lanes' bricks (offsets in bricks)
     while (PrepareStep(&p)) {
       // Coordinates of sample k: Split3Sse2's operations on lane pairs.
       const __m128d kd = _mm_set1_pd(static_cast<double>(p.k));
@@ -860,8 +863,12 @@ struct TileWorker::Impl {
         for (int a = 0; a < 3; ++a) cur_v[a] = _mm_blendv_epi8(cur_v[a], cell_v[a], m);
         parts_v = _mm_blendv_epi8(
             parts_v, _mm_setr_epi32(p.parts[0], p.parts[1], p.parts[2], p.parts[3]), m);
+        brick_v = _mm_blendv_epi8(
+            brick_v, _mm_setr_epi32(p.brick[0], p.brick[1], p.brick[2], p.brick[3]), m);
         if (!p.act) continue;
       }
+      const __m128i taking_i = _mm_cmpeq_epi32(
+          _mm_and_si128(_mm_set1_epi32(static_cast<int>(p.act)), lane_bits), lane_bits);
       p.samples += static_cast<uint64_t>(std::popcount(p.act));
       // Brick offsets (bx & 3) + 5·((by & 3) + 5·(bz & 3)); idle lanes read the zero brick.
       const __m128i ox = _mm_and_si128(base_v[0], three), oy = _mm_and_si128(base_v[1], three),
@@ -869,8 +876,6 @@ struct TileWorker::Impl {
       // Lanes with a brick that misses parts: the parts each reads (kPartsRead of its pattern,
       // by a byte shuffle) against those it holds.
       if (p.act & ~p.whole) {
-        const __m128i taking_i = _mm_cmpeq_epi32(
-            _mm_and_si128(_mm_set1_epi32(static_cast<int>(p.act)), lane_bits), lane_bits);
         const __m128i parts_read = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(kPartsRead));
         const __m128i pattern = _mm_or_si128(
             _mm_srli_epi32(_mm_cmpeq_epi32(ox, three), 31),
@@ -890,12 +895,12 @@ struct TileWorker::Impl {
       }
       const __m128i yz = _mm_add_epi32(oy, _mm_add_epi32(_mm_slli_epi32(oz, 2), oz));
       const __m128i off = _mm_add_epi32(ox, _mm_add_epi32(_mm_slli_epi32(yz, 2), yz));
-      alignas(16) int32_t offs[L];
-      _mm_store_si128(reinterpret_cast<__m128i*>(offs), off);
-      const float* at[L];
-      for (int l = 0; l < L; ++l) at[l] = p.ptr[l] + offs[l];
+      // Where each lane reads. An idle lane reads its last brick (the zero brick before its first
+      // cell): finite values with weight 0, and no wait for this step's lanes (see Lanes::brick).
+      alignas(16) int32_t at[L];
+      _mm_store_si128(reinterpret_cast<__m128i*>(at), _mm_add_epi32(brick_v, off));
       __m128 v1[4], v2[4];
-      LoadCorners(at, v1, v2);
+      LoadCorners(bricks, at, v1, v2);
       const __m128 fx = frac_v[0], fy = frac_v[1], fz = frac_v[2];
       const __m128 c00 = _mm_add_ps(v1[0], _mm_mul_ps(_mm_sub_ps(v1[1], v1[0]), fx));
       const __m128 c10 = _mm_add_ps(v1[2], _mm_mul_ps(_mm_sub_ps(v1[3], v1[2]), fx));
@@ -916,8 +921,7 @@ struct TileWorker::Impl {
       __m128 c[4];
       LoadEntries(table.table, idxs, tfs, c);
       // Composite (w = 0 on idle lanes leaves their sums as they are).
-      const __m128 taking = _mm_castsi128_ps(_mm_cmpeq_epi32(
-          _mm_and_si128(_mm_set1_epi32(static_cast<int>(p.act)), lane_bits), lane_bits));
+      const __m128 taking = _mm_castsi128_ps(taking_i);
       const __m128 w = _mm_and_ps(_mm_mul_ps(_mm_sub_ps(one, acc_a), c[3]), taking);
       acc_r = _mm_add_ps(acc_r, _mm_mul_ps(w, c[0]));
       acc_g = _mm_add_ps(acc_g, _mm_mul_ps(w, c[1]));
@@ -959,6 +963,7 @@ struct TileWorker::Impl {
     const __m256i lane_bits = _mm256_set_epi32(128, 64, 32, 16, 8, 4, 2, 1),
                   three = _mm256_set1_epi32(3);
     __m256i parts_v = _mm256_load_si256(reinterpret_cast<const __m256i*>(p.parts));
+    __m256i brick_v = _mm256_set1_epi32(zero_brick);
     while (PrepareStep(&p)) {
       const __m256d kd = _mm256_set1_pd(static_cast<double>(p.k));
       __m256i base_v[3], cell_v[3];
@@ -993,15 +998,20 @@ struct TileWorker::Impl {
                                _mm256_setr_epi32(p.parts[0], p.parts[1], p.parts[2], p.parts[3],
                                                  p.parts[4], p.parts[5], p.parts[6], p.parts[7]),
                                m);
+        brick_v =
+            _mm256_blendv_epi8(brick_v,
+                               _mm256_setr_epi32(p.brick[0], p.brick[1], p.brick[2], p.brick[3],
+                                                 p.brick[4], p.brick[5], p.brick[6], p.brick[7]),
+                               m);
         if (!p.act) continue;
       }
+      const __m256i taking_i = _mm256_cmpeq_epi32(
+          _mm256_and_si256(_mm256_set1_epi32(static_cast<int>(p.act)), lane_bits), lane_bits);
       p.samples += static_cast<uint64_t>(std::popcount(p.act));
       const __m256i ox = _mm256_and_si256(base_v[0], three),
                     oy = _mm256_and_si256(base_v[1], three),
                     oz = _mm256_and_si256(base_v[2], three);
       if (p.act & ~p.whole) {
-        const __m256i taking_i = _mm256_cmpeq_epi32(
-            _mm256_and_si256(_mm256_set1_epi32(static_cast<int>(p.act)), lane_bits), lane_bits);
         const __m256i parts_read = _mm256_broadcastsi128_si256(
             _mm_loadl_epi64(reinterpret_cast<const __m128i*>(kPartsRead)));
         const __m256i pattern = _mm256_or_si256(
@@ -1025,13 +1035,11 @@ struct TileWorker::Impl {
       }
       const __m256i yz = _mm256_add_epi32(oy, _mm256_add_epi32(_mm256_slli_epi32(oz, 2), oz));
       const __m256i off = _mm256_add_epi32(ox, _mm256_add_epi32(_mm256_slli_epi32(yz, 2), yz));
-      alignas(32) int32_t offs[L];
-      _mm256_store_si256(reinterpret_cast<__m256i*>(offs), off);
-      const float* at[L];
-      for (int l = 0; l < L; ++l) at[l] = p.ptr[l] + offs[l];
+      alignas(32) int32_t at[L];
+      _mm256_store_si256(reinterpret_cast<__m256i*>(at), _mm256_add_epi32(brick_v, off));
       __m128 v1[8], v2[8];
-      LoadCorners(at, v1, v2);
-      LoadCorners(at + 4, v1 + 4, v2 + 4);
+      LoadCorners(bricks, at, v1, v2);
+      LoadCorners(bricks, at + 4, v1 + 4, v2 + 4);
       __m256 c1v[4], c2v[4];  // corner vectors of all eight lanes
       for (int c = 0; c < 4; ++c) {
         c1v[c] = _mm256_set_m128(v1[4 + c], v1[c]);
@@ -1058,8 +1066,7 @@ struct TileWorker::Impl {
       LoadEntries(table.table, idxs + 4, tfs + 4, e + 4);
       __m256 rgba[4];
       for (int c = 0; c < 4; ++c) rgba[c] = _mm256_set_m128(e[4 + c], e[c]);
-      const __m256 taking = _mm256_castsi256_ps(_mm256_cmpeq_epi32(
-          _mm256_and_si256(_mm256_set1_epi32(static_cast<int>(p.act)), lane_bits), lane_bits));
+      const __m256 taking = _mm256_castsi256_ps(taking_i);
       const __m256 w = _mm256_and_ps(_mm256_mul_ps(_mm256_sub_ps(one, acc_a), rgba[3]), taking);
       acc_r = _mm256_add_ps(acc_r, _mm256_mul_ps(w, rgba[0]));
       acc_g = _mm256_add_ps(acc_g, _mm256_mul_ps(w, rgba[1]));
@@ -1117,6 +1124,7 @@ struct TileWorker::Impl {
   uint8_t* parts = nullptr;
   size_t last_slot = 0, cur_slot = 0;
   float* bricks = nullptr;
+  int32_t zero_brick = 0;  // the zero brick's offset in bricks
   size_t mask = 0;
   int64_t last_key = -1;
   const float* last_brick = nullptr;
@@ -1125,8 +1133,7 @@ struct TileWorker::Impl {
   std::array<int64_t, 3> bc{};
   double top[3] = {0, 0, 0};  // n − 1 per axis: the clamp of voxel coordinates
   bool narrow = true;         // every dimension fits the 32-bit conversion of Split3Sse2
-  int64_t cur_cell_xyz[3] = {-1, -1, -1}, cur_block = 0;
-  int cur_cell = 0;
+  int64_t cur_cell_xyz[3] = {-1, -1, -1};
   const float* cur_brick = nullptr;
   bool ert_enabled = true;
   ShadingParams shading;

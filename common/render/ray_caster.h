@@ -84,6 +84,10 @@ class Visibility {
   }
   bool SupercellVisible(int64_t block, int s) const { return (supercell_visible_[block] >> s) & 1; }
   bool CellVisible(int64_t block, int c) const { return (cell_visible_[block] >> c) & 1; }
+  // The same answers by cell of the cell grid, key cx + gx·(cy + gy·cz) (gx, gy: 4 per block):
+  // 0 when the cell is visible, else the log2 edge of the invisible region holding it (4 for
+  // its block, 3 for its supercell, 2 for the cell alone). One load where a ray enters a cell.
+  int InvisibleShift(int64_t cell_key) const { return cell_shift_[cell_key]; }
 
  private:
   static std::vector<uint8_t> VisibleEntries(const BakedTransferFunction& table);
@@ -94,6 +98,7 @@ class Visibility {
   std::vector<uint64_t> block_visible_;
   std::vector<uint8_t> supercell_visible_;
   std::vector<uint64_t> cell_visible_;
+  std::vector<uint8_t> cell_shift_;
 };
 
 class Scene {
@@ -110,6 +115,7 @@ class Scene {
   bool BlockVisible(int64_t block) const { return vis_->BlockVisible(block); }
   bool SupercellVisible(int64_t block, int s) const { return vis_->SupercellVisible(block, s); }
   bool CellVisible(int64_t block, int c) const { return vis_->CellVisible(block, c); }
+  int InvisibleShift(int64_t cell_key) const { return vis_->InvisibleShift(cell_key); }
   const std::shared_ptr<const Visibility>& visibility() const { return visibility_; }
 
  private:
