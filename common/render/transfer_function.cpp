@@ -205,6 +205,11 @@ BakedTransferFunction::BakedTransferFunction(const TransferFunction& tf, double 
     visible_prefix_[static_cast<size_t>(i) + 1] =
         visible_prefix_[static_cast<size_t>(i)] + (e.a > 0 ? 1 : 0);
   }
+  steps_.resize(static_cast<size_t>(entries));
+  for (size_t i = 0; i < steps_.size(); ++i) {
+    const Rgba &lo = table_[i], &hi = table_[i + 1];
+    steps_[i] = {lo, {hi.r - lo.r, hi.g - lo.g, hi.b - lo.b, hi.a - lo.a}};
+  }
 }
 
 bool BakedTransferFunction::AnyVisible(double lo, double hi) const {

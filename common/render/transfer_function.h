@@ -65,6 +65,12 @@ struct Rgba {
   float r = 0, g = 0, b = 0, a = 0;
 };
 
+// Table entry i for interpolation: T[i] and T[i + 1] − T[i] per channel (the very differences
+// Lookup computes), so lo + d·f gives Lookup's bits from one 32-byte record.
+struct RgbaStep {
+  Rgba lo, d;
+};
+
 // The table the sampler uses, with opacity corrected for the step. entries + 1 samples at
 // v_i = vmin + ((vmax − vmin)·i) / entries (v_entries = vmax exactly), each
 //   r, g, b = float(Evaluate(v_i)),
@@ -85,6 +91,7 @@ class BakedTransferFunction {
     float vmin_f, inv_width, entries_f;
     int entries;
     const Rgba* table;
+    const RgbaStep* steps;  // entries of them (the last one is T[entries − 1])
     // p = (value − float(vmin)) · inv_width clamped to [0, entries], NaN → 0; monotone.
     float Position(float value) const {
       float p = (value - vmin_f) * inv_width;
@@ -101,7 +108,9 @@ class BakedTransferFunction {
       return table + i;
     }
   };
-  View view() const { return {vmin_f_, inv_width_, entries_f_, entries_, table_.data()}; }
+  View view() const {
+    return {vmin_f_, inv_width_, entries_f_, entries_, table_.data(), steps_.data()};
+  }
 
   float Position(float value) const { return view().Position(value); }
   const Rgba* Entry(float value, float* f) const { return view().Entry(value, f); }
@@ -135,6 +144,7 @@ class BakedTransferFunction {
   double vmin_, vmax_, step_ratio_;
   float vmin_f_, inv_width_, entries_f_;
   std::vector<Rgba> table_;
+  std::vector<RgbaStep> steps_;
   std::vector<int32_t> visible_prefix_;  // [k] = entries among [0, k) with a > 0
   ShadingParams shading_;
 };

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -212,6 +213,33 @@ TEST(BakedTransferFunction, TableSamplesAndLookupInterpolates) {
   for (const Rgba& e : constant.table()) EXPECT_EQ(e.r, 0.25f);
   EXPECT_EQ(constant.Lookup(1000.0f).r, 0.25f);
   EXPECT_EQ(constant.Lookup(-INFINITY).r, 0.25f);
+}
+
+// The packets interpolate from View::steps (entry and difference): Lookup's bits exactly.
+TEST(BakedTransferFunction, StepRecordsGiveLookupsBits) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<ControlPoint> points;
+  for (double v = -50; v <= 300; v += 350 * u(rng) * 0.05)
+    points.push_back({v, u(rng), u(rng), u(rng), u(rng) < 0.3 ? 0.0 : u(rng)});
+  const BakedTransferFunction baked(TransferFunction(std::move(points), {}), -3.5, 255, 0.5);
+  const auto view = baked.view();
+  ASSERT_NE(view.steps, nullptr);
+  std::uniform_real_distribution<float> value(-10.0f, 270.0f);
+  for (int n = 0; n < 20000; ++n) {
+    const float v = n < 3 ? std::array{-3.5f, 255.0f, 1e30f}[n] : value(rng);
+    float f;
+    const Rgba* e = view.Entry(v, &f);
+    const RgbaStep& s = view.steps[e - view.table];
+    EXPECT_EQ(s.lo.a, e[0].a);
+    const Rgba want = baked.Lookup(v);
+    const float got[4] = {s.lo.r + s.d.r * f, s.lo.g + s.d.g * f, s.lo.b + s.d.b * f,
+                          s.lo.a + s.d.a * f};
+    ASSERT_EQ(got[0], want.r) << v;
+    ASSERT_EQ(got[1], want.g) << v;
+    ASSERT_EQ(got[2], want.b) << v;
+    ASSERT_EQ(got[3], want.a) << v;
+  }
 }
 
 // A transfer function full of transparent gaps and thin visible spikes and steps.
