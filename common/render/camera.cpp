@@ -184,10 +184,10 @@ SampleRange SampleIndexRange(const Ray& ray, const Vec3d& lo, const Vec3d& hi, d
     const double exit_plane = w > 0 ? hi[i] : lo[i];
     auto entered = [&](int64_t k) { return w > 0 ? coord(k) >= lo[i] : coord(k) <= hi[i]; };
     auto exited = [&](int64_t k) { return w > 0 ? coord(k) > hi[i] : coord(k) < lo[i]; };
-    const int64_t first =
-        FirstTrue(entered, ClampIndexGuess(std::ceil((enter_plane - o) / w / delta)));
-    const int64_t past =
-        FirstTrue(exited, ClampIndexGuess(std::floor((exit_plane - o) / w / delta) + 1));
+    // Guesses (FirstTrue finds the exact indices from them): one division, not four.
+    const double inv = 1.0 / (w * delta);
+    const int64_t first = FirstTrue(entered, ClampIndexGuess(std::ceil((enter_plane - o) * inv)));
+    const int64_t past = FirstTrue(exited, ClampIndexGuess(std::floor((exit_plane - o) * inv) + 1));
     range.first = std::max(range.first, first);
     range.last = std::min(range.last, past - 1);
     if (range.empty()) return {};
