@@ -46,6 +46,17 @@ class CellCache {
     return Miss(block, cell, key, set);
   }
 
+  // The cell's values if the cache holds them, else null: never decodes, counts nothing.
+  const float* Find(int64_t block, int cell) {
+    const uint64_t key =
+        static_cast<uint64_t>(block) * kCellsPerBlock + static_cast<uint64_t>(cell);
+    const size_t set = SetOf(static_cast<uint64_t>(block), cell);
+    const Way* w = &ways_[2 * set];
+    if (w[0].key == key) return Slot(2 * set);
+    if (w[1].key == key) return Slot(2 * set + 1);
+    return nullptr;
+  }
+
   uint64_t hits() const { return hits_; }
   uint64_t misses() const { return misses_; }  // = cells decoded
   void ResetCounters() { hits_ = misses_ = 0; }

@@ -54,6 +54,15 @@ PartitionedThread::PartitionedThread(const PartitionedSource& source, const Owne
 
 PartitionedThread::~PartitionedThread() = default;
 
+const float* PartitionedThread::CellIfAtHand(int64_t block, int cell) {
+  if (owned_ && owned_->Owns(block)) return owned_->Cell(block, cell);
+  const uint64_t key =
+      static_cast<uint64_t>(block) * codec::kCellsPerBlock + static_cast<uint64_t>(cell);
+  const auto it = index_.find(key);
+  if (it == index_.end()) return nullptr;
+  return slots_.data() + static_cast<size_t>(it->second) * static_cast<size_t>(values_per_cell_);
+}
+
 const float* PartitionedThread::Cell(int64_t block, int cell) {
   if (owned_ && owned_->Owns(block)) return owned_->Cell(block, cell);
   const uint64_t key =

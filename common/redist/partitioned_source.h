@@ -61,6 +61,8 @@ class PartitionedThread : public render::SourceThread {
   ~PartitionedThread() override;
   // Throws zc::Error naming the peer when a cell cannot be fetched.
   const float* Cell(int64_t block, int cell) override;
+  // Owned cells, and fetched cells still held; null for a cell that would need a fetch.
+  const float* CellIfAtHand(int64_t block, int cell) override;
   uint64_t cells_decoded() const override { return 0; }  // nothing is decoded on the fly
   uint64_t cell_hits() const override { return hits_; }  // hits in the fetched-cell cache
   FetchCounters TakeFetchCounters();

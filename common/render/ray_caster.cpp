@@ -276,8 +276,20 @@ struct TileWorker::Impl {
   __attribute__((noinline)) void Assemble(int64_t cx, int64_t cy, int64_t cz, size_t slot) {
     float* brick = bricks + slot * kBrickVoxels * vpv;
     if (vpv == 1 && 4 * cx + 4 <= n[0] - 1 && 4 * cy + 4 <= n[1] - 1 && 4 * cz + 4 <= n[2] - 1) {
+      // The apron parts whose cells are at hand (no decode) come now: a brick whose every part
+      // holds values needs no check per sample (a warm frame fills almost every brick here).
       AssemblePart(cx, cy, cz, brick, 0);
-      parts[slot] = 1;
+      unsigned held = 1;
+      for (int q = 1; q < 8; ++q) {
+        int64_t block;
+        int cell;
+        PartCell(cx, cy, cz, q, &block, &cell);
+        if (const float* values = thread->CellIfAtHand(block, cell)) {
+          CopyPart(values, brick, q);
+          held |= 1u << q;
+        }
+      }
+      parts[slot] = static_cast<uint8_t>(held);
       return;
     }
     parts[slot] = kAllParts;
@@ -325,13 +337,22 @@ struct TileWorker::Impl {
   // cell (cx + dx, cy + dy, cz + dz) gives whole rows of 4 (or the one voxel of the apron), the
   // same value · scale + offset per voxel.
   void AssemblePart(int64_t cx, int64_t cy, int64_t cz, float* brick, int q) {
+    int64_t block;
+    int cell;
+    PartCell(cx, cy, cz, q, &block, &cell);
+    CopyPart(thread->Cell(block, cell), brick, q);
+  }
+  // The block and cell that part q of cell (cx, cy, cz)'s brick comes from.
+  void PartCell(int64_t cx, int64_t cy, int64_t cz, int q, int64_t* block, int* cell) const {
+    const int64_t x = cx + (q & 1), y = cy + (q >> 1 & 1), z = cz + (q >> 2 & 1);
+    *block = (x >> 2) + n_blocks_x() * ((y >> 2) + n_blocks_y() * (z >> 2));
+    *cell =
+        codec::CellIndex(static_cast<int>(x & 3), static_cast<int>(y & 3), static_cast<int>(z & 3));
+  }
+  // Part q's voxels from its cell's values.
+  void CopyPart(const float* values, float* brick, int q) const {
     const float scale = source.value_scale(), offset = source.value_offset();
     const int dx = q & 1, dy = q >> 1 & 1, dz = q >> 2 & 1;
-    const int64_t x = cx + dx, y = cy + dy, z = cz + dz;  // the source cell
-    const int64_t block = (x >> 2) + n_blocks_x() * ((y >> 2) + n_blocks_y() * (z >> 2));
-    const float* values =
-        thread->Cell(block, codec::CellIndex(static_cast<int>(x & 3), static_cast<int>(y & 3),
-                                             static_cast<int>(z & 3)));
     const int rows_y = dy ? 1 : 4, rows_z = dz ? 1 : 4;
 #if ZC_RENDER_SSE2
     const __m128 scale_v = _mm_set1_ps(scale), offset_v = _mm_set1_ps(offset);

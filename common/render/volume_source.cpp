@@ -14,6 +14,7 @@ class CompressedThread : public SourceThread {
  public:
   CompressedThread(const codec::CompressedVolume& v, size_t bytes) : cache_(v, bytes) {}
   const float* Cell(int64_t block, int cell) override { return cache_.Get(block, cell); }
+  const float* CellIfAtHand(int64_t block, int cell) override { return cache_.Find(block, cell); }
   uint64_t cells_decoded() const override { return cache_.misses(); }
   uint64_t cell_hits() const override { return cache_.hits(); }
 
@@ -25,6 +26,7 @@ class DenseThread : public SourceThread {
  public:
   explicit DenseThread(const DenseSource& s) : s_(s) {}
   const float* Cell(int64_t block, int cell) override { return s_.CellValues(block, cell); }
+  const float* CellIfAtHand(int64_t block, int cell) override { return Cell(block, cell); }
   uint64_t cells_decoded() const override { return 0; }
   uint64_t cell_hits() const override { return 0; }
 

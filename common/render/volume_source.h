@@ -39,6 +39,9 @@ class SourceThread {
   BrickCache& bricks() { return bricks_; }
   // 64 × values_per_voxel floats, x fastest, stored units; valid until the next call.
   virtual const float* Cell(int64_t block, int cell) = 0;
+  // The same values when they come without decoding (cached, or an uncompressed source),
+  // else null. Counts nothing.
+  virtual const float* CellIfAtHand(int64_t block, int cell) = 0;
   virtual uint64_t cells_decoded() const = 0;
   virtual uint64_t cell_hits() const = 0;
 

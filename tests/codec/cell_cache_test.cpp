@@ -54,6 +54,22 @@ TEST(CellCache, GivesEachCellsDecodedValuesUnderEviction) {
   }
 }
 
+// Find answers from the cache only: null for a cell never asked for (nothing decoded), the
+// very values Get gave for one it holds, and no counter moves.
+TEST(CellCache, FindNeverDecodes) {
+  const auto file = Compressed(test::Phantom({40, 36, 33}, VoxelType::kU16, 4000), 0.07);
+  const CompressedVolume& v = file->volume();
+  CellCache cache(v);
+  EXPECT_EQ(cache.Find(0, 5), nullptr);
+  const float* got = cache.Get(0, 5);
+  EXPECT_EQ(cache.Find(0, 5), got);
+  EXPECT_TRUE(SameAsDecoded(v, 0, 5, cache.Find(0, 5)));
+  EXPECT_EQ(cache.Find(0, 6), nullptr);
+  EXPECT_EQ(cache.Find(1, 5), nullptr);
+  EXPECT_EQ(cache.misses(), 1u);
+  EXPECT_EQ(cache.hits(), 0u);
+}
+
 // The cache stays within its budget, and two blocks' cells (each set has two ways, so they fit
 // wherever the blocks hash) are decoded once: the second pass only hits.
 TEST(CellCache, StaysWithinItsBudgetAndKeepsASmallWorkingSet) {
@@ -90,9 +106,10 @@ TEST(CellCache, TakesItsWholeBudgetForAWorkingSetThatDoesNotFitTheHalf) {
     const uint64_t before = cache.misses();
     for (int64_t c = 0; c < working; ++c) {
       const float* got = cache.Get(c / kCellsPerBlock, static_cast<int>(c % kCellsPerBlock));
-      if (c % 997 == 0)
+      if (c % 997 == 0) {
         EXPECT_TRUE(
             SameAsDecoded(v, c / kCellsPerBlock, static_cast<int>(c % kCellsPerBlock), got));
+      }
     }
     misses.push_back(cache.misses() - before);
   }
