@@ -963,6 +963,50 @@ struct TileWorker::Impl {
   }
 
 #if ZC_RENDER_AVX2
+  // Transposes four vectors whose halves each hold one lane's 4 values: lane l in the low
+  // halves, lane l + 4 in the high ones → value c of lanes 0..3 and 4..7 in v[c].
+  __attribute__((target("avx2"), always_inline)) static void Transpose4x2(__m256* v) {
+    const __m256 t0 = _mm256_unpacklo_ps(v[0], v[1]), t1 = _mm256_unpacklo_ps(v[2], v[3]);
+    const __m256 t2 = _mm256_unpackhi_ps(v[0], v[1]), t3 = _mm256_unpackhi_ps(v[2], v[3]);
+    v[0] = _mm256_shuffle_ps(t0, t1, _MM_SHUFFLE(1, 0, 1, 0));
+    v[1] = _mm256_shuffle_ps(t0, t1, _MM_SHUFFLE(3, 2, 3, 2));
+    v[2] = _mm256_shuffle_ps(t2, t3, _MM_SHUFFLE(1, 0, 1, 0));
+    v[3] = _mm256_shuffle_ps(t2, t3, _MM_SHUFFLE(3, 2, 3, 2));
+  }
+  // LoadCorners for eight lanes: lanes l and l + 4 share a vector until the transposes.
+  __attribute__((target("avx2"), always_inline)) static void LoadCorners8(const float* base,
+                                                                          const int32_t* at,
+                                                                          __m256* v1, __m256* v2) {
+    constexpr int sy = kBrickEdge, sz = kBrickEdge * kBrickEdge;
+    auto pair = [](const float* q) {  // (q[0], q[1], q[sy], q[sy + 1])
+      return _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(q)),
+                          reinterpret_cast<const __m64*>(q + sy));
+    };
+    for (int i = 0; i < 4; ++i) {
+      const float *a = base + at[i], *b = base + at[i + 4];
+      v1[i] = _mm256_insertf128_ps(_mm256_castps128_ps256(pair(a)), pair(b), 1);
+      v2[i] = _mm256_insertf128_ps(_mm256_castps128_ps256(pair(a + sz)), pair(b + sz), 1);
+    }
+    Transpose4x2(v1);
+    Transpose4x2(v2);
+  }
+  // LoadEntries for eight lanes (positions pos, entries idx): r, g, b, α across the lanes.
+  __attribute__((target("avx2"), always_inline)) static void LoadEntries8(const RgbaStep* steps,
+                                                                          const int32_t* idx,
+                                                                          __m256 f, __m256* c) {
+    for (int i = 0; i < 4; ++i) {
+      const RgbaStep &a = steps[idx[i]], &b = steps[idx[i + 4]];
+      const __m256 lo = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(&a.lo.r)),
+                                             _mm_loadu_ps(&b.lo.r), 1);
+      const __m256 d = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(&a.d.r)),
+                                            _mm_loadu_ps(&b.d.r), 1);
+      const __m256 fi =
+          _mm256_permutevar8x32_ps(f, _mm256_setr_epi32(i, i, i, i, i + 4, i + 4, i + 4, i + 4));
+      c[i] = _mm256_add_ps(lo, _mm256_mul_ps(d, fi));
+    }
+    Transpose4x2(c);
+  }
+
   // RenderPacket on eight lanes: the same operations in 256-bit vectors (no FMA: each multiply
   // and add rounds as the scalar definition does).
   __attribute__((target("avx2"))) void RenderPacketAvx2(const PacketRect& r) {
@@ -1061,14 +1105,8 @@ struct TileWorker::Impl {
       const __m256i off = _mm256_add_epi32(ox, _mm256_add_epi32(_mm256_slli_epi32(yz, 2), yz));
       alignas(32) int32_t at[L];
       _mm256_store_si256(reinterpret_cast<__m256i*>(at), _mm256_add_epi32(brick_v, off));
-      __m128 v1[8], v2[8];
-      LoadCorners(bricks, at, v1, v2);
-      LoadCorners(bricks, at + 4, v1 + 4, v2 + 4);
       __m256 c1v[4], c2v[4];  // corner vectors of all eight lanes
-      for (int c = 0; c < 4; ++c) {
-        c1v[c] = _mm256_set_m128(v1[4 + c], v1[c]);
-        c2v[c] = _mm256_set_m128(v2[4 + c], v2[c]);
-      }
+      LoadCorners8(bricks, at, c1v, c2v);
       const __m256 fx = frac_v[0], fy = frac_v[1], fz = frac_v[2];
       const __m256 c00 = _mm256_add_ps(c1v[0], _mm256_mul_ps(_mm256_sub_ps(c1v[1], c1v[0]), fx));
       const __m256 c10 = _mm256_add_ps(c1v[2], _mm256_mul_ps(_mm256_sub_ps(c1v[3], c1v[2]), fx));
@@ -1082,14 +1120,9 @@ struct TileWorker::Impl {
       pos = _mm256_min_ps(entries_f_v, pos);
       const __m256i idx = _mm256_min_epi32(_mm256_cvttps_epi32(pos), entries_max);
       alignas(32) int32_t idxs[L];
-      alignas(32) float tfs[L];
       _mm256_store_si256(reinterpret_cast<__m256i*>(idxs), idx);
-      _mm256_store_ps(tfs, _mm256_sub_ps(pos, _mm256_cvtepi32_ps(idx)));
-      __m128 e[8];
-      LoadEntries(table.steps, idxs, tfs, e);
-      LoadEntries(table.steps, idxs + 4, tfs + 4, e + 4);
       __m256 rgba[4];
-      for (int c = 0; c < 4; ++c) rgba[c] = _mm256_set_m128(e[4 + c], e[c]);
+      LoadEntries8(table.steps, idxs, _mm256_sub_ps(pos, _mm256_cvtepi32_ps(idx)), rgba);
       const __m256 taking = _mm256_castsi256_ps(taking_i);
       const __m256 w = _mm256_and_ps(_mm256_mul_ps(_mm256_sub_ps(one, acc_a), rgba[3]), taking);
       acc_r = _mm256_add_ps(acc_r, _mm256_mul_ps(w, rgba[0]));
