@@ -28,7 +28,10 @@ void CellCache::Allocate(size_t capacity_bytes) {
   // the cache, with 4 KiB pages a brick's cells cost a TLB miss each, and this VM's 4 KiB page
   // faults cost ~11 µs (16 MiB: 46 ms against 1 ms in huge pages).
   constexpr size_t kHuge = size_t{2} << 20;
-  memory_.reset();
+  auto old_memory = std::move(memory_);
+  const float* old_values = values_;
+  const Way* old_ways = ways_;
+  const size_t old_slots = old_memory ? 2 * sets_ : 0;
   const size_t run_bytes = 128 * (stride_ * sizeof(float) + sizeof(Way)) + 64;
   const size_t avail = capacity_bytes >= kHuge ? capacity_bytes / kHuge * kHuge : capacity_bytes;
   runs_ = std::max<size_t>(1, avail / run_bytes);
@@ -50,14 +53,24 @@ void CellCache::Allocate(size_t capacity_bytes) {
   lru_ = reinterpret_cast<uint8_t*>(ways_ + 2 * sets_);
   std::uninitialized_fill_n(ways_, 2 * sets_, Way{});
   std::fill_n(lru_, sets_, uint8_t{0});
-  misses_here_ = 0;
+  for (size_t w = 0; w < old_slots; ++w) {
+    const uint64_t key = old_ways[w].key;
+    if (key == Way{}.key) continue;
+    const size_t set = SetOf(key / kCellsPerBlock, static_cast<int>(key % kCellsPerBlock));
+    const size_t way = 2 * set + lru_[set];
+    if (ways_[way].key != Way{}.key) continue;  // both ways taken
+    lru_[set] ^= 1;
+    ways_[way].key = key;
+    std::copy_n(old_values + w * stride_, stride_, Slot(way));
+  }
 }
 
 const float* CellCache::Miss(int64_t block, int cell, uint64_t key, size_t set) {
   ++misses_;
-  // Twice as many decodes as cells held: the working set does not fit. Take the whole budget
-  // (once; what was held goes).
-  if (++misses_here_ > 4 * sets_ && !whole_budget_) {
+  // Evictions of an eighth of the cells held: the working set does not fit, or its blocks
+  // crowd some runs of sets (a 2-thread warm frame of the opaque head view re-decoded a third
+  // of its cells that way). Take the whole budget, once, keeping what is held.
+  if (!whole_budget_ && ways_[2 * set + lru_[set]].key != Way{}.key && ++evictions_ > sets_ / 4) {
     Allocate(budget_);
     whole_budget_ = true;
     set = SetOf(static_cast<uint64_t>(block), cell);

@@ -77,6 +77,8 @@ class CellCache {
     return static_cast<size_t>(run << 6 | static_cast<uint64_t>(cell));
   }
   float* Slot(size_t way) { return values_ + way * stride_; }
+  // Allocates for `capacity_bytes`; the cells held before move into the new sets (those that
+  // find no free way there go).
   void Allocate(size_t capacity_bytes);
   const float* Miss(int64_t block, int cell, uint64_t key, size_t set);
 
@@ -84,7 +86,7 @@ class CellCache {
   size_t stride_;
   size_t budget_;
   uint64_t runs_ = 1, sets_ = 64;  // runs of 64 sets
-  uint64_t misses_here_ = 0;       // since the last allocation
+  uint64_t evictions_ = 0;         // cells replaced while below the whole budget
   bool whole_budget_ = false;      // allocated with all of budget_
   struct Free {
     void operator()(char* p) const { std::free(p); }

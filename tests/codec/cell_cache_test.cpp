@@ -90,7 +90,7 @@ TEST(CellCache, StaysWithinItsBudgetAndKeepsASmallWorkingSet) {
 }
 
 // A working set larger than the first half of the budget: the cache takes the whole budget once
-// it has decoded twice what it holds, and then keeps most of the set.
+// it has had to evict an eighth of what it holds, and then keeps most of the set.
 TEST(CellCache, TakesItsWholeBudgetForAWorkingSetThatDoesNotFitTheHalf) {
   const auto file = Compressed(test::Phantom({128, 128, 96}, VoxelType::kU16, 4000), 0.07);
   const CompressedVolume& v = file->volume();
@@ -117,6 +117,32 @@ TEST(CellCache, TakesItsWholeBudgetForAWorkingSetThatDoesNotFitTheHalf) {
   EXPECT_LE(cache.capacity_cells() * per_cell, budget);
   EXPECT_EQ(misses[0], static_cast<uint64_t>(working));
   EXPECT_LT(misses[3] * 5, static_cast<uint64_t>(working)) << "the grown cache keeps most of it";
+}
+
+// Growing keeps what the cache held where the bigger cache has a way free for it (blocks that
+// crowd a run of sets lose some cells): most of the cells asked for just before it grew are
+// hits after, with their values. (Before, growing dropped everything.)
+TEST(CellCache, GrowingKeepsTheCellsItHeld) {
+  const auto file = Compressed(test::Phantom({128, 128, 96}, VoxelType::kU16, 4000), 0.07);
+  const CompressedVolume& v = file->volume();
+  CellCache cache(v, size_t{8} << 20);
+  const size_t first = cache.capacity_cells();
+  const int64_t cells = v.block_count() * kCellsPerBlock;
+  int64_t grew_at = -1;
+  for (int64_t c = 0; c < cells && grew_at < 0; ++c) {
+    cache.Get(c / kCellsPerBlock, static_cast<int>(c % kCellsPerBlock));
+    if (cache.capacity_cells() > first) grew_at = c;
+  }
+  ASSERT_GT(grew_at, 200) << "the cache never grew";
+  const uint64_t misses = cache.misses();
+  int wrong = 0;
+  for (int64_t c = grew_at - 200; c < grew_at; ++c) {
+    const int64_t block = c / kCellsPerBlock;
+    const int cell = static_cast<int>(c % kCellsPerBlock);
+    wrong += !SameAsDecoded(v, block, cell, cache.Get(block, cell));
+  }
+  EXPECT_EQ(wrong, 0);
+  EXPECT_LT(cache.misses() - misses, 200u / 2) << "most cells held before growing went";
 }
 
 }  // namespace
