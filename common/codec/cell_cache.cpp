@@ -63,17 +63,31 @@ void CellCache::Allocate(size_t capacity_bytes) {
     ways_[way].key = key;
     std::copy_n(old_values + w * stride_, stride_, Slot(way));
   }
+  misses_here_ = 0;
+}
+
+void CellCache::GrowIfCrowded() {
+  // A 2-thread warm frame of the opaque head view re-decoded a third of its cells in the half
+  // budget: each thread's ~17 k cells fit its 31 616, but ~1.7 blocks per run of 64 sets of 2
+  // ways, and runs with 3 or more thrash.
+  if (!whole_budget_ && evictions_ > sets_ / 4) {
+    Allocate(budget_);
+    whole_budget_ = true;
+  }
+  evictions_ = 0;
 }
 
 const float* CellCache::Miss(int64_t block, int cell, uint64_t key, size_t set) {
   ++misses_;
-  // Evictions of an eighth of the cells held: the working set does not fit, or its blocks
-  // crowd some runs of sets (a 2-thread warm frame of the opaque head view re-decoded a third
-  // of its cells that way). Take the whole budget, once, keeping what is held.
-  if (!whole_budget_ && ways_[2 * set + lru_[set]].key != Way{}.key && ++evictions_ > sets_ / 4) {
-    Allocate(budget_);
-    whole_budget_ = true;
-    set = SetOf(static_cast<uint64_t>(block), cell);
+  if (!whole_budget_) {
+    if (ways_[2 * set + lru_[set]].key != Way{}.key) ++evictions_;
+    // Twice as many decodes as cells held: the working set does not fit. Take the whole
+    // budget now (once, keeping what is held).
+    if (++misses_here_ > 4 * sets_) {
+      Allocate(budget_);
+      whole_budget_ = true;
+      set = SetOf(static_cast<uint64_t>(block), cell);
+    }
   }
   const size_t way = 2 * set + lru_[set];
   lru_[set] ^= 1;

@@ -57,6 +57,11 @@ class CellCache {
     return nullptr;
   }
 
+  // Between frames: takes the whole budget, keeping what is held, if this frame evicted an
+  // eighth of the cells held (its blocks crowd some runs of sets). Growing within the frame
+  // that found out made that (fresh) frame slower than the decodes it saved.
+  void GrowIfCrowded();
+
   uint64_t hits() const { return hits_; }
   uint64_t misses() const { return misses_; }  // = cells decoded
   void ResetCounters() { hits_ = misses_ = 0; }
@@ -86,6 +91,7 @@ class CellCache {
   size_t stride_;
   size_t budget_;
   uint64_t runs_ = 1, sets_ = 64;  // runs of 64 sets
+  uint64_t misses_here_ = 0;       // since the last allocation
   uint64_t evictions_ = 0;         // cells replaced while below the whole budget
   bool whole_budget_ = false;      // allocated with all of budget_
   struct Free {

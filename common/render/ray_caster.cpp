@@ -168,6 +168,7 @@ struct TileWorker::Impl {
         vpv(sc.source().values_per_voxel()),
         n(sc.source().dims()),
         s(sc.source().spacing()) {
+    thread->FrameStart();
     bc = source.block_counts();
     cell_grid = {bc[0] * 4, bc[1] * 4, bc[2] * 4};
     box_hi = camera().box_max();

@@ -15,6 +15,7 @@ class CompressedThread : public SourceThread {
   CompressedThread(const codec::CompressedVolume& v, size_t bytes) : cache_(v, bytes) {}
   const float* Cell(int64_t block, int cell) override { return cache_.Get(block, cell); }
   const float* CellIfAtHand(int64_t block, int cell) override { return cache_.Find(block, cell); }
+  void FrameStart() override { cache_.GrowIfCrowded(); }
   uint64_t cells_decoded() const override { return cache_.misses(); }
   uint64_t cell_hits() const override { return cache_.hits(); }
 

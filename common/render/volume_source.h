@@ -42,6 +42,8 @@ class SourceThread {
   // The same values when they come without decoding (cached, or an uncompressed source),
   // else null. Counts nothing.
   virtual const float* CellIfAtHand(int64_t block, int cell) = 0;
+  // Called as a frame (or a job's frame) starts on this thread: a cache may resize here.
+  virtual void FrameStart() {}
   virtual uint64_t cells_decoded() const = 0;
   virtual uint64_t cell_hits() const = 0;
 

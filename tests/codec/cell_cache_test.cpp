@@ -90,7 +90,7 @@ TEST(CellCache, StaysWithinItsBudgetAndKeepsASmallWorkingSet) {
 }
 
 // A working set larger than the first half of the budget: the cache takes the whole budget once
-// it has had to evict an eighth of what it holds, and then keeps most of the set.
+// it has decoded twice what it holds, and then keeps most of the set.
 TEST(CellCache, TakesItsWholeBudgetForAWorkingSetThatDoesNotFitTheHalf) {
   const auto file = Compressed(test::Phantom({128, 128, 96}, VoxelType::kU16, 4000), 0.07);
   const CompressedVolume& v = file->volume();
@@ -119,6 +119,41 @@ TEST(CellCache, TakesItsWholeBudgetForAWorkingSetThatDoesNotFitTheHalf) {
   EXPECT_LT(misses[3] * 5, static_cast<uint64_t>(working)) << "the grown cache keeps most of it";
 }
 
+// Cell 0 of every block: far fewer cells than the half budget holds, but the blocks crowd some
+// runs of sets, which thrash. GrowIfCrowded (between frames) takes the whole budget then, and
+// the same passes miss less; a cache that evicted nothing stays as it is.
+TEST(CellCache, GrowsBetweenFramesWhenItsBlocksCrowdIt) {
+  const auto file = Compressed(test::Phantom({128, 128, 96}, VoxelType::kU16, 4000), 0.07);
+  const CompressedVolume& v = file->volume();
+  CellCache cache(v, size_t{8} << 20);
+  const size_t first = cache.capacity_cells();
+  ASSERT_LT(static_cast<size_t>(v.block_count()) * 4, first);
+  auto pass = [&] {
+    const uint64_t before = cache.misses();
+    for (int64_t b = 0; b < v.block_count(); ++b) cache.Get(b, 0);
+    return cache.misses() - before;
+  };
+  pass();
+  const uint64_t crowded = pass();
+  ASSERT_GT(crowded, 0u) << "no run of sets crowded: the test needs another volume";
+  cache.GrowIfCrowded();
+  EXPECT_EQ(cache.capacity_cells(), first) << "grew before an eighth of it was evicted";
+  // Enough passes to evict an eighth of the cells held (a miss here evicts), far fewer misses
+  // than the twice-its-size that makes it grow within a frame.
+  const uint64_t passes = first / 8 / crowded + 2;
+  ASSERT_LT(passes * crowded, 2 * first);
+  for (uint64_t i = 0; i < passes; ++i) pass();
+  EXPECT_EQ(cache.capacity_cells(), first) << "grew within a frame";
+  cache.GrowIfCrowded();
+  EXPECT_GT(cache.capacity_cells(), first * 3 / 2);
+  EXPECT_LT(pass(), crowded);
+
+  CellCache quiet(v, size_t{8} << 20);
+  for (int64_t b = 0; b < 8; ++b) quiet.Get(b, 0);
+  quiet.GrowIfCrowded();
+  EXPECT_EQ(quiet.capacity_cells(), first);
+}
+
 // Growing keeps what the cache held where the bigger cache has a way free for it (blocks that
 // crowd a run of sets lose some cells): most of the cells asked for just before it grew are
 // hits after, with their values. (Before, growing dropped everything.)
@@ -129,7 +164,8 @@ TEST(CellCache, GrowingKeepsTheCellsItHeld) {
   const size_t first = cache.capacity_cells();
   const int64_t cells = v.block_count() * kCellsPerBlock;
   int64_t grew_at = -1;
-  for (int64_t c = 0; c < cells && grew_at < 0; ++c) {
+  for (int64_t i = 0; i < 4 * cells && grew_at < 0; ++i) {
+    const int64_t c = i % cells;
     cache.Get(c / kCellsPerBlock, static_cast<int>(c % kCellsPerBlock));
     if (cache.capacity_cells() > first) grew_at = c;
   }
