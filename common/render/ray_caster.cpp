@@ -180,11 +180,10 @@ struct TileWorker::Impl {
     if (cache.keys.empty()) {
       cache.keys.assign(slots + kMaxLanes, -1);  // + a private slot per packet lane
       cache.parts.assign(slots + kMaxLanes, 0);
-      // Values are set when a brick is built; after the slots, the zero brick that a packet's
-      // idle lanes read (finite values, never composited: their weight is 0).
+      // Zeros until a brick is built (a packet's idle lane reads its last brick, parts not yet
+      // filled included); after the slots, the zero brick that lanes read before their first.
       const size_t floats = (slots + kMaxLanes) * kBrickVoxels * vpv;
-      cache.values.reset(new float[floats + kBrickVoxels]);
-      std::fill_n(cache.values.get() + floats, kBrickVoxels, 0.0f);
+      cache.values.reset(new float[floats + kBrickVoxels]());
     }
     zero_brick = static_cast<int32_t>((slots + kMaxLanes) * kBrickVoxels * vpv);
     keys = cache.keys.data();
@@ -652,7 +651,9 @@ struct TileWorker::Impl {
     alignas(32) double q0[3][L], dq[3][L];  // rc by axis, for vector loads
     int64_t next[L], last[L];               // a lane takes samples next..last
     // The lane's current brick as an offset in bricks (the zero brick before its first cell).
-    // Idle lanes read it too (finite values, weight 0): no choice per step of what to read.
+    // Idle lanes read it too, weight 0: no choice per step of what to read. (Its values are
+    // finite, and a NaN or infinity would still give a finite table entry: Position maps
+    // them into [0, entries].)
     alignas(32) int32_t brick[L];
     unsigned live = 0, act = 0;  // lanes with samples left; lanes taking sample k
     // The parts of the lane's brick holding values, in the low byte; the upper bytes are ones
