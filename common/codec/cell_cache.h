@@ -32,16 +32,10 @@ class CellCache {
     // hash of the whole key a warm frame took 1.10× the uncompressed source's time, 1.05×
     // with this; docs/render.md).
     const size_t set = SetOf(static_cast<uint64_t>(block), cell);
-    Way* w = &ways_[2 * set];
-    if (w[0].key == key) {
+    if (const int64_t way = WayHolding(key, set); way >= 0) {
       ++hits_;
-      lru_[set] = 1;
-      return Slot(2 * set);
-    }
-    if (w[1].key == key) {
-      ++hits_;
-      lru_[set] = 0;
-      return Slot(2 * set + 1);
+      lru_[set] = static_cast<uint8_t>(1 - (way & 1));  // the other way goes next
+      return Slot(static_cast<size_t>(way));
     }
     return Miss(block, cell, key, set);
   }
@@ -50,11 +44,8 @@ class CellCache {
   const float* Find(int64_t block, int cell) {
     const uint64_t key =
         static_cast<uint64_t>(block) * kCellsPerBlock + static_cast<uint64_t>(cell);
-    const size_t set = SetOf(static_cast<uint64_t>(block), cell);
-    const Way* w = &ways_[2 * set];
-    if (w[0].key == key) return Slot(2 * set);
-    if (w[1].key == key) return Slot(2 * set + 1);
-    return nullptr;
+    const int64_t way = WayHolding(key, SetOf(static_cast<uint64_t>(block), cell));
+    return way >= 0 ? Slot(static_cast<size_t>(way)) : nullptr;
   }
 
   // Between frames: takes the whole budget, keeping what is held, if this frame evicted an
@@ -82,6 +73,12 @@ class CellCache {
     return static_cast<size_t>(run << 6 | static_cast<uint64_t>(cell));
   }
   float* Slot(size_t way) { return values_ + way * stride_; }
+  // The way of `set` holding `key`, or −1.
+  int64_t WayHolding(uint64_t key, size_t set) const {
+    if (ways_[2 * set].key == key) return static_cast<int64_t>(2 * set);
+    if (ways_[2 * set + 1].key == key) return static_cast<int64_t>(2 * set + 1);
+    return -1;
+  }
   // Allocates for `capacity_bytes`; the cells held before move into the new sets (those that
   // find no free way there go).
   void Allocate(size_t capacity_bytes);

@@ -54,22 +54,25 @@ PartitionedThread::PartitionedThread(const PartitionedSource& source, const Owne
 
 PartitionedThread::~PartitionedThread() = default;
 
-const float* PartitionedThread::CellIfAtHand(int64_t block, int cell) {
-  if (owned_ && owned_->Owns(block)) return owned_->Cell(block, cell);
-  const uint64_t key =
-      static_cast<uint64_t>(block) * codec::kCellsPerBlock + static_cast<uint64_t>(cell);
+const float* PartitionedThread::Fetched(uint64_t key) {
   const auto it = index_.find(key);
   if (it == index_.end()) return nullptr;
   return slots_.data() + static_cast<size_t>(it->second) * static_cast<size_t>(values_per_cell_);
+}
+
+const float* PartitionedThread::CellIfAtHand(int64_t block, int cell) {
+  if (owned_ && owned_->Owns(block)) return owned_->Cell(block, cell);
+  return Fetched(static_cast<uint64_t>(block) * codec::kCellsPerBlock +
+                 static_cast<uint64_t>(cell));
 }
 
 const float* PartitionedThread::Cell(int64_t block, int cell) {
   if (owned_ && owned_->Owns(block)) return owned_->Cell(block, cell);
   const uint64_t key =
       static_cast<uint64_t>(block) * codec::kCellsPerBlock + static_cast<uint64_t>(cell);
-  if (auto it = index_.find(key); it != index_.end()) {
+  if (const float* held = Fetched(key)) {
     ++hits_;
-    return slots_.data() + static_cast<size_t>(it->second) * static_cast<size_t>(values_per_cell_);
+    return held;
   }
   const size_t slot = next_slot_;
   next_slot_ = (next_slot_ + 1) % slot_keys_.size();

@@ -68,6 +68,8 @@ class PartitionedThread : public render::SourceThread {
   FetchCounters TakeFetchCounters();
 
  private:
+  const float* Fetched(uint64_t key);  // a fetched cell still held, or null
+
   const PartitionedSource& source_;
   const OwnedCells* owned_;
   int values_per_cell_;
