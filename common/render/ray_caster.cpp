@@ -402,8 +402,8 @@ struct TileWorker::Impl {
   // search on the very coordinates the sampler computes is exact. Where the ray's q0 + k·dq
   // meets the region's faces gives the answer to within a sample or two: the predicate checks
   // it and the step next to it (a gallop and bisection take over should it be further off).
-  int64_t RegionEnd(const RayCoords& rc, int64_t k, int64_t last, const int64_t* lo,
-                    const int64_t* hi) const {
+  __attribute__((always_inline)) int64_t RegionEnd(const RayCoords& rc, int64_t k, int64_t last,
+                                                   const int64_t* lo, const int64_t* hi) const {
     auto inside = [&](int64_t kk) {
       int64_t base[3];
       float f[3];
@@ -501,8 +501,8 @@ struct TileWorker::Impl {
   }
 
   // The last sample index ≥ k of the invisible region of edge 2^shift holding sample k's base.
-  int64_t SkipEnd(const RayCoords& rc, int64_t k, int64_t last, const int64_t* base,
-                  int shift) const {
+  __attribute__((always_inline)) int64_t SkipEnd(const RayCoords& rc, int64_t k, int64_t last,
+                                                 const int64_t* base, int shift) const {
     int64_t lo[3], hi[3];
     for (int a = 0; a < 3; ++a) {
       lo[a] = (base[a] >> shift) << shift;
@@ -642,43 +642,44 @@ struct TileWorker::Impl {
   };
 
   // The scalar side of a packet of L rays: their coordinates, ranges and skips, bricks, and
-  // which lanes take sample k. The lanes change only at events (a lane's range starts or ends,
-  // a skip ends: the first step at k ≥ event re-derives them) and where a skip starts or ERT
-  // stops a lane.
+  // which lanes take sample k. Sample indices are kept relative to k0 (the packet's first) in
+  // 32 bits, so the kernels find the lanes taking sample k with two vector compares: lane l
+  // takes it when next[l] ≤ k ≤ last[l]. A skip moves next[l] past the region; ERT sets last[l]
+  // to −1.
   template <int L>
   struct Lanes {
     RayCoords rc[L];
     alignas(32) double q0[3][L], dq[3][L];  // rc by axis, for vector loads
-    int64_t next[L], last[L];               // a lane takes samples next..last
+    alignas(32) int32_t next[L], last[L];   // a lane takes samples k0 + next..k0 + last
     // The lane's current brick as an offset in bricks (the zero brick before its first cell).
     // Idle lanes read it too, weight 0: no choice per step of what to read. (Its values are
     // finite, and a NaN or infinity would still give a finite table entry: Position maps
     // them into [0, entries].)
     alignas(32) int32_t brick[L];
-    unsigned live = 0, act = 0;  // lanes with samples left; lanes taking sample k
     // The parts of the lane's brick holding values, in the low byte; the upper bytes are ones
     // (they cancel the byte shuffle's upper bytes in the check of RenderPacket).
     alignas(32) int32_t parts[L];
+    unsigned act = 0;    // lanes taking sample k
     unsigned whole = 0;  // lanes whose brick holds every part: nothing to check
-    int64_t k = INT64_MAX, event = INT64_MIN;
+    int64_t k0 = 0;
+    int32_t k = 0;  // relative to k0
     uint64_t samples = 0, skipped = 0;
+    int64_t Absolute(int32_t rel) const { return k0 + rel; }
   };
 
+  // The lanes' rays and ranges. False when a lane's range does not fit the 32-bit relative
+  // indices (a sample count of 2^31 on one ray): the caller then traces the rays one by one.
   template <int L>
-  void StartLanes(Lanes<L>* p, const PacketRect& r) {
+  bool StartLanes(Lanes<L>* p, const PacketRect& r) {
+    SampleRange range[L];
+    int64_t k0 = INT64_MAX;
     for (int l = 0; l < L; ++l) {
-      p->next[l] = 0;
-      p->last[l] = -1;
+      range[l] = {0, -1};
       if (r.Has(l)) {
         const Ray ray = camera().PixelRay(r.X(l), r.Y(l));
-        const SampleRange range = SampleIndexRange(ray, camera().box_min(), box_hi, scene.delta());
+        range[l] = SampleIndexRange(ray, camera().box_min(), box_hi, scene.delta());
         p->rc[l] = CoordsOf(ray);
-        p->next[l] = range.first;
-        p->last[l] = range.last;
-        if (range.first <= range.last) {
-          p->live |= 1u << l;
-          p->k = std::min(p->k, range.first);
-        }
+        if (range[l].first <= range[l].last) k0 = std::min(k0, range[l].first);
       } else {
         p->rc[l] = p->rc[0];  // an unused lane: finite coordinates, never taken
       }
@@ -689,43 +690,38 @@ struct TileWorker::Impl {
       p->brick[l] = zero_brick;
       p->parts[l] = LaneParts(kAllParts);
     }
+    if (k0 == INT64_MAX) k0 = 0;
+    p->k0 = k0;
+    for (int l = 0; l < L; ++l) {
+      p->next[l] = 0;
+      p->last[l] = -1;
+      if (range[l].first > range[l].last) continue;
+      if (range[l].last - k0 >= INT32_MAX) return false;
+      p->next[l] = static_cast<int32_t>(range[l].first - k0);
+      p->last[l] = static_cast<int32_t>(range[l].last - k0);
+    }
+    p->k = 0;
     p->whole = (1u << L) - 1;
     for (size_t& slot : lane_slot) slot = SIZE_MAX;
+    return true;
   }
 
-  // Before sample k: at an event, which lanes take it (jumping k over samples no lane takes).
-  // False once every lane is done.
+  // No lane takes sample k: on to the first sample a lane takes. False once every lane is done.
   template <int L>
-  static bool PrepareStep(Lanes<L>* p) {
-    while (p->live) {
-      if (p->k < p->event) return true;
-      for (int l = 0; l < L; ++l)
-        if ((p->live >> l & 1) && p->k > p->last[l]) p->live &= ~(1u << l);
-      unsigned bits = 0;
-      int64_t event = INT64_MAX, resume = INT64_MAX;
-      for (int l = 0; l < L; ++l) {
-        if (!(p->live >> l & 1)) continue;
-        if (p->next[l] <= p->k) {
-          bits |= 1u << l;
-          event = std::min(event, p->last[l] + 1);
-        } else {
-          event = std::min(event, p->next[l]);
-          resume = std::min(resume, p->next[l]);
-        }
-      }
-      p->event = event;
-      p->act = bits;
-      if (bits) return true;
-      if (p->live) p->k = resume;  // every live lane skips: on to the first that resumes
-    }
-    return false;
+  static bool ResumeLanes(Lanes<L>* p) {
+    int32_t resume = INT32_MAX;
+    for (int l = 0; l < L; ++l)
+      if (p->next[l] > p->k && p->next[l] <= p->last[l]) resume = std::min(resume, p->next[l]);
+    p->k = resume;
+    return resume != INT32_MAX;
   }
 
   // Lanes `changed` took sample k in another cell than their current one (base: voxel
   // coordinates by axis). An invisible cell starts a skip; a visible one becomes current.
   // Returns the lanes whose new cell is visible.
   template <int L>
-  unsigned EnterCells(Lanes<L>* p, unsigned changed, const int32_t (*base)[L]) {
+  __attribute__((always_inline)) unsigned EnterCells(Lanes<L>* p, unsigned changed,
+                                                     const int32_t (*base)[L]) {
     unsigned entered = 0;
     for (; changed; changed &= changed - 1) {
       const int l = std::countr_zero(changed);
@@ -733,13 +729,10 @@ struct TileWorker::Impl {
       const int64_t key = CellKey(cx, cy, cz);
       if (const int shift = scene.InvisibleShift(key)) {
         const int64_t b64[3] = {base[0][l], base[1][l], base[2][l]};
-        const int64_t end = SkipEnd(p->rc[l], p->k, p->last[l], b64, shift);
-        p->skipped += static_cast<uint64_t>(end - p->k + 1);
-        p->next[l] = end + 1;
-        if (p->next[l] > p->last[l])
-          p->live &= ~(1u << l);
-        else
-          p->event = std::min(p->event, p->next[l]);
+        const int64_t k = p->Absolute(p->k);
+        const int64_t end = SkipEnd(p->rc[l], k, p->Absolute(p->last[l]), b64, shift);
+        p->skipped += static_cast<uint64_t>(end - k + 1);
+        p->next[l] = static_cast<int32_t>(end + 1 - p->k0);  // ≤ last + 1
         p->act &= ~(1u << l);
         continue;
       }
@@ -750,10 +743,6 @@ struct TileWorker::Impl {
         p->whole |= 1u << l;
       else
         p->whole &= ~(1u << l);
-    }
-    if (!p->act) {  // every lane skips from k on: re-derive them at the next step
-      ++p->k;
-      p->event = std::min(p->event, p->k);
     }
     return entered;
   }
@@ -775,13 +764,20 @@ struct TileWorker::Impl {
     }
   }
 
-  // The lanes of `reached` (A ≥ ert after sample k) that were taking samples stop there.
+  // The lanes of `stop` (A ≥ ert after sample k, taking it) stop there.
   template <int L>
-  void StopLanes(Lanes<L>* p, unsigned reached) {
-    if (const unsigned stop = reached & p->act) {
-      counters.rays_terminated += static_cast<uint64_t>(std::popcount(stop));
-      p->live &= ~stop;
-      p->act &= ~stop;
+  void StopLanes(Lanes<L>* p, unsigned stop) {
+    counters.rays_terminated += static_cast<uint64_t>(std::popcount(stop));
+    for (; stop; stop &= stop - 1) p->last[std::countr_zero(stop)] = -1;
+  }
+
+  // A packet's rays one by one (RenderPixel), where its sample indices do not fit Lanes.
+  void RenderRaysOfPacket(const PacketRect& r) {
+    float px[4];
+    for (int l = 0; l < kMaxLanes; ++l) {
+      if (!r.Has(l)) continue;
+      RenderPixel(r.X(l), r.Y(l), px);
+      for (int c = 0; c < r.channels; ++c) r.Out(l)[c] = px[c];
     }
   }
 
@@ -841,7 +837,7 @@ struct TileWorker::Impl {
   void RenderPacket(const PacketRect& r) {
     constexpr int L = 4;
     Lanes<L> p;
-    StartLanes(&p, r);
+    if (!StartLanes(&p, r)) return RenderRaysOfPacket(r);
     const BakedTransferFunction::View table = scene.table().view();
     const __m128d zero_d = _mm_setzero_pd();
     __m128d top_d[3];
@@ -860,9 +856,19 @@ struct TileWorker::Impl {
     const __m128i lane_bits = _mm_set_epi32(8, 4, 2, 1), three = _mm_set1_epi32(3);
     __m128i parts_v = _mm_load_si128(reinterpret_cast<const __m128i*>(p.parts));
     __m128i brick_v = _mm_set1_epi32(zero_brick);  // the lanes' bricks (offsets in bricks)
-    while (PrepareStep(&p)) {
+    __m128i next_v = _mm_load_si128(reinterpret_cast<const __m128i*>(p.next)),
+            last_v = _mm_load_si128(reinterpret_cast<const __m128i*>(p.last));
+    for (;;) {
+      const __m128i k_v = _mm_set1_epi32(p.k);  // lanes with next ≤ k ≤ last take sample k
+      p.act = ~static_cast<unsigned>(_mm_movemask_ps(_mm_castsi128_ps(
+                  _mm_or_si128(_mm_cmpgt_epi32(k_v, last_v), _mm_cmpgt_epi32(next_v, k_v))))) &
+              0xFu;
+      if (!p.act) {
+        if (!ResumeLanes(&p)) break;
+        continue;
+      }
       // Coordinates of sample k: Split3Sse2's operations on lane pairs.
-      const __m128d kd = _mm_set1_pd(static_cast<double>(p.k));
+      const __m128d kd = _mm_set1_pd(static_cast<double>(p.Absolute(p.k)));
       __m128i base_v[3], cell_v[3];
       __m128 frac_v[3];
       for (int a = 0; a < 3; ++a) {
@@ -891,6 +897,8 @@ struct TileWorker::Impl {
             parts_v, _mm_setr_epi32(p.parts[0], p.parts[1], p.parts[2], p.parts[3]), m);
         brick_v = _mm_blendv_epi8(
             brick_v, _mm_setr_epi32(p.brick[0], p.brick[1], p.brick[2], p.brick[3]), m);
+        if (changed & ~entered)  // skips moved their next
+          next_v = _mm_setr_epi32(p.next[0], p.next[1], p.next[2], p.next[3]);
         if (!p.act) continue;
       }
       const __m128i taking_i = _mm_cmpeq_epi32(
@@ -953,7 +961,11 @@ struct TileWorker::Impl {
       acc_g = _mm_add_ps(acc_g, _mm_mul_ps(w, c[1]));
       acc_b = _mm_add_ps(acc_b, _mm_mul_ps(w, c[2]));
       acc_a = _mm_add_ps(acc_a, w);
-      StopLanes(&p, static_cast<unsigned>(_mm_movemask_ps(_mm_cmpge_ps(acc_a, ert_v))));
+      if (const unsigned stop =
+              static_cast<unsigned>(_mm_movemask_ps(_mm_cmpge_ps(acc_a, ert_v))) & p.act) {
+        StopLanes(&p, stop);
+        last_v = _mm_setr_epi32(p.last[0], p.last[1], p.last[2], p.last[3]);
+      }
       ++p.k;
     }
     alignas(16) float sums[4][L];
@@ -1014,7 +1026,7 @@ struct TileWorker::Impl {
   __attribute__((target("avx2"))) void RenderPacketAvx2(const PacketRect& r) {
     constexpr int L = 8;
     Lanes<L> p;
-    StartLanes(&p, r);
+    if (!StartLanes(&p, r)) return RenderRaysOfPacket(r);
     const BakedTransferFunction::View table = scene.table().view();
     const __m256d zero_d = _mm256_setzero_pd();
     __m256d top_d[3];
@@ -1034,8 +1046,18 @@ struct TileWorker::Impl {
                   three = _mm256_set1_epi32(3);
     __m256i parts_v = _mm256_load_si256(reinterpret_cast<const __m256i*>(p.parts));
     __m256i brick_v = _mm256_set1_epi32(zero_brick);
-    while (PrepareStep(&p)) {
-      const __m256d kd = _mm256_set1_pd(static_cast<double>(p.k));
+    __m256i next_v = _mm256_load_si256(reinterpret_cast<const __m256i*>(p.next)),
+            last_v = _mm256_load_si256(reinterpret_cast<const __m256i*>(p.last));
+    for (;;) {
+      const __m256i k_v = _mm256_set1_epi32(p.k);
+      p.act = ~static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_or_si256(
+                  _mm256_cmpgt_epi32(k_v, last_v), _mm256_cmpgt_epi32(next_v, k_v))))) &
+              0xFFu;
+      if (!p.act) {
+        if (!ResumeLanes(&p)) break;
+        continue;
+      }
+      const __m256d kd = _mm256_set1_pd(static_cast<double>(p.Absolute(p.k)));
       __m256i base_v[3], cell_v[3];
       __m256 frac_v[3];
       for (int a = 0; a < 3; ++a) {
@@ -1073,6 +1095,9 @@ struct TileWorker::Impl {
                                _mm256_setr_epi32(p.brick[0], p.brick[1], p.brick[2], p.brick[3],
                                                  p.brick[4], p.brick[5], p.brick[6], p.brick[7]),
                                m);
+        if (changed & ~entered)
+          next_v = _mm256_setr_epi32(p.next[0], p.next[1], p.next[2], p.next[3], p.next[4],
+                                     p.next[5], p.next[6], p.next[7]);
         if (!p.act) continue;
       }
       const __m256i taking_i = _mm256_cmpeq_epi32(
@@ -1131,8 +1156,13 @@ struct TileWorker::Impl {
       acc_g = _mm256_add_ps(acc_g, _mm256_mul_ps(w, rgba[1]));
       acc_b = _mm256_add_ps(acc_b, _mm256_mul_ps(w, rgba[2]));
       acc_a = _mm256_add_ps(acc_a, w);
-      StopLanes(&p,
-                static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(acc_a, ert_v, _CMP_GE_OQ))));
+      if (const unsigned stop =
+              static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(acc_a, ert_v, _CMP_GE_OQ))) &
+              p.act) {
+        StopLanes(&p, stop);
+        last_v = _mm256_setr_epi32(p.last[0], p.last[1], p.last[2], p.last[3], p.last[4], p.last[5],
+                                   p.last[6], p.last[7]);
+      }
       ++p.k;
     }
     alignas(32) float sums[4][L];
