@@ -278,16 +278,25 @@ struct TileWorker::Impl {
     if (vpv == 1 && 4 * cx + 4 <= n[0] - 1 && 4 * cy + 4 <= n[1] - 1 && 4 * cz + 4 <= n[2] - 1) {
       // The apron parts whose cells are at hand (no decode) come now: a brick whose every part
       // holds values needs no check per sample (a warm frame fills almost every brick here).
-      AssemblePart(cx, cy, cz, brick, 0);
-      unsigned held = 1;
-      for (int q = 1; q < 8; ++q) {
+      // All eight cells are found before any is read, their lines asked for at once: a brick's
+      // cells lie anywhere in the cell cache, and reading them one after the other waited for
+      // each in turn.
+      const float* values[8];
+      unsigned held = 0;
+      for (int q = 0; q < 8; ++q) {
         int64_t block;
         int cell;
         PartCell(cx, cy, cz, q, &block, &cell);
-        if (const float* values = thread->CellIfAtHand(block, cell)) {
-          CopyPart(values, brick, q);
-          held |= 1u << q;
-        }
+        values[q] = q == 0 ? thread->Cell(block, cell) : thread->CellIfAtHand(block, cell);
+        if (!values[q]) continue;
+        held |= 1u << q;
+        // Parts with dz = 0 read all four z-slices of 16 voxels (a line each); the others one.
+        const int lines = q < 4 ? 4 : 1;
+        for (int i = 0; i < lines; ++i) __builtin_prefetch(values[q] + 16 * i);
+      }
+      for (unsigned h = held; h; h &= h - 1) {
+        const int q = std::countr_zero(h);
+        CopyPart(values[q], brick, q);
       }
       parts[slot] = static_cast<uint8_t>(held);
       return;
