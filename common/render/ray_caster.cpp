@@ -28,16 +28,7 @@ using kernels::kBrickEdge;
 #define ZC_RENDER_PACKETS 0
 #endif
 constexpr int kBrickVoxels = kBrickEdge * kBrickEdge * kBrickEdge;
-std::atomic<int> g_max_packet_lanes{8};
-
-// The widest packet this build and CPU can run.
-int CpuPacketLanes() {
-#if ZC_RENDER_AVX2
-  static const bool avx2 = __builtin_cpu_supports("avx2");
-  if (avx2) return 8;
-#endif
-  return ZC_RENDER_PACKETS ? 4 : 1;
-}
+std::atomic<int> g_max_packet_lanes{16};
 
 // A brick's 8 parts: part q = dx + 2·dy + 4·dz holds the voxels that come from cell
 // (cx + dx, cy + dy, cz + dz): brick x in 0..3 (dx = 0) or 4 (dx = 1), and so on. A sample whose
@@ -65,6 +56,18 @@ float PowShininess(float x, double p) {
 }
 
 }  // namespace
+
+int CpuPacketLanes() {
+#if ZC_RENDER_AVX2
+  static const bool avx512 =
+      __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+      __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl");
+  if (avx512) return 16;
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  if (avx2) return 8;
+#endif
+  return ZC_RENDER_PACKETS ? 4 : 1;
+}
 
 void SetMaxPacketLanes(int lanes) {
   g_max_packet_lanes = lanes;
@@ -476,7 +479,7 @@ struct TileWorker::Impl {
       return kernels::TrilinearStrided<kVpv>(p + kVpv - 1, f);
     }
   }
-  static constexpr int kMaxLanes = 8;  // the widest packet of rays (see RenderPacket)
+  static constexpr int kMaxLanes = 16;  // the widest packet of rays (see RenderPacket)
 
   // Front-to-back sums C (r, g, b) and A of one ray.
   struct Accum {
@@ -658,16 +661,16 @@ struct TileWorker::Impl {
   template <int L>
   struct Lanes {
     RayCoords rc[L];
-    alignas(32) double q0[3][L], dq[3][L];  // rc by axis, for vector loads
-    alignas(32) int32_t next[L], last[L];   // a lane takes samples k0 + next..k0 + last
+    alignas(64) double q0[3][L], dq[3][L];  // rc by axis, for vector loads
+    alignas(64) int32_t next[L], last[L];   // a lane takes samples k0 + next..k0 + last
     // The lane's current brick as an offset in bricks (the zero brick before its first cell).
     // Idle lanes read it too, weight 0: no choice per step of what to read. (Its values are
     // finite, and a NaN or infinity would still give a finite table entry: Position maps
     // them into [0, entries].)
-    alignas(32) int32_t brick[L];
+    alignas(64) int32_t brick[L];
     // The parts of the lane's brick holding values, in the low byte; the upper bytes are ones
     // (they cancel the byte shuffle's upper bytes in the check of RenderPacket).
-    alignas(32) int32_t parts[L];
+    alignas(64) int32_t parts[L];
     unsigned act = 0;    // lanes taking sample k
     unsigned whole = 0;  // lanes whose brick holds every part: nothing to check
     int64_t k0 = 0;
@@ -1181,6 +1184,208 @@ struct TileWorker::Impl {
     _mm256_store_ps(sums[3], acc_a);
     FinishLanes(p, sums, r);
   }
+
+// GCC 12's AVX-512 headers start their results from _mm512_undefined_*(), which
+// -Wmaybe-uninitialized reports at every intrinsic: a known false positive.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#define ZC_AVX512 __attribute__((target("avx512f,avx512dq,avx512bw,avx512vl")))
+  // Transposes four vectors whose 128-bit parts each hold one lane's 4 values (lanes l, l + 4,
+  // l + 8, l + 12 in parts 0..3 of v[l]) → value c of lanes 0..15 in v[c].
+  ZC_AVX512 __attribute__((always_inline)) static void Transpose4x4(__m512* v) {
+    const __m512 t0 = _mm512_unpacklo_ps(v[0], v[1]), t1 = _mm512_unpacklo_ps(v[2], v[3]);
+    const __m512 t2 = _mm512_unpackhi_ps(v[0], v[1]), t3 = _mm512_unpackhi_ps(v[2], v[3]);
+    v[0] = _mm512_shuffle_ps(t0, t1, _MM_SHUFFLE(1, 0, 1, 0));
+    v[1] = _mm512_shuffle_ps(t0, t1, _MM_SHUFFLE(3, 2, 3, 2));
+    v[2] = _mm512_shuffle_ps(t2, t3, _MM_SHUFFLE(1, 0, 1, 0));
+    v[3] = _mm512_shuffle_ps(t2, t3, _MM_SHUFFLE(3, 2, 3, 2));
+  }
+  // Four 128-bit vectors as the parts of one 512-bit vector.
+  ZC_AVX512 __attribute__((always_inline)) static __m512 Join4(__m128 a, __m128 b, __m128 c,
+                                                               __m128 d) {
+    return _mm512_insertf32x4(
+        _mm512_insertf32x4(_mm512_insertf32x4(_mm512_castps128_ps512(a), b, 1), c, 2), d, 3);
+  }
+  // LoadCorners for sixteen lanes.
+  ZC_AVX512 __attribute__((always_inline)) static void LoadCorners16(const float* base,
+                                                                     const int32_t* at, __m512* v1,
+                                                                     __m512* v2) {
+    constexpr int sy = kBrickEdge, sz = kBrickEdge * kBrickEdge;
+    auto pair = [](const float* q) {  // (q[0], q[1], q[sy], q[sy + 1])
+      return _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(q)),
+                          reinterpret_cast<const __m64*>(q + sy));
+    };
+    for (int i = 0; i < 4; ++i) {
+      const float *a = base + at[i], *b = base + at[i + 4], *c = base + at[i + 8],
+                  *d = base + at[i + 12];
+      v1[i] = Join4(pair(a), pair(b), pair(c), pair(d));
+      v2[i] = Join4(pair(a + sz), pair(b + sz), pair(c + sz), pair(d + sz));
+    }
+    Transpose4x4(v1);
+    Transpose4x4(v2);
+  }
+  // LoadEntries for sixteen lanes.
+  ZC_AVX512 __attribute__((always_inline)) static void LoadEntries16(const RgbaStep* steps,
+                                                                     const int32_t* idx, __m512 f,
+                                                                     __m512* c) {
+    for (int i = 0; i < 4; ++i) {
+      const RgbaStep &a = steps[idx[i]], &b = steps[idx[i + 4]], &e = steps[idx[i + 8]],
+                     &g = steps[idx[i + 12]];
+      const __m512 lo = Join4(_mm_loadu_ps(&a.lo.r), _mm_loadu_ps(&b.lo.r), _mm_loadu_ps(&e.lo.r),
+                              _mm_loadu_ps(&g.lo.r));
+      const __m512 d = Join4(_mm_loadu_ps(&a.d.r), _mm_loadu_ps(&b.d.r), _mm_loadu_ps(&e.d.r),
+                             _mm_loadu_ps(&g.d.r));
+      const __m512 fi = _mm512_permutexvar_ps(
+          _mm512_setr_epi32(i, i, i, i, i + 4, i + 4, i + 4, i + 4, i + 8, i + 8, i + 8, i + 8,
+                            i + 12, i + 12, i + 12, i + 12),
+          f);
+      c[i] = _mm512_add_ps(lo, _mm512_mul_ps(d, fi));
+    }
+    Transpose4x4(c);
+  }
+
+  // RenderPacket on sixteen lanes (4 × 4 pixels) in 512-bit vectors, lane masks in mask
+  // registers; the same operations lane by lane (no FMA).
+  ZC_AVX512 void RenderPacketAvx512(const PacketRect& r) {
+    constexpr int L = 16;
+    Lanes<L> p;
+    if (!StartLanes(&p, r)) return RenderRaysOfPacket(r);
+    const BakedTransferFunction::View table = scene.table().view();
+    const __m512d zero_d = _mm512_setzero_pd();
+    __m512d top_d[3];
+    __m512i cur_v[3];
+    for (int a = 0; a < 3; ++a) {
+      top_d[a] = _mm512_set1_pd(top[a]);
+      cur_v[a] = _mm512_set1_epi32(-1);
+    }
+    __m512 acc_r = _mm512_setzero_ps(), acc_g = acc_r, acc_b = acc_r, acc_a = acc_r;
+    const __m512 one = _mm512_set1_ps(1.0f),
+                 ert_v = _mm512_set1_ps(ert_enabled ? static_cast<float>(scene.request().ert)
+                                                    : INFINITY);
+    const __m512 vmin_v = _mm512_set1_ps(table.vmin_f), inv_v = _mm512_set1_ps(table.inv_width);
+    const __m512 entries_f_v = _mm512_set1_ps(table.entries_f);
+    const __m512i entries_max = _mm512_set1_epi32(table.entries - 1);
+    const __m512i three = _mm512_set1_epi32(3);
+    const __m512i parts_read =
+        _mm512_broadcast_i32x4(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(kPartsRead)));
+    __m512i parts_v = _mm512_load_si512(p.parts);
+    __m512i brick_v = _mm512_set1_epi32(zero_brick);
+    __m512i next_v = _mm512_load_si512(p.next), last_v = _mm512_load_si512(p.last);
+    for (;;) {
+      const __m512i k_v = _mm512_set1_epi32(p.k);
+      p.act = static_cast<unsigned>(static_cast<__mmask16>(
+          ~(_mm512_cmpgt_epi32_mask(k_v, last_v) | _mm512_cmpgt_epi32_mask(next_v, k_v))));
+      if (!p.act) {
+        if (!ResumeLanes(&p)) break;
+        continue;
+      }
+      const __m512d kd = _mm512_set1_pd(static_cast<double>(p.Absolute(p.k)));
+      __m512i base_v[3];
+      __m512 frac_v[3];
+      __mmask16 same = 0xFFFF;
+      for (int a = 0; a < 3; ++a) {
+        __m512d lo =
+            _mm512_add_pd(_mm512_load_pd(p.q0[a]), _mm512_mul_pd(kd, _mm512_load_pd(p.dq[a])));
+        __m512d hi = _mm512_add_pd(_mm512_load_pd(p.q0[a] + 8),
+                                   _mm512_mul_pd(kd, _mm512_load_pd(p.dq[a] + 8)));
+        lo = _mm512_min_pd(top_d[a], _mm512_max_pd(zero_d, lo));
+        hi = _mm512_min_pd(top_d[a], _mm512_max_pd(zero_d, hi));
+        const __m256i ilo = _mm512_cvttpd_epi32(lo), ihi = _mm512_cvttpd_epi32(hi);
+        base_v[a] = _mm512_inserti64x4(_mm512_castsi256_si512(ilo), ihi, 1);
+        const __m256 flo = _mm512_cvtpd_ps(_mm512_sub_pd(lo, _mm512_cvtepi32_pd(ilo)));
+        const __m256 fhi = _mm512_cvtpd_ps(_mm512_sub_pd(hi, _mm512_cvtepi32_pd(ihi)));
+        frac_v[a] = _mm512_insertf32x8(_mm512_castps256_ps512(flo), fhi, 1);
+        same &= _mm512_cmpeq_epi32_mask(_mm512_srai_epi32(base_v[a], 2), cur_v[a]);
+      }
+      if (const unsigned changed = ~static_cast<unsigned>(same) & p.act) {
+        alignas(64) int32_t base[3][L];
+        for (int a = 0; a < 3; ++a) _mm512_store_si512(base[a], base_v[a]);
+        const unsigned entered = EnterCells(&p, changed, base);
+        for (int a = 0; a < 3; ++a)
+          cur_v[a] = _mm512_mask_mov_epi32(cur_v[a], static_cast<__mmask16>(entered),
+                                           _mm512_srai_epi32(base_v[a], 2));
+        for (unsigned e = entered; e; e &= e - 1) {
+          const int l = std::countr_zero(e);
+          const auto bit = static_cast<__mmask16>(1u << l);
+          brick_v = _mm512_mask_set1_epi32(brick_v, bit, p.brick[l]);
+          parts_v = _mm512_mask_set1_epi32(parts_v, bit, p.parts[l]);
+        }
+        for (unsigned sk = changed & ~entered; sk; sk &= sk - 1) {
+          const int l = std::countr_zero(sk);
+          next_v = _mm512_mask_set1_epi32(next_v, static_cast<__mmask16>(1u << l), p.next[l]);
+        }
+        if (!p.act) continue;
+      }
+      const auto taking = static_cast<__mmask16>(p.act);
+      p.samples += static_cast<uint64_t>(std::popcount(p.act));
+      const __m512i ox = _mm512_and_si512(base_v[0], three),
+                    oy = _mm512_and_si512(base_v[1], three),
+                    oz = _mm512_and_si512(base_v[2], three);
+      if (p.act & ~p.whole) {
+        const __m512i pattern = _mm512_or_si512(
+            _mm512_srli_epi32(_mm512_movm_epi32(_mm512_cmpeq_epi32_mask(ox, three)), 31),
+            _mm512_or_si512(
+                _mm512_slli_epi32(
+                    _mm512_srli_epi32(_mm512_movm_epi32(_mm512_cmpeq_epi32_mask(oy, three)), 31),
+                    1),
+                _mm512_slli_epi32(
+                    _mm512_srli_epi32(_mm512_movm_epi32(_mm512_cmpeq_epi32_mask(oz, three)), 31),
+                    2)));
+        const __m512i missing =
+            _mm512_andnot_si512(parts_v, _mm512_shuffle_epi8(parts_read, pattern));
+        if (const unsigned lanes = _mm512_mask_test_epi32_mask(taking, missing, missing)) {
+          alignas(64) int32_t b[3][L];
+          for (int a = 0; a < 3; ++a) _mm512_store_si512(b[a], base_v[a]);
+          FillLaneParts(&p, lanes, b);
+          for (unsigned e = lanes; e; e &= e - 1) {
+            const int l = std::countr_zero(e);
+            parts_v = _mm512_mask_set1_epi32(parts_v, static_cast<__mmask16>(1u << l), p.parts[l]);
+          }
+        }
+      }
+      const __m512i yz = _mm512_add_epi32(oy, _mm512_add_epi32(_mm512_slli_epi32(oz, 2), oz));
+      const __m512i off = _mm512_add_epi32(ox, _mm512_add_epi32(_mm512_slli_epi32(yz, 2), yz));
+      alignas(64) int32_t at[L];
+      _mm512_store_si512(at, _mm512_add_epi32(brick_v, off));
+      __m512 c1v[4], c2v[4];
+      LoadCorners16(bricks, at, c1v, c2v);
+      const __m512 fx = frac_v[0], fy = frac_v[1], fz = frac_v[2];
+      const __m512 c00 = _mm512_add_ps(c1v[0], _mm512_mul_ps(_mm512_sub_ps(c1v[1], c1v[0]), fx));
+      const __m512 c10 = _mm512_add_ps(c1v[2], _mm512_mul_ps(_mm512_sub_ps(c1v[3], c1v[2]), fx));
+      const __m512 c01 = _mm512_add_ps(c2v[0], _mm512_mul_ps(_mm512_sub_ps(c2v[1], c2v[0]), fx));
+      const __m512 c11 = _mm512_add_ps(c2v[2], _mm512_mul_ps(_mm512_sub_ps(c2v[3], c2v[2]), fx));
+      const __m512 c0 = _mm512_add_ps(c00, _mm512_mul_ps(_mm512_sub_ps(c10, c00), fy));
+      const __m512 c1 = _mm512_add_ps(c01, _mm512_mul_ps(_mm512_sub_ps(c11, c01), fy));
+      const __m512 value = _mm512_add_ps(c0, _mm512_mul_ps(_mm512_sub_ps(c1, c0), fz));
+      __m512 pos = _mm512_mul_ps(_mm512_sub_ps(value, vmin_v), inv_v);
+      pos = _mm512_maskz_mov_ps(_mm512_cmp_ps_mask(pos, _mm512_setzero_ps(), _CMP_GE_OQ), pos);
+      pos = _mm512_min_ps(entries_f_v, pos);
+      const __m512i idx = _mm512_min_epi32(_mm512_cvttps_epi32(pos), entries_max);
+      alignas(64) int32_t idxs[L];
+      _mm512_store_si512(idxs, idx);
+      __m512 rgba[4];
+      LoadEntries16(table.steps, idxs, _mm512_sub_ps(pos, _mm512_cvtepi32_ps(idx)), rgba);
+      const __m512 w =
+          _mm512_maskz_mov_ps(taking, _mm512_mul_ps(_mm512_sub_ps(one, acc_a), rgba[3]));
+      acc_r = _mm512_add_ps(acc_r, _mm512_mul_ps(w, rgba[0]));
+      acc_g = _mm512_add_ps(acc_g, _mm512_mul_ps(w, rgba[1]));
+      acc_b = _mm512_add_ps(acc_b, _mm512_mul_ps(w, rgba[2]));
+      acc_a = _mm512_add_ps(acc_a, w);
+      if (const unsigned stop = _mm512_mask_cmp_ps_mask(taking, acc_a, ert_v, _CMP_GE_OQ)) {
+        StopLanes(&p, stop);
+        last_v = _mm512_mask_set1_epi32(last_v, static_cast<__mmask16>(stop), -1);
+      }
+      ++p.k;
+    }
+    alignas(64) float sums[4][L];
+    _mm512_store_ps(sums[0], acc_r);
+    _mm512_store_ps(sums[1], acc_g);
+    _mm512_store_ps(sums[2], acc_b);
+    _mm512_store_ps(sums[3], acc_a);
+    FinishLanes(p, sums, r);
+  }
+#undef ZC_AVX512
+#pragma GCC diagnostic pop
 #endif
 #endif
 
@@ -1226,8 +1431,9 @@ struct TileWorker::Impl {
   size_t mask = 0;
   int64_t last_key = -1;
   const float* last_brick = nullptr;
-  int packet_lanes = 1;      // 8: RenderPacketAvx2, 4: RenderPacket, 1: RenderPixel
-  size_t lane_slot[8] = {};  // a packet's lanes: the brick slot each reads
+  int packet_lanes =
+      1;  // 16: RenderPacketAvx512, 8: RenderPacketAvx2, 4: RenderPacket, 1: RenderPixel
+  size_t lane_slot[kMaxLanes] = {};  // a packet's lanes: the brick slot each reads
   std::array<int64_t, 3> bc{};
   double top[3] = {0, 0, 0};  // n − 1 per axis: the clamp of voxel coordinates
   bool narrow = true;         // every dimension fits the 32-bit conversion of Split3Sse2
@@ -1252,21 +1458,26 @@ void TileWorker::RenderTile(const TileRect& rect, float* pixels) {
   float px[4];
   for (int y = rect.y0; y < rect.y1; ++y) {
 #if ZC_RENDER_PACKETS
-    // Packets of 4 × 2 pixels (AVX2) or 2 × 2 (SSE4.1): compact, so their rays stay together.
+    // Packets of 4 × 4 pixels (AVX-512), 4 × 2 (AVX2) or 2 × 2 (SSE4.1): compact, so their rays
+    // stay together.
     if (const int lanes = impl_->packet_lanes; lanes > 1) {
-      const int pw = lanes == 8 ? 4 : 2;
+      const int pw = lanes >= 8 ? 4 : 2, ph = lanes == 16 ? 4 : 2;
       const size_t stride = static_cast<size_t>(rect.width()) * ch;
       for (int x = rect.x0; x < rect.x1; x += pw) {
         const Impl::PacketRect packet{
             x,
             y,
             std::min(pw, rect.x1 - x),
-            std::min(2, rect.y1 - y),
+            std::min(ph, rect.y1 - y),
             pw,
             pixels + (y - rect.y0) * stride + static_cast<size_t>(x - rect.x0) * ch,
             stride,
             ch};
 #if ZC_RENDER_AVX2
+        if (lanes == 16) {
+          impl_->RenderPacketAvx512(packet);
+          continue;
+        }
         if (lanes == 8) {
           impl_->RenderPacketAvx2(packet);
           continue;
@@ -1274,7 +1485,7 @@ void TileWorker::RenderTile(const TileRect& rect, float* pixels) {
 #endif
         impl_->RenderPacket(packet);
       }
-      ++y;  // the packets took two rows
+      y += ph - 1;  // the packets took ph rows
       continue;
     }
 #endif

@@ -36,10 +36,13 @@ inline double SampleDelta(double step, const std::array<double, 3>& spacing) {
   return step * std::min({spacing[0], spacing[1], spacing[2]});
 }
 
-// The widest packet of rays a TileWorker made afterwards may trace together: 8 (AVX2, where
-// the CPU has it), 4 (SSE4.1) or 1 (one ray at a time). Every width gives the same pixels and
-// counters (tests compare them); the default, 8, is the fastest.
+// The widest packet of rays a TileWorker made afterwards may trace together: 16 (AVX-512 F, DQ,
+// BW and VL, where the CPU has them), 8 (AVX2, where it has that), 4 (SSE4.1) or 1 (one ray at
+// a time). Every width gives the same pixels and counters (tests compare them); the default,
+// 16, is the fastest the CPU runs.
 void SetMaxPacketLanes(int lanes);
+// The widest packet this build and CPU can run (16, 8, 4 or 1).
+int CpuPacketLanes();
 
 // Throws zc::Error naming the flag for steps, sizes, ert or background out of range.
 void ValidateRequest(const RenderRequest& request);

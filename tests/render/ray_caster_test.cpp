@@ -447,8 +447,9 @@ TEST(RayCaster, ExtremesRenderFinitePixels) {
   }
 }
 
-// Unshaded scalar volumes are rendered eight rays at a time (AVX2 lanes, where the CPU has
-// them) or four (SSE4.1); tracking visible cells takes the one-ray path. All must give the same
+// Unshaded scalar volumes are rendered sixteen rays at a time (AVX-512 lanes, where the CPU has
+// them), eight (AVX2) or four (SSE4.1); tracking visible cells takes the one-ray path. A width
+// the CPU lacks runs as the widest it has (the test says so). All must give the same
 // bits and count the same samples, whatever the camera, the step, the image width (partial
 // packets) or the lossy data's empty space.
 TEST(RayCaster, RayPacketsGiveTheOneRayPathsBits) {
@@ -491,8 +492,11 @@ TEST(RayCaster, RayPacketsGiveTheOneRayPathsBits) {
     const Frame rays = Render(*c.src, req, c.tile, 1);
     EXPECT_GT(rays.counters.samples, 0u);
     req.track_visible_cells = false;
-    for (int lanes : {8, 4}) {
+    for (int lanes : {16, 8, 4}) {
       SCOPED_TRACE(lanes);
+      if (lanes > CpuPacketLanes())
+        std::printf("[   NOTE   ] %s: this CPU runs %d lanes, not %d\n", c.name, CpuPacketLanes(),
+                    lanes);
       SetMaxPacketLanes(lanes);
       const Frame packets = Render(*c.src, req, c.tile, 2);
       ASSERT_EQ(packets.pixels.size(), rays.pixels.size());
@@ -501,7 +505,7 @@ TEST(RayCaster, RayPacketsGiveTheOneRayPathsBits) {
       EXPECT_EQ(packets.counters.samples_skipped, rays.counters.samples_skipped);
       EXPECT_EQ(packets.counters.rays_terminated, rays.counters.rays_terminated);
     }
-    SetMaxPacketLanes(8);
+    SetMaxPacketLanes(16);
   }
 }
 
