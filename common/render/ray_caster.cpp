@@ -1203,8 +1203,9 @@ struct TileWorker::Impl {
   // Four 128-bit vectors as the parts of one 512-bit vector.
   ZC_AVX512 __attribute__((always_inline)) static __m512 Join4(__m128 a, __m128 b, __m128 c,
                                                                __m128 d) {
-    return _mm512_insertf32x4(
-        _mm512_insertf32x4(_mm512_insertf32x4(_mm512_castps128_ps512(a), b, 1), c, 2), d, 3);
+    const __m256 ab = _mm256_insertf128_ps(_mm256_castps128_ps256(a), b, 1);
+    const __m256 cd = _mm256_insertf128_ps(_mm256_castps128_ps256(c), d, 1);
+    return _mm512_insertf32x8(_mm512_castps256_ps512(ab), cd, 1);
   }
   // LoadCorners for sixteen lanes.
   ZC_AVX512 __attribute__((always_inline)) static void LoadCorners16(const float* base,
