@@ -676,6 +676,13 @@ struct TileWorker::Impl {
     int64_t k0 = 0;
     int32_t k = 0;  // relative to k0
     uint64_t samples = 0, skipped = 0;
+    // Lazy skips (RenderPacketAvx512): lanes `lazy` skip while their base voxel stays in the
+    // invisible region [skip_lo, skip_hi) they entered, which the step's own coordinates tell,
+    // instead of searching for its end (RegionEnd) at once. The search runs only when no lane
+    // takes a sample (the packet then jumps ahead). The same samples, skips and counts.
+    alignas(64) int32_t skip_lo[3][L], skip_hi[3][L];
+    unsigned lazy = 0;
+    alignas(64) double idq[3][L];  // rc's inv_dq by axis, for EndLazySkips16
     int64_t Absolute(int32_t rel) const { return k0 + rel; }
   };
 
@@ -696,6 +703,7 @@ struct TileWorker::Impl {
         p->rc[l] = p->rc[0];  // an unused lane: finite coordinates, never taken
       }
       for (int a = 0; a < 3; ++a) {
+        p->idq[a][l] = p->rc[l].inv_dq[a];
         p->q0[a][l] = p->rc[l].q0[a];
         p->dq[a][l] = p->rc[l].dq[a];
       }
@@ -731,7 +739,7 @@ struct TileWorker::Impl {
   // Lanes `changed` took sample k in another cell than their current one (base: voxel
   // coordinates by axis). An invisible cell starts a skip; a visible one becomes current.
   // Returns the lanes whose new cell is visible.
-  template <int L>
+  template <int L, bool kLazy = false>
   __attribute__((always_inline)) unsigned EnterCells(Lanes<L>* p, unsigned changed,
                                                      const int32_t (*base)[L]) {
     unsigned entered = 0;
@@ -740,6 +748,15 @@ struct TileWorker::Impl {
       const int64_t cx = base[0][l] >> 2, cy = base[1][l] >> 2, cz = base[2][l] >> 2;
       const int64_t key = CellKey(cx, cy, cz);
       if (const int shift = scene.InvisibleShift(key)) {
+        if constexpr (kLazy) {
+          for (int a = 0; a < 3; ++a) {
+            p->skip_lo[a][l] = (base[a][l] >> shift) << shift;
+            p->skip_hi[a][l] = p->skip_lo[a][l] + (1 << shift);
+          }
+          p->lazy |= 1u << l;
+          p->act &= ~(1u << l);
+          continue;
+        }
         const int64_t b64[3] = {base[0][l], base[1][l], base[2][l]};
         const int64_t k = p->Absolute(p->k);
         const int64_t end = SkipEnd(p->rc[l], k, p->Absolute(p->last[l]), b64, shift);
@@ -1186,9 +1203,10 @@ struct TileWorker::Impl {
   }
 
 // GCC 12's AVX-512 headers start their results from _mm512_undefined_*(), which
-// -Wmaybe-uninitialized reports at every intrinsic: a known false positive.
+// -Wmaybe-uninitialized and -Wuninitialized report at every intrinsic: a known false positive.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
 #define ZC_AVX512 __attribute__((target("avx512f,avx512dq,avx512bw,avx512vl")))
   // Transposes four vectors whose 128-bit parts each hold one lane's 4 values (lanes l, l + 4,
   // l + 8, l + 12 in parts 0..3 of v[l]) → value c of lanes 0..15 in v[c].
@@ -1245,6 +1263,74 @@ struct TileWorker::Impl {
     Transpose4x4(c);
   }
 
+  // Whether the base voxels of samples kk (lanes o..o + 7) lie in the lazy lanes' regions:
+  // Split3Sse2's operations per lane.
+  ZC_AVX512 __attribute__((always_inline)) __mmask8 InsideRegions8(const Lanes<16>& p, int o,
+                                                                   __m512i kk) const {
+    const __m512d kd = _mm512_cvtepi64_pd(kk), zero = _mm512_setzero_pd();
+    __mmask8 in = 0xFF;
+    for (int a = 0; a < 3; ++a) {
+      __m512d q = _mm512_add_pd(_mm512_load_pd(p.q0[a] + o),
+                                _mm512_mul_pd(kd, _mm512_load_pd(p.dq[a] + o)));
+      q = _mm512_min_pd(_mm512_set1_pd(top[a]), _mm512_max_pd(zero, q));
+      const __m256i b = _mm512_cvttpd_epi32(q);
+      in = _mm256_mask_cmpge_epi32_mask(
+          in, b, _mm256_load_si256(reinterpret_cast<const __m256i*>(p.skip_lo[a] + o)));
+      in = _mm256_mask_cmplt_epi32_mask(
+          in, b, _mm256_load_si256(reinterpret_cast<const __m256i*>(p.skip_hi[a] + o)));
+    }
+    return in;
+  }
+  // EndLazySkips for sixteen lanes at once: RegionEnd's guess and its check (the guess's sample
+  // inside, the next outside or past the ray's last) in vectors; a lane whose guess fails the
+  // check takes RegionEnd itself. The same ends.
+  ZC_AVX512 void EndLazySkips16(Lanes<16>* p) {
+    const int64_t k = p->Absolute(p->k);
+    const __m512i k_i = _mm512_set1_epi64(k), one = _mm512_set1_epi64(1);
+    const __m512d k_d = _mm512_set1_pd(static_cast<double>(k)), zero = _mm512_setzero_pd();
+    alignas(64) int64_t ends[16];
+    unsigned exact = 0;
+    for (int o = 0; o < 16; o += 8) {
+      const __m512i last = _mm512_add_epi64(
+          _mm512_set1_epi64(p->k0),
+          _mm512_cvtepi32_epi64(_mm256_load_si256(reinterpret_cast<const __m256i*>(p->last + o))));
+      __m512d cross = _mm512_cvtepi64_pd(last);
+      for (int a = 0; a < 3; ++a) {
+        const __m512d d = _mm512_load_pd(p->dq[a] + o), q0 = _mm512_load_pd(p->q0[a] + o),
+                      inv = _mm512_load_pd(p->idq[a] + o);
+        const __m512d lo = _mm512_cvtepi32_pd(
+                          _mm256_load_si256(reinterpret_cast<const __m256i*>(p->skip_lo[a] + o))),
+                      hi = _mm512_cvtepi32_pd(
+                          _mm256_load_si256(reinterpret_cast<const __m256i*>(p->skip_hi[a] + o)));
+        const __mmask8 up = _mm512_cmp_pd_mask(d, zero, _CMP_GT_OQ) &
+                            _mm512_cmp_pd_mask(hi, _mm512_set1_pd(top[a]), _CMP_LE_OQ);
+        const __mmask8 down =
+            _mm512_cmp_pd_mask(d, zero, _CMP_LT_OQ) & _mm512_cmp_pd_mask(lo, zero, _CMP_GT_OQ);
+        cross = _mm512_mask_min_pd(cross, up, _mm512_mul_pd(_mm512_sub_pd(hi, q0), inv), cross);
+        cross = _mm512_mask_min_pd(cross, down, _mm512_mul_pd(_mm512_sub_pd(lo, q0), inv), cross);
+      }
+      cross = _mm512_roundscale_pd(cross, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+      const __m512i g = _mm512_mask_blend_epi64(_mm512_cmp_pd_mask(cross, k_d, _CMP_GE_OQ), k_i,
+                                                _mm512_cvttpd_epi64(cross));
+      const __mmask8 ok = InsideRegions8(*p, o, g) &
+                          (_mm512_cmpeq_epi64_mask(g, last) |
+                           static_cast<__mmask8>(~InsideRegions8(*p, o, _mm512_add_epi64(g, one))));
+      _mm512_store_si512(ends + o, g);
+      exact |= static_cast<unsigned>(ok) << o;
+    }
+    for (unsigned z = p->lazy; z; z &= z - 1) {
+      const int l = std::countr_zero(z);
+      int64_t end = ends[l];
+      if (!(exact >> l & 1)) {
+        const int64_t lo[3] = {p->skip_lo[0][l], p->skip_lo[1][l], p->skip_lo[2][l]};
+        const int64_t hi[3] = {p->skip_hi[0][l], p->skip_hi[1][l], p->skip_hi[2][l]};
+        end = RegionEnd(p->rc[l], k, p->Absolute(p->last[l]), lo, hi);
+      }
+      p->skipped += static_cast<uint64_t>(end - k + 1);
+      p->next[l] = static_cast<int32_t>(end + 1 - p->k0);
+    }
+  }
+
   // RenderPacket on sixteen lanes (4 × 4 pixels) in 512-bit vectors, lane masks in mask
   // registers; the same operations lane by lane (no FMA).
   ZC_AVX512 void RenderPacketAvx512(const PacketRect& r) {
@@ -1272,11 +1358,14 @@ struct TileWorker::Impl {
     __m512i parts_v = _mm512_load_si512(p.parts);
     __m512i brick_v = _mm512_set1_epi32(zero_brick);
     __m512i next_v = _mm512_load_si512(p.next), last_v = _mm512_load_si512(p.last);
+    __m512i skip_lo_v[3], skip_hi_v[3];  // the lazy lanes' regions
+    for (int a = 0; a < 3; ++a) skip_lo_v[a] = skip_hi_v[a] = _mm512_setzero_si512();
     for (;;) {
       const __m512i k_v = _mm512_set1_epi32(p.k);
-      p.act = static_cast<unsigned>(static_cast<__mmask16>(
-          ~(_mm512_cmpgt_epi32_mask(k_v, last_v) | _mm512_cmpgt_epi32_mask(next_v, k_v))));
-      if (!p.act) {
+      const auto in_range = static_cast<__mmask16>(
+          ~(_mm512_cmpgt_epi32_mask(k_v, last_v) | _mm512_cmpgt_epi32_mask(next_v, k_v)));
+      if (!in_range) {
+        p.lazy = 0;
         if (!ResumeLanes(&p)) break;
         continue;
       }
@@ -1298,10 +1387,19 @@ struct TileWorker::Impl {
         frac_v[a] = _mm512_insertf32x8(_mm512_castps256_ps512(flo), fhi, 1);
         same &= _mm512_cmpeq_epi32_mask(_mm512_srai_epi32(base_v[a], 2), cur_v[a]);
       }
+      if (p.lazy) {  // the lazy lanes still inside their regions skip on
+        __mmask16 inside = static_cast<__mmask16>(p.lazy) & in_range;
+        for (int a = 0; a < 3; ++a) {
+          inside = _mm512_mask_cmpge_epi32_mask(inside, base_v[a], skip_lo_v[a]);
+          inside = _mm512_mask_cmplt_epi32_mask(inside, base_v[a], skip_hi_v[a]);
+        }
+        p.lazy = inside;
+      }
+      p.act = in_range & ~p.lazy;
       if (const unsigned changed = ~static_cast<unsigned>(same) & p.act) {
         alignas(64) int32_t base[3][L];
         for (int a = 0; a < 3; ++a) _mm512_store_si512(base[a], base_v[a]);
-        const unsigned entered = EnterCells(&p, changed, base);
+        const unsigned entered = EnterCells<L, true>(&p, changed, base);
         for (int a = 0; a < 3; ++a)
           cur_v[a] = _mm512_mask_mov_epi32(cur_v[a], static_cast<__mmask16>(entered),
                                            _mm512_srai_epi32(base_v[a], 2));
@@ -1311,12 +1409,26 @@ struct TileWorker::Impl {
           brick_v = _mm512_mask_set1_epi32(brick_v, bit, p.brick[l]);
           parts_v = _mm512_mask_set1_epi32(parts_v, bit, p.parts[l]);
         }
-        for (unsigned sk = changed & ~entered; sk; sk &= sk - 1) {
+        for (unsigned sk = changed & ~entered; sk; sk &= sk - 1) {  // lazy from here
           const int l = std::countr_zero(sk);
+          const auto bit = static_cast<__mmask16>(1u << l);
+          for (int a = 0; a < 3; ++a) {
+            skip_lo_v[a] = _mm512_mask_set1_epi32(skip_lo_v[a], bit, p.skip_lo[a][l]);
+            skip_hi_v[a] = _mm512_mask_set1_epi32(skip_hi_v[a], bit, p.skip_hi[a][l]);
+          }
+        }
+      }
+      if (!p.act) {  // every lane in range skips: end their skips, on to the next sample taken
+        EndLazySkips16(&p);
+        for (unsigned z = p.lazy; z; z &= z - 1) {
+          const int l = std::countr_zero(z);
           next_v = _mm512_mask_set1_epi32(next_v, static_cast<__mmask16>(1u << l), p.next[l]);
         }
-        if (!p.act) continue;
+        p.lazy = 0;
+        if (!ResumeLanes(&p)) break;
+        continue;
       }
+      p.skipped += static_cast<uint64_t>(std::popcount(p.lazy));  // they skip sample k
       const auto taking = static_cast<__mmask16>(p.act);
       p.samples += static_cast<uint64_t>(std::popcount(p.act));
       const __m512i ox = _mm512_and_si512(base_v[0], three),
