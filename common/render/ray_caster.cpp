@@ -691,17 +691,27 @@ struct TileWorker::Impl {
   template <int L>
   bool StartLanes(Lanes<L>* p, const PacketRect& r) {
     SampleRange range[L];
+    // An unused lane gets lane 0's ray (a packet's first pixel is always in the tile): finite
+    // coordinates, never taken.
+    Ray rays[L];
+    unsigned has = 0;
+    for (int l = 0; l < L; ++l) {
+      if (r.Has(l)) has |= 1u << l;
+      rays[l] = camera().PixelRay(r.X(has >> l & 1 ? l : 0), r.Y(has >> l & 1 ? l : 0));
+    }
+#if ZC_RENDER_AVX2
+    if constexpr (L == 16)
+      SampleIndexRanges16(rays, has, range);
+    else
+#endif
+      for (int l = 0; l < L; ++l)
+        range[l] = has >> l & 1
+                       ? SampleIndexRange(rays[l], camera().box_min(), box_hi, scene.delta())
+                       : SampleRange{};
     int64_t k0 = INT64_MAX;
     for (int l = 0; l < L; ++l) {
-      range[l] = {0, -1};
-      if (r.Has(l)) {
-        const Ray ray = camera().PixelRay(r.X(l), r.Y(l));
-        range[l] = SampleIndexRange(ray, camera().box_min(), box_hi, scene.delta());
-        p->rc[l] = CoordsOf(ray);
-        if (range[l].first <= range[l].last) k0 = std::min(k0, range[l].first);
-      } else {
-        p->rc[l] = p->rc[0];  // an unused lane: finite coordinates, never taken
-      }
+      p->rc[l] = CoordsOf(rays[l]);
+      if (range[l].first <= range[l].last) k0 = std::min(k0, range[l].first);
       for (int a = 0; a < 3; ++a) {
         p->idq[a][l] = p->rc[l].inv_dq[a];
         p->q0[a][l] = p->rc[l].q0[a];
@@ -1261,6 +1271,100 @@ struct TileWorker::Impl {
       c[i] = _mm512_add_ps(lo, _mm512_mul_ps(d, fi));
     }
     Transpose4x4(c);
+  }
+
+  // SampleIndexRange's pieces on eight rays: a sample's coordinate o + w·(k·Δ), the clamp of a
+  // guess (ClampIndexGuess), and its predicates entered(k) (w > 0 ? c ≥ lo : c ≤ hi) and
+  // exited(k) (w > 0 ? c > hi : c < lo), `up` holding the lanes with w > 0.
+  ZC_AVX512 __attribute__((always_inline)) static __m512d Coord8(__m512d o, __m512d w,
+                                                                 __m512d delta, __m512i k) {
+    return _mm512_add_pd(o, _mm512_mul_pd(w, _mm512_mul_pd(_mm512_cvtepi64_pd(k), delta)));
+  }
+  ZC_AVX512 __attribute__((always_inline)) static __m512i ClampGuess8(__m512d g) {
+    constexpr int64_t kMax = int64_t{1} << 52;  // SampleIndexRange's kMaxSampleIndex
+    __m512i gi = _mm512_cvttpd_epi64(g);
+    gi = _mm512_mask_mov_epi64(
+        gi, _mm512_cmp_pd_mask(g, _mm512_set1_pd(static_cast<double>(kMax)), _CMP_GE_OQ),
+        _mm512_set1_epi64(kMax));
+    return _mm512_mask_mov_epi64(gi, _mm512_cmp_pd_mask(g, _mm512_setzero_pd(), _CMP_NGT_UQ),
+                                 _mm512_setzero_si512());
+  }
+  ZC_AVX512 __attribute__((always_inline)) static __mmask8 Entered8(__mmask8 up, __m512d lo,
+                                                                    __m512d hi, __m512d c) {
+    return static_cast<__mmask8>((up & _mm512_cmp_pd_mask(c, lo, _CMP_GE_OQ)) |
+                                 (~up & _mm512_cmp_pd_mask(c, hi, _CMP_LE_OQ)));
+  }
+  ZC_AVX512 __attribute__((always_inline)) static __mmask8 Exited8(__mmask8 up, __m512d lo,
+                                                                   __m512d hi, __m512d c) {
+    return static_cast<__mmask8>((up & _mm512_cmp_pd_mask(c, hi, _CMP_GT_OQ)) |
+                                 (~up & _mm512_cmp_pd_mask(c, lo, _CMP_LT_OQ)));
+  }
+
+  // SampleIndexRange of the rays of lanes `has` (the others get an empty range): per axis the
+  // slab guesses and FirstTrue's first check (the guess's predicate true, the one before false)
+  // in vectors, eight rays at a time; a ray whose guesses fail a check takes SampleIndexRange
+  // itself. The same ranges.
+  ZC_AVX512 void SampleIndexRanges16(const Ray* rays, unsigned has, SampleRange* range) const {
+    const Vec3d& lo_box = camera().box_min();
+    const double delta = scene.delta();
+    const __m512d delta_v = _mm512_set1_pd(delta), zero = _mm512_setzero_pd(),
+                  one_d = _mm512_set1_pd(1.0);
+    const __m512i zero_i = _mm512_setzero_si512(), one_i = _mm512_set1_epi64(1);
+    for (int o = 0; o < 16; o += 8) {
+      __m512i first = zero_i, last = _mm512_set1_epi64(int64_t{1} << 52);
+      unsigned fail = 0, empty = 0;
+      for (int i = 0; i < 3; ++i) {
+        alignas(64) double ov[8], wv[8];
+        for (int j = 0; j < 8; ++j) {
+          ov[j] = rays[o + j].origin[i];
+          wv[j] = rays[o + j].dir[i];
+        }
+        const __m512d ori = _mm512_load_pd(ov), w = _mm512_load_pd(wv);
+        const __m512d lo = _mm512_set1_pd(lo_box[i]), hi = _mm512_set1_pd(box_hi[i]);
+        const __mmask8 still = _mm512_cmp_pd_mask(w, zero, _CMP_EQ_OQ),
+                       up = _mm512_cmp_pd_mask(w, zero, _CMP_GT_OQ);
+        const auto moving = static_cast<__mmask8>(~still);
+        // w == 0: every sample sits at o (SampleIndexRange's first case).
+        empty |= still & ~static_cast<unsigned>(_mm512_cmp_pd_mask(ori, lo, _CMP_GE_OQ) &
+                                                _mm512_cmp_pd_mask(ori, hi, _CMP_LE_OQ));
+        const __m512d enter_plane = _mm512_mask_blend_pd(up, hi, lo),
+                      exit_plane = _mm512_mask_blend_pd(up, lo, hi);
+        const __m512d inv = _mm512_div_pd(one_d, _mm512_mul_pd(w, delta_v));
+        const __m512i g1 =
+            ClampGuess8(_mm512_roundscale_pd(_mm512_mul_pd(_mm512_sub_pd(enter_plane, ori), inv),
+                                             _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC));
+        const __m512i g2 = ClampGuess8(
+            _mm512_add_pd(_mm512_roundscale_pd(_mm512_mul_pd(_mm512_sub_pd(exit_plane, ori), inv),
+                                               _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC),
+                          one_d));
+        const __m512i g1m = _mm512_sub_epi64(g1, one_i), g2m = _mm512_sub_epi64(g2, one_i);
+        const unsigned ok1 =
+            Entered8(up, lo, hi, Coord8(ori, w, delta_v, g1)) &
+            (_mm512_cmpeq_epi64_mask(g1, zero_i) |
+             ~static_cast<unsigned>(Entered8(up, lo, hi, Coord8(ori, w, delta_v, g1m))));
+        const unsigned ok2 =
+            Exited8(up, lo, hi, Coord8(ori, w, delta_v, g2)) &
+            (_mm512_cmpeq_epi64_mask(g2, zero_i) |
+             ~static_cast<unsigned>(Exited8(up, lo, hi, Coord8(ori, w, delta_v, g2m))));
+        fail |= moving & ~(ok1 & ok2) & 0xFFu;
+        first = _mm512_mask_max_epi64(first, moving, first, g1);
+        last = _mm512_mask_min_epi64(last, moving, last, g2m);
+      }
+      alignas(64) int64_t f[8], l8[8];
+      _mm512_store_si512(f, first);
+      _mm512_store_si512(l8, last);
+      for (int j = 0; j < 8; ++j) {
+        const int l = o + j;
+        if (!(has >> l & 1))
+          range[l] = {};
+        else if (fail >> j & 1)
+          range[l] = SampleIndexRange(rays[l], lo_box, box_hi, delta);
+        else if ((empty >> j & 1) || f[j] > l8[j])
+          range[l] = {};
+        else
+          range[l] = {f[j], l8[j]};
+      }
+    }
   }
 
   // Whether the base voxels of samples kk (lanes o..o + 7) lie in the lazy lanes' regions:
