@@ -194,6 +194,13 @@ struct TileWorker::Impl {
     bricks = cache.values.get();
     mask = slots - 1;
     ert_enabled = sc.request().ert < 1.0;
+    {
+      // The entries i < clear_entries interpolate to α = 0 exactly (lo.a = d.a = 0).
+      const BakedTransferFunction::View t = sc.table().view();
+      while (clear_entries < t.entries && t.steps[clear_entries].lo.a == 0.0f &&
+             t.steps[clear_entries].d.a == 0.0f)
+        ++clear_entries;
+    }
     if (sc.request().track_visible_cells)
       visible.assign(static_cast<size_t>(bc[0] * bc[1] * bc[2]), 0);
     shading = sc.request().tf.shading();
@@ -987,6 +994,14 @@ struct TileWorker::Impl {
       pos = _mm_and_ps(pos, _mm_cmpge_ps(pos, _mm_setzero_ps()));  // !(p >= 0) → 0, NaN too
       pos = _mm_min_ps(entries_f_v, pos);
       const __m128i idx = _mm_min_epi32(_mm_cvttps_epi32(pos), entries_max);
+      // Every lane taking the sample at an entry below clear_entries: α = 0 exactly, so the
+      // composite would leave every sum as it is.
+      if (!(static_cast<unsigned>(_mm_movemask_ps(
+                _mm_castsi128_ps(_mm_cmpgt_epi32(idx, _mm_set1_epi32(clear_entries - 1))))) &
+            p.act)) {
+        ++p.k;
+        continue;
+      }
       alignas(16) int32_t idxs[L];
       alignas(16) float tfs[L];
       _mm_store_si128(reinterpret_cast<__m128i*>(idxs), idx);
@@ -1185,6 +1200,12 @@ struct TileWorker::Impl {
       pos = _mm256_and_ps(pos, _mm256_cmp_ps(pos, _mm256_setzero_ps(), _CMP_GE_OQ));
       pos = _mm256_min_ps(entries_f_v, pos);
       const __m256i idx = _mm256_min_epi32(_mm256_cvttps_epi32(pos), entries_max);
+      if (!(static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(
+                _mm256_cmpgt_epi32(idx, _mm256_set1_epi32(clear_entries - 1))))) &
+            p.act)) {  // as RenderPacket: every taking lane's α is 0
+        ++p.k;
+        continue;
+      }
       alignas(32) int32_t idxs[L];
       _mm256_store_si256(reinterpret_cast<__m256i*>(idxs), idx);
       __m256 rgba[4];
@@ -1456,6 +1477,7 @@ struct TileWorker::Impl {
     const __m512 vmin_v = _mm512_set1_ps(table.vmin_f), inv_v = _mm512_set1_ps(table.inv_width);
     const __m512 entries_f_v = _mm512_set1_ps(table.entries_f);
     const __m512i entries_max = _mm512_set1_epi32(table.entries - 1);
+    const __m512i clear_v = _mm512_set1_epi32(clear_entries);
     const __m512i three = _mm512_set1_epi32(3);
     const __m512i parts_read =
         _mm512_broadcast_i32x4(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(kPartsRead)));
@@ -1578,6 +1600,10 @@ struct TileWorker::Impl {
       pos = _mm512_maskz_mov_ps(_mm512_cmp_ps_mask(pos, _mm512_setzero_ps(), _CMP_GE_OQ), pos);
       pos = _mm512_min_ps(entries_f_v, pos);
       const __m512i idx = _mm512_min_epi32(_mm512_cvttps_epi32(pos), entries_max);
+      if (!_mm512_mask_cmpge_epi32_mask(taking, idx, clear_v)) {  // as RenderPacket
+        ++p.k;
+        continue;
+      }
       alignas(64) int32_t idxs[L];
       _mm512_store_si512(idxs, idx);
       __m512 rgba[4];
@@ -1657,6 +1683,7 @@ struct TileWorker::Impl {
   int64_t cur_cell_xyz[3] = {-1, -1, -1};
   const float* cur_brick = nullptr;
   bool ert_enabled = true;
+  int32_t clear_entries = 0;  // table entries below it give α = 0 (the packet kernels)
   ShadingParams shading;
   TileCounters counters;
   std::vector<uint64_t> visible;

@@ -494,18 +494,19 @@ TEST_F(Farm, WorkerJoiningMidJobTakesTiles) {
   StartWorker("early");
   WaitForWorkers(1);
   // A job of small, slow tiles; the late worker starts once the master lists the job. The early
-  // worker is held (SIGSTOP) from then until the late one has rendered a tile: a renderer fast
-  // enough to finish the frame before a joining worker could take a tile made this test fail
-  // now and then (a fixed delay once, a race with the worker's start-up later).
+  // worker is held (SIGSTOP) from before the job is submitted until the late one has rendered a
+  // tile: a renderer fast enough to finish the frame before a joining worker could take a tile
+  // made this test fail now and then (a fixed delay once, a race with the worker's start-up
+  // later, and with the job's listing once the AVX-512 packets had made the frame faster).
   const std::string view = "--size 256x256 --tile 4x4 --step 0.02 --json";
   Process* early = workers_.front().get();
+  early->Signal(SIGSTOP);
   std::thread late([&] {
     for (int i = 0; i < 200; ++i) {
       const auto jobs = RunCmd(std::string(ZC_CLI_PATH) + " jobs --json --master " + address_);
       if (jobs.out.find("\"id\":") != std::string::npos) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
-    early->Signal(SIGSTOP);
     StartWorker("late");
     for (int i = 0; i < 500; ++i) {  // ≤ 10 s; the early worker resumes in any case
       const auto r = RunCmd(std::string(ZC_CLI_PATH) + " workers --json --master " + address_);
