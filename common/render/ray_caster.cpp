@@ -720,7 +720,7 @@ struct TileWorker::Impl {
       p->rc[l] = CoordsOf(rays[l]);
       if (range[l].first <= range[l].last) k0 = std::min(k0, range[l].first);
       for (int a = 0; a < 3; ++a) {
-        p->idq[a][l] = p->rc[l].inv_dq[a];
+        if constexpr (L == 16) p->idq[a][l] = p->rc[l].inv_dq[a];  // EndLazySkips16's only
         p->q0[a][l] = p->rc[l].q0[a];
         p->dq[a][l] = p->rc[l].dq[a];
       }
