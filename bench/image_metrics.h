@@ -3,12 +3,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <span>
 #include <vector>
 
 namespace zc::bench {
 
 // PSNR over all colour channels, values clamped to [0, 1], peak 1. Infinite when identical.
-inline double ImagePsnr(const std::vector<float>& a, const std::vector<float>& b) {
+inline double ImagePsnr(std::span<const float> a, std::span<const float> b) {
   double sq = 0;
   for (size_t i = 0; i < a.size(); ++i) {
     const double d = std::clamp(a[i], 0.0f, 1.0f) - std::clamp(b[i], 0.0f, 1.0f);
@@ -19,9 +20,9 @@ inline double ImagePsnr(const std::vector<float>& a, const std::vector<float>& b
 }
 
 // Mean SSIM of the luma (Rec. 601) over 8×8 windows with stride 4, C1 = 0.01², C2 = 0.03².
-inline double ImageSsim(const std::vector<float>& a, const std::vector<float>& b, int w, int h,
+inline double ImageSsim(std::span<const float> a, std::span<const float> b, int w, int h,
                         int channels) {
-  auto luma = [&](const std::vector<float>& img) {
+  auto luma = [&](std::span<const float> img) {
     std::vector<double> y(static_cast<size_t>(w) * h);
     for (int i = 0; i < w * h; ++i) {
       const float* p = &img[static_cast<size_t>(i) * channels];

@@ -158,7 +158,7 @@ void RegisterRender(CLI::App& app) {
       out.volume_sha256 = m.job_accepted().volume_sha256();
       std::unique_ptr<ProgressBar> bar;
       // The frame arrives in bands of rows; the last band carries the totals.
-      std::vector<float> pixels;
+      FloatBuffer pixels;
       const size_t sample_bytes = farm::SampleBytes(job.pixel_format());
       uint32_t rows_received = 0;
       proto::FrameResult last;
@@ -252,7 +252,7 @@ void RegisterRender(CLI::App& app) {
     const bool is_zcv = !out.volume_sha256.empty();
     const std::string tf_json = args->master.empty() ? req.tf.ToJson() : args->tf;
 
-    image::FloatImage img{frame.width, frame.height, frame.channels, frame.pixels};
+    image::FloatImage img{frame.width, frame.height, frame.channels, std::move(out.frame.pixels)};
     nlohmann::json camera = {{"azimuth", args->azimuth},
                              {"elevation", args->elevation},
                              {"zoom", args->zoom},

@@ -1,11 +1,11 @@
 #include "common/codec/cell_cache.h"
 
-#include <sys/mman.h>
-
 #include <algorithm>
 #include <bit>
 #include <cstdlib>
 #include <new>
+
+#include "common/util/memory.h"
 
 namespace zc::codec {
 
@@ -24,9 +24,9 @@ CellCache::CellCache(const CompressedVolume& volume, size_t capacity_bytes)
 void CellCache::Allocate(size_t capacity_bytes) {
   // One allocation within `capacity_bytes`: a run of 64 sets of 2 ways costs 128 slots of
   // values, 128 keys and 64 replacement bytes. From 2 MiB on it is whole 2 MiB pages where the
-  // kernel offers them (transparent huge pages on request): a frame's cells lie anywhere in
-  // the cache, with 4 KiB pages a brick's cells cost a TLB miss each, and this VM's 4 KiB page
-  // faults cost ~11 µs (16 MiB: 46 ms against 1 ms in huge pages).
+  // kernel offers them (AllocateLarge): a frame's cells lie anywhere in the cache, with 4 KiB
+  // pages a brick's cells cost a TLB miss each, and this VM's 4 KiB page faults cost ~11 µs
+  // (16 MiB: 46 ms against 1 ms in huge pages).
   constexpr size_t kHuge = size_t{2} << 20;
   auto old_memory = std::move(memory_);
   const float* old_values = values_;
@@ -38,16 +38,7 @@ void CellCache::Allocate(size_t capacity_bytes) {
   sets_ = 64 * runs_;
   const size_t value_bytes = 2 * sets_ * stride_ * sizeof(float);
   const size_t bytes = value_bytes + 2 * sets_ * sizeof(Way) + sets_;
-  void* p = nullptr;
-  if (bytes >= kHuge) {
-    const size_t rounded = (bytes + kHuge - 1) / kHuge * kHuge;
-    if (posix_memalign(&p, kHuge, rounded) != 0) throw std::bad_alloc();
-    ::madvise(p, rounded, MADV_HUGEPAGE);  // advice only: 4 KiB pages if refused
-  } else {
-    p = std::malloc(bytes);
-    if (!p) throw std::bad_alloc();
-  }
-  memory_.reset(static_cast<char*>(p));
+  memory_ = AllocateLarge(bytes, /*zeroed=*/false);
   values_ = reinterpret_cast<float*>(memory_.get());
   ways_ = reinterpret_cast<Way*>(memory_.get() + value_bytes);
   lru_ = reinterpret_cast<uint8_t*>(ways_ + 2 * sets_);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "common/codec/compressed_volume.h"
+#include "common/util/memory.h"
 
 namespace zc::codec {
 
@@ -91,11 +92,8 @@ class CellCache {
   uint64_t misses_here_ = 0;       // since the last allocation
   uint64_t evictions_ = 0;         // cells replaced while below the whole budget
   bool whole_budget_ = false;      // allocated with all of budget_
-  struct Free {
-    void operator()(char* p) const { std::free(p); }
-  };
-  std::unique_ptr<char, Free> memory_;  // the values, then the ways, then the replacement bits
-  float* values_ = nullptr;             // uninitialized: pages are touched only when used
+  LargeBuffer<char> memory_;       // the values, then the ways, then the replacement bits
+  float* values_ = nullptr;        // uninitialized: pages are touched only when used
   Way* ways_ = nullptr;
   uint8_t* lru_ = nullptr;  // per set: the way to replace next
   uint64_t hits_ = 0, misses_ = 0;

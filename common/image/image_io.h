@@ -6,6 +6,7 @@
 #include <utility>
 #include <vector>
 
+#include "common/util/memory.h"
 #include "common/util/quantize.h"
 
 namespace zc::image {
@@ -26,7 +27,7 @@ Image2D ReadImage(const std::string& path);
 // A float image, channels interleaved (3 = RGB, 4 = RGBA), rows top to bottom.
 struct FloatImage {
   int width = 0, height = 0, channels = 4;
-  std::vector<float> pixels;
+  FloatBuffer pixels;
 };
 
 // Writes by extension: .png and .tif/.tiff as 8-bit (round(clamp(x,0,1)*255), NaN → 0), .exr as

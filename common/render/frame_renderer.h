@@ -23,7 +23,7 @@ struct FrameOptions {
 
 struct Frame {
   int width = 0, height = 0, channels = 3;
-  std::vector<float> pixels;  // rows top to bottom, channels interleaved
+  FloatBuffer pixels;  // rows top to bottom, channels interleaved
   TileCounters counters;
   int64_t tiles = 0;
   uint64_t cells_with_visible_samples = 0;  // with RenderRequest::track_visible_cells

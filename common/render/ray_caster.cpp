@@ -185,13 +185,15 @@ struct TileWorker::Impl {
       cache.parts.assign(slots + kMaxLanes, 0);
       // Zeros until a brick is built (a packet's idle lane reads its last brick, parts not yet
       // filled included); after the slots, the zero brick that lanes read before their first.
+      // Scalar: 1.96 MiB, one huge page (a first frame on one thread: 0.93x the time it took
+      // in 4 KiB pages).
       const size_t floats = (slots + kMaxLanes) * kBrickVoxels * vpv;
-      cache.values.reset(new float[floats + kBrickVoxels]());
+      cache.values = AllocateLarge((floats + kBrickVoxels) * sizeof(float), /*zeroed=*/true);
     }
     zero_brick = static_cast<int32_t>((slots + kMaxLanes) * kBrickVoxels * vpv);
     keys = cache.keys.data();
     parts = cache.parts.data();
-    bricks = cache.values.get();
+    bricks = reinterpret_cast<float*>(cache.values.get());
     mask = slots - 1;
     ert_enabled = sc.request().ert < 1.0;
     {

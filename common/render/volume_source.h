@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "common/codec/compressed_volume.h"
+#include "common/util/memory.h"
 #include "common/volume/volume.h"
 
 namespace zc::render {
@@ -28,9 +29,9 @@ struct ValueRange {
 // units), assembled by the ray caster from Cell()s. They depend on the source alone, so they
 // live with the thread's decoded cells and serve its later frames and jobs.
 struct BrickCache {
-  std::vector<int64_t> keys;        // the cell each slot holds, −1 = none
-  std::vector<uint8_t> parts;       // per slot: its parts holding values (ray_caster.cpp)
-  std::unique_ptr<float[]> values;  // slots × 125 × values_per_voxel
+  std::vector<int64_t> keys;   // the cell each slot holds, −1 = none
+  std::vector<uint8_t> parts;  // per slot: its parts holding values (ray_caster.cpp)
+  LargeBuffer<char> values;    // floats: slots × 125 × values_per_voxel, then the zero brick
 };
 
 class SourceThread {
