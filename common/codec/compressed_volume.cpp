@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <cstring>
+#include <type_traits>
 
 #include "common/codec/bits.h"
 #include "common/codec/block_record.h"
@@ -145,38 +146,77 @@ constexpr auto kL1PositionBits = [] {
   for (int n = 0; n < 64; ++n) t[n] = static_cast<uint8_t>(Level1PositionBits(n));
   return t;
 }();
-// Level-1 position q (0..55) → band k (1..7) and group g; 56..63 (corrupt) → the scratch row 8.
-constexpr auto kL1Band = [] {
+// Level-1 position q (0..55) of band k = q % 7 + 1 and group g = q / 7 → its slot 8k + g in a
+// cell's dense coefficients; 56..63 (corrupt) → the scratch slot 64.
+constexpr int kDenseSlots = 72;
+constexpr auto kL1Slot = [] {
   std::array<uint8_t, 64> t{};
-  for (int q = 0; q < 64; ++q) t[q] = static_cast<uint8_t>(q < 56 ? q % 7 + 1 : 8);
+  for (int q = 0; q < 64; ++q) t[q] = static_cast<uint8_t>(q < 56 ? 8 * (q % 7 + 1) + q / 7 : 64);
   return t;
 }();
-constexpr auto kL1Group = [] {
-  std::array<uint8_t, 64> t{};
-  for (int q = 0; q < 64; ++q) t[q] = static_cast<uint8_t>(q < 56 ? q / 7 : 0);
-  return t;
-}();
-// Level-1 reconstruction of a cell, sparse: each group starts from its S0 (broadcast) and
-// each surviving detail S_k adds ±S_k to the 8 voxels of its group (signs = Hadamard row k).
-// Lanes are the 8 elements of a group. Integer arithmetic, so every instruction set gives the
-// same voxels.
+
+// Inverse transform of a cell from dense coefficients: t[0..7] the level-2 sums (t[0] = cell
+// sum), d[8k + g] (k = 1..7) the level-1 detail sums S_k of group g. Level 2 gives every group's
+// S0 = round(Σ_k sign(k, g) t[k] / 8); level 1 is then an 8-point butterfly across vectors whose
+// lanes are the 8 groups (c[k] lane g = S_k of g), giving c[e] lane g = voxel e of group g
+// times 8. Integer arithmetic that wraps alike everywhere, so every instruction set gives the
+// same voxels, and the sums are those of any order of adding the same terms.
 typedef int32_t Lanes8 __attribute__((vector_size(32)));
+typedef float Floats8 __attribute__((vector_size(32)));
 
-alignas(32) constexpr auto kSignMask = [] {
-  std::array<std::array<int32_t, 8>, 8> m{};
-  for (int k = 0; k < 8; ++k)
-    for (int e = 0; e < 8; ++e)
-      m[k][e] = (std::popcount(static_cast<unsigned>(k & e)) & 1) ? -1 : 0;
-  return m;
-}();
+template <typename Out>
+__attribute__((always_inline)) inline void InverseCellBody(const int32_t* t, const int32_t* d,
+                                                           int32_t lo, int32_t hi, Out* out) {
+  // Level 2 within one vector (lanes k → lanes g): per index bit, a lane adds its partner
+  // (lane ^ bit) or, with the bit set, subtracts itself from it.
+  Lanes8 c[8];
+  std::memcpy(&c[0], t, sizeof(Lanes8));
+  const Lanes8 lane = {0, 1, 2, 3, 4, 5, 6, 7};
+  for (int bit = 1; bit < 8; bit <<= 1) {
+    const Lanes8 partner = __builtin_shuffle(c[0], lane ^ bit);
+    c[0] = (lane & bit) ? partner - c[0] : c[0] + partner;
+  }
+  c[0] = (c[0] + 4) >> 3;
+  for (int k = 1; k < 8; ++k) std::memcpy(&c[k], d + 8 * k, sizeof(Lanes8));
+  for (int bit = 1; bit < 8; bit <<= 1)
+    for (int k = 0; k < 8; ++k) {
+      if (k & bit) continue;
+      const Lanes8 a = c[k], b = c[k | bit];
+      c[k] = a + b;
+      c[k | bit] = a - b;
+    }
+  const Lanes8 vlo = lo + Lanes8{}, vhi = hi + Lanes8{};
+  for (int e = 0; e < 8; ++e) {
+    Lanes8 q = (c[e] + 4) >> 3;
+    q = q < vlo ? vlo : q;
+    c[e] = q > vhi ? vhi : q;
+  }
+  // Element e = ex + 2ey + 4ez of group g = gx + 2gy + 4gz is voxel x = 2gx + ex, y = 2gy + ey,
+  // z = 2gz + ez. Interleaving c[e] and c[e + 1] (ex = 0, 1) gives rows of 4 voxels (x = 0..3):
+  // the low interleave gy = 0, the high one gy = 1, each 128-bit half one gz. Output rows of 8
+  // (y = 2gy, 2gy + 1 at one z) pair the halves of ey = 0 and ey = 1.
+  const Lanes8 lo_mix = {0, 8, 1, 9, 4, 12, 5, 13}, hi_mix = {2, 10, 3, 11, 6, 14, 7, 15};
+  const Lanes8 low_halves = {0, 1, 2, 3, 8, 9, 10, 11}, high_halves = {4, 5, 6, 7, 12, 13, 14, 15};
+  Lanes8 rows[2][2][2];  // [gy][ez][ey]
+  for (int ez = 0; ez < 2; ++ez)
+    for (int ey = 0; ey < 2; ++ey) {
+      const Lanes8 a = c[2 * ey + 4 * ez], b = c[1 + 2 * ey + 4 * ez];
+      rows[0][ez][ey] = __builtin_shuffle(a, b, lo_mix);
+      rows[1][ez][ey] = __builtin_shuffle(a, b, hi_mix);
+    }
+  for (int j = 0; j < 8; ++j) {
+    const int gy = j & 1, z = j >> 1, ez = z & 1, gz = z >> 1;
+    const Lanes8 v =
+        __builtin_shuffle(rows[gy][ez][0], rows[gy][ez][1], gz ? high_halves : low_halves);
+    if constexpr (std::is_same_v<Out, float>) {
+      const Floats8 f = __builtin_convertvector(v, Floats8);
+      std::memcpy(out + 8 * j, &f, sizeof f);
+    } else {
+      std::memcpy(out + 8 * j, &v, sizeof v);
+    }
+  }
+}
 
-struct Level1Term {
-  uint8_t group, band;
-  int32_t value;
-};
-
-// t[0..7]: the level-2 sums (t[0] = cell sum); level 2 is inverted the same sparse way, with
-// lanes = groups, giving every group's S0.
 // The thread sanitizer instruments the clones' resolver, which the loader runs before the
 // sanitizer's runtime exists: no clones in that build (ZC_TSAN).
 #if defined(__SANITIZE_THREAD__)
@@ -184,47 +224,29 @@ struct Level1Term {
 #else
 #define ZC_AVX2_CLONES __attribute__((target_clones("avx2", "default")))
 #endif
-ZC_AVX2_CLONES void ReconstructCell(const int32_t* t, const Level1Term* terms, int count,
-                                    int32_t lo, int32_t hi, int32_t* out) {
-  Lanes8 level2 = t[0] + Lanes8{};
-  for (int k = 1; k < 8; ++k) {
-    if (t[k] == 0) continue;
-    Lanes8 m;
-    std::memcpy(&m, kSignMask[k].data(), sizeof m);
-    const Lanes8 c = t[k] + Lanes8{};
-    level2 += (c ^ m) - m;
-  }
-  alignas(32) int32_t s0[8];
-  level2 = (level2 + 4) >> 3;
-  std::memcpy(s0, &level2, sizeof s0);
-  Lanes8 r[8];
-  for (int g = 0; g < 8; ++g) r[g] = s0[g] + Lanes8{};
-  for (int i = 0; i < count; ++i) {
-    const Lanes8 c = terms[i].value + Lanes8{};
-    Lanes8 m;
-    std::memcpy(&m, kSignMask[terms[i].band].data(), sizeof m);
-    r[terms[i].group] += (c ^ m) - m;
-  }
-  const Lanes8 vlo = lo + Lanes8{}, vhi = hi + Lanes8{};
-  for (int g = 0; g < 8; ++g) {
-    Lanes8 q = (r[g] + 4) >> 3;
-    q = q < vlo ? vlo : q;
-    r[g] = q > vhi ? vhi : q;
-  }
-  // Group-major → x-fastest: output row pair j (y = 2(j&1)..+1, z = j>>1) takes its 8 voxels
-  // from groups gA and gA+1, elements chosen by z's low bit.
-  const Lanes8 mask_z0 = {0, 1, 8, 9, 2, 3, 10, 11}, mask_z1 = {4, 5, 12, 13, 6, 7, 14, 15};
-  for (int j = 0; j < 8; ++j) {
-    const int ga = 2 * (j & 1) + 4 * (j >> 2);
-    const Lanes8 row = __builtin_shuffle(r[ga], r[ga + 1], ((j >> 1) & 1) ? mask_z1 : mask_z0);
-    std::memcpy(out + 8 * j, &row, sizeof row);
-  }
+ZC_AVX2_CLONES void InverseCell(const int32_t* t, const int32_t* d, int32_t lo, int32_t hi,
+                                int32_t* out) {
+  InverseCellBody(t, d, lo, hi, out);
+}
+ZC_AVX2_CLONES void InverseCellToFloat(const int32_t* t, const int32_t* d, int32_t lo, int32_t hi,
+                                       float* out) {
+  InverseCellBody(t, d, lo, hi, out);
 }
 
-inline uint64_t RecordBitsFast(uint64_t hdr, int channels, int w2, int w1) {
-  const int n2 = static_cast<int>(hdr & 7), n1 = static_cast<int>(hdr >> 3);
-  return static_cast<uint64_t>(kL2PositionBits[n2] + kL1PositionBits[n1 & 63]) +
-         static_cast<uint64_t>(channels * (n2 * w2 + n1 * w1));
+// Position-field bits of a record by its 9-bit cell header (n2 in bits 0..2, n1 above).
+constexpr auto kHeaderPositionBits = [] {
+  std::array<uint8_t, 512> t{};
+  for (int h = 0; h < 512; ++h)
+    t[h] = static_cast<uint8_t>(kL2PositionBits[h & 7] + kL1PositionBits[h >> 3]);
+  return t;
+}();
+
+// A w-bit two's-complement field (1 ≤ w ≤ 57) at bit `pos`.
+inline int64_t SignedField(const uint8_t* p, uint64_t pos, int w) {
+  uint64_t word;
+  std::memcpy(&word, p + (pos >> 3), 8);
+  if constexpr (std::endian::native == std::endian::big) word = __builtin_bswap64(word);
+  return static_cast<int64_t>(word << (64 - w - static_cast<int>(pos & 7))) >> (64 - w);
 }
 
 }  // namespace
@@ -238,8 +260,20 @@ void CompressedVolume::LocateRecord(const BlockLayout& b, int cell, uint64_t* re
   uint64_t hpos = b.bit_base + b.segment[s] + 8ull * channels * b.avg_width;
   uint64_t rec = hpos + static_cast<uint64_t>(std::popcount(nn)) * kCellHeaderBits;
   const int before = std::popcount(nn & ((1u << l) - 1));
-  for (int q = 0; q < before; ++q, hpos += kCellHeaderBits)
-    rec += RecordBitsFast(GetBits(p, hpos, kCellHeaderBits), channels, b.w2, b.w1);
+  // The records before this cell's: their position fields by table, their codes by the sums
+  // of their counts; six 9-bit headers per read.
+  uint64_t position_bits = 0, sum_n2 = 0, sum_n1 = 0;
+  for (int q = 0; q < before; q += 6) {
+    uint64_t w = GetBits(p, hpos + static_cast<uint64_t>(q) * kCellHeaderBits, 6 * kCellHeaderBits);
+    for (int i = q; i < std::min(before, q + 6); ++i, w >>= kCellHeaderBits) {
+      const unsigned h = static_cast<unsigned>(w & 511);
+      position_bits += kHeaderPositionBits[h];
+      sum_n2 += h & 7;
+      sum_n1 += h >> 3;
+    }
+  }
+  rec += position_bits + static_cast<uint64_t>(channels) * (sum_n2 * b.w2 + sum_n1 * b.w1);
+  hpos += static_cast<uint64_t>(before) * kCellHeaderBits;
   const uint64_t hdr = GetBits(p, hpos, kCellHeaderBits);
   *n2 = static_cast<int>(hdr & 7);
   *n1 = static_cast<int>(hdr >> 3);
@@ -254,6 +288,58 @@ int32_t CompressedVolume::Average(const BlockLayout& b, int cell, int channel) c
   return ClampCoefficient(a * (int64_t{1} << info_.average_shift));
 }
 
+template <int C>
+void CompressedVolume::ParseCell(const BlockLayout& b, int cell, int32_t (*t)[8],
+                                 int32_t (*d)[kDenseSlots]) const {
+  for (int ch = 0; ch < C; ++ch) t[ch][0] = Average(b, cell, ch);
+  const uint8_t* p = payload_.data();
+  uint64_t pos;
+  int n2, n1;
+  LocateRecord(b, cell, &pos, &n2, &n1);
+  n1 &= 63;
+  // Positions, each list or mask in one read (≤ 56 bits). A corrupt mask may hold fewer bits
+  // than its count: the entries past its bits take their codes and land nowhere (level 2) or
+  // are not read (level 1), as the format's reference decoder (DecodeVoxel) does.
+  uint8_t l2[8];
+  int c2 = 0;
+  {
+    const uint64_t bits = GetBits(p, pos, kL2PositionBits[n2]);
+    if (n2 <= kLevel2ListMax) {
+      for (int i = 0; i < n2; ++i) l2[c2++] = static_cast<uint8_t>((bits >> (3 * i)) & 7);
+    } else {
+      for (uint64_t m = bits; m && c2 < n2; m &= m - 1)
+        l2[c2++] = static_cast<uint8_t>(std::countr_zero(m));
+    }
+    for (int i = c2; i < n2; ++i) l2[i] = 7;  // band 8: none
+  }
+  pos += kL2PositionBits[n2];
+  const uint64_t l1_bits = GetBits(p, pos, kL1PositionBits[n1]);
+  pos += kL1PositionBits[n1];
+  const int64_t step2 = info_.step_level2, step1 = info_.step_level1;
+  const int w2 = b.w2, w1 = b.w1;
+  // Codes of width 0 are all 0 and take no bits: nothing to add (t and d start at 0).
+  if (w2 > 0) {
+    for (int i = 0; i < n2; ++i) {
+      const int k = l2[i] + 1;
+      for (int ch = 0; ch < C; ++ch, pos += w2)
+        if (k < 8) t[ch][k] = ClampCoefficient(SignedField(p, pos, w2) * step2);
+    }
+  }
+  if (w1 == 0) return;
+  auto add = [&](int q) {
+    const int slot = kL1Slot[q];
+    for (int ch = 0; ch < C; ++ch, pos += w1)
+      d[ch][slot] += ClampCoefficient(SignedField(p, pos, w1) * step1);
+  };
+  if (n1 <= kLevel1ListMax) {
+    for (int i = 0; i < n1; ++i) add(static_cast<int>((l1_bits >> (6 * i)) & 63));
+  } else {
+    const int count = std::min(std::popcount(l1_bits), n1);
+    uint64_t m = l1_bits;
+    for (int i = 0; i < count; ++i, m &= m - 1) add(std::countr_zero(m));
+  }
+}
+
 void CompressedVolume::DecodeCell(int64_t block, int cell, int32_t* out) const {
   const BlockLayout& b = blocks_[block];
   const int channels = info_.channels;
@@ -265,59 +351,33 @@ void CompressedVolume::DecodeCell(int64_t block, int cell, int32_t* out) const {
     }
     return;
   }
-  int32_t t[3][8] = {};
-  for (int ch = 0; ch < channels; ++ch) t[ch][0] = Average(b, cell, ch);
-  const uint8_t* p = payload_.data();
-  uint64_t pos;
-  int n2, n1;
-  LocateRecord(b, cell, &pos, &n2, &n1);
-  n1 &= 63;
-  // Positions (a corrupt mask may hold fewer bits than its count: the rest are ignored).
-  uint8_t l2[8], l1[64];
-  int c2 = 0, c1 = 0;
-  if (n2 <= kLevel2ListMax) {
-    for (int i = 0; i < n2; ++i) l2[c2++] = static_cast<uint8_t>(GetBits(p, pos + 3 * i, 3));
-  } else {
-    for (uint64_t m = GetBits(p, pos, 7); m && c2 < n2; m &= m - 1)
-      l2[c2++] = static_cast<uint8_t>(std::countr_zero(m));
-  }
-  pos += kL2PositionBits[n2];
-  if (n1 <= kLevel1ListMax) {
-    for (int i = 0; i < n1; ++i) l1[c1++] = static_cast<uint8_t>(GetBits(p, pos + 6 * i, 6));
-  } else {
-    for (uint64_t m = GetBits(p, pos, 56); m && c1 < n1; m &= m - 1)
-      l1[c1++] = static_cast<uint8_t>(std::countr_zero(m));
-  }
-  pos += kL1PositionBits[n1];
-  const int64_t step2 = info_.step_level2, step1 = info_.step_level1;
-  for (int i = 0; i < n2; ++i) {
-    const int k = i < c2 ? l2[i] + 1 : 8;
-    for (int ch = 0; ch < channels; ++ch, pos += b.w2)
-      if (k < 8) t[ch][k] = ClampCoefficient(SignExtend(GetBits(p, pos, b.w2), b.w2) * step2);
-  }
-  Level1Term terms[3][kLevel1Details];
-  int count = 0;
-  for (int i = 0; i < c1; ++i, pos += static_cast<uint64_t>(channels) * b.w1) {
-    const int q = l1[i];
-    if (q >= kLevel1Details) continue;
-    for (int ch = 0; ch < channels; ++ch)
-      terms[ch][count] = {
-          kL1Group[q], kL1Band[q],
-          ClampCoefficient(SignExtend(GetBits(p, pos + ch * b.w1, b.w1), b.w1) * step1)};
-    ++count;
-  }
+  alignas(32) int32_t t[3][8] = {};
+  alignas(32) int32_t d[3][kDenseSlots] = {};
+  if (channels == 1)
+    ParseCell<1>(b, cell, t, d);
+  else
+    ParseCell<3>(b, cell, t, d);
   for (int ch = 0; ch < channels; ++ch)
-    ReconstructCell(t[ch], terms[ch], count, info_.sample_min[ch], info_.sample_max[ch],
-                    out + ch * 64);
+    InverseCell(t[ch], d[ch], info_.sample_min[ch], info_.sample_max[ch], out + ch * 64);
 }
 
 void CompressedVolume::DecodeCellValues(int64_t block, int cell, float* out) const {
-  int32_t v[3 * 64];
-  DecodeCell(block, cell, v);
   if (!info_.IsRgb()) {
-    for (int i = 0; i < 64; ++i) out[i] = static_cast<float>(v[i]);
+    const BlockLayout& b = blocks_[block];
+    if (!((b.nonnull >> cell) & 1)) {
+      const int32_t v = std::clamp(RoundDiv8(RoundDiv8(Average(b, cell, 0))), info_.sample_min[0],
+                                   info_.sample_max[0]);
+      std::fill(out, out + 64, static_cast<float>(v));
+      return;
+    }
+    alignas(32) int32_t t[1][8] = {};
+    alignas(32) int32_t d[1][kDenseSlots] = {};
+    ParseCell<1>(b, cell, t, d);
+    InverseCellToFloat(t[0], d[0], info_.sample_min[0], info_.sample_max[0], out);
     return;
   }
+  int32_t v[3 * 64];
+  DecodeCell(block, cell, v);
   for (int i = 0; i < 64; ++i) {
     int32_t r, g, bl;
     YCoCgToRgb(v[i], v[64 + i], v[128 + i], &r, &g, &bl);

@@ -89,6 +89,11 @@ class CompressedVolume {
 
   // Bit offset (absolute) of the record of non-null cell `cell`, and its header fields.
   void LocateRecord(const BlockLayout& b, int cell, uint64_t* record_bit, int* n2, int* n1) const;
+  // A non-null cell's coefficients for C codec channels: t[ch][k] the level-2 sums (t[ch][0]
+  // the cell sum), d[ch][8k + g] the level-1 sums S_k of group g (k = 1..7; slot 64 takes
+  // corrupt positions). t and d start zeroed.
+  template <int C>
+  void ParseCell(const BlockLayout& b, int cell, int32_t (*t)[8], int32_t (*d)[72]) const;
   void ParseBlocks(std::span<const uint8_t> block_table);
   void ParseOctree(std::span<const uint8_t> octree);
   int32_t Average(const BlockLayout& b, int cell, int channel) const;
