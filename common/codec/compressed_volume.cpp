@@ -297,9 +297,10 @@ void CompressedVolume::ParseCell(const BlockLayout& b, int cell, int32_t (*t)[8]
   int n2, n1;
   LocateRecord(b, cell, &pos, &n2, &n1);
   n1 &= 63;
-  // Positions, each list or mask in one read (≤ 56 bits). A corrupt mask may hold fewer bits
-  // than its count: the entries past its bits take their codes and land nowhere (level 2) or
-  // are not read (level 1), as the format's reference decoder (DecodeVoxel) does.
+  // Positions, each list or mask in one read (≤ 56 bits). Valid records list distinct
+  // positions; in a damaged one a repeated position adds its codes, and a mask holding fewer
+  // bits than its count leaves the entries past its bits nowhere (level 2: their codes are
+  // skipped) or unread (level 1), as DecodeVoxel does.
   uint8_t l2[8];
   int c2 = 0;
   {
@@ -322,7 +323,7 @@ void CompressedVolume::ParseCell(const BlockLayout& b, int cell, int32_t (*t)[8]
     for (int i = 0; i < n2; ++i) {
       const int k = l2[i] + 1;
       for (int ch = 0; ch < C; ++ch, pos += w2)
-        if (k < 8) t[ch][k] = ClampCoefficient(SignedField(p, pos, w2) * step2);
+        if (k < 8) t[ch][k] += ClampCoefficient(SignedField(p, pos, w2) * step2);
     }
   }
   if (w1 == 0) return;
@@ -437,8 +438,8 @@ int32_t CompressedVolume::DecodeVoxel(int64_t i, int64_t j, int64_t k, int chann
   if (n1 <= kLevel1ListMax) {
     for (int q = 0; q < n1; ++q) {
       const int position = static_cast<int>(GetBits(p, l1_pos + 6 * q, 6));
-      if (position >= 7 * g + 7) break;  // ascending: the rest belong to later groups
-      if (position >= 7 * g) l1_term(q, position);
+      // Valid lists ascend; a damaged one is read whole, as DecodeCell reads it.
+      if (position >= 7 * g && position < 7 * g + 7) l1_term(q, position);
     }
   } else {
     const uint64_t m = GetBits(p, l1_pos, 56);

@@ -7,6 +7,7 @@
 #include "common/codec/decode.h"
 #include "common/codec/encoder.h"
 #include "common/codec/zcv_file.h"
+#include "common/util/check.h"
 #include "common/util/hash.h"
 #include "tests/codec/test_volumes.h"
 
@@ -158,10 +159,62 @@ TEST(RandomAccess, VoxelEqualsCellEqualsFullDecode) {
               ASSERT_EQ(
                   cv.DecodeVoxel(i, j, k) * cv.info().SampleScale() + cv.info().SampleOffset(),
                   full.DataValue(full.Index(i, j, k)));
+              float values[64];  // the renderer's path: straight to floats
+              cv.DecodeCellValues(b, c, values);
+              ASSERT_EQ(values[local], static_cast<float>(cell[local]))
+                  << i << "," << j << "," << k;
             }
           }
     }
   }
+}
+
+// A payload whose bits were flipped (its structure intact: the block table, headers and
+// widths still agree) decodes without reading out of bounds, and the cell decoder agrees with
+// the voxel decoder (the format's reference) on what the damaged records hold: positions out
+// of range, masks with fewer bits than their counts, repeated list positions.
+TEST(RandomAccess, DamagedRecordsDecodeAlikeEverywhere) {
+  const auto v = Phantom({40, 36, 33}, VoxelType::kU16, 4095);
+  EncodeOptions o;
+  o.target = 0.2;
+  const EncodedVolume e = Encode(v, o);
+  std::mt19937 rng(11);
+  int decoded_volumes = 0;
+  for (int round = 0; round < 120; ++round) {
+    std::vector<uint8_t> payload = e.payload;
+    for (int f = 0; f < 3; ++f) {
+      const size_t at = rng() % (payload.size() - 8);  // not the padding
+      payload[at] ^= static_cast<uint8_t>(1u << (rng() % 8));
+    }
+    std::unique_ptr<CompressedVolume> cv;
+    try {
+      cv = std::make_unique<CompressedVolume>(e.info, e.block_table, e.octree, payload, "bad");
+    } catch (const Error&) {
+      continue;  // the damage reached a header or a width: refused, as it should be
+    }
+    ++decoded_volumes;
+    int32_t cell[64];
+    for (int64_t b = 0; b < cv->block_count(); ++b)
+      for (int c = 0; c < kCellsPerBlock; ++c) {
+        const auto bc = cv->block_counts();
+        const auto cc = CellCoords(c);
+        const int64_t x0 = (b % bc[0]) * 16 + cc[0] * 4, y0 = (b / bc[0] % bc[1]) * 16 + cc[1] * 4,
+                      z0 = b / (bc[0] * bc[1]) * 16 + cc[2] * 4;
+        if (x0 >= v.dims[0] || y0 >= v.dims[1] || z0 >= v.dims[2]) continue;
+        cv->DecodeCell(b, c, cell);
+        float values[64];
+        cv->DecodeCellValues(b, c, values);
+        for (int q = 0; q < 64; ++q) {
+          const int64_t i = x0 + (q & 3), j = y0 + (q >> 2 & 3), k = z0 + (q >> 4);
+          ASSERT_EQ(values[q], static_cast<float>(cell[q]));
+          if (i < v.dims[0] && j < v.dims[1] && k < v.dims[2]) {
+            ASSERT_EQ(cv->DecodeVoxel(i, j, k), cell[q])
+                << "round " << round << " voxel " << i << "," << j << "," << k;
+          }
+        }
+      }
+  }
+  EXPECT_GT(decoded_volumes, 30);  // damage to positions and codes leaves the structure intact
 }
 
 TEST(Octree, RangesEncloseReconstructionWithRim) {

@@ -5,11 +5,36 @@
 #include "common/codec/bits.h"
 #include "common/util/check.h"
 #include "common/util/hash.h"
+#include "common/util/memory.h"
 #include "common/util/parallel.h"
 #include "common/util/strings.h"
 
 namespace zc {
 namespace {
+
+// Large buffers come in whole 2 MiB pages (aligned so the kernel can back them so), small ones
+// from malloc; zeroed when asked; a vector over them behaves as any vector.
+TEST(Memory, LargeBuffersAreAlignedZeroedAndUsable) {
+  for (const size_t bytes :
+       {size_t{1}, size_t{4096}, size_t{3} << 19, size_t{2} << 20, (size_t{5} << 20) + 3}) {
+    const auto b = AllocateLarge(bytes, /*zeroed=*/true);
+    ASSERT_NE(b.get(), nullptr);
+    if (bytes >= (size_t{3} << 19)) {
+      EXPECT_EQ(reinterpret_cast<uintptr_t>(b.get()) % (size_t{2} << 20), 0u) << bytes;
+    }
+    size_t nonzero = 0;
+    for (size_t i = 0; i < bytes; ++i) nonzero += b.get()[i] != 0;
+    EXPECT_EQ(nonzero, 0u) << bytes;
+    b.get()[bytes - 1] = 1;  // every byte is ours
+  }
+  FloatBuffer v(3 << 20, 0.5f);
+  v.push_back(2.0f);
+  EXPECT_EQ(v.size(), (size_t{3} << 20) + 1);
+  EXPECT_EQ(v.front(), 0.5f);
+  EXPECT_EQ(v.back(), 2.0f);
+  FloatBuffer w = v;
+  EXPECT_TRUE(w == v);
+}
 
 TEST(Strings, ParsePercent) {
   EXPECT_DOUBLE_EQ(ParsePercent("7%", "--target"), 0.07);
