@@ -48,6 +48,19 @@ void BM_DecodeCell(benchmark::State& state) {
 }
 BENCHMARK(BM_DecodeCell);
 
+// The renderer's path: a cell straight to float samples (CellCache::Miss).
+void BM_DecodeCellValues(benchmark::State& state) {
+  const auto& cv = File().volume();
+  float out[64];
+  int64_t i = 0;
+  for (auto _ : state) {
+    cv.DecodeCellValues(i % cv.block_count(), static_cast<int>(i & 63), out);
+    benchmark::DoNotOptimize(out);
+    ++i;
+  }
+}
+BENCHMARK(BM_DecodeCellValues);
+
 void BM_DecodeVoxel(benchmark::State& state) {
   const auto& cv = File().volume();
   std::mt19937 rng(1);
