@@ -29,6 +29,7 @@ using kernels::kBrickEdge;
 #endif
 constexpr int kBrickVoxels = kBrickEdge * kBrickEdge * kBrickEdge;
 std::atomic<int> g_max_packet_lanes{16};
+std::atomic<int64_t> g_packet_index_span{INT32_MAX};
 
 // A brick's 8 parts: part q = dx + 2·dy + 4·dz holds the voxels that come from cell
 // (cx + dx, cy + dy, cz + dz): brick x in 0..3 (dx = 0) or 4 (dx = 1), and so on. A sample whose
@@ -71,6 +72,10 @@ int CpuPacketLanes() {
 
 void SetMaxPacketLanes(int lanes) {
   g_max_packet_lanes = lanes;
+}
+
+void SetPacketIndexSpanForTesting(int64_t span) {
+  g_packet_index_span = span;
 }
 
 void ValidateRequest(const RenderRequest& r) {
@@ -731,11 +736,12 @@ struct TileWorker::Impl {
     }
     if (k0 == INT64_MAX) k0 = 0;
     p->k0 = k0;
+    const int64_t span = g_packet_index_span.load(std::memory_order_relaxed);
     for (int l = 0; l < L; ++l) {
       p->next[l] = 0;
       p->last[l] = -1;
       if (range[l].first > range[l].last) continue;
-      if (range[l].last - k0 >= INT32_MAX) return false;
+      if (range[l].last - k0 >= span) return false;
       p->next[l] = static_cast<int32_t>(range[l].first - k0);
       p->last[l] = static_cast<int32_t>(range[l].last - k0);
     }
@@ -821,6 +827,7 @@ struct TileWorker::Impl {
 
   // A packet's rays one by one (RenderPixel), where its sample indices do not fit Lanes.
   void RenderRaysOfPacket(const PacketRect& r) {
+    ++counters.packets_traced_as_rays;
     float px[4];
     for (int l = 0; l < kMaxLanes; ++l) {
       if (!r.Has(l)) continue;

@@ -43,6 +43,9 @@ inline double SampleDelta(double step, const std::array<double, 3>& spacing) {
 void SetMaxPacketLanes(int lanes);
 // The widest packet this build and CPU can run (16, 8, 4 or 1).
 int CpuPacketLanes();
+// A packet whose rays' sample indices span this many or more (INT32_MAX: what 32-bit lane
+// indices hold) is traced ray by ray. Tests lower it to reach that path.
+void SetPacketIndexSpanForTesting(int64_t span);
 
 // Throws zc::Error naming the flag for steps, sizes, ert or background out of range.
 void ValidateRequest(const RenderRequest& request);
@@ -54,14 +57,16 @@ struct TileRect {
 };
 
 struct TileCounters {
-  uint64_t samples = 0;           // samples evaluated and composited
-  uint64_t samples_skipped = 0;   // samples inside the volume skipped as empty space
-  uint64_t cells_decoded = 0;     // cache misses of the decoded-cell cache
-  uint64_t cache_hits = 0;        // decoded-cell cache hits
-  uint64_t rays_terminated = 0;   // rays stopped early by --ert
-  uint64_t bricks_assembled = 0;  // 5³ sample bricks built from decoded cells
+  uint64_t samples = 0;                 // samples evaluated and composited
+  uint64_t samples_skipped = 0;         // samples inside the volume skipped as empty space
+  uint64_t cells_decoded = 0;           // cache misses of the decoded-cell cache
+  uint64_t cache_hits = 0;              // decoded-cell cache hits
+  uint64_t rays_terminated = 0;         // rays stopped early by --ert
+  uint64_t bricks_assembled = 0;        // 5³ sample bricks built from decoded cells
+  uint64_t packets_traced_as_rays = 0;  // ray packets whose indices overflow 32-bit lanes
   TileCounters& operator+=(const TileCounters& o) {
     bricks_assembled += o.bricks_assembled;
+    packets_traced_as_rays += o.packets_traced_as_rays;
     samples += o.samples;
     samples_skipped += o.samples_skipped;
     cells_decoded += o.cells_decoded;

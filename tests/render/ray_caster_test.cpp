@@ -509,6 +509,39 @@ TEST(RayCaster, RayPacketsGiveTheOneRayPathsBits) {
   }
 }
 
+// A packet whose rays' sample indices would overflow its 32-bit lanes (2^31 samples along a
+// ray: not a size a test can render) is traced ray by ray, with the one-ray path's bits. The
+// span is lowered here so that some packets of an ordinary frame take that path and others not.
+TEST(RayCaster, PacketsTooLongForTheirLanesAreTracedRayByRay) {
+  const auto v = test::Phantom({37, 30, 26}, VoxelType::kU16, 4000);
+  const auto file = Compress(v, 0.07);
+  const CompressedSource src(file->volume());
+  auto req = Request(
+      48, 40,
+      TransferFunction({{0, 0, 0, 0, 0}, {1500, 1, 0.5, 0.2, 0}, {4000, 1, 1, 1, 0.4}}, {}));
+  req.camera = {30, 20, 1, 0};
+  req.track_visible_cells = true;  // the one-ray path
+  const Frame rays = Render(src, req, 16, 1);
+  req.track_visible_cells = false;
+  const Frame packets = Render(src, req, 16, 1);
+  EXPECT_EQ(packets.counters.packets_traced_as_rays, 0u);
+  SetPacketIndexSpanForTesting(60);  // rays of ~30 voxels at step 0.5: some packets span more
+  const Frame split = Render(src, req, 16, 1);
+  SetPacketIndexSpanForTesting(INT32_MAX);
+  if (CpuPacketLanes() >= 4) {
+    EXPECT_GT(split.counters.packets_traced_as_rays, 0u);
+    EXPECT_LT(split.counters.packets_traced_as_rays, static_cast<uint64_t>(48 * 40 / 16));
+  } else {
+    std::printf("[   NOTE   ] this build traces no ray packets: only the pixels are compared\n");
+  }
+  for (const Frame* f : {&packets, &split}) {
+    EXPECT_EQ(std::memcmp(f->pixels.data(), rays.pixels.data(), rays.pixels.size() * 4), 0);
+    EXPECT_EQ(f->counters.samples, rays.counters.samples);
+    EXPECT_EQ(f->counters.samples_skipped, rays.counters.samples_skipped);
+    EXPECT_EQ(f->counters.rays_terminated, rays.counters.rays_terminated);
+  }
+}
+
 // A thread's bricks live with its decoded cells: the next frame of the same source (another
 // camera, as a worker's next job) assembles only the bricks the first did not, and the pixels
 // are a fresh renderer's.
