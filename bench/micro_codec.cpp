@@ -36,28 +36,29 @@ const zc::codec::ZcvFile& File() {
   return *f;
 }
 
-void BM_DecodeCell(benchmark::State& state) {
+// Cells of every block in turn, decoded by `decode(block, cell, out)` into Out[64].
+template <typename Out, typename Decode>
+void DecodeCells(benchmark::State& state, Decode decode) {
   const auto& cv = File().volume();
-  int32_t out[64];
+  Out out[64];
   int64_t i = 0;
   for (auto _ : state) {
-    cv.DecodeCell(i % cv.block_count(), static_cast<int>(i & 63), out);
+    decode(cv, i % cv.block_count(), static_cast<int>(i & 63), out);
     benchmark::DoNotOptimize(out);
     ++i;
   }
+}
+
+void BM_DecodeCell(benchmark::State& state) {
+  DecodeCells<int32_t>(
+      state, [](const auto& cv, int64_t b, int c, int32_t* out) { cv.DecodeCell(b, c, out); });
 }
 BENCHMARK(BM_DecodeCell);
 
 // The renderer's path: a cell straight to float samples (CellCache::Miss).
 void BM_DecodeCellValues(benchmark::State& state) {
-  const auto& cv = File().volume();
-  float out[64];
-  int64_t i = 0;
-  for (auto _ : state) {
-    cv.DecodeCellValues(i % cv.block_count(), static_cast<int>(i & 63), out);
-    benchmark::DoNotOptimize(out);
-    ++i;
-  }
+  DecodeCells<float>(
+      state, [](const auto& cv, int64_t b, int c, float* out) { cv.DecodeCellValues(b, c, out); });
 }
 BENCHMARK(BM_DecodeCellValues);
 
