@@ -10,6 +10,7 @@
 #include "bench/bench_commands.h"
 #include "bench/image_metrics.h"
 #include "bench/timing.h"
+#include "common/codec/decode.h"
 #include "common/codec/zcv_file.h"
 #include "common/render/frame_renderer.h"
 #include "common/render/presets.h"
@@ -124,14 +125,14 @@ int RunRenderBench(const RenderBenchArgs& a) {
     std::fprintf(stderr, "%-34s %8.3f s vs %8.3f s  ratio %.3f\n",
                  "compressed_vs_uncompressed_warm", t_c, t_d, t_c / t_d);
   }
-  {
-    // A worker's next frame of the same transfer function: caches kept and the scene (baked
-    // TF, visibility) built once, so only the rendering is timed (as VTK's Render() after
-    // its first frame). The scene's own cost is reported beside it.
+  // A worker's next frame of the same transfer function: caches kept and the scene (baked TF,
+  // visibility) built once, so only the rendering is timed (as VTK's Render() after its first
+  // frame). The scene's own cost is reported beside it.
+  const auto scene_reused = [&](const char* name, const render::VolumeSource& base) {
     double scene_c = 0, scene_d = 0;
     std::unique_ptr<render::Scene> sc, sd;
     scene_c = MedianSeconds(3, [&] { sc = std::make_unique<render::Scene>(compressed, req); });
-    scene_d = MedianSeconds(3, [&] { sd = std::make_unique<render::Scene>(dense, req); });
+    scene_d = MedianSeconds(3, [&] { sd = std::make_unique<render::Scene>(base, req); });
     std::vector<std::unique_ptr<render::SourceThread>> warm_c, warm_d;
     const auto frame = [&](const render::Scene& scene, auto* warm) {
       render::FrameOptions o;
@@ -140,19 +141,32 @@ int RunRenderBench(const RenderBenchArgs& a) {
       o.thread_cells = warm;
       return render::RenderFrame(scene, o);
     };
-    frame(*sc, &warm_c);
-    frame(*sd, &warm_d);
-    const auto [t_c, t_d] =
-        CompareInterleaved([&] { frame(*sc, &warm_c); }, [&] { frame(*sd, &warm_d); }, a.repeats);
-    auto& j = out["compressed_vs_uncompressed_scene_reused"];
-    j = {{"seconds_a", t_c},
-         {"seconds_b", t_d},
-         {"ratio", t_c / t_d},
-         {"scene_seconds_a", scene_c},
-         {"scene_seconds_b", scene_d}};
-    per_sample(j, t_c, t_d);
-    std::fprintf(stderr, "%-34s %8.3f s vs %8.3f s  ratio %.3f (scene %.3f s / %.3f s)\n",
-                 "compressed_vs_uncompressed_scene", t_c, t_d, t_c / t_d, scene_c, scene_d);
+    const render::Frame first_c = frame(*sc, &warm_c), first_d = frame(*sd, &warm_d);
+    render::Frame last;
+    const auto [t_c, t_d] = CompareInterleaved([&] { last = frame(*sc, &warm_c); },
+                                               [&] { frame(*sd, &warm_d); }, a.repeats);
+    auto& j = out[name];
+    j = {{"seconds_a", t_c},           {"seconds_b", t_d},
+         {"ratio", t_c / t_d},         {"scene_seconds_a", scene_c},
+         {"scene_seconds_b", scene_d}, {"cells_decoded_a", last.counters.cells_decoded}};
+    const double c = static_cast<double>(std::max<uint64_t>(1, first_c.counters.samples)),
+                 d = static_cast<double>(std::max<uint64_t>(1, first_d.counters.samples));
+    j["samples_a"] = first_c.counters.samples;
+    j["samples_b"] = first_d.counters.samples;
+    j["ns_per_sample_a"] = t_c * a.threads / c * 1e9;
+    j["ns_per_sample_b"] = t_d * a.threads / d * 1e9;
+    j["ratio_per_sample"] = (t_c / c) / (t_d / d);
+    std::fprintf(stderr, "%-34s %8.3f s vs %8.3f s  ratio %.3f (scene %.3f s / %.3f s)\n", name,
+                 t_c, t_d, t_c / t_d, scene_c, scene_d);
+  };
+  scene_reused("compressed_vs_uncompressed_scene_reused", dense);
+  {
+    // The same against the lossy volume itself, decoded and held uncompressed: the same voxel
+    // values, so what remains is the source's own cost, with the extra samples its coded cell
+    // ranges (coarser than the exact ones of an uncompressed volume) do not skip.
+    const volume::Volume decoded = codec::DecodeToVolume(file->volume());
+    const render::DenseSource decoded_source(decoded);
+    scene_reused("compressed_vs_decoded_scene_reused", decoded_source);
   }
   auto no_skip = req;
   no_skip.skipping = false;

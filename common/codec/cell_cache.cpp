@@ -58,10 +58,10 @@ void CellCache::Allocate(size_t capacity_bytes) {
 }
 
 void CellCache::GrowIfCrowded() {
-  // A 2-thread warm frame of the opaque head view re-decoded a third of its cells in the half
-  // budget: each thread's ~17 k cells fit its 31 616, but ~1.7 blocks per run of 64 sets of 2
-  // ways, and runs with 3 or more thrash.
-  if (!whole_budget_ && evictions_ > sets_ / 4) {
+  // A two-thread warm frame of the opaque head view: ~16 k cells per thread in the half
+  // budget's 31 616, yet ~500 decodes per frame as tiles change threads; evicting a quarter of
+  // the sets before growing kept it there. Growing at a 64th: 6 decodes per frame.
+  if (!whole_budget_ && evictions_ > capacity_cells() / 64) {
     Allocate(budget_);
     whole_budget_ = true;
   }

@@ -49,9 +49,10 @@ class CellCache {
     return way >= 0 ? Slot(static_cast<size_t>(way)) : nullptr;
   }
 
-  // Between frames: takes the whole budget, keeping what is held, if this frame evicted an
-  // eighth of the cells held (its blocks crowd some runs of sets). Growing within the frame
-  // that found out made that (fresh) frame slower than the decodes it saved.
+  // Between frames: takes the whole budget, keeping what is held, if this frame evicted a
+  // 64th of the cells it holds (its working set does not fit, or its blocks crowd some runs of
+  // sets): the next frames would decode them again. Growing within the frame that found out
+  // made that (fresh) frame slower than the decodes it saved.
   void GrowIfCrowded();
 
   uint64_t hits() const { return hits_; }
@@ -63,14 +64,13 @@ class CellCache {
   struct Way {
     uint64_t key = ~uint64_t{0};
   };
-  static uint64_t Hash(uint64_t k) {
-    k ^= k >> 33;
-    k *= 0xff51afd7ed558ccdull;
-    k ^= k >> 29;
-    return k;
-  }
+  // The run of a block: Fibonacci hashing (the upper bits of block · 2^64/φ), which spreads
+  // runs of consecutive block numbers — a frame's blocks come in rows of them — evenly over
+  // [0, runs_). The one-multiply mixer used before left most runs unused for small keys (the
+  // head's 2016 blocks fell in 947 of 3964 runs), and a warm two-thread frame of the head
+  // re-decoded ~18 k of its ~78 k cells (docs/render.md).
   size_t SetOf(uint64_t block, int cell) const {
-    const uint64_t run = ((Hash(block) >> 32) * runs_) >> 32;  // uniform in [0, runs_)
+    const uint64_t run = (((block * 0x9E3779B97F4A7C15ull) >> 32) * runs_) >> 32;
     return static_cast<size_t>(run << 6 | static_cast<uint64_t>(cell));
   }
   float* Slot(size_t way) { return values_ + way * stride_; }

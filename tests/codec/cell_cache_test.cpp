@@ -4,6 +4,7 @@
 
 #include <cstring>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "common/codec/encoder.h"
@@ -119,39 +120,77 @@ TEST(CellCache, TakesItsWholeBudgetForAWorkingSetThatDoesNotFitTheHalf) {
   EXPECT_LT(misses[3] * 5, static_cast<uint64_t>(working)) << "the grown cache keeps most of it";
 }
 
-// Cell 0 of every block: far fewer cells than the half budget holds, but the blocks crowd some
-// runs of sets, which thrash. GrowIfCrowded (between frames) takes the whole budget then, and
-// the same passes miss less; a cache that evicted nothing stays as it is.
+// Cell 0 of the first n blocks, n the fewest whose blocks crowd a run of sets (three in its two
+// ways, which thrash): far fewer cells than the half budget holds. The passes of one frame do
+// not make the cache grow; GrowIfCrowded (between frames) does once a 64th of the cells held
+// were evicted, not before, and the same passes then miss less. A cache that evicted nothing
+// stays as it is.
 TEST(CellCache, GrowsBetweenFramesWhenItsBlocksCrowdIt) {
   const auto file = Compressed(test::Phantom({128, 128, 96}, VoxelType::kU16, 4000), 0.07);
   const CompressedVolume& v = file->volume();
-  CellCache cache(v, size_t{8} << 20);
-  const size_t first = cache.capacity_cells();
-  ASSERT_LT(static_cast<size_t>(v.block_count()) * 4, first);
-  auto pass = [&] {
+  const size_t budget = size_t{8} << 20;
+  const auto pass = [](CellCache& cache, int64_t n) {
     const uint64_t before = cache.misses();
-    for (int64_t b = 0; b < v.block_count(); ++b) cache.Get(b, 0);
+    for (int64_t b = 0; b < n; ++b) cache.Get(b, 0);
     return cache.misses() - before;
   };
-  pass();
-  const uint64_t crowded = pass();
+  int64_t n = 0;
+  uint64_t crowded = 0;
+  while (crowded == 0 && n < v.block_count()) {
+    CellCache probe(v, budget);
+    pass(probe, ++n);
+    crowded = pass(probe, n);
+  }
   ASSERT_GT(crowded, 0u) << "no run of sets crowded: the test needs another volume";
+  CellCache cache(v, budget);
+  const size_t first = cache.capacity_cells();
+  ASSERT_LT(static_cast<size_t>(n) * 4, first);
+  pass(cache, n);
+  ASSERT_EQ(pass(cache, n), crowded);
+  ASSERT_LT(2 * crowded, first / 64);
   cache.GrowIfCrowded();
-  EXPECT_EQ(cache.capacity_cells(), first) << "grew before an eighth of it was evicted";
-  // Enough passes to evict an eighth of the cells held (a miss here evicts), far fewer misses
+  EXPECT_EQ(cache.capacity_cells(), first) << "grew before a 64th of it was evicted";
+  // Enough passes to evict a 64th of the cells held (a miss here evicts), far fewer misses
   // than the twice-its-size that makes it grow within a frame.
-  const uint64_t passes = first / 8 / crowded + 2;
+  const uint64_t passes = first / 64 / crowded + 2;
   ASSERT_LT(passes * crowded, 2 * first);
-  for (uint64_t i = 0; i < passes; ++i) pass();
+  for (uint64_t i = 0; i < passes; ++i) pass(cache, n);
   EXPECT_EQ(cache.capacity_cells(), first) << "grew within a frame";
   cache.GrowIfCrowded();
   EXPECT_GT(cache.capacity_cells(), first * 3 / 2);
-  EXPECT_LT(pass(), crowded);
+  EXPECT_LT(pass(cache, n), crowded);
 
-  CellCache quiet(v, size_t{8} << 20);
+  CellCache quiet(v, budget);
   for (int64_t b = 0; b < 8; ++b) quiet.Get(b, 0);
   quiet.GrowIfCrowded();
   EXPECT_EQ(quiet.capacity_cells(), first);
+}
+
+// A frame's blocks come in rows of consecutive numbers. Every second block of a head-sized grid
+// (12 × 14 × 12 blocks) in a 64 MiB cache, every eighth in a 16 MiB one: far fewer cells than
+// the first half of the budget holds, and the second pass only hits. (The mixer used before put
+// the 1008 blocks in 260 of the 991 runs of sets, the 252 in 52 of 247: at 64 MiB, 58 176 of the
+// 64 512 cells missed in the second pass.)
+TEST(CellCache, SpreadsRowsOfBlocksOverItsSets) {
+  const auto file = Compressed(
+      test::MakeVolume({192, 224, 192}, VoxelType::kU16,
+                       [](int64_t i, int64_t j, int64_t k, int) { return (i + j + k) % 7; }),
+      0.07);
+  const CompressedVolume& v = file->volume();
+  ASSERT_EQ(v.block_count(), 2016);
+  for (const auto& [mib, stride] : {std::pair{size_t{64}, 2}, std::pair{size_t{16}, 8}}) {
+    CellCache cache(v, mib << 20);
+    const auto cells =
+        static_cast<uint64_t>((v.block_count() + stride - 1) / stride * kCellsPerBlock);
+    ASSERT_LE(cells, cache.capacity_cells());
+    for (int pass = 0; pass < 2; ++pass) {
+      cache.ResetCounters();
+      for (int64_t b = 0; b < v.block_count(); b += stride)
+        for (int cell = 0; cell < kCellsPerBlock; ++cell) cache.Get(b, cell);
+    }
+    EXPECT_EQ(cache.misses(), 0u) << mib << " MiB, every " << stride << " blocks";
+    EXPECT_EQ(cache.hits(), cells);
+  }
 }
 
 // Growing keeps what the cache held where the bigger cache has a way free for it (blocks that

@@ -8,6 +8,7 @@
 #include <thread>
 #include <vector>
 
+#include "common/codec/decode.h"
 #include "common/codec/encoder.h"
 #include "common/codec/zcv_file.h"
 #include "common/render/frame_renderer.h"
@@ -369,6 +370,37 @@ TEST(RayCaster, LosslessCompressedRenderEqualsUncompressed) {
   const Frame a = Render(cs, req), b = Render(ds, req);
   EXPECT_EQ(std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * 4), 0);
   EXPECT_GT(a.counters.cells_decoded, 0u);
+}
+
+// A lossy volume renders the very pixels of its own decoded voxels held uncompressed, shaded
+// (one ray at a time) or not (packets): skipping is exact with the coded cell ranges too. Those
+// are coarser than the exact ranges of the uncompressed copy, so the compressed source may
+// take samples the copy skips (never the reverse), the two adding up to the same.
+TEST(RayCaster, LossyCompressedRenderEqualsItsDecodedVolume) {
+  const auto v = test::Phantom({45, 38, 41}, VoxelType::kU16, 4000);
+  const auto file = Compress(v, 0.07);
+  const CompressedSource cs(file->volume());
+  const volume::Volume decoded = codec::DecodeToVolume(file->volume());
+  ASSERT_NE(decoded.data, v.data) << "a lossless file: the test needs a lower target";
+  const DenseSource ds(decoded);
+  for (const bool shade : {false, true}) {
+    auto tf = TransferFunction({{0, 0, 0, 0, 0},
+                                {900, 0.8, 0.6, 0.5, 0},
+                                {1500, 0.9, 0.7, 0.6, 0.2},
+                                {4000, 1, 1, 1, 0.9}},
+                               {});
+    tf.set_shading({shade, 0.3, 0.7, 0.2, 20});
+    auto req = Request(64, 48, tf);
+    req.camera.azimuth_deg = 35;
+    req.camera.elevation_deg = 20;
+    const Frame a = Render(cs, req), b = Render(ds, req);
+    EXPECT_EQ(std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * 4), 0)
+        << "shade " << shade;
+    EXPECT_GT(b.counters.samples_skipped, 0u) << "nothing skipped: the test needs another TF";
+    EXPECT_GE(a.counters.samples, b.counters.samples);
+    EXPECT_EQ(a.counters.samples + a.counters.samples_skipped,
+              b.counters.samples + b.counters.samples_skipped);
+  }
 }
 
 // RGB volumes: colour from the data, opacity from the TF applied to the luma (R + 2G + B)/4.
