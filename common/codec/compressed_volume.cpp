@@ -341,15 +341,17 @@ void CompressedVolume::ParseCell(const BlockLayout& b, int cell, int32_t (*t)[8]
   }
 }
 
+int32_t CompressedVolume::NullCellValue(int64_t block, int cell, int channel) const {
+  return std::clamp(RoundDiv8(RoundDiv8(Average(blocks_[block], cell, channel))),
+                    info_.sample_min[channel], info_.sample_max[channel]);
+}
+
 void CompressedVolume::DecodeCell(int64_t block, int cell, int32_t* out) const {
   const BlockLayout& b = blocks_[block];
   const int channels = info_.channels;
   if (!((b.nonnull >> cell) & 1)) {
-    for (int ch = 0; ch < channels; ++ch) {
-      const int32_t v = std::clamp(RoundDiv8(RoundDiv8(Average(b, cell, ch))), info_.sample_min[ch],
-                                   info_.sample_max[ch]);
-      std::fill(out + ch * 64, out + ch * 64 + 64, v);
-    }
+    for (int ch = 0; ch < channels; ++ch)
+      std::fill(out + ch * 64, out + ch * 64 + 64, NullCellValue(block, cell, ch));
     return;
   }
   alignas(32) int32_t t[3][8] = {};
@@ -366,9 +368,7 @@ void CompressedVolume::DecodeCellValues(int64_t block, int cell, float* out) con
   if (!info_.IsRgb()) {
     const BlockLayout& b = blocks_[block];
     if (!((b.nonnull >> cell) & 1)) {
-      const int32_t v = std::clamp(RoundDiv8(RoundDiv8(Average(b, cell, 0))), info_.sample_min[0],
-                                   info_.sample_max[0]);
-      std::fill(out, out + 64, static_cast<float>(v));
+      std::fill(out, out + 64, static_cast<float>(NullCellValue(block, cell)));
       return;
     }
     alignas(32) int32_t t[1][8] = {};

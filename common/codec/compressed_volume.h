@@ -49,6 +49,8 @@ class CompressedVolume {
   bool CellIsNull(int64_t block, int cell) const {
     return ((blocks_[block].nonnull >> cell) & 1) == 0;
   }
+  // The value every voxel of a null cell reconstructs to: its average, rounded and clamped.
+  int32_t NullCellValue(int64_t block, int cell, int channel = 0) const;
 
   // Conservative ranges of reconstructed scalar samples (luma4 for RGB), rim included.
   SampleRange BlockRange(int64_t block) const { return {octree_[block].min, octree_[block].max}; }

@@ -540,8 +540,10 @@ EncodedVolume Encode(const Volume& vol, const EncodeOptions& options) {
                                              : std::numeric_limits<double>::infinity();
   }
 
-  // Min–max octree: per cell the range over the cell and its one-voxel rim (clamped to the
-  // volume), per block the union of its cells, cells coded on 4 bits within the block range.
+  // Min–max octree: per cell the range over the cell and the rim its trilinear samples read
+  // (the voxel after each base voxel: x0..x0+4 on each axis, clamped to the volume), per block
+  // the union of its cells. (A rim on both sides, x0−1..x0+4, widened the ranges for nothing:
+  // the head at 7% took 2.6–3.5% more samples.)
   out.octree.resize(n_blocks * kOctreeEntryBytes);
   ParallelFor(n_blocks, threads, [&](int64_t b) {
     const int64_t bx = b % blocks[0], by = (b / blocks[0]) % blocks[1],
@@ -551,11 +553,11 @@ EncodedVolume Encode(const Volume& vol, const EncodeOptions& options) {
     for (int c = 0; c < kCellsPerBlock; ++c) {
       const auto cc = CellCoords(c);
       const int64_t x0 = bx * 16 + cc[0] * 4, y0 = by * 16 + cc[1] * 4, z0 = bz * 16 + cc[2] * 4;
-      const int64_t xa = std::clamp<int64_t>(x0 - 1, 0, d[0] - 1),
+      const int64_t xa = std::clamp<int64_t>(x0, 0, d[0] - 1),
                     xb = std::clamp<int64_t>(x0 + 4, 0, d[0] - 1);
-      const int64_t ya = std::clamp<int64_t>(y0 - 1, 0, d[1] - 1),
+      const int64_t ya = std::clamp<int64_t>(y0, 0, d[1] - 1),
                     yb = std::clamp<int64_t>(y0 + 4, 0, d[1] - 1);
-      const int64_t za = std::clamp<int64_t>(z0 - 1, 0, d[2] - 1),
+      const int64_t za = std::clamp<int64_t>(z0, 0, d[2] - 1),
                     zb = std::clamp<int64_t>(z0 + 4, 0, d[2] - 1);
       int32_t lo = INT32_MAX, hi = INT32_MIN;
       for (int64_t k = za; k <= zb; ++k)

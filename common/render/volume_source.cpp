@@ -62,7 +62,40 @@ ValueRange CompressedSource::SupercellRange(int64_t block, int s) const {
   return ToData(volume_.SupercellRange(block, s));
 }
 ValueRange CompressedSource::CellRange(int64_t block, int cell) const {
-  return ToData(volume_.CellRange(block, cell));
+  const codec::SampleRange coded = volume_.CellRange(block, cell);
+  return ToData(rgb_ || !volume_.CellIsNull(block, cell) ? coded
+                                                         : NullCellRange(block, cell, coded));
+}
+
+// A null cell's voxels all hold one value, and the rim its samples read (the voxel after each of
+// their base voxels, clamped to the volume) lies in the cells after it on each axis: their
+// single values when null, else their coded ranges. The hull of those, within the coded range,
+// is as safe and often much tighter: coded bounds lie on a 3-step scale of the supercell's range.
+codec::SampleRange CompressedSource::NullCellRange(int64_t block, int cell,
+                                                   codec::SampleRange coded) const {
+  const auto bc = block_counts();
+  const auto [lx, ly, lz] = codec::CellCoords(cell);
+  const int64_t c[3] = {block % bc[0] * 4 + lx, block / bc[0] % bc[1] * 4 + ly,
+                        block / bc[0] / bc[1] * 4 + lz};
+  int32_t lo = volume_.NullCellValue(block, cell), hi = lo;
+  for (int q = 1; q < 8; ++q) {
+    const int64_t x = c[0] + (q & 1), y = c[1] + (q >> 1 & 1), z = c[2] + (q >> 2 & 1);
+    // A neighbour starting past the last voxel is never read: coordinates clamp to it.
+    if (4 * x > dims_[0] - 1 || 4 * y > dims_[1] - 1 || 4 * z > dims_[2] - 1) continue;
+    const int64_t nb = volume_.BlockIndex(x >> 2, y >> 2, z >> 2);
+    const int nc =
+        codec::CellIndex(static_cast<int>(x & 3), static_cast<int>(y & 3), static_cast<int>(z & 3));
+    if (volume_.CellIsNull(nb, nc)) {
+      const int32_t v = volume_.NullCellValue(nb, nc);
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    } else {
+      const codec::SampleRange n = volume_.CellRange(nb, nc);
+      lo = std::min(lo, n.min);
+      hi = std::max(hi, n.max);
+    }
+  }
+  return {std::max(coded.min, lo), std::min(coded.max, hi)};
 }
 std::unique_ptr<SourceThread> CompressedSource::OpenThread(size_t cache_bytes) const {
   return std::make_unique<CompressedThread>(volume_, cache_bytes);
@@ -107,7 +140,8 @@ DenseSource::DenseSource(const volume::Volume& v) {
     }
   }
   range_ = {lo, hi};
-  // Exact rim-inclusive ranges per cell, unions for supercells and blocks.
+  // Exact ranges per cell over the voxels its samples read (the cell and the voxel after it on
+  // each axis, clamped), unions for supercells and blocks.
   blocks_.resize(nb);
   supercells_.resize(nb * 8);
   cells_.resize(nb * 64);
@@ -118,9 +152,9 @@ DenseSource::DenseSource(const volume::Volume& v) {
       const auto cc = codec::CellCoords(c);
       ValueRange r{INFINITY, -INFINITY};
       const int64_t x0 = bx * 16 + cc[0] * 4, y0 = by * 16 + cc[1] * 4, z0 = bz * 16 + cc[2] * 4;
-      for (int64_t k = std::max<int64_t>(z0 - 1, 0); k <= std::min(z0 + 4, d[2] - 1); ++k)
-        for (int64_t j = std::max<int64_t>(y0 - 1, 0); j <= std::min(y0 + 4, d[1] - 1); ++j)
-          for (int64_t i = std::max<int64_t>(x0 - 1, 0); i <= std::min(x0 + 4, d[0] - 1); ++i) {
+      for (int64_t k = z0; k <= std::min(z0 + 4, d[2] - 1); ++k)
+        for (int64_t j = y0; j <= std::min(y0 + 4, d[1] - 1); ++j)
+          for (int64_t i = x0; i <= std::min(x0 + 4, d[0] - 1); ++i) {
             const double x = value_at(i, j, k, vpv - 1);
             r.min = std::min(r.min, x);
             r.max = std::max(r.max, x);

@@ -95,6 +95,7 @@ class CompressedSource : public VolumeSource {
 
  private:
   ValueRange ToData(codec::SampleRange r) const;
+  codec::SampleRange NullCellRange(int64_t block, int cell, codec::SampleRange coded) const;
   const codec::CompressedVolume& volume_;
   double scale_, offset_;
 };

@@ -234,9 +234,11 @@ TEST(Octree, RangesEncloseReconstructionWithRim) {
       EXPECT_GE(br.max, s.max);
       EXPECT_LE(s.min, r.min);
       EXPECT_GE(s.max, r.max);
-      for (int64_t z = bz * 16 + cc[2] * 4 - 1; z <= bz * 16 + cc[2] * 4 + 4; ++z)
-        for (int64_t y = by * 16 + cc[1] * 4 - 1; y <= by * 16 + cc[1] * 4 + 4; ++y)
-          for (int64_t x = bx * 16 + cc[0] * 4 - 1; x <= bx * 16 + cc[0] * 4 + 4; ++x) {
+      // The cell and the voxel after it on each axis: what a trilinear sample whose base voxel
+      // lies in the cell reads.
+      for (int64_t z = bz * 16 + cc[2] * 4; z <= bz * 16 + cc[2] * 4 + 4; ++z)
+        for (int64_t y = by * 16 + cc[1] * 4; y <= by * 16 + cc[1] * 4 + 4; ++y)
+          for (int64_t x = bx * 16 + cc[0] * 4; x <= bx * 16 + cc[0] * 4 + 4; ++x) {
             const int64_t i = std::clamp<int64_t>(x, 0, v.dims[0] - 1);
             const int64_t j = std::clamp<int64_t>(y, 0, v.dims[1] - 1);
             const int64_t k = std::clamp<int64_t>(z, 0, v.dims[2] - 1);
@@ -249,14 +251,16 @@ TEST(Octree, RangesEncloseReconstructionWithRim) {
 }
 
 // The encoder's output for a fixed volume must not change by accident: a deliberate format
-// change bumps kZcvVersion and updates this checksum.
+// change bumps kZcvVersion and updates this checksum. (Updated without a version change when
+// the octree's cell ranges lost the rim before the cell, which no sample reads: same format,
+// tighter ranges, files of either kind read and render alike.)
 TEST(Golden, EncoderOutputChecksum) {
   const auto v = Phantom({50, 40, 30}, VoxelType::kU16, 4095, 11);
   EncodeOptions o;
   o.target = 0.07;
   o.threads = 2;
   const auto bytes = SerializeZcv(Encode(v, o));
-  EXPECT_EQ(Sha256Hex(bytes), "37ad89ecc03771ece63a7344ed9f90aed2b0eed83ae546c8262aa533a74506f8");
+  EXPECT_EQ(Sha256Hex(bytes), "26dac1e7a4e597b45255e6e9b8891c4033e2ee95b8dbc2732f5d17be8943ee6b");
   o.threads = 1;
   EXPECT_EQ(Sha256Hex(SerializeZcv(Encode(v, o))), Sha256Hex(bytes)) << "depends on thread count";
 }

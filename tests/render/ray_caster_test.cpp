@@ -6,6 +6,7 @@
 #include <cstring>
 #include <random>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "common/codec/decode.h"
@@ -401,6 +402,83 @@ TEST(RayCaster, LossyCompressedRenderEqualsItsDecodedVolume) {
     EXPECT_EQ(a.counters.samples + a.counters.samples_skipped,
               b.counters.samples + b.counters.samples_skipped);
   }
+}
+
+// Skipping stays exact where a cell's samples read the first voxels of the next cell: volumes of
+// 0 and 65535 with the step on a cell boundary (constant, null cells on both sides), seen along
+// each axis both ways and obliquely, by packets and one ray at a time (shaded), from the
+// compressed and the uncompressed source: with skipping, the pixels without it. (A range that
+// left out the voxel after the cell would skip the samples that lean on the step.)
+TEST(RayCaster, SkippingIsExactAtStepsOnCellBoundaries) {
+  const std::pair<double, double> views[] = {{0, 0},  {180, 0}, {90, 0},  {270, 0},
+                                             {0, 90}, {0, -90}, {35, 20}, {200, -30}};
+  for (int axis = 0; axis < 3; ++axis)
+    for (const bool high_first : {false, true}) {
+      const auto v = test::MakeVolume({24, 20, 28}, VoxelType::kU16,
+                                      [&](int64_t i, int64_t j, int64_t k, int) {
+                                        const int64_t p[3] = {i, j, k};
+                                        return (p[axis] >= 12) != high_first ? 65535.0 : 0.0;
+                                      });
+      const auto file = Compress(v, 0.07);
+      const CompressedSource cs(file->volume());
+      const DenseSource ds(v);
+      for (const VolumeSource* src :
+           {static_cast<const VolumeSource*>(&cs), static_cast<const VolumeSource*>(&ds)})
+        for (const bool shade : {false, true}) {
+          uint64_t skipped = 0;
+          for (const auto& [az, el] : views) {
+            auto tf = TransferFunction(
+                {{0, 0, 0, 0, 0}, {40000, 1, 0.8, 0.6, 0}, {65535, 1, 1, 1, 0.4}}, {});
+            tf.set_shading({shade, 0.3, 0.7, 0.2, 20});
+            auto req = Request(32, 30, tf);
+            req.camera.azimuth_deg = az;
+            req.camera.elevation_deg = el;
+            const Frame a = Render(*src, req);
+            req.skipping = false;
+            const Frame b = Render(*src, req);
+            EXPECT_EQ(std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * 4), 0)
+                << "axis " << axis << (high_first ? " high first" : " low first") << ", "
+                << (src == &cs ? "compressed" : "uncompressed") << ", shade " << shade << ", view "
+                << az << "/" << el;
+            skipped += a.counters.samples_skipped;
+          }
+          EXPECT_GT(skipped, 0u);
+        }
+    }
+}
+
+// A null cell's range is the hull of its value and what its rim reads: it holds every value its
+// samples read (the exact ranges of the decoded voxels), it is never wider than the coded one,
+// and it is narrower for many cells.
+TEST(RayCaster, NullCellRangesHoldWhatTheirSamplesRead) {
+  const auto v = test::Phantom({45, 38, 41}, VoxelType::kU16, 4000);
+  const auto file = Compress(v, 0.07);
+  const codec::CompressedVolume& cv = file->volume();
+  const CompressedSource cs(cv);
+  const DenseSource exact(codec::DecodeToVolume(cv));
+  const double scale = cv.info().SampleScale(), offset = cv.info().SampleOffset();
+  int null_cells = 0, narrower = 0;
+  for (int64_t b = 0; b < cv.block_count(); ++b)
+    for (int c = 0; c < codec::kCellsPerBlock; ++c) {
+      const auto bc = cv.block_counts();
+      const auto cc = codec::CellCoords(c);
+      if ((b % bc[0] * 4 + cc[0]) * 4 >= v.dims[0] ||
+          (b / bc[0] % bc[1] * 4 + cc[1]) * 4 >= v.dims[1] ||
+          (b / bc[0] / bc[1] * 4 + cc[2]) * 4 >= v.dims[2])
+        continue;  // a padding-only cell: never sampled
+      const ValueRange r = cs.CellRange(b, c), e = exact.CellRange(b, c);
+      ASSERT_LE(r.min, e.min) << "block " << b << " cell " << c;
+      ASSERT_GE(r.max, e.max) << "block " << b << " cell " << c;
+      const codec::SampleRange coded = cv.CellRange(b, c);
+      const double lo = std::min(coded.min * scale + offset, coded.max * scale + offset),
+                   hi = std::max(coded.min * scale + offset, coded.max * scale + offset);
+      EXPECT_GE(r.min, lo);
+      EXPECT_LE(r.max, hi);
+      null_cells += cv.CellIsNull(b, c);
+      narrower += r.min > lo || r.max < hi;
+    }
+  EXPECT_GT(null_cells, 100);
+  EXPECT_GT(narrower, null_cells / 10);
 }
 
 // RGB volumes: colour from the data, opacity from the TF applied to the luma (R + 2G + B)/4.
