@@ -95,13 +95,16 @@ int RunRenderBench(const RenderBenchArgs& a) {
   auto [fc, fd] =
       pair("compressed_vs_uncompressed", compressed, req, a.threads, dense, req, a.threads);
   out["compressed_vs_uncompressed"]["identical_pixels"] = fc.pixels == fd.pixels;
-  // The lossy volume's samples differ (its noise makes more cells visible): per sample, the
-  // ratio is the source's own cost.
-  const auto per_sample = [&](nlohmann::json& j, double t_c, double t_d) {
-    const double c = static_cast<double>(std::max<uint64_t>(1, fc.counters.samples)),
-                 d = static_cast<double>(std::max<uint64_t>(1, fd.counters.samples));
-    j["samples_a"] = fc.counters.samples;
-    j["samples_b"] = fd.counters.samples;
+  // The lossy volume's samples differ (its noise and coarser coded ranges make more cells
+  // visible): per sample, the ratio is the source's own cost.
+  const auto per_sample = [&](nlohmann::json& j, double t_c, double t_d, uint64_t samples_c = 0,
+                              uint64_t samples_d = 0) {
+    if (samples_c == 0) samples_c = fc.counters.samples;
+    if (samples_d == 0) samples_d = fd.counters.samples;
+    const double c = static_cast<double>(std::max<uint64_t>(1, samples_c)),
+                 d = static_cast<double>(std::max<uint64_t>(1, samples_d));
+    j["samples_a"] = samples_c;
+    j["samples_b"] = samples_d;
     j["ns_per_sample_a"] = t_c * a.threads / c * 1e9;
     j["ns_per_sample_b"] = t_d * a.threads / d * 1e9;
     j["ratio_per_sample"] = (t_c / c) / (t_d / d);
@@ -149,13 +152,7 @@ int RunRenderBench(const RenderBenchArgs& a) {
     j = {{"seconds_a", t_c},           {"seconds_b", t_d},
          {"ratio", t_c / t_d},         {"scene_seconds_a", scene_c},
          {"scene_seconds_b", scene_d}, {"cells_decoded_a", last.counters.cells_decoded}};
-    const double c = static_cast<double>(std::max<uint64_t>(1, first_c.counters.samples)),
-                 d = static_cast<double>(std::max<uint64_t>(1, first_d.counters.samples));
-    j["samples_a"] = first_c.counters.samples;
-    j["samples_b"] = first_d.counters.samples;
-    j["ns_per_sample_a"] = t_c * a.threads / c * 1e9;
-    j["ns_per_sample_b"] = t_d * a.threads / d * 1e9;
-    j["ratio_per_sample"] = (t_c / c) / (t_d / d);
+    per_sample(j, t_c, t_d, first_c.counters.samples, first_d.counters.samples);
     std::fprintf(stderr, "%-34s %8.3f s vs %8.3f s  ratio %.3f (scene %.3f s / %.3f s)\n", name,
                  t_c, t_d, t_c / t_d, scene_c, scene_d);
   };
