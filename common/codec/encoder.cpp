@@ -543,7 +543,7 @@ EncodedVolume Encode(const Volume& vol, const EncodeOptions& options) {
   // Min–max octree: per cell the range over the cell and the rim its trilinear samples read
   // (the voxel after each base voxel: x0..x0+4 on each axis, clamped to the volume), per block
   // the union of its cells. (A rim on both sides, x0−1..x0+4, widened the ranges for nothing:
-  // the head at 7% took 2.6–3.5% more samples.)
+  // the head at 7% took 2.9–4.5% more samples on three views, docs/render.md.)
   out.octree.resize(n_blocks * kOctreeEntryBytes);
   ParallelFor(n_blocks, threads, [&](int64_t b) {
     const int64_t bx = b % blocks[0], by = (b / blocks[0]) % blocks[1],
