@@ -97,10 +97,8 @@ int RunRenderBench(const RenderBenchArgs& a) {
   out["compressed_vs_uncompressed"]["identical_pixels"] = fc.pixels == fd.pixels;
   // The lossy volume's samples differ (its noise and coarser coded ranges make more cells
   // visible): per sample, the ratio is the source's own cost.
-  const auto per_sample = [&](nlohmann::json& j, double t_c, double t_d, uint64_t samples_c = 0,
-                              uint64_t samples_d = 0) {
-    if (samples_c == 0) samples_c = fc.counters.samples;
-    if (samples_d == 0) samples_d = fd.counters.samples;
+  const auto per_sample = [&](nlohmann::json& j, double t_c, double t_d, uint64_t samples_c,
+                              uint64_t samples_d) {
     const double c = static_cast<double>(std::max<uint64_t>(1, samples_c)),
                  d = static_cast<double>(std::max<uint64_t>(1, samples_d));
     j["samples_a"] = samples_c;
@@ -110,7 +108,8 @@ int RunRenderBench(const RenderBenchArgs& a) {
     j["ratio_per_sample"] = (t_c / c) / (t_d / d);
   };
   per_sample(out["compressed_vs_uncompressed"], out["compressed_vs_uncompressed"]["seconds_a"],
-             out["compressed_vs_uncompressed"]["seconds_b"]);
+             out["compressed_vs_uncompressed"]["seconds_b"], fc.counters.samples,
+             fd.counters.samples);
   out["compressed_vs_uncompressed"]["image_psnr_db"] = ImagePsnr(fc.pixels, fd.pixels);
   {
     // Steady state, as on a farm worker: decoded-cell caches kept from frame to frame.
@@ -124,7 +123,7 @@ int RunRenderBench(const RenderBenchArgs& a) {
     auto& j = out["compressed_vs_uncompressed_warm"];
     j = {{"seconds_a", t_c}, {"seconds_b", t_d}, {"ratio", t_c / t_d}};
     j["cells_decoded_a"] = last.counters.cells_decoded;  // the last warm frame's
-    per_sample(j, t_c, t_d);
+    per_sample(j, t_c, t_d, fc.counters.samples, fd.counters.samples);
     std::fprintf(stderr, "%-34s %8.3f s vs %8.3f s  ratio %.3f\n",
                  "compressed_vs_uncompressed_warm", t_c, t_d, t_c / t_d);
   }

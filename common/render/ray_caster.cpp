@@ -370,10 +370,7 @@ struct TileWorker::Impl {
   }
   // The block and cell that part q of cell (cx, cy, cz)'s brick comes from.
   void PartCell(int64_t cx, int64_t cy, int64_t cz, int q, int64_t* block, int* cell) const {
-    const int64_t x = cx + (q & 1), y = cy + (q >> 1 & 1), z = cz + (q >> 2 & 1);
-    *block = (x >> 2) + n_blocks_x() * ((y >> 2) + n_blocks_y() * (z >> 2));
-    *cell =
-        codec::CellIndex(static_cast<int>(x & 3), static_cast<int>(y & 3), static_cast<int>(z & 3));
+    render::PartCell(n_blocks_x(), n_blocks_y(), cx, cy, cz, q, block, cell);
   }
   // Part q's voxels from its cell's values.
   void CopyPart(const float* values, float* brick, int q) const {

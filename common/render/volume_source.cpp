@@ -79,12 +79,13 @@ codec::SampleRange CompressedSource::NullCellRange(int64_t block, int cell,
                         block / bc[0] / bc[1] * 4 + lz};
   int32_t lo = volume_.NullCellValue(block, cell), hi = lo;
   for (int q = 1; q < 8; ++q) {
-    const int64_t x = c[0] + (q & 1), y = c[1] + (q >> 1 & 1), z = c[2] + (q >> 2 & 1);
     // A neighbour starting past the last voxel is never read: coordinates clamp to it.
-    if (4 * x > dims_[0] - 1 || 4 * y > dims_[1] - 1 || 4 * z > dims_[2] - 1) continue;
-    const int64_t nb = volume_.BlockIndex(x >> 2, y >> 2, z >> 2);
-    const int nc =
-        codec::CellIndex(static_cast<int>(x & 3), static_cast<int>(y & 3), static_cast<int>(z & 3));
+    if (4 * (c[0] + (q & 1)) > dims_[0] - 1 || 4 * (c[1] + (q >> 1 & 1)) > dims_[1] - 1 ||
+        4 * (c[2] + (q >> 2 & 1)) > dims_[2] - 1)
+      continue;
+    int64_t nb;
+    int nc;
+    PartCell(bc[0], bc[1], c[0], c[1], c[2], q, &nb, &nc);
     if (volume_.CellIsNull(nb, nc)) {
       const int32_t v = volume_.NullCellValue(nb, nc);
       lo = std::min(lo, v);

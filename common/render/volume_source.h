@@ -25,6 +25,17 @@ struct ValueRange {
   double min = 0, max = 0;
 };
 
+// The block and cell of cell (cx + dx, cy + dy, cz + dz), q = dx + 2·dy + 4·dz (global cell
+// coordinates; blocks_x, blocks_y: the block counts along x and y): part q of the brick of cell
+// (cx, cy, cz), and the cell its rim reads there.
+inline void PartCell(int64_t blocks_x, int64_t blocks_y, int64_t cx, int64_t cy, int64_t cz, int q,
+                     int64_t* block, int* cell) {
+  const int64_t x = cx + (q & 1), y = cy + (q >> 1 & 1), z = cz + (q >> 2 & 1);
+  *block = (x >> 2) + blocks_x * ((y >> 2) + blocks_y * (z >> 2));
+  *cell =
+      codec::CellIndex(static_cast<int>(x & 3), static_cast<int>(y & 3), static_cast<int>(z & 3));
+}
+
 // A thread's 5³ sample bricks (a 4³ cell and the +1 apron a trilinear sample reads, in data
 // units), assembled by the ray caster from Cell()s. They depend on the source alone, so they
 // live with the thread's decoded cells and serve its later frames and jobs.
