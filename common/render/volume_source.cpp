@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "common/codec/cell_cache.h"
@@ -102,6 +103,89 @@ std::unique_ptr<SourceThread> CompressedSource::OpenThread(size_t cache_bytes) c
   return std::make_unique<CompressedThread>(volume_, cache_bytes);
 }
 
+namespace {
+
+// One stored value of type T at byte offset `off` (the volume's bytes hold native-endian T).
+template <typename T>
+double Stored(const uint8_t* data, size_t off) {
+  T x;
+  std::memcpy(&x, data + off, sizeof x);
+  return static_cast<double>(x);
+}
+
+// The cell-ordered values of a volume of stored type T: per block, per cell, 64 voxels x
+// fastest, `vpv` floats each (scalar: the data value; RGB: R, G, B, then the luma R + 2G + B
+// over 4), coordinates past the volume clamped to its last voxel.
+template <typename T>
+void GatherCells(const volume::Volume& v, int vpv, const std::array<int64_t, 3>& bc, float* out) {
+  const auto& d = v.dims;
+  const uint8_t* data = v.data.data();
+  const size_t voxel_bytes = v.BytesPerVoxel();
+  for (int64_t bz = 0; bz < bc[2]; ++bz)
+    for (int64_t by = 0; by < bc[1]; ++by)
+      for (int64_t bx = 0; bx < bc[0]; ++bx)
+        for (int c = 0; c < 64; ++c) {
+          const auto cc = codec::CellCoords(c);
+          const int64_t x0 = bx * 16 + cc[0] * 4, y0 = by * 16 + cc[1] * 4,
+                        z0 = bz * 16 + cc[2] * 4;
+          int64_t xs[4];
+          for (int i = 0; i < 4; ++i) xs[i] = std::min(x0 + i, d[0] - 1);
+          for (int z = 0; z < 4; ++z)
+            for (int y = 0; y < 4; ++y) {
+              const int64_t row =
+                  d[0] * (std::min(y0 + y, d[1] - 1) + d[1] * std::min(z0 + z, d[2] - 1));
+              for (int x = 0; x < 4; ++x, out += vpv) {
+                const size_t off = static_cast<size_t>(row + xs[x]) * voxel_bytes;
+                if (vpv == 1) {
+                  out[0] = static_cast<float>(Stored<T>(data, off) * v.rescale_slope +
+                                              v.rescale_intercept);
+                } else {
+                  const double r = Stored<T>(data, off), g = Stored<T>(data, off + sizeof(T)),
+                               b = Stored<T>(data, off + 2 * sizeof(T));
+                  out[0] = static_cast<float>(r);
+                  out[1] = static_cast<float>(g);
+                  out[2] = static_cast<float>(b);
+                  out[3] = static_cast<float>((r + 2 * g + b) * 0.25);
+                }
+              }
+            }
+        }
+}
+
+// 256 bins of the classification value over [lo, hi], from the volume's own voxels.
+template <typename T>
+void Histogram(const volume::Volume& v, bool rgb, double lo, double hi,
+               std::vector<uint64_t>* bins) {
+  const uint8_t* data = v.data.data();
+  const size_t voxel_bytes = v.BytesPerVoxel();
+  const double width = hi - lo;
+  for (int64_t i = 0; i < v.VoxelCount(); ++i) {
+    const size_t off = static_cast<size_t>(i) * voxel_bytes;
+    const double x = rgb ? (Stored<T>(data, off) + 2 * Stored<T>(data, off + sizeof(T)) +
+                            Stored<T>(data, off + 2 * sizeof(T))) *
+                               0.25
+                         : Stored<T>(data, off) * v.rescale_slope + v.rescale_intercept;
+    const int bin = width > 0 ? std::clamp(static_cast<int>((x - lo) / width * 256), 0, 255) : 0;
+    ++(*bins)[bin];
+  }
+}
+
+template <typename F>
+void ForStoredType(volume::VoxelType t, F&& f) {
+  switch (t) {
+    case volume::VoxelType::kU8:
+      return f(uint8_t{});
+    case volume::VoxelType::kU16:
+      return f(uint16_t{});
+    case volume::VoxelType::kI16:
+      return f(int16_t{});
+    case volume::VoxelType::kF32:
+      return f(float{});
+  }
+}
+
+}  // namespace
+
 DenseSource::DenseSource(const volume::Volume& v) {
   if (v.channels != 1 && v.channels != 3) throw Error(v.source + ": 1 or 3 channels expected");
   volume::CheckFinite(v);
@@ -112,37 +196,16 @@ DenseSource::DenseSource(const volume::Volume& v) {
   const auto bc = block_counts();
   const int64_t nb = bc[0] * bc[1] * bc[2];
   values_.resize(static_cast<size_t>(nb) * 64 * 64 * vpv);
+  ForStoredType(v.type, [&](auto t) { GatherCells<decltype(t)>(v, vpv, bc, values_.data()); });
   const auto& d = dims_;
-  auto value_at = [&](int64_t i, int64_t j, int64_t k, int c) -> float {
-    const int64_t idx =
-        v.Index(std::min(i, d[0] - 1), std::min(j, d[1] - 1), std::min(k, d[2] - 1));
-    if (!rgb_) return static_cast<float>(v.DataValue(idx));
-    if (c < 3) return static_cast<float>(v.StoredValue(idx, c));
-    return static_cast<float>(
-        (v.StoredValue(idx, 0) + 2 * v.StoredValue(idx, 1) + v.StoredValue(idx, 2)) * 0.25);
+  // The classification value of voxel q of a cell's values.
+  const auto value = [&](const float* cell, int q) {
+    return static_cast<double>(cell[q * vpv + vpv - 1]);
   };
+  // Exact ranges per cell over the voxels its samples read: the cell and the voxel after it on
+  // each axis, clamped (so the first x, y or z plane, row or voxel of each of the 7 cells after
+  // it that starts inside the volume); unions for supercells and blocks.
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  for (int64_t b = 0; b < nb; ++b) {
-    const int64_t bx = b % bc[0], by = (b / bc[0]) % bc[1], bz = b / (bc[0] * bc[1]);
-    for (int c = 0; c < 64; ++c) {
-      const auto cc = codec::CellCoords(c);
-      float* out = values_.data() + (b * 64 + c) * 64 * vpv;
-      for (int q = 0; q < 64; ++q)
-        for (int ch = 0; ch < vpv; ++ch) {
-          const float x =
-              value_at(bx * 16 + cc[0] * 4 + (q & 3), by * 16 + cc[1] * 4 + ((q >> 2) & 3),
-                       bz * 16 + cc[2] * 4 + (q >> 4), ch);
-          out[q * vpv + ch] = x;
-          if (ch == vpv - 1) {
-            lo = std::min(lo, static_cast<double>(x));
-            hi = std::max(hi, static_cast<double>(x));
-          }
-        }
-    }
-  }
-  range_ = {lo, hi};
-  // Exact ranges per cell over the voxels its samples read (the cell and the voxel after it on
-  // each axis, clamped), unions for supercells and blocks.
   blocks_.resize(nb);
   supercells_.resize(nb * 8);
   cells_.resize(nb * 64);
@@ -151,18 +214,36 @@ DenseSource::DenseSource(const volume::Volume& v) {
     ValueRange br{INFINITY, -INFINITY};
     for (int c = 0; c < 64; ++c) {
       const auto cc = codec::CellCoords(c);
+      const int64_t g[3] = {bx * 4 + cc[0], by * 4 + cc[1], bz * 4 + cc[2]};
+      const float* own = CellValues(b, c);
       ValueRange r{INFINITY, -INFINITY};
-      const int64_t x0 = bx * 16 + cc[0] * 4, y0 = by * 16 + cc[1] * 4, z0 = bz * 16 + cc[2] * 4;
-      for (int64_t k = z0; k <= std::min(z0 + 4, d[2] - 1); ++k)
-        for (int64_t j = y0; j <= std::min(y0 + 4, d[1] - 1); ++j)
-          for (int64_t i = x0; i <= std::min(x0 + 4, d[0] - 1); ++i) {
-            const double x = value_at(i, j, k, vpv - 1);
-            r.min = std::min(r.min, x);
-            r.max = std::max(r.max, x);
-          }
-      if (!(r.min <= r.max)) {  // a padding-only cell: never sampled
-        const double x = value_at(x0, y0, z0, vpv - 1);
-        r = {x, x};
+      for (int q = 0; q < 64; ++q) {
+        r.min = std::min(r.min, value(own, q));
+        r.max = std::max(r.max, value(own, q));
+      }
+      lo = std::min(lo, r.min);
+      hi = std::max(hi, r.max);
+      if (4 * g[0] > d[0] - 1 || 4 * g[1] > d[1] - 1 || 4 * g[2] > d[2] - 1) {
+        r = {value(own, 0), value(own, 0)};  // a padding-only cell: never sampled
+      } else {
+        for (int q = 1; q < 8; ++q) {
+          const int dx = q & 1, dy = q >> 1 & 1, dz = q >> 2 & 1;
+          if (4 * (g[0] + dx) > d[0] - 1 || 4 * (g[1] + dy) > d[1] - 1 ||
+              4 * (g[2] + dz) > d[2] - 1)
+            continue;  // past the last voxel: its reads clamp into this cell's voxels
+          int64_t nb_index;
+          int nc;
+          PartCell(bc[0], bc[1], g[0], g[1], g[2], q, &nb_index, &nc);
+          const float* next = CellValues(nb_index, nc);
+          // Its first plane along each axis it lies after this cell on, all 4 along the others.
+          for (int z = 0; z < (dz ? 1 : 4); ++z)
+            for (int y = 0; y < (dy ? 1 : 4); ++y)
+              for (int x = 0; x < (dx ? 1 : 4); ++x) {
+                const double s = value(next, x + 4 * y + 16 * z);
+                r.min = std::min(r.min, s);
+                r.max = std::max(r.max, s);
+              }
+        }
       }
       cells_[b * 64 + c] = r;
       ValueRange& s = supercells_[b * 8 + c / 8];
@@ -174,15 +255,9 @@ DenseSource::DenseSource(const volume::Volume& v) {
     }
     blocks_[b] = br;
   }
+  range_ = {lo, hi};
   histogram_.assign(256, 0);
-  const double width = hi - lo;
-  for (int64_t i = 0; i < v.VoxelCount(); ++i) {
-    const double x =
-        rgb_ ? (v.StoredValue(i, 0) + 2 * v.StoredValue(i, 1) + v.StoredValue(i, 2)) * 0.25
-             : v.DataValue(i);
-    const int bin = width > 0 ? std::clamp(static_cast<int>((x - lo) / width * 256), 0, 255) : 0;
-    ++histogram_[bin];
-  }
+  ForStoredType(v.type, [&](auto t) { Histogram<decltype(t)>(v, rgb_, lo, hi, &histogram_); });
 }
 
 std::unique_ptr<SourceThread> DenseSource::OpenThread(size_t) const {

@@ -481,6 +481,76 @@ TEST(RayCaster, NullCellRangesHoldWhatTheirSamplesRead) {
   EXPECT_GT(narrower, null_cells / 10);
 }
 
+// The uncompressed source's cells hold the volume's voxels (clamped past its far faces) and
+// their ranges are exact over the voxels their samples read, x0..x0 + 4 clamped per axis,
+// checked voxel by voxel against the volume for every stored type, RGB, rescaled data, odd
+// and 1-voxel grids.
+TEST(RayCaster, UncompressedCellsAndRangesAreTheVolumes) {
+  std::mt19937 rng(7);
+  struct Case {
+    std::array<int64_t, 3> dims;
+    VoxelType type;
+    int channels;
+  };
+  for (const Case& k :
+       {Case{{37, 21, 50}, VoxelType::kU8, 1}, Case{{16, 16, 16}, VoxelType::kU16, 1},
+        Case{{1, 1, 1}, VoxelType::kI16, 1}, Case{{33, 17, 5}, VoxelType::kF32, 1},
+        Case{{19, 40, 23}, VoxelType::kU8, 3}, Case{{64, 3, 70}, VoxelType::kI16, 1}}) {
+    auto v = test::MakeVolume(
+        k.dims, k.type,
+        [&](int64_t, int64_t, int64_t, int) {
+          return static_cast<double>(std::uniform_int_distribution<int>(0, 250)(rng));
+        },
+        k.channels);
+    if (k.channels == 1) {
+      v.rescale_slope = 0.75;
+      v.rescale_intercept = -3.5;
+    }
+    const DenseSource src(v);
+    const int vpv = src.values_per_voxel();
+    const auto& d = v.dims;
+    const auto value = [&](int64_t i, int64_t j, int64_t l, int ch) {
+      const int64_t idx =
+          v.Index(std::min(i, d[0] - 1), std::min(j, d[1] - 1), std::min(l, d[2] - 1));
+      if (vpv == 1) return static_cast<double>(static_cast<float>(v.DataValue(idx)));
+      if (ch < 3) return v.StoredValue(idx, ch);
+      return (v.StoredValue(idx, 0) + 2 * v.StoredValue(idx, 1) + v.StoredValue(idx, 2)) * 0.25;
+    };
+    const auto bc = src.block_counts();
+    uint64_t histogram = 0;
+    for (uint64_t n : src.histogram()) histogram += n;
+    EXPECT_EQ(histogram, static_cast<uint64_t>(v.VoxelCount()));
+    for (int64_t b = 0; b < bc[0] * bc[1] * bc[2]; ++b) {
+      ValueRange blk{INFINITY, -INFINITY};
+      for (int c = 0; c < 64; ++c) {
+        const auto cc = codec::CellCoords(c);
+        const int64_t x0 = (b % bc[0] * 4 + cc[0]) * 4, y0 = (b / bc[0] % bc[1] * 4 + cc[1]) * 4,
+                      z0 = (b / bc[0] / bc[1] * 4 + cc[2]) * 4;
+        for (int q = 0; q < 64; ++q)
+          for (int ch = 0; ch < vpv; ++ch)
+            ASSERT_EQ(src.CellValues(b, c)[q * vpv + ch],
+                      static_cast<float>(value(x0 + (q & 3), y0 + (q >> 2 & 3), z0 + (q >> 4), ch)))
+                << "block " << b << " cell " << c << " voxel " << q;
+        const ValueRange r = src.CellRange(b, c);
+        blk.min = std::min(blk.min, r.min);
+        blk.max = std::max(blk.max, r.max);
+        if (x0 >= d[0] || y0 >= d[1] || z0 >= d[2]) continue;  // padding only: never sampled
+        ValueRange e{INFINITY, -INFINITY};
+        for (int64_t l = z0; l <= std::min(z0 + 4, d[2] - 1); ++l)
+          for (int64_t j = y0; j <= std::min(y0 + 4, d[1] - 1); ++j)
+            for (int64_t i = x0; i <= std::min(x0 + 4, d[0] - 1); ++i) {
+              e.min = std::min(e.min, value(i, j, l, vpv - 1));
+              e.max = std::max(e.max, value(i, j, l, vpv - 1));
+            }
+        ASSERT_EQ(r.min, e.min) << "block " << b << " cell " << c;
+        ASSERT_EQ(r.max, e.max) << "block " << b << " cell " << c;
+      }
+      EXPECT_EQ(src.BlockRange(b).min, blk.min);
+      EXPECT_EQ(src.BlockRange(b).max, blk.max);
+    }
+  }
+}
+
 // RGB volumes: colour from the data, opacity from the TF applied to the luma (R + 2G + B)/4.
 TEST(RayCaster, RgbVolumeTakesColourFromDataAndAlphaFromLuma) {
   const auto red = test::MakeVolume(
