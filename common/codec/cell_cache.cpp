@@ -84,6 +84,10 @@ const float* CellCache::Miss(int64_t block, int cell, uint64_t key, size_t set) 
   lru_[set] ^= 1;
   ways_[way].key = key;
   float* out = Slot(way);
+  // The slot's lines, asked for before the decode reads the cell's record: on a volume whose
+  // frame does not fit the cache (the Visible-Man size) both are cold, and the decode's first
+  // stores waited for the slot (0.90x the warm frame there; docs/render.md).
+  for (size_t i = 0; i < stride_; i += 64 / sizeof(float)) __builtin_prefetch(out + i, 1);
   volume_.DecodeCellValues(block, cell, out);
   return out;
 }
