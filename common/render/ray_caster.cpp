@@ -4,6 +4,7 @@
 #include <atomic>
 #include <bit>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "common/codec/format.h"
@@ -117,29 +118,52 @@ Visibility::Visibility(const VolumeSource& source, const BakedTransferFunction& 
     const double eps = (std::abs(r.min) + std::abs(r.max) + 1.0) * 1e-6;
     return table.AnyVisible(r.min - eps, r.max + eps);
   };
+  // A region whose every table entry is visible makes every region inside it visible (their
+  // ranges lie in its range and are not empty), so those are not asked one by one; nor is a
+  // cell's own range where the cheaper bound holding it is invisible. Same answers (test
+  // VisibilityIsEachRegionsRangeAgainstTheTable). The Visible-Man-sized scene: 0.12 -> 0.07-0.09 s.
+  auto all_visible = [&](ValueRange r) { return !skipping || table.AllVisible(r.min, r.max); };
   for (int64_t b = 0; b < nb; ++b) {
-    if (!visible(source.BlockRange(b))) continue;
+    const ValueRange br = source.BlockRange(b);
+    if (!visible(br)) continue;
     block_visible_[b >> 6] |= 1ull << (b & 63);
+    if (all_visible(br)) {
+      supercell_visible_[b] = 0xff;
+      cell_visible_[b] = ~uint64_t{0};
+      continue;
+    }
     for (int s = 0; s < 8; ++s) {
-      if (!visible(source.SupercellRange(b, s))) continue;
+      const ValueRange sr = source.SupercellRange(b, s);
+      if (!visible(sr)) continue;
       supercell_visible_[b] |= static_cast<uint8_t>(1u << s);
+      if (all_visible(sr)) {
+        cell_visible_[b] |= uint64_t{0xff} << (8 * s);
+        continue;
+      }
       for (int c = 8 * s; c < 8 * s + 8; ++c)
-        if (visible(source.CellRange(b, c))) cell_visible_[b] |= 1ull << c;
+        if (visible(source.CellRangeBound(b, c)) && visible(source.CellRange(b, c)))
+          cell_visible_[b] |= 1ull << c;
     }
   }
   const int64_t gx = bc[0] * 4, gy = bc[1] * 4;
-  cell_shift_.assign(static_cast<size_t>(nb * 64), 0);
+  cell_shift_.resize(static_cast<size_t>(nb * 64));
+  // Per block, its 16 rows of 4 cells along x, each one 4-byte store (byte i: cell x = i).
   for (int64_t b = 0; b < nb; ++b) {
     const int64_t bx = b % bc[0], by = b / bc[0] % bc[1], bz = b / bc[0] / bc[1];
-    for (int c = 0; c < 64; ++c) {
-      const auto [lx, ly, lz] = codec::CellCoords(c);
-      const int shift = !BlockVisible(b)               ? 4
-                        : !SupercellVisible(b, c >> 3) ? 3
-                        : !CellVisible(b, c)           ? 2
-                                                       : 0;
-      cell_shift_[static_cast<size_t>(4 * bx + lx + gx * (4 * by + ly + gy * (4 * bz + lz)))] =
-          static_cast<uint8_t>(shift);
-    }
+    for (int lz = 0; lz < 4; ++lz)
+      for (int ly = 0; ly < 4; ++ly) {
+        uint8_t row[4];
+        for (int lx = 0; lx < 4; ++lx) {
+          const int c = codec::CellIndex(lx, ly, lz);
+          row[lx] = static_cast<uint8_t>(!BlockVisible(b)               ? 4
+                                         : !SupercellVisible(b, c >> 3) ? 3
+                                         : !CellVisible(b, c)           ? 2
+                                                                        : 0);
+        }
+        std::memcpy(
+            &cell_shift_[static_cast<size_t>(4 * bx + gx * (4 * by + ly + gy * (4 * bz + lz)))],
+            row, 4);
+      }
   }
 }
 

@@ -19,6 +19,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace zc::render {
@@ -131,6 +132,9 @@ class BakedTransferFunction {
   // v in [lo, hi]. O(1) through a prefix count. lo > hi (an empty range) is false; a NaN bound
   // is true.
   bool AnyVisible(double lo, double hi) const;
+  // True iff every table entry AnyVisible(lo, hi) reads has a > 0: then AnyVisible is true for
+  // every non-empty range inside [lo, hi]. An empty range or a NaN bound is false.
+  bool AllVisible(double lo, double hi) const;
 
   int entries() const { return entries_; }
   double vmin() const { return vmin_; }
@@ -146,6 +150,7 @@ class BakedTransferFunction {
   std::vector<Rgba> table_;
   std::vector<RgbaStep> steps_;
   std::vector<int32_t> visible_prefix_;  // [k] = entries among [0, k) with a > 0
+  std::pair<int, int> EntriesRead(double lo, double hi) const;
   ShadingParams shading_;
 };
 

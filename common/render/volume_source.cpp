@@ -68,6 +68,10 @@ ValueRange CompressedSource::CellRange(int64_t block, int cell) const {
                                                          : NullCellRange(block, cell, coded));
 }
 
+ValueRange CompressedSource::CellRangeBound(int64_t block, int cell) const {
+  return ToData(volume_.CellRange(block, cell));
+}
+
 // A null cell's voxels all hold one value, and the rim its samples read (the voxel after each of
 // their base voxels, clamped to the volume) lies in the cells after it on each axis: their
 // single values when null, else their coded ranges. The hull of those, within the coded range,

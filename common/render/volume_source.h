@@ -81,10 +81,15 @@ class VolumeSource {
   const std::vector<uint64_t>& histogram() const { return histogram_; }
 
   // Conservative ranges (data units) of reconstructed values of a block, supercell or cell,
-  // each including the one-voxel rim a trilinear sample reads.
+  // each including the one-voxel rim a trilinear sample reads, none empty, and each holding the
+  // ranges of the regions inside it (a block's its supercells', a supercell's its cells').
   virtual ValueRange BlockRange(int64_t block) const = 0;
   virtual ValueRange SupercellRange(int64_t block, int supercell) const = 0;
   virtual ValueRange CellRange(int64_t block, int cell) const = 0;
+  // A range holding CellRange's, within the supercell's, where that is cheaper to know.
+  virtual ValueRange CellRangeBound(int64_t block, int cell) const {
+    return CellRange(block, cell);
+  }
   virtual std::unique_ptr<SourceThread> OpenThread(size_t cache_bytes) const = 0;
 
  protected:
@@ -102,6 +107,8 @@ class CompressedSource : public VolumeSource {
   ValueRange BlockRange(int64_t block) const override;
   ValueRange SupercellRange(int64_t block, int supercell) const override;
   ValueRange CellRange(int64_t block, int cell) const override;
+  // The coded range: a null cell's CellRange also reads its 7 forward neighbours.
+  ValueRange CellRangeBound(int64_t block, int cell) const override;
   std::unique_ptr<SourceThread> OpenThread(size_t cache_bytes) const override;
 
  private:

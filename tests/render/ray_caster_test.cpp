@@ -551,6 +551,63 @@ TEST(RayCaster, UncompressedCellsAndRangesAreTheVolumes) {
   }
 }
 
+// Visibility answers, for every block, supercell and cell, whether the table makes its range
+// (widened by its float slack) visible, a region only where the one holding it is: the answers
+// of asking each region in turn, whatever shortcuts it takes (regions inside an all-visible
+// one, a null cell's coded range before its rim's).
+TEST(RayCaster, VisibilityIsEachRegionsRangeAgainstTheTable) {
+  const auto v = test::Phantom({45, 38, 41}, VoxelType::kU16, 4000);
+  const auto file = Compress(v, 0.07);
+  const CompressedSource compressed(file->volume());
+  const DenseSource dense(v);
+  int all_visible_blocks = 0, skipped_cells = 0;
+  for (const VolumeSource* src :
+       {static_cast<const VolumeSource*>(&compressed), static_cast<const VolumeSource*>(&dense)}) {
+    const double hi = src->value_range().max;
+    for (const TransferFunction& tf : {Constant(0, hi, 0.5), Constant(0, hi, 0.0),
+                                       TransferFunction({{0, 1, 1, 1, 0},
+                                                         {0.3 * hi, 1, 1, 1, 0},
+                                                         {0.5 * hi, 1, 1, 1, 0.4},
+                                                         {hi, 1, 1, 1, 0.4}},
+                                                        {}),
+                                       TransferFunction({{0, 1, 1, 1, 0},
+                                                         {0.2 * hi, 1, 1, 1, 0},
+                                                         {0.3 * hi, 1, 1, 1, 0.7},
+                                                         {0.4 * hi, 1, 1, 1, 0},
+                                                         {hi, 1, 1, 1, 0}},
+                                                        {})}) {
+      const BakedTransferFunction table(tf, src->value_range().min, hi, 1.0);
+      const Visibility vis(*src, table, true);
+      const auto visible = [&](ValueRange r) {
+        const double eps = (std::abs(r.min) + std::abs(r.max) + 1.0) * 1e-6;
+        return table.AnyVisible(r.min - eps, r.max + eps);
+      };
+      const auto bc = src->block_counts();
+      for (int64_t b = 0; b < bc[0] * bc[1] * bc[2]; ++b) {
+        const bool bv = visible(src->BlockRange(b));
+        ASSERT_EQ(vis.BlockVisible(b), bv) << "block " << b;
+        all_visible_blocks +=
+            bv && table.AllVisible(src->BlockRange(b).min, src->BlockRange(b).max);
+        for (int c = 0; c < 64; ++c) {
+          const bool sv = bv && visible(src->SupercellRange(b, c / 8));
+          const bool cv = sv && visible(src->CellRange(b, c));
+          ASSERT_EQ(vis.SupercellVisible(b, c / 8), sv) << "block " << b << " cell " << c;
+          ASSERT_EQ(vis.CellVisible(b, c), cv) << "block " << b << " cell " << c;
+          const auto cc = codec::CellCoords(c);
+          const int64_t key =
+              b % bc[0] * 4 + cc[0] +
+              bc[0] * 4 *
+                  (b / bc[0] % bc[1] * 4 + cc[1] + bc[1] * 4 * (b / bc[0] / bc[1] * 4 + cc[2]));
+          ASSERT_EQ(vis.InvisibleShift(key), !bv ? 4 : !sv ? 3 : !cv ? 2 : 0);
+          skipped_cells += !cv;
+        }
+      }
+    }
+  }
+  EXPECT_GT(all_visible_blocks, 10);  // the shortcut is taken
+  EXPECT_GT(skipped_cells, 1000);     // and so is skipping
+}
+
 // RGB volumes: colour from the data, opacity from the TF applied to the luma (R + 2G + B)/4.
 TEST(RayCaster, RgbVolumeTakesColourFromDataAndAlphaFromLuma) {
   const auto red = test::MakeVolume(
