@@ -12,7 +12,9 @@ namespace zc::codec {
 CellCache::CellCache(const CompressedVolume& volume, size_t capacity_bytes)
     : volume_(volume),
       stride_(static_cast<size_t>(kVoxelsPerCell * volume.ValuesPerVoxel())),
-      budget_(capacity_bytes) {
+      budget_(capacity_bytes),
+      held_(AllocateLarge(static_cast<size_t>((volume.block_count() * kCellsPerBlock + 3) / 4),
+                          /*zeroed=*/true)) {
   // Half the budget first: a frame whose cells fit never pays for the rest (its first touch
   // made fresh frames 1.16-1.21x the uncompressed source's time instead of 1.09x, docs/render.md).
   constexpr size_t kHuge = size_t{2} << 20;
@@ -47,11 +49,13 @@ void CellCache::Allocate(size_t capacity_bytes) {
   for (size_t w = 0; w < old_slots; ++w) {
     const uint64_t key = old_ways[w].key;
     if (key == Way{}.key) continue;
+    SetHeld(key, 0);
     const size_t set = SetOf(key / kCellsPerBlock, static_cast<int>(key % kCellsPerBlock));
     const size_t way = 2 * set + lru_[set];
     if (ways_[way].key != Way{}.key) continue;  // both ways taken
     lru_[set] ^= 1;
     ways_[way].key = key;
+    SetHeld(key, static_cast<int>(way & 1) + 1);
     std::copy_n(old_values + w * stride_, stride_, Slot(way));
   }
   misses_here_ = 0;
@@ -82,7 +86,9 @@ const float* CellCache::Miss(int64_t block, int cell, uint64_t key, size_t set) 
   }
   const size_t way = 2 * set + lru_[set];
   lru_[set] ^= 1;
+  if (ways_[way].key != Way{}.key) SetHeld(ways_[way].key, 0);
   ways_[way].key = key;
+  SetHeld(key, static_cast<int>(way & 1) + 1);
   float* out = Slot(way);
   // The slot's lines, asked for before the decode reads the cell's record: on a volume whose
   // frame does not fit the cache (the Visible-Man size) both are cold, and the decode's first

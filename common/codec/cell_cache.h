@@ -2,7 +2,9 @@
 // threads never share one, so lookups take no locks). Storage stays in CompressedVolume; the
 // cache is a policy over it: 2-way set-associative, least recently used way replaced. It starts
 // with half its budget and takes the whole once it has decoded twice as many cells as it holds
-// (a working set that does not fit: the next frames find them).
+// (a working set that does not fit: the next frames find them). Beside the sets, two bits per
+// cell of the volume say which way holds it (a quarter byte per cell: 1.5 MB for the
+// Visible-Man size), so a lookup reads neither keys nor tags.
 #pragma once
 
 #include <cstdint>
@@ -33,10 +35,10 @@ class CellCache {
     // hash of the whole key a warm frame took 1.10× the uncompressed source's time, 1.05×
     // with this; docs/render.md).
     const size_t set = SetOf(static_cast<uint64_t>(block), cell);
-    if (const int64_t way = WayHolding(key, set); way >= 0) {
+    if (const int held = Held(key)) {
       ++hits_;
-      lru_[set] = static_cast<uint8_t>(1 - (way & 1));  // the other way goes next
-      return Slot(static_cast<size_t>(way));
+      lru_[set] = static_cast<uint8_t>(2 - held);  // the other way goes next
+      return Slot(2 * set + static_cast<size_t>(held - 1));
     }
     return Miss(block, cell, key, set);
   }
@@ -45,8 +47,10 @@ class CellCache {
   const float* Find(int64_t block, int cell) {
     const uint64_t key =
         static_cast<uint64_t>(block) * kCellsPerBlock + static_cast<uint64_t>(cell);
-    const int64_t way = WayHolding(key, SetOf(static_cast<uint64_t>(block), cell));
-    return way >= 0 ? Slot(static_cast<size_t>(way)) : nullptr;
+    const int held = Held(key);
+    return held
+               ? Slot(2 * SetOf(static_cast<uint64_t>(block), cell) + static_cast<size_t>(held - 1))
+               : nullptr;
   }
 
   // Between frames: takes the whole budget, keeping what is held, if this frame evicted a
@@ -74,11 +78,16 @@ class CellCache {
     return static_cast<size_t>(run << 6 | static_cast<uint64_t>(cell));
   }
   float* Slot(size_t way) { return values_ + way * stride_; }
-  // The way of `set` holding `key`, or −1.
-  int64_t WayHolding(uint64_t key, size_t set) const {
-    if (ways_[2 * set].key == key) return static_cast<int64_t>(2 * set);
-    if (ways_[2 * set + 1].key == key) return static_cast<int64_t>(2 * set + 1);
-    return -1;
+  // Which way of its set holds the cell of `key`: 0 none, 1 the first, 2 the second. Two bits
+  // per cell of the volume, in key order: a brick's cells are a few bytes apart, where the keys
+  // of their sets lie anywhere (their loads were most of a lookup's time: docs/render.md).
+  int Held(uint64_t key) const {
+    return reinterpret_cast<const uint8_t*>(held_.get())[key >> 2] >> (2 * (key & 3)) & 3;
+  }
+  void SetHeld(uint64_t key, int held) {
+    uint8_t& b = reinterpret_cast<uint8_t*>(held_.get())[key >> 2];
+    const int shift = static_cast<int>(2 * (key & 3));
+    b = static_cast<uint8_t>((b & ~(3 << shift)) | (held << shift));
   }
   // Allocates for `capacity_bytes`; the cells held before move into the new sets (those that
   // find no free way there go).
@@ -96,6 +105,7 @@ class CellCache {
   float* values_ = nullptr;        // uninitialized: pages are touched only when used
   Way* ways_ = nullptr;
   uint8_t* lru_ = nullptr;  // per set: the way to replace next
+  LargeBuffer<char> held_;  // Held() of every cell, 4 per byte
   uint64_t hits_ = 0, misses_ = 0;
 };
 

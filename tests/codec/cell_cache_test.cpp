@@ -71,6 +71,39 @@ TEST(CellCache, FindNeverDecodes) {
   EXPECT_EQ(cache.hits(), 0u);
 }
 
+// Which cells the cache holds is kept beside its sets (two bits per cell of the volume): under
+// eviction and growth, Find gives a cell's decoded values wherever it gives anything, the slot
+// Get just gave, and nothing for cells it let go.
+TEST(CellCache, FindAgreesWithWhatItHoldsUnderEvictionAndGrowth) {
+  const auto file = Compressed(test::Phantom({40, 36, 33}, VoxelType::kU16, 4000), 0.07);
+  const CompressedVolume& v = file->volume();
+  const int64_t cells = v.block_count() * kCellsPerBlock;
+  for (const size_t budget : {size_t{20000}, size_t{6} << 20}) {
+    CellCache cache(v, budget);
+    std::mt19937 rng(5);
+    int wrong = 0, found = 0, gone = 0;
+    for (int i = 0; i < 30000; ++i) {
+      if (i % 5000 == 4999) cache.GrowIfCrowded();  // between "frames"
+      const int64_t key = static_cast<int64_t>(rng() % static_cast<uint64_t>(cells));
+      const float* got = cache.Get(key / kCellsPerBlock, static_cast<int>(key % kCellsPerBlock));
+      wrong += cache.Find(key / kCellsPerBlock, static_cast<int>(key % kCellsPerBlock)) != got;
+      const int64_t other = static_cast<int64_t>(rng() % static_cast<uint64_t>(cells));
+      const float* held =
+          cache.Find(other / kCellsPerBlock, static_cast<int>(other % kCellsPerBlock));
+      if (held) {
+        ++found;
+        wrong += !SameAsDecoded(v, other / kCellsPerBlock, static_cast<int>(other % kCellsPerBlock),
+                                held);
+      } else {
+        ++gone;
+      }
+    }
+    EXPECT_EQ(wrong, 0) << "budget " << budget;
+    EXPECT_GT(found, 1000) << "budget " << budget;
+    EXPECT_GT(gone, 1000) << "budget " << budget;
+  }
+}
+
 // The cache stays within its budget, and two blocks' cells (each set has two ways, so they fit
 // wherever the blocks hash) are decoded once: the second pass only hits.
 TEST(CellCache, StaysWithinItsBudgetAndKeepsASmallWorkingSet) {
