@@ -86,15 +86,17 @@ const float* CellCache::Miss(int64_t block, int cell, uint64_t key, size_t set) 
   }
   const size_t way = 2 * set + lru_[set];
   lru_[set] ^= 1;
+  float* out = Slot(way);
+  // The slot's lines and its way's key, asked for before the decode reads the cell's record,
+  // and the way's bookkeeping after it: on a volume whose frame does not fit the cache (the
+  // Visible-Man size) all are cold, and the decode's first stores waited for the slot, the
+  // bookkeeping for the key (0.90x and 0.98x the warm frame there; docs/render.md).
+  for (size_t i = 0; i < stride_; i += 64 / sizeof(float)) __builtin_prefetch(out + i, 1);
+  __builtin_prefetch(&ways_[way]);
+  volume_.DecodeCellValues(block, cell, out);  // never throws: records were checked on open
   if (ways_[way].key != Way{}.key) SetHeld(ways_[way].key, 0);
   ways_[way].key = key;
   SetHeld(key, static_cast<int>(way & 1) + 1);
-  float* out = Slot(way);
-  // The slot's lines, asked for before the decode reads the cell's record: on a volume whose
-  // frame does not fit the cache (the Visible-Man size) both are cold, and the decode's first
-  // stores waited for the slot (0.90x the warm frame there; docs/render.md).
-  for (size_t i = 0; i < stride_; i += 64 / sizeof(float)) __builtin_prefetch(out + i, 1);
-  volume_.DecodeCellValues(block, cell, out);
   return out;
 }
 
