@@ -199,8 +199,9 @@ DenseSource::DenseSource(const volume::Volume& v) {
   const int vpv = values_per_voxel();
   const auto bc = block_counts();
   const int64_t nb = bc[0] * bc[1] * bc[2];
-  values_.resize(static_cast<size_t>(nb) * 64 * 64 * vpv);
-  ForStoredType(v.type, [&](auto t) { GatherCells<decltype(t)>(v, vpv, bc, values_.data()); });
+  values_ = AllocateLarge(static_cast<size_t>(nb) * 64 * 64 * vpv * sizeof(float), false);
+  float* values = reinterpret_cast<float*>(values_.get());
+  ForStoredType(v.type, [&](auto t) { GatherCells<decltype(t)>(v, vpv, bc, values); });
   const auto& d = dims_;
   // The classification value of voxel q of a cell's values.
   const auto value = [&](const float* cell, int q) {

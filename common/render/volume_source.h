@@ -128,11 +128,14 @@ class DenseSource : public VolumeSource {
   ValueRange CellRange(int64_t block, int cell) const override { return cells_[block * 64 + cell]; }
   std::unique_ptr<SourceThread> OpenThread(size_t cache_bytes) const override;
   const float* CellValues(int64_t block, int cell) const {
-    return values_.data() + (block * 64 + cell) * 64 * values_per_voxel();
+    return reinterpret_cast<const float*>(values_.get()) +
+           (block * 64 + cell) * 64 * values_per_voxel();
   }
 
  private:
-  std::vector<float> values_;  // cell-ordered, data units
+  // Cell-ordered floats, data units: uninitialized memory in large pages, every value gathered
+  // once (a zeroed std::vector cleared and faulted them in 4 KiB pages first).
+  LargeBuffer<char> values_;
   std::vector<ValueRange> blocks_, supercells_, cells_;
 };
 
