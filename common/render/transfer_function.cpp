@@ -212,29 +212,4 @@ BakedTransferFunction::BakedTransferFunction(const TransferFunction& tf, double 
   }
 }
 
-// The entries Lookup can read for a value in [lo, hi] (lo <= hi, neither NaN).
-std::pair<int, int> BakedTransferFunction::EntriesRead(double lo, double hi) const {
-  const float p_lo = Position(ToFloatNearest(lo));
-  const float p_hi = Position(ToFloatNearest(hi));
-  return {std::min(static_cast<int>(p_lo), entries_ - 1),
-          std::min(static_cast<int>(p_hi) + 1, entries_)};
-}
-
-bool BakedTransferFunction::AnyVisible(double lo, double hi) const {
-  if (std::isnan(lo) || std::isnan(hi)) return true;
-  if (lo > hi) return false;
-  const auto [first, last] = EntriesRead(lo, hi);
-  return visible_prefix_[static_cast<size_t>(last) + 1] -
-             visible_prefix_[static_cast<size_t>(first)] >
-         0;
-}
-
-bool BakedTransferFunction::AllVisible(double lo, double hi) const {
-  if (std::isnan(lo) || std::isnan(hi) || lo > hi) return false;
-  const auto [first, last] = EntriesRead(lo, hi);
-  return visible_prefix_[static_cast<size_t>(last) + 1] -
-             visible_prefix_[static_cast<size_t>(first)] ==
-         last + 1 - first;
-}
-
 }  // namespace zc::render

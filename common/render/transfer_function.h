@@ -16,8 +16,12 @@
 // points strictly between the first and the last of an equal-value group are never used.
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cfloat>
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -131,10 +135,24 @@ class BakedTransferFunction {
   // guarantees Lookup(v).a == 0 for every float v in [lo, hi] and for every float(v) of a double
   // v in [lo, hi]. O(1) through a prefix count. lo > hi (an empty range) is false; a NaN bound
   // is true.
-  bool AnyVisible(double lo, double hi) const;
+  // Inline: a scene asks it for every region (the head: ~100 k calls, a third of its scene).
+  bool AnyVisible(double lo, double hi) const {
+    if (std::isnan(lo) || std::isnan(hi)) return true;
+    if (lo > hi) return false;
+    const auto [first, last] = EntriesRead(lo, hi);
+    return visible_prefix_[static_cast<size_t>(last) + 1] -
+               visible_prefix_[static_cast<size_t>(first)] >
+           0;
+  }
   // True iff every table entry AnyVisible(lo, hi) reads has a > 0: then AnyVisible is true for
   // every non-empty range inside [lo, hi]. An empty range or a NaN bound is false.
-  bool AllVisible(double lo, double hi) const;
+  bool AllVisible(double lo, double hi) const {
+    if (std::isnan(lo) || std::isnan(hi) || lo > hi) return false;
+    const auto [first, last] = EntriesRead(lo, hi);
+    return visible_prefix_[static_cast<size_t>(last) + 1] -
+               visible_prefix_[static_cast<size_t>(first)] ==
+           last + 1 - first;
+  }
 
   int entries() const { return entries_; }
   double vmin() const { return vmin_; }
@@ -150,7 +168,18 @@ class BakedTransferFunction {
   std::vector<Rgba> table_;
   std::vector<RgbaStep> steps_;
   std::vector<int32_t> visible_prefix_;  // [k] = entries among [0, k) with a > 0
-  std::pair<int, int> EntriesRead(double lo, double hi) const;
+  // The entries Lookup can read for a value in [lo, hi] (lo <= hi, neither NaN); float()
+  // rounds to nearest, ±inf beyond ±FLT_MAX.
+  std::pair<int, int> EntriesRead(double lo, double hi) const {
+    const auto to_float = [](double x) {
+      return x > FLT_MAX    ? std::numeric_limits<float>::infinity()
+             : x < -FLT_MAX ? -std::numeric_limits<float>::infinity()
+                            : static_cast<float>(x);
+    };
+    const float p_lo = Position(to_float(lo)), p_hi = Position(to_float(hi));
+    return {std::min(static_cast<int>(p_lo), entries_ - 1),
+            std::min(static_cast<int>(p_hi) + 1, entries_)};
+  }
   ShadingParams shading_;
 };
 
