@@ -36,13 +36,6 @@ void CheckShadingCoefficient(double v, const char* key, const std::string& sourc
     throw Error(source + ": \"" + key + "\" " + Num(v) + " must be a non-negative finite number");
 }
 
-// Nearest float, saturating to ±inf beyond the float range (a plain cast would be undefined).
-float ToFloatNearest(double x) {
-  if (x > FLT_MAX) return std::numeric_limits<float>::infinity();
-  if (x < -FLT_MAX) return -std::numeric_limits<float>::infinity();
-  return static_cast<float>(x);
-}
-
 }  // namespace
 
 TransferFunction::TransferFunction(std::vector<ControlPoint> points, ShadingParams shading,

@@ -168,15 +168,15 @@ class BakedTransferFunction {
   std::vector<Rgba> table_;
   std::vector<RgbaStep> steps_;
   std::vector<int32_t> visible_prefix_;  // [k] = entries among [0, k) with a > 0
-  // The entries Lookup can read for a value in [lo, hi] (lo <= hi, neither NaN); float()
-  // rounds to nearest, ±inf beyond ±FLT_MAX.
+  // Nearest float, saturating to ±inf beyond the float range (a plain cast would be undefined).
+  static float ToFloatNearest(double x) {
+    if (x > FLT_MAX) return std::numeric_limits<float>::infinity();
+    if (x < -FLT_MAX) return -std::numeric_limits<float>::infinity();
+    return static_cast<float>(x);
+  }
+  // The entries Lookup can read for a value in [lo, hi] (lo <= hi, neither NaN).
   std::pair<int, int> EntriesRead(double lo, double hi) const {
-    const auto to_float = [](double x) {
-      return x > FLT_MAX    ? std::numeric_limits<float>::infinity()
-             : x < -FLT_MAX ? -std::numeric_limits<float>::infinity()
-                            : static_cast<float>(x);
-    };
-    const float p_lo = Position(to_float(lo)), p_hi = Position(to_float(hi));
+    const float p_lo = Position(ToFloatNearest(lo)), p_hi = Position(ToFloatNearest(hi));
     return {std::min(static_cast<int>(p_lo), entries_ - 1),
             std::min(static_cast<int>(p_hi) + 1, entries_)};
   }
