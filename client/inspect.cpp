@@ -7,6 +7,7 @@
 #include "client/volume_flags.h"
 #include "common/codec/decode.h"
 #include "common/codec/zcv_file.h"
+#include "common/render/presets.h"
 #include "common/volume/io.h"
 
 namespace zc::client {
@@ -59,6 +60,9 @@ void RegisterInspect(CLI::App& app) {
                                                           static_cast<double>(info.details_total)
                                                     : 0.0;
     j["threshold"] = Finite(info.threshold);
+    j["predictor"] = info.predictor == codec::Predictor::kLifting ? "lifting" : "none";
+    if (info.requested_psnr_db > 0) j["requested_psnr_db"] = info.requested_psnr_db;
+    if (info.requested_max_error > 0) j["requested_max_error"] = info.requested_max_error;
     j["value_range"] = {info.data_min, info.data_max};
     j["encoding_error"] = {{"rmse", info.rmse},
                            {"psnr_db", Finite(info.psnr_db)},
@@ -87,6 +91,12 @@ void RegisterInspect(CLI::App& app) {
       j["peak"] = e.peak;
       j["max_abs_error"] = e.max_abs_error;
       j["exact"] = e.exact;
+      // Steps across cell faces against steps inside cells, over the foreground (the `auto`
+      // preset's threshold, from the header's histogram of the original).
+      const double threshold = render::ForegroundThreshold(
+          {info.data_min, info.data_max, {info.histogram.begin(), info.histogram.end()}});
+      const auto faces = codec::FaceRatio(original, decoded, threshold);
+      j["face_ratio"] = {Finite(faces[0]), Finite(faces[1]), Finite(faces[2])};
     }
     if (args->json) {
       std::printf("%s\n", j.dump(2).c_str());
@@ -107,6 +117,15 @@ void RegisterInspect(CLI::App& app) {
     std::printf("target            %.4g%%%s, kept %.4g%% of %llu details\n", info.target * 100,
                 info.lossless ? " (lossless)" : "", j["details_kept_fraction"].get<double>() * 100,
                 static_cast<unsigned long long>(info.details_total));
+    if (info.requested_psnr_db > 0)
+      std::printf("chosen by         --psnr %g (the smallest target that meets it)\n",
+                  info.requested_psnr_db);
+    if (info.requested_max_error > 0)
+      std::printf("chosen by         --max-error %g (the smallest target that meets it)\n",
+                  info.requested_max_error);
+    std::printf("prediction        %s\n", info.predictor == codec::Predictor::kLifting
+                                              ? "lifting (details are residuals, docs/codec.md)"
+                                              : "none (plain Haar)");
     std::printf("encoding error    rmse %g, psnr %s dB, max %g\n", info.rmse,
                 std::isfinite(info.psnr_db) ? std::to_string(info.psnr_db).c_str() : "inf",
                 info.max_abs_error);
@@ -126,6 +145,16 @@ void RegisterInspect(CLI::App& app) {
           j["rmse"].get<double>(),
           j["psnr_db"].is_null() ? "inf" : std::to_string(j["psnr_db"].get<double>()).c_str(),
           j["peak"].get<double>(), j["max_abs_error"].get<double>());
+    if (!args->against.empty()) {
+      const auto& f = j["face_ratio"];
+      auto num = [](const nlohmann::json& v) {
+        return v.is_null() ? std::string("n/a") : std::to_string(v.get<double>()).substr(0, 5);
+      };
+      std::printf(
+          "face ratio        %s / %s / %s (x / y / z; steps across 4-voxel cell faces "
+          "over steps inside cells, foreground only; the original's ~1)\n",
+          num(f[0]).c_str(), num(f[1]).c_str(), num(f[2]).c_str());
+    }
   });
 }
 

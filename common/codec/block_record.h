@@ -11,28 +11,30 @@
 //     averages     8 · C · avg_width           cell order, channels inner
 //     cell headers 9 bits per non-null cell    n2 (3 bits, 0..7), n1 (6 bits, 0..56)
 //     records      per non-null cell, in cell order:
-//       L2 positions   n2 ≤ 2 ? n2 × 3 bits : 7-bit mask
-//       L1 positions   n1 ≤ 9 ? n1 × 6 bits (ascending, 0..55) : 56-bit mask
+//       L2 positions   rank of the n2 positions among 7, RankBits(7, n2) bits (positions.h)
+//       L1 positions   rank of the n1 positions among 56 (0..55), RankBits(56, n1) bits
 //       L2 codes       n2 × C × w2 (two's complement, position order, channels inner)
 //       L1 codes       n1 × C × w1
+// In a lossy file (VolumeInfo::predictor) the codes are the details of the residual against the
+// smooth prediction of lifting.h; in a lossless one, of the voxels themselves.
 #pragma once
 
 #include <cstdint>
+
+#include "common/codec/positions.h"
 
 namespace zc::codec {
 
 inline constexpr int kBaseBits = 32;
 inline constexpr int kWidthBits = 5;
 inline constexpr int kCellHeaderBits = 9;
-inline constexpr int kLevel2ListMax = 2;
-inline constexpr int kLevel1ListMax = 9;
 inline constexpr int kSupercells = 8;
 
 constexpr int Level2PositionBits(int n2) {
-  return n2 <= kLevel2ListMax ? 3 * n2 : 7;
+  return RankBits(7, n2);
 }
 constexpr int Level1PositionBits(int n1) {
-  return n1 <= kLevel1ListMax ? 6 * n1 : 56;
+  return RankBits(56, n1);
 }
 inline int64_t RecordBits(int n2, int n1, int channels, int w2, int w1) {
   return Level2PositionBits(n2) + Level1PositionBits(n1) +

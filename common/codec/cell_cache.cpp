@@ -11,6 +11,7 @@ namespace zc::codec {
 
 CellCache::CellCache(const CompressedVolume& volume, size_t capacity_bytes)
     : volume_(volume),
+      decoder_(volume),
       stride_(static_cast<size_t>(kVoxelsPerCell * volume.ValuesPerVoxel())),
       budget_(capacity_bytes),
       held_(AllocateLarge(static_cast<size_t>((volume.block_count() * kCellsPerBlock + 3) / 4),
@@ -93,7 +94,7 @@ const float* CellCache::Miss(int64_t block, int cell, uint64_t key, size_t set) 
   // bookkeeping for the key (0.90x and 0.98x the warm frame there; docs/render.md).
   for (size_t i = 0; i < stride_; i += 64 / sizeof(float)) __builtin_prefetch(out + i, 1);
   __builtin_prefetch(&ways_[way]);
-  volume_.DecodeCellValues(block, cell, out);  // never throws: records were checked on open
+  decoder_.DecodeCellValues(block, cell, out);  // never throws: records were checked on open
   if (ways_[way].key != Way{}.key) SetHeld(ways_[way].key, 0);
   ways_[way].key = key;
   SetHeld(key, static_cast<int>(way & 1) + 1);

@@ -95,6 +95,7 @@ class CellCache {
   const float* Miss(int64_t block, int cell, uint64_t key, size_t set);
 
   const CompressedVolume& volume_;
+  CellDecoder decoder_;
   size_t stride_;
   size_t budget_;
   uint64_t runs_ = 1, sets_ = 64;  // runs of 64 sets

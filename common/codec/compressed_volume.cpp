@@ -8,6 +8,8 @@
 #include "common/codec/bits.h"
 #include "common/codec/block_record.h"
 #include "common/codec/haar.h"
+#include "common/codec/lifting.h"
+#include "common/codec/positions.h"
 #include "common/util/check.h"
 
 namespace zc::codec {
@@ -164,20 +166,9 @@ constexpr auto kL1Slot = [] {
 typedef int32_t Lanes8 __attribute__((vector_size(32)));
 typedef float Floats8 __attribute__((vector_size(32)));
 
-template <typename Out>
-__attribute__((always_inline)) inline void InverseCellBody(const int32_t* t, const int32_t* d,
-                                                           int32_t lo, int32_t hi, Out* out) {
-  // Level 2 within one vector (lanes k → lanes g): per index bit, a lane adds its partner
-  // (lane ^ bit) or, with the bit set, subtracts itself from it.
-  Lanes8 c[8];
-  std::memcpy(&c[0], t, sizeof(Lanes8));
-  const Lanes8 lane = {0, 1, 2, 3, 4, 5, 6, 7};
-  for (int bit = 1; bit < 8; bit <<= 1) {
-    const Lanes8 partner = __builtin_shuffle(c[0], lane ^ bit);
-    c[0] = (lane & bit) ? partner - c[0] : c[0] + partner;
-  }
-  c[0] = (c[0] + 4) >> 3;
-  for (int k = 1; k < 8; ++k) std::memcpy(&c[k], d + 8 * k, sizeof(Lanes8));
+// The level-1 butterfly in place: c[k] lane g = S_k of group g → c[e] lane g = the synthesis
+// sum of voxel e of group g.
+__attribute__((always_inline)) inline void Level1Butterfly(Lanes8* c) {
   for (int bit = 1; bit < 8; bit <<= 1)
     for (int k = 0; k < 8; ++k) {
       if (k & bit) continue;
@@ -185,16 +176,15 @@ __attribute__((always_inline)) inline void InverseCellBody(const int32_t* t, con
       c[k] = a + b;
       c[k | bit] = a - b;
     }
-  const Lanes8 vlo = lo + Lanes8{}, vhi = hi + Lanes8{};
-  for (int e = 0; e < 8; ++e) {
-    Lanes8 q = (c[e] + 4) >> 3;
-    q = q < vlo ? vlo : q;
-    c[e] = q > vhi ? vhi : q;
-  }
-  // Element e = ex + 2ey + 4ez of group g = gx + 2gy + 4gz is voxel x = 2gx + ex, y = 2gy + ey,
-  // z = 2gz + ez. Interleaving c[e] and c[e + 1] (ex = 0, 1) gives rows of 4 voxels (x = 0..3):
-  // the low interleave gy = 0, the high one gy = 1, each 128-bit half one gz. Output rows of 8
-  // (y = 2gy, 2gy + 1 at one z) pair the halves of ey = 0 and ey = 1.
+}
+
+// c[e] lane g (voxel e of group g) → out in voxel order, x fastest. Element e = ex + 2ey + 4ez
+// of group g = gx + 2gy + 4gz is voxel x = 2gx + ex, y = 2gy + ey, z = 2gz + ez. Interleaving
+// c[e] and c[e + 1] (ex = 0, 1) gives rows of 4 voxels (x = 0..3): the low interleave gy = 0,
+// the high one gy = 1, each 128-bit half one gz. Output rows of 8 (y = 2gy, 2gy + 1 at one z)
+// pair the halves of ey = 0 and ey = 1.
+template <typename Out>
+__attribute__((always_inline)) inline void StoreVoxelOrder(const Lanes8* c, Out* out) {
   const Lanes8 lo_mix = {0, 8, 1, 9, 4, 12, 5, 13}, hi_mix = {2, 10, 3, 11, 6, 14, 7, 15};
   const Lanes8 low_halves = {0, 1, 2, 3, 8, 9, 10, 11}, high_halves = {4, 5, 6, 7, 12, 13, 14, 15};
   Lanes8 rows[2][2][2];  // [gy][ez][ey]
@@ -217,6 +207,30 @@ __attribute__((always_inline)) inline void InverseCellBody(const int32_t* t, con
   }
 }
 
+template <typename Out>
+__attribute__((always_inline)) inline void InverseCellBody(const int32_t* t, const int32_t* d,
+                                                           int32_t lo, int32_t hi, Out* out) {
+  // Level 2 within one vector (lanes k → lanes g): per index bit, a lane adds its partner
+  // (lane ^ bit) or, with the bit set, subtracts itself from it.
+  Lanes8 c[8];
+  std::memcpy(&c[0], t, sizeof(Lanes8));
+  const Lanes8 lane = {0, 1, 2, 3, 4, 5, 6, 7};
+  for (int bit = 1; bit < 8; bit <<= 1) {
+    const Lanes8 partner = __builtin_shuffle(c[0], lane ^ bit);
+    c[0] = (lane & bit) ? partner - c[0] : c[0] + partner;
+  }
+  c[0] = (c[0] + 4) >> 3;
+  for (int k = 1; k < 8; ++k) std::memcpy(&c[k], d + 8 * k, sizeof(Lanes8));
+  Level1Butterfly(c);
+  const Lanes8 vlo = lo + Lanes8{}, vhi = hi + Lanes8{};
+  for (int e = 0; e < 8; ++e) {
+    Lanes8 q = (c[e] + 4) >> 3;
+    q = q < vlo ? vlo : q;
+    c[e] = q > vhi ? vhi : q;
+  }
+  StoreVoxelOrder(c, out);
+}
+
 // The thread sanitizer instruments the clones' resolver, which the loader runs before the
 // sanitizer's runtime exists: no clones in that build (ZC_TSAN).
 #if defined(__SANITIZE_THREAD__)
@@ -231,6 +245,15 @@ ZC_AVX2_CLONES void InverseCell(const int32_t* t, const int32_t* d, int32_t lo, 
 ZC_AVX2_CLONES void InverseCellToFloat(const int32_t* t, const int32_t* d, int32_t lo, int32_t hi,
                                        float* out) {
   InverseCellBody(t, d, lo, hi, out);
+}
+// The level-1 synthesis sums of a cell's dense level-1 coefficients (d[8k + g] = S_k of group
+// g, k = 1..7), per voxel x fastest: Σₖ (−1)^popcount(k & e) S_k for voxel e of group g.
+ZC_AVX2_CLONES void Level1Sums(const int32_t* d, int32_t* out) {
+  Lanes8 c[8];
+  c[0] = Lanes8{};
+  for (int k = 1; k < 8; ++k) std::memcpy(&c[k], d + 8 * k, sizeof(Lanes8));
+  Level1Butterfly(c);
+  StoreVoxelOrder(c, out);
 }
 
 // Position-field bits of a record by its 9-bit cell header (n2 in bits 0..2, n1 above).
@@ -290,54 +313,33 @@ int32_t CompressedVolume::Average(const BlockLayout& b, int cell, int channel) c
 
 template <int C>
 void CompressedVolume::ParseCell(const BlockLayout& b, int cell, int32_t (*t)[8],
-                                 int32_t (*d)[kDenseSlots]) const {
+                                 int32_t (*d)[kDenseSlots], bool level1) const {
   for (int ch = 0; ch < C; ++ch) t[ch][0] = Average(b, cell, ch);
   const uint8_t* p = payload_.data();
   uint64_t pos;
   int n2, n1;
   LocateRecord(b, cell, &pos, &n2, &n1);
-  n1 &= 63;
-  // Positions, each list or mask in one read (≤ 56 bits). Valid records list distinct
-  // positions; in a damaged one a repeated position adds its codes, and a mask holding fewer
-  // bits than its count leaves the entries past its bits nowhere (level 2: their codes are
-  // skipped) or unread (level 1), as DecodeVoxel does.
-  uint8_t l2[8];
-  int c2 = 0;
-  {
-    const uint64_t bits = GetBits(p, pos, kL2PositionBits[n2]);
-    if (n2 <= kLevel2ListMax) {
-      for (int i = 0; i < n2; ++i) l2[c2++] = static_cast<uint8_t>((bits >> (3 * i)) & 7);
-    } else {
-      for (uint64_t m = bits; m && c2 < n2; m &= m - 1)
-        l2[c2++] = static_cast<uint8_t>(std::countr_zero(m));
-    }
-    for (int i = c2; i < n2; ++i) l2[i] = 7;  // band 8: none
-  }
+  n1 = std::min(n1, kLevel1Details);  // validated on open
+  // Positions are ranks (positions.h): any rank, even a damaged one, names n distinct positions.
+  const uint64_t m2 = SetOfRank(GetBits(p, pos, kL2PositionBits[n2]), kLevel2Details, n2);
   pos += kL2PositionBits[n2];
-  const uint64_t l1_bits = GetBits(p, pos, kL1PositionBits[n1]);
+  const uint64_t l1_rank = GetBits(p, pos, kL1PositionBits[n1]);
   pos += kL1PositionBits[n1];
   const int64_t step2 = info_.step_level2, step1 = info_.step_level1;
   const int w2 = b.w2, w1 = b.w1;
   // Codes of width 0 are all 0 and take no bits: nothing to add (t and d start at 0).
   if (w2 > 0) {
-    for (int i = 0; i < n2; ++i) {
-      const int k = l2[i] + 1;
+    for (uint64_t m = m2; m; m &= m - 1) {
+      const int k = std::countr_zero(m) + 1;
       for (int ch = 0; ch < C; ++ch, pos += w2)
-        if (k < 8) t[ch][k] += ClampCoefficient(SignedField(p, pos, w2) * step2);
+        t[ch][k] += ClampCoefficient(SignedField(p, pos, w2) * step2);
     }
   }
-  if (w1 == 0) return;
-  auto add = [&](int q) {
-    const int slot = kL1Slot[q];
+  if (!level1 || w1 == 0) return;
+  for (uint64_t m = SetOfRank(l1_rank, kLevel1Details, n1); m; m &= m - 1) {
+    const int slot = kL1Slot[std::countr_zero(m)];
     for (int ch = 0; ch < C; ++ch, pos += w1)
       d[ch][slot] += ClampCoefficient(SignedField(p, pos, w1) * step1);
-  };
-  if (n1 <= kLevel1ListMax) {
-    for (int i = 0; i < n1; ++i) add(static_cast<int>((l1_bits >> (6 * i)) & 63));
-  } else {
-    const int count = std::min(std::popcount(l1_bits), n1);
-    uint64_t m = l1_bits;
-    for (int i = 0; i < count; ++i, m &= m - 1) add(std::countr_zero(m));
   }
 }
 
@@ -346,7 +348,7 @@ int32_t CompressedVolume::NullCellValue(int64_t block, int cell, int channel) co
                     info_.sample_min[channel], info_.sample_max[channel]);
 }
 
-void CompressedVolume::DecodeCell(int64_t block, int cell, int32_t* out) const {
+void CompressedVolume::DecodeUnpredicted(int64_t block, int cell, int32_t* out) const {
   const BlockLayout& b = blocks_[block];
   const int channels = info_.channels;
   if (!((b.nonnull >> cell) & 1)) {
@@ -364,8 +366,118 @@ void CompressedVolume::DecodeCell(int64_t block, int cell, int32_t* out) const {
     InverseCell(t[ch], d[ch], info_.sample_min[ch], info_.sample_max[ch], out + ch * 64);
 }
 
-void CompressedVolume::DecodeCellValues(int64_t block, int cell, float* out) const {
+void CompressedVolume::CellGroups(int64_t cx, int64_t cy, int64_t cz, float* out) const {
+  const auto grid = cell_grid();
+  const int channels = info_.channels;
+  float averages[3][27];
+  for (int dz = -1, n = 0; dz <= 1; ++dz)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx, ++n) {
+        const int64_t x = std::clamp<int64_t>(cx + dx, 0, grid[0] - 1),
+                      y = std::clamp<int64_t>(cy + dy, 0, grid[1] - 1),
+                      z = std::clamp<int64_t>(cz + dz, 0, grid[2] - 1);
+        const BlockLayout& b = blocks_[BlockIndex(x >> 2, y >> 2, z >> 2)];
+        const int cell =
+            CellIndex(static_cast<int>(x & 3), static_cast<int>(y & 3), static_cast<int>(z & 3));
+        for (int ch = 0; ch < channels; ++ch) averages[ch][n] = CellAverageOf(Average(b, cell, ch));
+      }
+  const int64_t block = BlockIndex(cx >> 2, cy >> 2, cz >> 2);
+  const int cell =
+      CellIndex(static_cast<int>(cx & 3), static_cast<int>(cy & 3), static_cast<int>(cz & 3));
+  const BlockLayout& b = blocks_[block];
+  const bool residual = ((b.nonnull >> cell) & 1) && b.w2 > 0;
+  alignas(32) int32_t t[3][8] = {};
+  if (residual) {
+    int32_t unused[3][kDenseSlots];
+    if (channels == 1)
+      ParseCell<1>(b, cell, t, unused, /*level1=*/false);
+    else
+      ParseCell<3>(b, cell, t, unused, /*level1=*/false);
+    for (int ch = 0; ch < channels; ++ch) {
+      t[ch][0] = 0;
+      Hadamard8(t[ch]);
+    }
+  }
+  for (int ch = 0; ch < channels; ++ch)
+    DecodedGroups(averages[ch], residual ? t[ch] : nullptr, out + 8 * ch);
+}
+
+template <typename GroupsOf>
+void CompressedVolume::DecodePredicted(int64_t block, int cell, GroupsOf&& groups_of,
+                                       int32_t* out) const {
+  const int channels = info_.channels;
+  const auto grid = cell_grid();
+  const auto lc = CellCoords(cell);
+  const int64_t c[3] = {block % block_counts_[0] * 4 + lc[0],
+                        block / block_counts_[0] % block_counts_[1] * 4 + lc[1],
+                        block / block_counts_[0] / block_counts_[1] * 4 + lc[2]};
+  alignas(32) float lattice[3 * 216];
+  GatherLattice<6>(c, grid.data(), channels, groups_of, lattice);
+  const BlockLayout& b = blocks_[block];
+  const bool residual = ((b.nonnull >> cell) & 1) && b.w1 > 0;
+  alignas(32) int32_t sums[3][64];
+  if (residual) {
+    alignas(32) int32_t t[3][8];
+    alignas(32) int32_t d[3][kDenseSlots];
+    for (int ch = 0; ch < channels; ++ch) {
+      std::fill_n(t[ch], 8, 0);
+      std::fill_n(d[ch], kDenseSlots, 0);
+    }
+    if (channels == 1)
+      ParseCell<1>(b, cell, t, d);
+    else
+      ParseCell<3>(b, cell, t, d);
+    for (int ch = 0; ch < channels; ++ch) Level1Sums(d[ch], sums[ch]);
+  }
+  const Deblocking filter{info_.deblock_alpha, info_.deblock_beta, info_.deblock_clip,
+                          info_.deblock_weight};
+  for (int ch = 0; ch < channels; ++ch) {
+    alignas(32) float field[512];
+    PredictField(lattice + 216 * ch, field);
+    ReconstructCell(field, residual ? sums[ch] : nullptr, filter, info_.sample_min[ch],
+                    info_.sample_max[ch], out + 64 * ch);
+  }
+}
+
+void CompressedVolume::DecodeCell(int64_t block, int cell, int32_t* out) const {
+  if (!predicted()) return DecodeUnpredicted(block, cell, out);
+  // The groups of up to 27 cells, worked out as asked (each must stay valid for the gather).
+  struct Held {
+    int64_t x, y, z;
+    float groups[24];
+  };
+  Held held[27];
+  int count = 0;
+  DecodePredicted(
+      block, cell,
+      [&](int64_t x, int64_t y, int64_t z) -> const float* {
+        for (int i = 0; i < count; ++i)
+          if (held[i].x == x && held[i].y == y && held[i].z == z) return held[i].groups;
+        Held& h = held[count++];
+        h = {x, y, z, {}};
+        CellGroups(x, y, z, h.groups);
+        return h.groups;
+      },
+      out);
+}
+
+void CompressedVolume::ToValues(const int32_t* v, float* out) const {
   if (!info_.IsRgb()) {
+    for (int i = 0; i < 64; ++i) out[i] = static_cast<float>(v[i]);
+    return;
+  }
+  for (int i = 0; i < 64; ++i) {
+    int32_t r, g, bl;
+    YCoCgToRgb(v[i], v[64 + i], v[128 + i], &r, &g, &bl);
+    out[4 * i] = static_cast<float>(r);
+    out[4 * i + 1] = static_cast<float>(g);
+    out[4 * i + 2] = static_cast<float>(bl);
+    out[4 * i + 3] = static_cast<float>(r + 2 * g + bl);
+  }
+}
+
+void CompressedVolume::DecodeCellValues(int64_t block, int cell, float* out) const {
+  if (!info_.IsRgb() && !predicted()) {
     const BlockLayout& b = blocks_[block];
     if (!((b.nonnull >> cell) & 1)) {
       std::fill(out, out + 64, static_cast<float>(NullCellValue(block, cell)));
@@ -379,22 +491,21 @@ void CompressedVolume::DecodeCellValues(int64_t block, int cell, float* out) con
   }
   int32_t v[3 * 64];
   DecodeCell(block, cell, v);
-  for (int i = 0; i < 64; ++i) {
-    int32_t r, g, bl;
-    YCoCgToRgb(v[i], v[64 + i], v[128 + i], &r, &g, &bl);
-    out[4 * i] = static_cast<float>(r);
-    out[4 * i + 1] = static_cast<float>(g);
-    out[4 * i + 2] = static_cast<float>(bl);
-    out[4 * i + 3] = static_cast<float>(r + 2 * g + bl);
-  }
+  ToValues(v, out);
 }
 
 int32_t CompressedVolume::DecodeVoxel(int64_t i, int64_t j, int64_t k, int channel) const {
   const int64_t block = BlockIndex(i >> 4, j >> 4, k >> 4);
-  const BlockLayout& b = blocks_[block];
   const int li = static_cast<int>(i & 15), lj = static_cast<int>(j & 15),
             lk = static_cast<int>(k & 15);
   const int cell = CellIndex(li >> 2, lj >> 2, lk >> 2);
+  if (predicted()) {
+    // A lossy voxel depends on its group's neighbourhood: decode its cell.
+    int32_t values[3 * 64];
+    DecodeCell(block, cell, values);
+    return values[64 * channel + (li & 3) + 4 * (lj & 3) + 16 * (lk & 3)];
+  }
+  const BlockLayout& b = blocks_[block];
   const int g = ((li >> 1) & 1) + 2 * ((lj >> 1) & 1) + 4 * ((lk >> 1) & 1);
   const int e = (li & 1) + 2 * (lj & 1) + 4 * (lk & 1);
   const int32_t lo = info_.sample_min[channel], hi = info_.sample_max[channel];
@@ -408,46 +519,83 @@ int32_t CompressedVolume::DecodeVoxel(int64_t i, int64_t j, int64_t k, int chann
   uint64_t pos;
   int n2, n1;
   LocateRecord(b, cell, &pos, &n2, &n1);
-  // Level 2: S0 of group g = Σ_k sign(k, g) T_k / 8.
-  int64_t s0 = avg;
-  const uint64_t l2_pos = pos;
-  pos += static_cast<uint64_t>(Level2PositionBits(n2) + Level1PositionBits(n1));
+  n1 = std::min(n1, kLevel1Details);
+  const uint64_t m2 = SetOfRank(GetBits(p, pos, kL2PositionBits[n2]), kLevel2Details, n2);
+  pos += kL2PositionBits[n2];
+  const uint64_t m1 = SetOfRank(GetBits(p, pos, kL1PositionBits[n1]), kLevel1Details, n1);
+  pos += kL1PositionBits[n1];
   const uint64_t l2_codes = pos;
   const uint64_t l1_codes = pos + static_cast<uint64_t>(n2) * channels * b.w2;
   const int64_t step2 = info_.step_level2, step1 = info_.step_level1;
-  auto l2_term = [&](int idx, int position) {
-    if (position >= kLevel2Details) return;
+  // Level 2: S0 of group g = Σ_k sign(k, g) T_k / 8.
+  int64_t s0 = avg;
+  int idx = 0;
+  for (uint64_t m = m2; m; m &= m - 1, ++idx) {
     const int32_t code = SignExtend(
         GetBits(p, l2_codes + static_cast<uint64_t>(idx * channels + channel) * b.w2, b.w2), b.w2);
-    s0 += Sign(position + 1, g) * static_cast<int64_t>(ClampCoefficient(code * step2));
-  };
-  if (n2 <= kLevel2ListMax) {
-    for (int q = 0; q < n2; ++q) l2_term(q, static_cast<int>(GetBits(p, l2_pos + 3 * q, 3)));
-  } else {
-    uint64_t m = GetBits(p, l2_pos, 7);
-    for (int q = 0; m && q < n2; ++q, m &= m - 1) l2_term(q, std::countr_zero(m));
+    s0 += Sign(std::countr_zero(m) + 1, g) * static_cast<int64_t>(ClampCoefficient(code * step2));
   }
   int64_t sum = RoundDiv8(static_cast<int32_t>(s0));
-  // Level 1: the 7 details of group g.
-  const uint64_t l1_pos = l2_pos + Level2PositionBits(n2);
-  auto l1_term = [&](int idx, int position) {
+  // Level 1: the 7 details of group g, after the positions of the groups before it.
+  idx = std::popcount(m1 & ((uint64_t{1} << (7 * g)) - 1));
+  for (uint64_t gm = (m1 >> (7 * g)) & 127; gm; gm &= gm - 1, ++idx) {
     const int32_t code = SignExtend(
         GetBits(p, l1_codes + static_cast<uint64_t>(idx * channels + channel) * b.w1, b.w1), b.w1);
-    sum += Sign(position - 7 * g + 1, e) * static_cast<int64_t>(ClampCoefficient(code * step1));
-  };
-  if (n1 <= kLevel1ListMax) {
-    for (int q = 0; q < n1; ++q) {
-      const int position = static_cast<int>(GetBits(p, l1_pos + 6 * q, 6));
-      // Valid lists ascend; a damaged one is read whole, as DecodeCell reads it.
-      if (position >= 7 * g && position < 7 * g + 7) l1_term(q, position);
-    }
-  } else {
-    const uint64_t m = GetBits(p, l1_pos, 56);
-    const int before = std::popcount(m & ((1ull << (7 * g)) - 1));
-    uint64_t gm = (m >> (7 * g)) & 127;
-    for (int q = before; gm && q < n1; ++q, gm &= gm - 1) l1_term(q, 7 * g + std::countr_zero(gm));
+    sum += Sign(std::countr_zero(gm) + 1, e) * static_cast<int64_t>(ClampCoefficient(code * step1));
   }
   return std::clamp(RoundDiv8(static_cast<int32_t>(sum)), lo, hi);
+}
+
+CellDecoder::CellDecoder(const CompressedVolume& volume, int table_log2)
+    : volume_(volume),
+      grid_(volume.cell_grid()),
+      edge_log2_(std::max(2, table_log2 / 3)),  // ≥ 4: the 3×3×3 around a cell never collide
+      edge_mask_((int64_t{1} << edge_log2_) - 1),
+      slot_floats_(volume.info().channels == 1 ? 16 : 32) {
+  if (!volume.predicted()) return;
+  table_.resize((size_t{1} << (3 * edge_log2_)) * slot_floats_);
+  for (size_t at = 0; at < table_.size(); at += slot_floats_) {
+    const int64_t none = -1;
+    std::memcpy(&table_[at], &none, sizeof none);
+  }
+}
+
+const float* CellDecoder::Groups(int64_t cx, int64_t cy, int64_t cz) {
+  const int64_t key = cx + grid_[0] * (cy + grid_[1] * cz);
+  const size_t slot = static_cast<size_t>((cx & edge_mask_) | ((cy & edge_mask_) << edge_log2_) |
+                                          ((cz & edge_mask_) << (2 * edge_log2_)));
+  float* held = table_.data() + slot * slot_floats_;
+  int64_t held_key;
+  std::memcpy(&held_key, held, sizeof held_key);
+  if (held_key != key) {
+    ++groups_computed_;
+    volume_.CellGroups(cx, cy, cz, held + 2);
+    std::memcpy(held, &key, sizeof key);
+  }
+  return held + 2;
+}
+
+void CellDecoder::DecodeCell(int64_t block, int cell, int32_t* out) {
+  if (!volume_.predicted()) return volume_.DecodeUnpredicted(block, cell, out);
+  volume_.DecodePredicted(
+      block, cell, [this](int64_t x, int64_t y, int64_t z) { return Groups(x, y, z); }, out);
+}
+
+void CellDecoder::DecodeCellValues(int64_t block, int cell, float* out) {
+  if (!volume_.predicted()) return volume_.DecodeCellValues(block, cell, out);
+  int32_t v[3 * 64];
+  DecodeCell(block, cell, v);
+  volume_.ToValues(v, out);
+}
+
+int32_t CellDecoder::DecodeVoxel(int64_t i, int64_t j, int64_t k, int channel) {
+  if (!volume_.predicted()) return volume_.DecodeVoxel(i, j, k, channel);
+  const int li = static_cast<int>(i & 15), lj = static_cast<int>(j & 15),
+            lk = static_cast<int>(k & 15);
+  int32_t values[3 * 64];
+  DecodeCell(volume_.BlockIndex(i >> 4, j >> 4, k >> 4), CellIndex(li >> 2, lj >> 2, lk >> 2),
+             values);
+  return values[64 * channel + (li & 3) + 4 * (lj & 3) + 16 * (lk & 3)];
 }
 
 CompressedVolume::PartSizes CompressedVolume::MeasureParts() const {

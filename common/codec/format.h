@@ -46,6 +46,10 @@ constexpr std::array<int, 3> CellCoords(int c) {
           2 * ((s >> 2) & 1) + ((l >> 2) & 1)};
 }
 
+// How the details of a file's cells were taken: of the voxels themselves (plain Haar, the
+// lossless end), or of their residual against the smooth prediction of lifting.h (lossy files).
+enum class Predictor : uint8_t { kNone = 0, kLifting = 1 };
+
 // Everything the header says about the volume and how it was encoded.
 struct VolumeInfo {
   std::array<int64_t, 3> dims{};
@@ -59,8 +63,15 @@ struct VolumeInfo {
   bool has_orientation = false;
   std::array<double, 16> orientation{};
   // Codec parameters.
-  double target = 0.07;        // requested fraction of detail coefficients kept
-  bool lossless = false;       // target 100%: every coefficient exact
+  double target = 0.07;   // requested fraction of detail coefficients kept
+  bool lossless = false;  // target 100%: every coefficient exact
+  Predictor predictor = Predictor::kNone;
+  // The quality `compress --psnr` / `--max-error` asked for when it chose the target (0: the
+  // target was given).
+  double requested_psnr_db = 0.0, requested_max_error = 0.0;
+  // The decoder's post-filter across cell faces (lifting.h Deblocking; sample units, weight 0:
+  // off), chosen by the encoder from its threshold.
+  float deblock_alpha = 0, deblock_beta = 0, deblock_clip = 0, deblock_weight = 0;
   double threshold = 0.0;      // orthonormal magnitude; details with magnitude > threshold kept
   int32_t step_level1 = 1;     // quantization step of level-1 detail sums
   int32_t step_level2 = 1;     // quantization step of level-2 detail sums

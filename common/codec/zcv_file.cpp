@@ -92,6 +92,11 @@ void WriteHeaderFields(ByteWriter& w, const VolumeInfo& info) {
   w.F64(info.psnr_db);
   w.F64(info.max_abs_error);
   for (auto h : info.histogram) w.U64(h);
+  w.U8(static_cast<uint8_t>(info.predictor));
+  w.F64(info.requested_psnr_db);
+  w.F64(info.requested_max_error);
+  for (float v : {info.deblock_alpha, info.deblock_beta, info.deblock_clip, info.deblock_weight})
+    w.U32(std::bit_cast<uint32_t>(v));
 }
 
 VolumeInfo ReadHeaderFields(ByteReader& r, const std::string& name) {
@@ -143,8 +148,21 @@ VolumeInfo ReadHeaderFields(ByteReader& r, const std::string& name) {
   info.psnr_db = r.F64();
   info.max_abs_error = r.F64();
   for (auto& h : info.histogram) h = r.U64();
+  const uint8_t predictor = r.U8();
+  if (predictor > 1) bad("unknown predictor " + std::to_string(predictor));
+  info.predictor = static_cast<Predictor>(predictor);
+  if (info.lossless && info.predictor != Predictor::kNone) bad("a lossless file with a predictor");
+  info.requested_psnr_db = r.F64();
+  info.requested_max_error = r.F64();
+  for (float* v :
+       {&info.deblock_alpha, &info.deblock_beta, &info.deblock_clip, &info.deblock_weight}) {
+    *v = std::bit_cast<float>(r.U32());
+    if (!(std::isfinite(*v) && *v >= 0)) bad("deblocking parameter not finite and >= 0");
+  }
+  if (info.deblock_weight > 1) bad("deblocking weight > 1");
   for (double v : {info.rescale_slope, info.rescale_intercept, info.fixed_scale, info.fixed_offset,
-                   info.data_min, info.data_max, info.target})
+                   info.data_min, info.data_max, info.target, info.requested_psnr_db,
+                   info.requested_max_error})
     if (!std::isfinite(v)) bad("non-finite value field");
   // Each dimension is ≤ 2^40, so the product is checked in double before any integer use.
   const double bytes = static_cast<double>(info.dims[0]) * static_cast<double>(info.dims[1]) *
@@ -234,6 +252,11 @@ void ZcvFile::Load() {
   if (std::memcmp(b.data(), kMagic, 8) != 0)
     throw Error(n + ": not a .zcv file (bad magic in header section)");
   const uint32_t version = Load32(b, 8);
+  if (version < kZcvVersion)
+    throw Error(n + ": .zcv format version " + std::to_string(version) +
+                " was written by an older ZeroCast (this build reads version " +
+                std::to_string(kZcvVersion) +
+                "): compress the original again with `zerocast compress`");
   if (version != kZcvVersion)
     throw Error(n + ": unsupported .zcv version " + std::to_string(version) +
                 " (this build reads version " + std::to_string(kZcvVersion) + ")");

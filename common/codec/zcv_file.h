@@ -26,7 +26,9 @@
 
 namespace zc::codec {
 
-inline constexpr uint32_t kZcvVersion = 3;  // 2: supercell segments; 3: 48-byte octree entries
+// 2: supercell segments; 3: 48-byte octree entries; 5: lossy details are residuals of the
+// smooth prediction (lifting.h), positions are ranks (positions.h), the quality asked for.
+inline constexpr uint32_t kZcvVersion = 5;
 inline constexpr size_t kZcvTrailerBytes = 36;
 
 std::vector<uint8_t> SerializeZcv(const EncodedVolume& encoded);

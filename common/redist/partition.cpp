@@ -3,6 +3,8 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <memory>
+#include <vector>
 
 #include "common/util/check.h"
 #include "common/util/parallel.h"
@@ -20,12 +22,15 @@ OwnedCells::OwnedCells(const codec::CompressedVolume& volume, Part part, int thr
   end_ = PartBegin(blocks, part.index + 1, part.count);
   values_.resize(static_cast<size_t>(end_ - begin_) * codec::kCellsPerBlock *
                  static_cast<size_t>(values_per_cell_));
-  ParallelFor(
-      end_ - begin_, threads,
-      [&](int64_t i) {
+  const int n_threads = threads > 0 ? threads : HardwareThreads();
+  std::vector<std::unique_ptr<codec::CellDecoder>> decoders(static_cast<size_t>(n_threads));
+  ParallelForWithThread(
+      end_ - begin_, n_threads,
+      [&](int64_t i, int thread) {
+        if (!decoders[thread]) decoders[thread] = std::make_unique<codec::CellDecoder>(volume);
         const int64_t block = begin_ + i;
         for (int c = 0; c < codec::kCellsPerBlock; ++c)
-          volume.DecodeCellValues(block, c, const_cast<float*>(Cell(block, c)));
+          decoders[thread]->DecodeCellValues(block, c, const_cast<float*>(Cell(block, c)));
       },
       4);
 }

@@ -134,4 +134,8 @@ TransferFunction Preset(const std::string& name, const VolumeStats& stats) {
               ", or a .json file)");
 }
 
+double ForegroundThreshold(const VolumeStats& stats) {
+  return FindForeground(stats).t;
+}
+
 }  // namespace zc::render

@@ -43,4 +43,7 @@ struct VolumeStats {
 TransferFunction Preset(const std::string& name, const VolumeStats& stats);
 std::vector<std::string> PresetNames();  // sorted: auto, ct-bone, ct-skin, mri
 
+// The `auto` preset's threshold t between background and foreground (Otsu's, as above).
+double ForegroundThreshold(const VolumeStats& stats);
+
 }  // namespace zc::render

@@ -64,18 +64,21 @@ ValueRange CompressedSource::SupercellRange(int64_t block, int s) const {
 }
 ValueRange CompressedSource::CellRange(int64_t block, int cell) const {
   const codec::SampleRange coded = volume_.CellRange(block, cell);
-  return ToData(rgb_ || !volume_.CellIsNull(block, cell) ? coded
-                                                         : NullCellRange(block, cell, coded));
+  // A null cell is constant only without prediction (a lossless file's null cells); a lossy
+  // one's is its smooth prediction, bounded by the coded range alone.
+  const bool constant = !rgb_ && !volume_.predicted() && volume_.CellIsNull(block, cell);
+  return ToData(constant ? NullCellRange(block, cell, coded) : coded);
 }
 
 ValueRange CompressedSource::CellRangeBound(int64_t block, int cell) const {
   return ToData(volume_.CellRange(block, cell));
 }
 
-// A null cell's voxels all hold one value, and the rim its samples read (the voxel after each of
-// their base voxels, clamped to the volume) lies in the cells after it on each axis: their
-// single values when null, else their coded ranges. The hull of those, within the coded range,
-// is as safe and often much tighter: coded bounds lie on a 3-step scale of the supercell's range.
+// A null cell of a file without prediction holds one value, and the rim its samples read (the voxel
+// after each of their base voxels, clamped to the volume) lies in the cells after it on each axis:
+// their single values when null, else their coded ranges. The hull of those, within the coded
+// range, is as safe and often much tighter: coded bounds lie on a 3-step scale of the supercell's
+// range.
 codec::SampleRange CompressedSource::NullCellRange(int64_t block, int cell,
                                                    codec::SampleRange coded) const {
   const auto bc = block_counts();
@@ -91,7 +94,7 @@ codec::SampleRange CompressedSource::NullCellRange(int64_t block, int cell,
     int64_t nb;
     int nc;
     PartCell(bc[0], bc[1], c[0], c[1], c[2], q, &nb, &nc);
-    if (volume_.CellIsNull(nb, nc)) {
+    if (volume_.CellIsNull(nb, nc)) {  // constant too: the file has no prediction
       const int32_t v = volume_.NullCellValue(nb, nc);
       lo = std::min(lo, v);
       hi = std::max(hi, v);

@@ -1,11 +1,13 @@
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
 #include <random>
 
 #include "common/codec/compressed_volume.h"
 #include "common/codec/decode.h"
 #include "common/codec/encoder.h"
+#include "common/codec/positions.h"
 #include "common/codec/zcv_file.h"
 #include "common/util/check.h"
 #include "common/util/hash.h"
@@ -96,18 +98,47 @@ TEST(OddSizes, AllRoundTripLosslessly) {
   }
 }
 
-TEST(Lossy, TargetZeroKeepsOnlyCellMeans) {
-  const auto v = Phantom({32, 32, 32}, VoxelType::kU8, 255);
+// With no detail kept, a lossy file is its prediction from the cell averages alone, and the
+// prediction is exact for linear data: every cell is null, and wherever the cells around a
+// cell's neighbours are all inside the volume (two cells from its faces) the voxels come back
+// exactly.
+TEST(Lossy, TargetZeroPredictsLinearDataExactly) {
+  const auto v =
+      MakeVolume({40, 36, 33}, VoxelType::kU16, [](int64_t i, int64_t j, int64_t k, int) {
+        return 100.0 + 2.0 * double(i) + 3.0 * double(j) + double(k);
+      });
   const auto f = RoundTrip(v, 0.0);
   EXPECT_EQ(f->info().details_kept, 0u);
   const auto& cv = f->volume();
-  int32_t cell[64];
+  ASSERT_TRUE(cv.predicted());
   for (int64_t b = 0; b < cv.block_count(); ++b)
-    for (int c = 0; c < 64; ++c) {
-      EXPECT_TRUE(cv.CellIsNull(b, c));
-      cv.DecodeCell(b, c, cell);
-      for (int i = 1; i < 64; ++i) ASSERT_EQ(cell[i], cell[0]);
-    }
+    for (int c = 0; c < 64; ++c) EXPECT_TRUE(cv.CellIsNull(b, c));
+  const volume::Volume d = DecodeToVolume(cv);
+  int64_t checked = 0;
+  for (int64_t k = 8; k + 12 <= v.dims[2]; ++k)
+    for (int64_t j = 8; j + 12 <= v.dims[1]; ++j)
+      for (int64_t i = 8; i + 12 <= v.dims[0]; ++i, ++checked)
+        ASSERT_EQ(d.StoredValue(d.Index(i, j, k)), v.StoredValue(v.Index(i, j, k)))
+            << i << "," << j << "," << k;
+  EXPECT_GT(checked, 4000);
+}
+
+// Plain Haar left the steps of its flat cells on every cell face (face ratio 1.7–2.0 on the
+// Colin27 head at 7%); the prediction and the deblocking leave a smooth volume smooth.
+TEST(Lossy, SmoothVolumeKeepsNoStepsOnCellFaces) {
+  const auto v =
+      MakeVolume({64, 60, 56}, VoxelType::kU16, [](int64_t i, int64_t j, int64_t k, int) {
+        const double x = double(i), y = double(j), z = double(k);
+        return 2000.0 + 900.0 * std::sin(x / 9.0) * std::cos(y / 11.0) +
+               600.0 * std::sin(z / 6.0 + x / 17.0);
+      });
+  const auto f = RoundTrip(v, 0.07);
+  const auto ratio = FaceRatio(v, DecodeToVolume(f->volume()), 0.0);
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_GE(ratio[a], 0.85) << "axis " << a;
+    EXPECT_LE(ratio[a], 1.15) << "axis " << a;
+  }
+  EXPECT_NEAR(FaceRatio(v, v, 0.0)[0], 1.0, 0.05);
 }
 
 TEST(Lossy, KeptFractionMatchesTarget) {
@@ -170,51 +201,61 @@ TEST(RandomAccess, VoxelEqualsCellEqualsFullDecode) {
 }
 
 // A payload whose bits were flipped (its structure intact: the block table, headers and
-// widths still agree) decodes without reading out of bounds, and the cell decoder agrees with
-// the voxel decoder (the format's reference) on what the damaged records hold: positions out
-// of range, masks with fewer bits than their counts, repeated list positions.
+// widths still agree) decodes without reading out of bounds, and every path agrees on what the
+// damaged records hold: in a lossless file the voxel decoder (the format's reference) with the
+// cell decoder; in a lossy one a CellDecoder with CompressedVolume's own decode.
 TEST(RandomAccess, DamagedRecordsDecodeAlikeEverywhere) {
   const auto v = Phantom({40, 36, 33}, VoxelType::kU16, 4095);
-  EncodeOptions o;
-  o.target = 0.2;
-  const EncodedVolume e = Encode(v, o);
-  std::mt19937 rng(11);
-  int decoded_volumes = 0;
-  for (int round = 0; round < 120; ++round) {
-    std::vector<uint8_t> payload = e.payload;
-    for (int f = 0; f < 3; ++f) {
-      const size_t at = rng() % (payload.size() - 8);  // not the padding
-      payload[at] ^= static_cast<uint8_t>(1u << (rng() % 8));
-    }
-    std::unique_ptr<CompressedVolume> cv;
-    try {
-      cv = std::make_unique<CompressedVolume>(e.info, e.block_table, e.octree, payload, "bad");
-    } catch (const Error&) {
-      continue;  // the damage reached a header or a width: refused, as it should be
-    }
-    ++decoded_volumes;
-    int32_t cell[64];
-    for (int64_t b = 0; b < cv->block_count(); ++b)
-      for (int c = 0; c < kCellsPerBlock; ++c) {
-        const auto bc = cv->block_counts();
-        const auto cc = CellCoords(c);
-        const int64_t x0 = (b % bc[0]) * 16 + cc[0] * 4, y0 = (b / bc[0] % bc[1]) * 16 + cc[1] * 4,
-                      z0 = b / (bc[0] * bc[1]) * 16 + cc[2] * 4;
-        if (x0 >= v.dims[0] || y0 >= v.dims[1] || z0 >= v.dims[2]) continue;
-        cv->DecodeCell(b, c, cell);
-        float values[64];
-        cv->DecodeCellValues(b, c, values);
-        for (int q = 0; q < 64; ++q) {
-          const int64_t i = x0 + (q & 3), j = y0 + (q >> 2 & 3), k = z0 + (q >> 4);
-          ASSERT_EQ(values[q], static_cast<float>(cell[q]));
-          if (i < v.dims[0] && j < v.dims[1] && k < v.dims[2]) {
-            ASSERT_EQ(cv->DecodeVoxel(i, j, k), cell[q])
-                << "round " << round << " voxel " << i << "," << j << "," << k;
+  for (double target : {1.0, 0.2}) {
+    SCOPED_TRACE(target);
+    EncodeOptions o;
+    o.target = target;
+    const EncodedVolume e = Encode(v, o);
+    std::mt19937 rng(11);
+    int decoded_volumes = 0;
+    for (int round = 0; round < (target < 1 ? 12 : 60); ++round) {
+      std::vector<uint8_t> payload = e.payload;
+      for (int f = 0; f < 3; ++f) {
+        const size_t at = rng() % (payload.size() - 8);  // not the padding
+        payload[at] ^= static_cast<uint8_t>(1u << (rng() % 8));
+      }
+      std::unique_ptr<CompressedVolume> cv;
+      try {
+        cv = std::make_unique<CompressedVolume>(e.info, e.block_table, e.octree, payload, "bad");
+      } catch (const Error&) {
+        continue;  // the damage reached a header or a width: refused, as it should be
+      }
+      ++decoded_volumes;
+      CellDecoder decoder(*cv);
+      int32_t cell[64], cached[64];
+      for (int64_t b = 0; b < cv->block_count(); ++b)
+        for (int c = 0; c < kCellsPerBlock; ++c) {
+          const auto bc = cv->block_counts();
+          const auto cc = CellCoords(c);
+          const int64_t x0 = (b % bc[0]) * 16 + cc[0] * 4,
+                        y0 = (b / bc[0] % bc[1]) * 16 + cc[1] * 4,
+                        z0 = b / (bc[0] * bc[1]) * 16 + cc[2] * 4;
+          if (x0 >= v.dims[0] || y0 >= v.dims[1] || z0 >= v.dims[2]) continue;
+          cv->DecodeCell(b, c, cell);
+          decoder.DecodeCell(b, c, cached);
+          float values[64];
+          cv->DecodeCellValues(b, c, values);
+          for (int q = 0; q < 64; ++q) {
+            ASSERT_EQ(values[q], static_cast<float>(cell[q]));
+            ASSERT_EQ(cached[q], cell[q]) << "round " << round << " block " << b << " cell " << c;
+          }
+          if (cv->predicted()) continue;
+          for (int q = 0; q < 64; ++q) {
+            const int64_t i = x0 + (q & 3), j = y0 + (q >> 2 & 3), k = z0 + (q >> 4);
+            if (i < v.dims[0] && j < v.dims[1] && k < v.dims[2]) {
+              ASSERT_EQ(cv->DecodeVoxel(i, j, k), cell[q])
+                  << "round " << round << " voxel " << i << "," << j << "," << k;
+            }
           }
         }
-      }
+    }
+    EXPECT_GT(decoded_volumes, target < 1 ? 4 : 15);  // damage to positions and codes only
   }
-  EXPECT_GT(decoded_volumes, 30);  // damage to positions and codes leaves the structure intact
 }
 
 TEST(Octree, RangesEncloseReconstructionWithRim) {
@@ -251,16 +292,41 @@ TEST(Octree, RangesEncloseReconstructionWithRim) {
 }
 
 // The encoder's output for a fixed volume must not change by accident: a deliberate format
-// change bumps kZcvVersion and updates this checksum. (Updated without a version change when
-// the octree's cell ranges lost the rim before the cell, which no sample reads: same format,
-// tighter ranges, files of either kind read and render alike.)
+// change bumps kZcvVersion and updates this checksum.
+// Every set of positions comes back from its rank, in ⌈log₂ C(m, n)⌉ bits; any rank, even out
+// of range, names n distinct positions.
+TEST(Positions, RanksRoundTripInTheFewestBits) {
+  for (uint64_t mask = 0; mask < 128; ++mask) {
+    const int n = std::popcount(mask);
+    const uint64_t rank = RankOf(mask);
+    ASSERT_LT(rank, kBinomial(7, n));
+    ASSERT_EQ(SetOfRank(rank, 7, n), mask);
+  }
+  std::mt19937_64 rng(5);
+  for (int round = 0; round < 20000; ++round) {
+    const int n = static_cast<int>(rng() % 57);
+    uint64_t mask = 0;
+    while (std::popcount(mask) < n) mask |= uint64_t{1} << (rng() % 56);
+    const uint64_t rank = RankOf(mask);
+    ASSERT_LT(rank, kBinomial(56, n));
+    ASSERT_LE(64 - std::countl_zero(rank), RankBits(56, n));
+    ASSERT_EQ(SetOfRank(rank, 56, n), mask) << "n " << n;
+    const uint64_t any = SetOfRank(rng() >> (64 - RankBits(56, n) - (n > 0)), 56, n);
+    ASSERT_EQ(std::popcount(any), n);
+    ASSERT_EQ(any >> 56, 0u);
+  }
+  EXPECT_EQ(RankBits(7, 3), 6);
+  EXPECT_EQ(RankBits(56, 4), 19);
+  EXPECT_EQ(RankBits(56, 28), 53);
+}
+
 TEST(Golden, EncoderOutputChecksum) {
   const auto v = Phantom({50, 40, 30}, VoxelType::kU16, 4095, 11);
   EncodeOptions o;
   o.target = 0.07;
   o.threads = 2;
   const auto bytes = SerializeZcv(Encode(v, o));
-  EXPECT_EQ(Sha256Hex(bytes), "26dac1e7a4e597b45255e6e9b8891c4033e2ee95b8dbc2732f5d17be8943ee6b");
+  EXPECT_EQ(Sha256Hex(bytes), "4c8a6b90c96ecf69a851f7ea86a6c0a2797d396a3d4ff6e2c66631fad57a9d18");
   o.threads = 1;
   EXPECT_EQ(Sha256Hex(SerializeZcv(Encode(v, o))), Sha256Hex(bytes)) << "depends on thread count";
 }

@@ -447,38 +447,49 @@ TEST(RayCaster, SkippingIsExactAtStepsOnCellBoundaries) {
     }
 }
 
-// A null cell's range is the hull of its value and what its rim reads: it holds every value its
-// samples read (the exact ranges of the decoded voxels), it is never wider than the coded one,
-// and it is narrower for many cells.
-TEST(RayCaster, NullCellRangesHoldWhatTheirSamplesRead) {
-  const auto v = test::Phantom({45, 38, 41}, VoxelType::kU16, 4000);
-  const auto file = Compress(v, 0.07);
-  const codec::CompressedVolume& cv = file->volume();
-  const CompressedSource cs(cv);
-  const DenseSource exact(codec::DecodeToVolume(cv));
-  const double scale = cv.info().SampleScale(), offset = cv.info().SampleOffset();
-  int null_cells = 0, narrower = 0;
-  for (int64_t b = 0; b < cv.block_count(); ++b)
-    for (int c = 0; c < codec::kCellsPerBlock; ++c) {
-      const auto bc = cv.block_counts();
-      const auto cc = codec::CellCoords(c);
-      if ((b % bc[0] * 4 + cc[0]) * 4 >= v.dims[0] ||
-          (b / bc[0] % bc[1] * 4 + cc[1]) * 4 >= v.dims[1] ||
-          (b / bc[0] / bc[1] * 4 + cc[2]) * 4 >= v.dims[2])
-        continue;  // a padding-only cell: never sampled
-      const ValueRange r = cs.CellRange(b, c), e = exact.CellRange(b, c);
-      ASSERT_LE(r.min, e.min) << "block " << b << " cell " << c;
-      ASSERT_GE(r.max, e.max) << "block " << b << " cell " << c;
-      const codec::SampleRange coded = cv.CellRange(b, c);
-      const double lo = std::min(coded.min * scale + offset, coded.max * scale + offset),
-                   hi = std::max(coded.min * scale + offset, coded.max * scale + offset);
-      EXPECT_GE(r.min, lo);
-      EXPECT_LE(r.max, hi);
-      null_cells += cv.CellIsNull(b, c);
-      narrower += r.min > lo || r.max < hi;
-    }
-  EXPECT_GT(null_cells, 100);
-  EXPECT_GT(narrower, null_cells / 10);
+// Every cell's range holds every value its samples read (the exact ranges of the decoded
+// voxels) and is never wider than the coded one. In a lossy file null cells are their smooth
+// prediction (the coded range bounds them); in a lossless one a null cell is constant, and its
+// range, the hull of its value and what its rim reads, is narrower for many cells.
+TEST(RayCaster, CellRangesHoldWhatTheirSamplesRead) {
+  const auto phantom = test::Phantom({45, 38, 41}, VoxelType::kU16, 4000);
+  const auto blocks =
+      test::MakeVolume({45, 38, 41}, VoxelType::kU16, [](int64_t i, int64_t j, int64_t k, int) {
+        return 20.0 + 1490.0 * double((i / 12 + j / 12 + k / 12) % 3);
+      });
+  for (const auto& [v, target] : {std::pair{&phantom, 0.07}, std::pair{&blocks, 1.0}}) {
+    SCOPED_TRACE(target);
+    const auto file = Compress(*v, target);
+    const codec::CompressedVolume& cv = file->volume();
+    const CompressedSource cs(cv);
+    const DenseSource exact(codec::DecodeToVolume(cv));
+    const double scale = cv.info().SampleScale(), offset = cv.info().SampleOffset();
+    int null_cells = 0, narrower = 0;
+    for (int64_t b = 0; b < cv.block_count(); ++b)
+      for (int c = 0; c < codec::kCellsPerBlock; ++c) {
+        const auto bc = cv.block_counts();
+        const auto cc = codec::CellCoords(c);
+        if ((b % bc[0] * 4 + cc[0]) * 4 >= v->dims[0] ||
+            (b / bc[0] % bc[1] * 4 + cc[1]) * 4 >= v->dims[1] ||
+            (b / bc[0] / bc[1] * 4 + cc[2]) * 4 >= v->dims[2])
+          continue;  // a padding-only cell: never sampled
+        const ValueRange r = cs.CellRange(b, c), e = exact.CellRange(b, c);
+        ASSERT_LE(r.min, e.min) << "block " << b << " cell " << c;
+        ASSERT_GE(r.max, e.max) << "block " << b << " cell " << c;
+        const codec::SampleRange coded = cv.CellRange(b, c);
+        const double lo = std::min(coded.min * scale + offset, coded.max * scale + offset),
+                     hi = std::max(coded.min * scale + offset, coded.max * scale + offset);
+        EXPECT_GE(r.min, lo);
+        EXPECT_LE(r.max, hi);
+        null_cells += cv.CellIsNull(b, c);
+        narrower += r.min > lo || r.max < hi;
+      }
+    EXPECT_GT(null_cells, 100);
+    if (cv.predicted())
+      EXPECT_EQ(narrower, 0);
+    else
+      EXPECT_GT(narrower, null_cells / 10);
+  }
 }
 
 // The uncompressed source's cells hold the volume's voxels (clamped past its far faces) and
