@@ -10,6 +10,7 @@
 int main(int argc, char** argv) {
   CLI::App app{"ZeroCast benchmarks (ratios against a baseline measured in the same run)"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("zerocast-bench ") + ZC_VERSION);
   zc::bench::CodecBenchArgs codec;
   std::string target = "7%", dims, type, spacing, endian = "little";
   double visible_min = NAN;

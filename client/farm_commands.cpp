@@ -1,4 +1,4 @@
-// zerocast workers|jobs|volumes|cancel --master HOST:PORT [--token-file F] [--json]
+// zerocast workers|jobs|volumes|cancel --master [zc://]HOST[:PORT] [--token-file F] [--json]
 #include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -36,8 +36,11 @@ void RegisterFarmCommands(CLI::App& app) {
   for (const char* what : {"workers", "jobs", "volumes"}) {
     auto args = std::make_shared<Args>();
     CLI::App* cmd = app.add_subcommand(what, std::string("List the master's ") + what);
-    cmd->add_option("--master", args->master, "HOST:PORT of the master")->required();
-    cmd->add_option("--token-file", args->token_file, "shared secret");
+    cmd->add_option("--master", args->master, "[zc://]HOST[:PORT] of the master")
+        ->envname("ZEROCAST_MASTER")
+        ->required();
+    cmd->add_option("--token-file", args->token_file, "shared secret")
+        ->envname("ZEROCAST_TOKEN_FILE");
     cmd->add_flag("--json", args->json, "print one JSON object");
     const std::string name = what;
     cmd->callback([args, name] {
@@ -55,8 +58,11 @@ void RegisterFarmCommands(CLI::App& app) {
   auto args = std::make_shared<Args>();
   CLI::App* cancel = app.add_subcommand("cancel", "Cancel a job on the master");
   cancel->add_option("JOB", args->job, "job id (see `zerocast jobs`)")->required();
-  cancel->add_option("--master", args->master, "HOST:PORT of the master")->required();
-  cancel->add_option("--token-file", args->token_file, "shared secret");
+  cancel->add_option("--master", args->master, "[zc://]HOST[:PORT] of the master")
+      ->envname("ZEROCAST_MASTER")
+      ->required();
+  cancel->add_option("--token-file", args->token_file, "shared secret")
+      ->envname("ZEROCAST_TOKEN_FILE");
   cancel->callback([args] {
     FarmConnection c(args->master, args->token_file);
     proto::Envelope req;

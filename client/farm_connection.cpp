@@ -1,6 +1,7 @@
 #include "client/farm_connection.h"
 
 #include <chrono>
+#include <cstdlib>
 #include <future>
 
 #include "common/net/address.h"
@@ -32,7 +33,9 @@ struct FarmConnection::Impl {
 FarmConnection::FarmConnection(const std::string& master, const std::string& token_file)
     : impl_(std::make_unique<Impl>()) {
   impl_->master = master;
-  const net::HostPort hp = net::ParseHostPort(master, "--master");
+  const char* env_master = std::getenv("ZEROCAST_MASTER");
+  const net::HostPort hp = net::ParseMasterAddress(
+      master, env_master && master == env_master ? "ZEROCAST_MASTER" : "--master");
   const std::string secret = token_file.empty() ? std::string() : net::ReadTokenFile(token_file);
   try {
     Impl* impl = impl_.get();

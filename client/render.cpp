@@ -73,10 +73,12 @@ void RegisterRender(CLI::App& app) {
   cmd->add_flag("--no-skip", args->no_skip, "disable empty-space skipping (same image, slower)");
   cmd->add_flag("--stats", args->stats, "print render counters to stderr");
   cmd->add_flag("--json", args->json, "print one JSON object on stdout");
-  cmd->add_option(
-      "--master", args->master,
-      "render on a farm: HOST:PORT of zerocast-master (VOLUME names a volume it serves)");
-  cmd->add_option("--token-file", args->token_file, "the farm's shared secret");
+  cmd->add_option("--master", args->master,
+                  "render on a farm: [zc://]HOST[:PORT] of zerocast-master (VOLUME names a volume "
+                  "it serves)")
+      ->envname("ZEROCAST_MASTER");
+  cmd->add_option("--token-file", args->token_file, "the farm's shared secret")
+      ->envname("ZEROCAST_TOKEN_FILE");
   cmd->add_flag("--redistribute", args->redistribute,
                 "farm only, the baseline the paper argues against: the volume's decoded cells "
                 "are split over the workers started with --peers, which fetch the cells they "

@@ -1,4 +1,4 @@
-// zerocast-master --listen HOST:PORT --volumes DIR [--token-file F]
+// zerocast-master --listen [zc://]HOST[:PORT] --volumes DIR [--token-file F]
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
@@ -13,8 +13,12 @@
 int main(int argc, char** argv) {
   zc::KeepLargeBlocksInHeap();
   CLI::App app{"ZeroCast master: serves compressed volumes and a tile pool to workers and clients"};
-  std::string listen = "127.0.0.1:7700", volumes, token_file;
-  app.add_option("--listen", listen, "HOST:PORT to listen on (port 0 = any free port)")
+  app.set_version_flag("--version", std::string("zerocast-master ") + ZC_VERSION);
+  std::string listen = "127.0.0.1:" + std::to_string(zc::net::kDefaultMasterPort), volumes,
+              token_file;
+  app.add_option("--listen", listen,
+                 "HOST[:PORT] to listen on (default port " +
+                     std::to_string(zc::net::kDefaultMasterPort) + "; port 0 = any free port)")
       ->capture_default_str();
   app.add_option("--volumes", volumes, "directory of .zcv files to serve")->required();
   app.add_option("--token-file", token_file, "shared secret; without it only loopback is allowed");
@@ -57,7 +61,7 @@ int main(int argc, char** argv) {
   }
   try {
     zc::master::MasterOptions o;
-    o.listen = zc::net::ParseHostPort(listen, "--listen");
+    o.listen = zc::net::ParseMasterAddress(listen, "--listen");
     o.volumes_dir = volumes;
     o.credits_per_thread = credits;
     o.refill_batch = refill;

@@ -1,9 +1,12 @@
-// zerocast-worker --master HOST:PORT --cache DIR [--threads N] [--token-file F] [--name NAME]
+// zerocast-worker --master [zc://]HOST[:PORT] --cache DIR [--threads N] [--token-file F] [--name
+// NAME]
 //                 [--peers HOST:PORT]
 #include <CLI/CLI.hpp>
 #include <cctype>
 #include <cstdio>
+#include <cstdlib>
 
+#include "common/net/address.h"
 #include "common/net/asio.h"
 #include "common/net/auth.h"
 #include "common/util/check.h"
@@ -14,13 +17,17 @@
 int main(int argc, char** argv) {
   zc::KeepLargeBlocksInHeap();
   CLI::App app{"ZeroCast worker: renders tiles of the volumes a master serves"};
+  app.set_version_flag("--version", std::string("zerocast-worker ") + ZC_VERSION);
   std::string master, cache, token_file, name;
   int threads = 0;
   std::string cache_limit = "10G", peers;
-  app.add_option("--master", master, "HOST:PORT of the master")->required();
+  app.add_option("--master", master, "[zc://]HOST[:PORT] of the master")
+      ->envname("ZEROCAST_MASTER")
+      ->required();
   app.add_option("--cache", cache, "directory for cached volumes")->required();
   app.add_option("--threads", threads, "render threads (default: hardware threads)");
-  app.add_option("--token-file", token_file, "shared secret of the master");
+  app.add_option("--token-file", token_file, "shared secret of the master")
+      ->envname("ZEROCAST_TOKEN_FILE");
   app.add_option("--name", name, "name shown by `zerocast workers` (default: host-pid)");
   app.add_option("--cache-limit", cache_limit,
                  "bytes of cached volumes kept (suffix K, M, G); LRU eviction")
@@ -36,7 +43,9 @@ int main(int argc, char** argv) {
   }
   try {
     zc::worker::WorkerOptions o;
-    o.master = zc::net::ParseHostPort(master, "--master");
+    const char* env_master = std::getenv("ZEROCAST_MASTER");
+    o.master = zc::net::ParseMasterAddress(
+        master, env_master && master == env_master ? "ZEROCAST_MASTER" : "--master");
     o.cache_dir = cache;
     o.threads = threads;
     o.name = name;

@@ -1,4 +1,5 @@
-// HOST:PORT as the command line spells it (--listen, --master), and the sockets it names.
+// HOST:PORT as the command line spells it (--listen, --master, --peers), and the sockets it
+// names.
 #pragma once
 
 #include <cstdint>
@@ -19,6 +20,17 @@ struct HostPort {
 // (the flag) and the text: missing port, port out of 0-65535, empty host, an unbracketed IPv6
 // address, characters no host name has.
 HostPort ParseHostPort(std::string_view text, std::string_view what = "address");
+
+// The port a master listens on when an address names none (docs/farm.md, the systemd units and
+// the Slurm script rely on it).
+inline constexpr uint16_t kDefaultMasterPort = 17711;
+
+// A master's address as users write it (--master, --listen, ZEROCAST_MASTER): what
+// ParseHostPort reads, optionally in the form the master prints ("zc://127.0.0.1:17711",
+// a trailing '/' allowed), and HOST alone for kDefaultMasterPort ("render-01", "[::1]",
+// "zc://render-01"). Throws zc::Error naming `what` and the text, as ParseHostPort does, and
+// for another scheme ("http://...").
+HostPort ParseMasterAddress(std::string_view text, std::string_view what);
 
 std::string FormatEndpoint(const tcp::endpoint& endpoint);  // "1.2.3.4:7000", "[::1]:7000"
 

@@ -192,6 +192,34 @@ TEST_F(Cli, ImageModuleIsLoadedOnlyToWriteAndAMissingOneIsAClearError) {
   EXPECT_EQ(r.out.find("libOpenImageIO"), std::string::npos) << r.out;
 }
 
+// ZEROCAST_MASTER stands in for --master (in the form the master prints, or HOST alone for
+// the default port); a bad value is an error naming the variable; with neither it is a usage
+// error.
+TEST_F(Cli, FarmCommandsTakeTheMasterFromTheEnvironment) {
+  const std::string cli = std::string(ZC_CLI_PATH);
+  auto r = zc::test::RunCommand("env -u ZEROCAST_MASTER " + cli + " workers");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("--master"), std::string::npos) << r.out;
+  r = zc::test::RunCommand("ZEROCAST_MASTER=zc://127.0.0.1:1 " + cli + " workers");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("cannot reach the master at zc://127.0.0.1:1"), std::string::npos) << r.out;
+  r = zc::test::RunCommand("ZEROCAST_MASTER=http://127.0.0.1:1 " + cli + " jobs");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("ZEROCAST_MASTER: 'http://127.0.0.1:1' is not [zc://]HOST[:PORT]"),
+            std::string::npos)
+      << r.out;
+  r = zc::test::RunCommand("ZEROCAST_MASTER=http://127.0.0.1:1 " + cli +
+                           " volumes --master zc://127.0.0.1:1");  // the flag wins
+  EXPECT_NE(r.out.find("cannot reach the master at zc://127.0.0.1:1"), std::string::npos) << r.out;
+  r = zc::test::RunCommand("ZEROCAST_MASTER=127.0.0.1:1 ZEROCAST_TOKEN_FILE=" + P("no_token") +
+                           " " + cli + " workers");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find(P("no_token")), std::string::npos) << r.out;
+  r = zc::test::RunCommand(cli + " --version");
+  EXPECT_EQ(r.status, 0) << r.out;
+  EXPECT_EQ(r.out.rfind("zerocast ", 0), 0u) << r.out;
+}
+
 TEST_F(Cli, RenderRefusesBadArguments) {
   const auto v = zc::test::Phantom({12, 12, 12}, zc::volume::VoxelType::kU8, 255);
   zc::volume::WriteVolume(v, P("vol.nii"));

@@ -49,6 +49,37 @@ TEST(Address, RefusesWithErrorsNamingFlagAndText) {
   EXPECT_NE(ErrorOf("host:65536").find("above 65535"), std::string::npos);
 }
 
+TEST(Address, MasterAddressTakesThePrintedFormAndTheDefaultPort) {
+  HostPort hp = ParseMasterAddress("zc://127.0.0.1:17000", "--master");
+  EXPECT_EQ(hp.host, "127.0.0.1");
+  EXPECT_EQ(hp.port, 17000);
+  EXPECT_EQ(ParseMasterAddress("zc://127.0.0.1:17000/", "--master").port, 17000);
+  hp = ParseMasterAddress("render-01", "--master");
+  EXPECT_EQ(hp.host, "render-01");
+  EXPECT_EQ(hp.port, kDefaultMasterPort);
+  hp = ParseMasterAddress("zc://[::1]", "--master");
+  EXPECT_EQ(hp.host, "::1");
+  EXPECT_EQ(hp.port, kDefaultMasterPort);
+  EXPECT_EQ(ParseMasterAddress("[::1]:9", "--master").port, 9);
+  EXPECT_EQ(ParseMasterAddress("localhost:0", "--listen").port, 0);
+  EXPECT_EQ(ParseMasterAddress("0.0.0.0", "--listen").ToString(), "0.0.0.0:17711");
+}
+
+TEST(Address, MasterAddressRefusalsNameFlagTextAndForm) {
+  for (const char* bad : {"", "zc://", "http://host:7000", "host:", "::1:7000", "zc://::1",
+                          "[::1]7000", "zc://host:port", "zc://host:65536", "zc:/host", "a/b"}) {
+    std::string error = "no error";
+    try {
+      ParseMasterAddress(bad, "ZEROCAST_MASTER");
+    } catch (const Error& e) {
+      error = e.what();
+    }
+    EXPECT_NE(error.find("ZEROCAST_MASTER: '" + std::string(bad) + "' is not [zc://]HOST[:PORT]"),
+              std::string::npos)
+        << bad << ": " << error;
+  }
+}
+
 TEST(Address, ListenOnEphemeralPortAndConnect) {
   asio::io_context io;
   tcp::acceptor acceptor = Listen(io.get_executor(), ParseHostPort("127.0.0.1:0"));
