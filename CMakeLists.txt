@@ -16,6 +16,10 @@ option(ZC_TSAN "Build with the thread sanitizer (not with ZC_SANITIZE)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(ZcDependencies)
+include(GNUInstallDirs)
+# The OpenImageIO module's directory in an installed tree (common/image finds it from bin/).
+set(ZC_INSTALL_MODULEDIR "${CMAKE_INSTALL_LIBDIR}/zerocast" CACHE STRING
+  "where `cmake --install` puts libzc_image_oiio.so (relative to the prefix)")
 
 # Warnings and the floating-point contract every target shares. Frames must be bit-identical
 # across machines (DESIGN §3): no fast-math, no FMA contraction.
@@ -53,6 +57,7 @@ add_subdirectory(client)
 if(ZC_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+include(ZcInstall)
 if(ZC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -14,6 +14,7 @@ packages=(
   zlib1g-dev libgdcm-dev libzstd-dev libcli11-dev nlohmann-json3-dev libssl-dev
   libzfp-dev
   mricron-data python3-pydicom gnuplot-nox
+  slurm-wlm munge
 )
 
 missing=()

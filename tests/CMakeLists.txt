@@ -25,9 +25,13 @@ add_subdirectory(net)
 add_subdirectory(farm)
 add_subdirectory(redist)
 
-add_test(NAME Deploy.SystemdUnitsVerify
-  COMMAND ${PROJECT_SOURCE_DIR}/tests/deploy/verify_units.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
-set_tests_properties(Deploy.SystemdUnitsVerify PROPERTIES SKIP_RETURN_CODE 77)
+# Both install this build into scratch prefixes (`cmake --install`), one at a time.
+add_test(NAME Deploy.InstalledUnitsRunAsShipped
+  COMMAND ${PROJECT_SOURCE_DIR}/tests/deploy/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+add_test(NAME Deploy.SlurmJobRendersTheHeadOnTwoTasks
+  COMMAND ${PROJECT_SOURCE_DIR}/tests/deploy/slurm_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(Deploy.InstalledUnitsRunAsShipped Deploy.SlurmJobRendersTheHeadOnTwoTasks
+  PROPERTIES SKIP_RETURN_CODE 77 RESOURCE_LOCK zc_install TIMEOUT 600)
 add_test(NAME Deploy.SlurmScriptSyntax COMMAND bash -n ${PROJECT_SOURCE_DIR}/deploy/slurm/zerocast-farm.sbatch)
 add_test(NAME Bench.NetnsFarmScriptSyntax COMMAND bash -n ${PROJECT_SOURCE_DIR}/bench/netns_farm.sh)
 add_test(NAME Bench.HeteroFarmScriptSyntax COMMAND bash -n ${PROJECT_SOURCE_DIR}/bench/hetero_farm.sh)

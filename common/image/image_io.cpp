@@ -18,7 +18,9 @@ namespace zc::image {
 namespace {
 
 // Where the module is looked for: $ZC_IMAGE_PLUGIN if set (only there); else next to the
-// running executable; else where this build put it.
+// running executable (a build tree, a flat copy); else where an installed tree keeps it,
+// relative to the executable (`cmake --install --prefix` may put the tree anywhere); else where
+// this build put it.
 const plugin::Api& Plugin() {
   static const plugin::Api* api = [] {
     std::vector<std::string> candidates;
@@ -28,7 +30,11 @@ const plugin::Api& Plugin() {
     } else {
       std::error_code ec;
       const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-      if (!ec) candidates.push_back((exe.parent_path() / "libzc_image_oiio.so").string());
+      if (!ec) {
+        candidates.push_back((exe.parent_path() / "libzc_image_oiio.so").string());
+        candidates.push_back(
+            (exe.parent_path() / ZC_IMAGE_PLUGIN_FROM_BINDIR).lexically_normal().string());
+      }
       candidates.emplace_back(ZC_IMAGE_PLUGIN_PATH);
     }
     for (const std::string& path : candidates) {
