@@ -13,8 +13,9 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   zlib1g-dev libgdcm-dev libzstd-dev libcli11-dev nlohmann-json3-dev libssl-dev
   libzfp-dev
+  libpng-dev
   mricron-data python3-pydicom gnuplot-nox
-  slurm-wlm munge
+  slurm-wlm munge hyperfine
 )
 
 missing=()

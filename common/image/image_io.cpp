@@ -1,6 +1,7 @@
-// The image API, without OpenImageIO: the work is done by the zc_image_oiio module, loaded
-// on first use (dlopen), so OpenImageIO's ~260 shared libraries (~110 MB resident here) are
-// mapped only by a process that reads or writes an image, and only from then on.
+// The image API, without OpenImageIO: 8-bit PNG output goes through libpng (png_file.h); the
+// rest is done by the zc_image_oiio module, loaded on first use (dlopen), so OpenImageIO's
+// ~260 shared libraries are mapped only by a process that reads an image or writes EXR/TIFF,
+// and only from then on.
 #include "common/image/image_io.h"
 
 #include <dlfcn.h>
@@ -12,6 +13,7 @@
 
 #include "common/image/formats.h"
 #include "common/image/plugin_api.h"
+#include "common/image/png_file.h"
 #include "common/util/check.h"
 
 namespace zc::image {
@@ -75,6 +77,11 @@ Image2D ReadImage(const std::string& path) {
 
 void WriteImage(const std::string& path, const FloatImage& image,
                 const std::vector<std::pair<std::string, std::string>>& metadata) {
+  if (Extension(path) == ".png") {  // the common case, without loading OpenImageIO
+    CheckWritable(path, image);
+    WritePng8(path, image.width, image.height, image.channels, QuantizedSamples(image), metadata);
+    return;
+  }
   Check(Plugin().write_image(path, image, metadata));
 }
 

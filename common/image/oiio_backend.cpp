@@ -9,13 +9,13 @@
 #include <filesystem>
 #include <limits>
 #include <memory>
-#include <random>
 
 #include <nlohmann/json.hpp>
 
 #include "common/image/formats.h"
 #include "common/image/image_io.h"
 #include "common/image/plugin_api.h"
+#include "common/image/replace_file.h"
 #include "common/util/check.h"
 #include "common/util/strings.h"
 
@@ -50,27 +50,11 @@ std::unique_ptr<OIIO::ImageInput> OpenInput(const std::string& path) {
   return in;
 }
 
-// A temporary name beside `path` with the same extension, so OIIO picks the same format.
-std::string TempPathFor(const std::string& path) {
-  const fs::path p(path);
-  std::random_device rd;
-  std::string name = ".";
-  name += p.stem().string();
-  name += ".tmp-";
-  name += std::to_string(rd());
-  name += p.extension().string();
-  return (p.parent_path() / name).string();
-}
-
 // Writes through a temporary file beside `path` (same extension, so the same format) and
 // renames it into place.
 void WritePixels(const std::string& path, const OIIO::ImageSpec& spec, const void* pixels) {
-  const fs::path parent = fs::path(path).parent_path();
-  std::error_code ec;
-  if (!parent.empty() && !fs::is_directory(parent, ec))
-    throw Error("cannot write image '" + path + "': directory '" + parent.string() +
-                "' does not exist");
-  const std::string tmp = TempPathFor(path);
+  CheckParentDirectory(path);
+  const std::string tmp = TempPathBeside(path);
   auto out = OIIO::ImageOutput::create(tmp);
   if (!out) throw Error("cannot write image '" + path + "': " + LastOiioError(""));
   bool ok = out->open(tmp, spec) && out->write_image(spec.format, pixels);
@@ -81,11 +65,7 @@ void WritePixels(const std::string& path, const OIIO::ImageSpec& spec, const voi
     std::remove(tmp.c_str());
     throw Error("cannot write image '" + path + "': " + why);
   }
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw Error("cannot write image '" + path + "': " + ec.message());
-  }
+  RenameIntoPlace(tmp, path);
 }
 
 }  // namespace
@@ -128,19 +108,7 @@ Image2D ReadImage(const std::string& path) {
 void WriteImage(const std::string& path, const FloatImage& image,
                 const std::vector<std::pair<std::string, std::string>>& metadata) {
   const OutputKind kind = KindForExtension(path);
-  if (image.width <= 0 || image.height <= 0)
-    throw Error("cannot write image '" + path + "': invalid size " + std::to_string(image.width) +
-                "x" + std::to_string(image.height));
-  if (image.channels < 1 || image.channels > 4)
-    throw Error("cannot write image '" + path + "': " + std::to_string(image.channels) +
-                " channels (1 to 4 supported)");
-  const size_t count = static_cast<size_t>(image.width) * static_cast<size_t>(image.height) *
-                       static_cast<size_t>(image.channels);
-  if (image.pixels.size() != count)
-    throw Error("cannot write image '" + path + "': " + std::to_string(image.pixels.size()) +
-                " pixel values for a " + std::to_string(image.width) + "x" +
-                std::to_string(image.height) + "x" + std::to_string(image.channels) + " image");
-
+  CheckWritable(path, image);
   OIIO::ImageSpec spec(image.width, image.height, image.channels,
                        kind == OutputKind::kByte ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT);
   if (image.channels == 4) spec.alpha_channel = 3;
@@ -158,11 +126,7 @@ void WriteImage(const std::string& path, const FloatImage& image,
     WritePixels(path, spec, image.pixels.data());
     return;
   }
-  std::vector<uint8_t> bytes(count);
-  for (size_t i = 0; i < count; ++i) {
-    bytes[i] = ToByte(image.pixels[i]);
-  }
-  WritePixels(path, spec, bytes.data());
+  WritePixels(path, spec, QuantizedSamples(image).data());
 }
 
 void WriteImage2D(const std::string& path, const Image2D& image) {

@@ -168,19 +168,33 @@ TEST_F(Cli, RenderWritesImageJsonAndProvenance) {
   EXPECT_TRUE(zc::image::ReadImage(P("a.png")).data == zc::image::ReadImage(P("b.png")).data);
 }
 
-// The image module (OpenImageIO) is loaded only to write the image: a render maps none of
-// its libraries, and a missing module is a clear error that names the way to point at it.
-TEST_F(Cli, ImageModuleIsLoadedOnlyToWriteAndAMissingOneIsAClearError) {
+// The image module (OpenImageIO) is loaded only for what needs it: a render to PNG maps none
+// of its libraries (libpng writes the file), one to EXR or TIFF loads it to write the image,
+// and a missing module is then a clear error that names the way to point at it.
+TEST_F(Cli, ImageModuleIsLoadedOnlyForExrOrTiffAndAMissingOneIsAClearError) {
   const auto v = zc::test::Phantom({20, 18, 16}, zc::volume::VoxelType::kU16, 4000);
   zc::volume::WriteVolume(v, P("vol.nrrd"));
   ASSERT_EQ(RunCli("compress " + P("vol.nrrd") + " -o " + P("vol.zcv") + " --quiet").status, 0);
-  auto r = zc::test::RunCommand("ZC_IMAGE_PLUGIN=" + P("no_such_module.so") + " " +
-                                std::string(ZC_CLI_PATH) + " render " + P("vol.zcv") + " -o " +
-                                P("x.png") + " --size 16x16");
-  EXPECT_EQ(r.status, 1) << r.out;
-  EXPECT_NE(r.out.find("cannot load the image module"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("ZC_IMAGE_PLUGIN"), std::string::npos) << r.out;
-  EXPECT_FALSE(fs::exists(P("x.png")));
+  const std::string missing = "ZC_IMAGE_PLUGIN=" + P("no_such_module.so") + " ";
+  auto r = zc::test::RunCommand(missing + "LD_DEBUG=files " + std::string(ZC_CLI_PATH) +
+                                " render " + P("vol.zcv") + " -o " + P("x.png") + " --size 16x16");
+  EXPECT_EQ(r.status, 0) << r.out;
+  EXPECT_TRUE(fs::exists(P("x.png")));
+  EXPECT_EQ(r.out.find("libzc_image_oiio"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("libOpenImageIO"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("libpng"), std::string::npos) << "LD_DEBUG shows no libraries: " << r.out;
+  r = zc::test::RunCommand("LD_DEBUG=files " + std::string(ZC_CLI_PATH) + " render " +
+                           P("vol.zcv") + " -o " + P("x.tif") + " --size 16x16");
+  EXPECT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("libzc_image_oiio"), std::string::npos) << r.out;
+  for (const char* ext : {".exr", ".tif"}) {
+    r = zc::test::RunCommand(missing + std::string(ZC_CLI_PATH) + " render " + P("vol.zcv") +
+                             " -o " + P(std::string("y") + ext) + " --size 16x16");
+    EXPECT_EQ(r.status, 1) << r.out;
+    EXPECT_NE(r.out.find("cannot load the image module"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("ZC_IMAGE_PLUGIN"), std::string::npos) << r.out;
+    EXPECT_FALSE(fs::exists(P(std::string("y") + ext)));
+  }
   // An output the writer does not know is refused before anything renders, by its list.
   r = RunCli("render " + P("vol.zcv") + " -o " + P("x.jpg") + " --size 16x16");
   EXPECT_EQ(r.status, 1) << r.out;

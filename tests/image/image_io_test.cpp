@@ -3,6 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <dlfcn.h>
+
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -10,7 +12,9 @@
 #include <map>
 #include <random>
 
+#include "common/image/plugin_api.h"
 #include "common/util/check.h"
+#include "common/util/file.h"
 #include "tests/scratch.h"
 
 namespace zc::image {
@@ -32,6 +36,22 @@ FloatImage Gradient(int w, int h, int channels) {
   for (size_t i = 0; i < img.pixels.size(); ++i)
     img.pixels[i] = static_cast<float>(i % 300) / 280.0f - 0.03f;  // spills below 0 and above 1
   return img;
+}
+
+// A PNG file's chunks in order, by type and content, the pixel stream (IDAT) by type only.
+std::vector<std::string> PngChunksOtherThanPixels(const std::string& path) {
+  const std::vector<uint8_t> bytes = ReadFileBytes(path);
+  std::vector<std::string> chunks;
+  size_t at = 8;
+  while (at + 12 <= bytes.size()) {
+    const uint8_t* p = bytes.data() + at;
+    const size_t length = (size_t{p[0]} << 24) | (size_t{p[1]} << 16) | (size_t{p[2]} << 8) | p[3];
+    if (at + 12 + length > bytes.size()) break;
+    const std::string type(p + 4, p + 8);
+    chunks.push_back(type == "IDAT" ? type : type + ":" + std::string(p + 8, p + 8 + length));
+    at += 12 + length;
+  }
+  return chunks;
 }
 
 TEST(ImageIo, ToByteRoundsAndClamps) {
@@ -165,6 +185,58 @@ TEST(ImageIo, ErrorsNameTheFile) {
   // Nothing half-written is left behind.
   for (const auto& entry : fs::directory_iterator(dir.path()))
     EXPECT_THAT(entry.path().filename().string(), ::testing::Not(HasSubstr(".tmp-")));
+}
+
+// PNG output is written with libpng, not the OpenImageIO module: the file must read back as the
+// module's own PNG of the same image did — the same samples and the same metadata — and, for
+// ASCII metadata, hold the same chunks apart from the compressed pixel stream (the module puts
+// UTF-8 into tEXt, which PNG defines as Latin-1; libpng's file has it as iTXt).
+TEST(ImageIo, LibpngPngEqualsTheModulesPng) {
+  void* module = ::dlopen(ZC_IMAGE_MODULE_PATH, RTLD_NOW | RTLD_LOCAL);
+  ASSERT_NE(module, nullptr) << ::dlerror();
+  using Entry = const plugin::Api* (*)();
+  const auto entry = reinterpret_cast<Entry>(::dlsym(module, "zc_image_plugin"));
+  ASSERT_NE(entry, nullptr);
+  const plugin::Api& oiio = *entry();
+  ASSERT_EQ(oiio.version, plugin::kVersion);
+  ScratchDir dir;
+  const plugin::Metadata ascii = {{"zerocast:version", "0.1.0"},
+                                  {"zerocast:volume", "ch2.zcv"},
+                                  {"zerocast:camera", R"({"azimuth":30,"elevation":0})"},
+                                  {"zerocast:transfer_function", std::string(300, 'x')},
+                                  {"Comment", "multi\nline"}};
+  plugin::Metadata utf8 = ascii;
+  utf8[1].second = "Kopf-\xc3\xbc.nii.gz";
+  for (int channels : {1, 2, 3, 4}) {
+    SCOPED_TRACE(channels);
+    const FloatImage img = Gradient(37, 23, channels);
+    const std::string ours = dir.File(Cat("ours", std::to_string(channels), ".png"));
+    const std::string theirs = dir.File(Cat("oiio", std::to_string(channels), ".png"));
+    for (const plugin::Metadata* meta : {&ascii, const_cast<const plugin::Metadata*>(&utf8)}) {
+      WriteImage(ours, img, *meta);
+      ASSERT_EQ(oiio.write_image(theirs, img, *meta), "");
+      const Image2D a = ReadImage(ours), b = ReadImage(theirs);
+      EXPECT_EQ(a.width, b.width);
+      EXPECT_EQ(a.height, b.height);
+      EXPECT_EQ(a.channels, b.channels);
+      EXPECT_EQ(a.bits, 8);
+      EXPECT_TRUE(a.data == b.data);
+      EXPECT_EQ(ReadImageMetadata(ours), ReadImageMetadata(theirs));
+      if (meta == &ascii) {
+        EXPECT_EQ(PngChunksOtherThanPixels(ours), PngChunksOtherThanPixels(theirs));
+      }
+    }
+  }
+}
+
+TEST(ImageIo, PngRefusesAKeyPngCannotHold) {
+  ScratchDir dir;
+  const std::string msg = ErrorOf([&] {
+    WriteImage(dir.File("k.png"), Gradient(2, 2, 3), {{std::string(80, 'k'), "v"}});
+  });
+  EXPECT_THAT(msg, HasSubstr("k.png"));
+  EXPECT_THAT(msg, HasSubstr("PNG keyword"));
+  EXPECT_FALSE(fs::exists(dir.File("k.png")));
 }
 
 }  // namespace
