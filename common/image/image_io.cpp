@@ -1,7 +1,7 @@
 // The image API, without OpenImageIO: 8-bit PNG output goes through libpng (png_file.h); the
 // rest is done by the zc_image_oiio module, loaded on first use (dlopen), so OpenImageIO's
-// ~260 shared libraries are mapped only by a process that reads an image or writes EXR/TIFF,
-// and only from then on.
+// shared libraries are mapped only by a process that reads an image or writes EXR/TIFF, and
+// only from then on.
 #include "common/image/image_io.h"
 
 #include <dlfcn.h>
