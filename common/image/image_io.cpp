@@ -1,6 +1,7 @@
-// The image API, without OpenImageIO: the work is done by the zc_image_oiio module, loaded
-// on first use (dlopen), so OpenImageIO's ~260 shared libraries (~110 MB resident here) are
-// mapped only by a process that reads or writes an image, and only from then on.
+// The image API, without OpenImageIO: 8-bit PNG output goes through libpng (png_file.h); the
+// rest is done by the zc_image_oiio module, loaded on first use (dlopen), so OpenImageIO's
+// shared libraries are mapped only by a process that reads an image or writes EXR/TIFF, and
+// only from then on.
 #include "common/image/image_io.h"
 
 #include <dlfcn.h>
@@ -12,13 +13,16 @@
 
 #include "common/image/formats.h"
 #include "common/image/plugin_api.h"
+#include "common/image/png_file.h"
 #include "common/util/check.h"
 
 namespace zc::image {
 namespace {
 
 // Where the module is looked for: $ZC_IMAGE_PLUGIN if set (only there); else next to the
-// running executable; else where this build put it.
+// running executable (a build tree, a flat copy); else where an installed tree keeps it,
+// relative to the executable (`cmake --install --prefix` may put the tree anywhere); else where
+// this build put it.
 const plugin::Api& Plugin() {
   static const plugin::Api* api = [] {
     std::vector<std::string> candidates;
@@ -28,7 +32,11 @@ const plugin::Api& Plugin() {
     } else {
       std::error_code ec;
       const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-      if (!ec) candidates.push_back((exe.parent_path() / "libzc_image_oiio.so").string());
+      if (!ec) {
+        candidates.push_back((exe.parent_path() / "libzc_image_oiio.so").string());
+        candidates.push_back(
+            (exe.parent_path() / ZC_IMAGE_PLUGIN_FROM_BINDIR).lexically_normal().string());
+      }
       candidates.emplace_back(ZC_IMAGE_PLUGIN_PATH);
     }
     for (const std::string& path : candidates) {
@@ -69,6 +77,11 @@ Image2D ReadImage(const std::string& path) {
 
 void WriteImage(const std::string& path, const FloatImage& image,
                 const std::vector<std::pair<std::string, std::string>>& metadata) {
+  if (Extension(path) == ".png") {  // the common case, without loading OpenImageIO
+    CheckWritable(path, image);
+    WritePng8(path, image.width, image.height, image.channels, QuantizedSamples(image), metadata);
+    return;
+  }
   Check(Plugin().write_image(path, image, metadata));
 }
 

@@ -168,19 +168,33 @@ TEST_F(Cli, RenderWritesImageJsonAndProvenance) {
   EXPECT_TRUE(zc::image::ReadImage(P("a.png")).data == zc::image::ReadImage(P("b.png")).data);
 }
 
-// The image module (OpenImageIO) is loaded only to write the image: a render maps none of
-// its libraries, and a missing module is a clear error that names the way to point at it.
-TEST_F(Cli, ImageModuleIsLoadedOnlyToWriteAndAMissingOneIsAClearError) {
+// The image module (OpenImageIO) is loaded only for what needs it: a render to PNG maps none
+// of its libraries (libpng writes the file), one to EXR or TIFF loads it to write the image,
+// and a missing module is then a clear error that names the way to point at it.
+TEST_F(Cli, ImageModuleIsLoadedOnlyForExrOrTiffAndAMissingOneIsAClearError) {
   const auto v = zc::test::Phantom({20, 18, 16}, zc::volume::VoxelType::kU16, 4000);
   zc::volume::WriteVolume(v, P("vol.nrrd"));
   ASSERT_EQ(RunCli("compress " + P("vol.nrrd") + " -o " + P("vol.zcv") + " --quiet").status, 0);
-  auto r = zc::test::RunCommand("ZC_IMAGE_PLUGIN=" + P("no_such_module.so") + " " +
-                                std::string(ZC_CLI_PATH) + " render " + P("vol.zcv") + " -o " +
-                                P("x.png") + " --size 16x16");
-  EXPECT_EQ(r.status, 1) << r.out;
-  EXPECT_NE(r.out.find("cannot load the image module"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("ZC_IMAGE_PLUGIN"), std::string::npos) << r.out;
-  EXPECT_FALSE(fs::exists(P("x.png")));
+  const std::string missing = "ZC_IMAGE_PLUGIN=" + P("no_such_module.so") + " ";
+  auto r = zc::test::RunCommand(missing + "LD_DEBUG=files " + std::string(ZC_CLI_PATH) +
+                                " render " + P("vol.zcv") + " -o " + P("x.png") + " --size 16x16");
+  EXPECT_EQ(r.status, 0) << r.out;
+  EXPECT_TRUE(fs::exists(P("x.png")));
+  EXPECT_EQ(r.out.find("libzc_image_oiio"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("libOpenImageIO"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("libpng"), std::string::npos) << "LD_DEBUG shows no libraries: " << r.out;
+  r = zc::test::RunCommand("LD_DEBUG=files " + std::string(ZC_CLI_PATH) + " render " +
+                           P("vol.zcv") + " -o " + P("x.tif") + " --size 16x16");
+  EXPECT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("libzc_image_oiio"), std::string::npos) << r.out;
+  for (const char* ext : {".exr", ".tif"}) {
+    r = zc::test::RunCommand(missing + std::string(ZC_CLI_PATH) + " render " + P("vol.zcv") +
+                             " -o " + P(std::string("y") + ext) + " --size 16x16");
+    EXPECT_EQ(r.status, 1) << r.out;
+    EXPECT_NE(r.out.find("cannot load the image module"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("ZC_IMAGE_PLUGIN"), std::string::npos) << r.out;
+    EXPECT_FALSE(fs::exists(P(std::string("y") + ext)));
+  }
   // An output the writer does not know is refused before anything renders, by its list.
   r = RunCli("render " + P("vol.zcv") + " -o " + P("x.jpg") + " --size 16x16");
   EXPECT_EQ(r.status, 1) << r.out;
@@ -190,6 +204,34 @@ TEST_F(Cli, ImageModuleIsLoadedOnlyToWriteAndAMissingOneIsAClearError) {
   r = zc::test::RunCommand("ldd " + std::string(ZC_CLI_PATH));
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_EQ(r.out.find("libOpenImageIO"), std::string::npos) << r.out;
+}
+
+// ZEROCAST_MASTER stands in for --master (in the form the master prints, or HOST alone for
+// the default port); a bad value is an error naming the variable; with neither it is a usage
+// error.
+TEST_F(Cli, FarmCommandsTakeTheMasterFromTheEnvironment) {
+  const std::string cli = std::string(ZC_CLI_PATH);
+  auto r = zc::test::RunCommand("env -u ZEROCAST_MASTER " + cli + " workers");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("--master"), std::string::npos) << r.out;
+  r = zc::test::RunCommand("ZEROCAST_MASTER=zc://127.0.0.1:1 " + cli + " workers");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("cannot reach the master at zc://127.0.0.1:1"), std::string::npos) << r.out;
+  r = zc::test::RunCommand("ZEROCAST_MASTER=http://127.0.0.1:1 " + cli + " jobs");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("ZEROCAST_MASTER: 'http://127.0.0.1:1' is not [zc://]HOST[:PORT]"),
+            std::string::npos)
+      << r.out;
+  r = zc::test::RunCommand("ZEROCAST_MASTER=http://127.0.0.1:1 " + cli +
+                           " volumes --master zc://127.0.0.1:1");  // the flag wins
+  EXPECT_NE(r.out.find("cannot reach the master at zc://127.0.0.1:1"), std::string::npos) << r.out;
+  r = zc::test::RunCommand("ZEROCAST_MASTER=127.0.0.1:1 ZEROCAST_TOKEN_FILE=" + P("no_token") +
+                           " " + cli + " workers");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find(P("no_token")), std::string::npos) << r.out;
+  r = zc::test::RunCommand(cli + " --version");
+  EXPECT_EQ(r.status, 0) << r.out;
+  EXPECT_EQ(r.out.rfind("zerocast ", 0), 0u) << r.out;
 }
 
 TEST_F(Cli, RenderRefusesBadArguments) {
