@@ -21,22 +21,23 @@ void RegisterCompress(CLI::App& app) {
   CLI::App* cmd =
       app.add_subcommand("compress", "Encode a volume file as a .zcv (zero-bit encoding)");
   cmd->add_option("INPUT", args->input,
-                  "volume: .nii[.gz], .nrrd/.nhdr, .raw (+ flags or .json sidecar), a directory of "
-                  "TIFF/PNG slices or a DICOM series directory")
+                  "volume: .nii[.gz], .hdr/.img, .nrrd/.nhdr, .mha/.mhd, .raw (+ flags or .json "
+                  "sidecar), a directory of TIFF/PNG slices or a DICOM series directory")
       ->required();
   cmd->add_option("-o,--output", args->output, "output .zcv file")->required();
   cmd->add_option("--target", args->target,
-                  "fraction of wavelet detail coefficients kept, e.g. 7% (100% = lossless)")
+                  "share of wavelet detail coefficients kept: a percentage (7%, 100% = "
+                  "lossless) or a fraction with a decimal point (0.07)")
       ->capture_default_str();
   cmd->add_option("--threads", args->threads, "encoder threads (default: hardware threads)");
   cmd->add_flag("--quiet", args->quiet, "print nothing on success");
   args->flags.Add(cmd);
   cmd->callback([args] {
-    const volume::RawOptions raw = args->flags.ToRawOptions();
     codec::EncodeOptions options;
-    options.target = ParsePercent(args->target, "--target");
+    options.target = ParseTarget(args->target);
     options.threads = args->threads;
-    const volume::Volume vol = volume::ReadVolume(args->input, raw);
+    args->flags.ToRawOptions();  // flag errors before the (possibly long) read
+    const volume::Volume vol = args->flags.Read(args->input);
     ProgressBar bar("compress", 1000, !args->quiet);
     options.progress = [&bar](double f) { bar.Set(static_cast<int64_t>(f * 1000)); };
     const codec::EncodedVolume encoded = codec::Encode(vol, options);

@@ -7,6 +7,8 @@
 #include "client/volume_flags.h"
 #include "common/codec/decode.h"
 #include "common/codec/zcv_file.h"
+#include "common/util/check.h"
+#include "common/util/strings.h"
 #include "common/volume/io.h"
 
 namespace zc::client {
@@ -15,6 +17,68 @@ namespace {
 // JSON has no infinity: an exact reconstruction reports psnr_db as null.
 nlohmann::json Finite(double v) {
   return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
+}
+
+// The orientation keys of inspect's JSON and its text line, for a volume's affine and source.
+struct OrientationReport {
+  std::string letters, source, text;
+  volume::Affine affine{};
+};
+OrientationReport ReportOrientation(bool has_orientation, const volume::Affine& orientation,
+                                    volume::OrientationSource source,
+                                    const std::array<double, 3>& spacing) {
+  OrientationReport r;
+  r.affine = has_orientation ? orientation : volume::IndexAffine(spacing);
+  r.letters = volume::OrientationLetters(r.affine);
+  r.source =
+      volume::OrientationSourceName(has_orientation ? source : volume::OrientationSource::kNone);
+  r.text = has_orientation ? r.letters + ", from " + r.source
+                           : "none (index x spacing: index axes read as R, A, S)";
+  return r;
+}
+
+void AddOrientation(const OrientationReport& r, nlohmann::json& j) {
+  j["orientation"] = r.letters;
+  j["orientation_source"] = r.source;
+  std::vector<std::vector<double>> rows;
+  for (int row = 0; row < 4; ++row)
+    rows.push_back(
+        {r.affine[static_cast<size_t>(row * 4)], r.affine[static_cast<size_t>(row * 4 + 1)],
+         r.affine[static_cast<size_t>(row * 4 + 2)], r.affine[static_cast<size_t>(row * 4 + 3)]});
+  j["affine"] = rows;
+}
+
+// inspect of an input volume (not a .zcv): what the reader made of it.
+void InspectInput(const std::string& path, const VolumeFlags& flags, bool json) {
+  const volume::Volume v = flags.Read(path);
+  const volume::ValueRange range = volume::StoredRange(v);
+  const OrientationReport o =
+      ReportOrientation(v.has_orientation, v.orientation, v.orientation_source, v.spacing);
+  nlohmann::json j;
+  j["file"] = path;
+  j["dims"] = {v.dims[0], v.dims[1], v.dims[2]};
+  j["spacing"] = {v.spacing[0], v.spacing[1], v.spacing[2]};
+  j["voxel_type"] = volume::VoxelTypeName(v.type);
+  j["channels"] = v.channels;
+  j["uncompressed_bytes"] = v.ByteSize();
+  j["value_range"] = {range.min * v.rescale_slope + v.rescale_intercept,
+                      range.max * v.rescale_slope + v.rescale_intercept};
+  j["rescale"] = {v.rescale_slope, v.rescale_intercept};
+  AddOrientation(o, j);
+  j["notices"] = v.notices;
+  if (json) {
+    std::printf("%s\n", j.dump(2).c_str());
+    return;
+  }
+  std::printf("file              %s\n", path.c_str());
+  std::printf("dims              %lld x %lld x %lld, %s x %d, spacing %g x %g x %g\n",
+              static_cast<long long>(v.dims[0]), static_cast<long long>(v.dims[1]),
+              static_cast<long long>(v.dims[2]), volume::VoxelTypeName(v.type), v.channels,
+              v.spacing[0], v.spacing[1], v.spacing[2]);
+  std::printf("value range       %g .. %g (data units)\n", j["value_range"][0].get<double>(),
+              j["value_range"][1].get<double>());
+  std::printf("orientation       %s\n", o.text.c_str());
+  std::printf("affine            %s\n", volume::FormatAffine(o.affine).c_str());
 }
 
 }  // namespace
@@ -27,15 +91,19 @@ void RegisterInspect(CLI::App& app) {
     VolumeFlags flags;
   };
   auto args = std::make_shared<Args>();
-  CLI::App* cmd =
-      app.add_subcommand("inspect", "Describe a .zcv file; --against measures its error");
-  cmd->add_option("FILE", args->input, ".zcv file")->required();
+  CLI::App* cmd = app.add_subcommand(
+      "inspect", "Describe a .zcv file (--against measures its error) or any input volume");
+  cmd->add_option("FILE", args->input, ".zcv file, or any input `compress` reads")->required();
   cmd->add_option("--against", args->against,
                   "original volume to compare with (any readable input; raw flags apply to it)");
   cmd->add_flag("--json", args->json, "print one JSON object");
   cmd->add_option("--threads", args->threads, "decoder threads for --against");
   args->flags.Add(cmd);
   cmd->callback([args] {
+    if (!EndsWith(ToLower(args->input), ".zcv")) {
+      if (!args->against.empty()) throw Error("--against needs a .zcv FILE");
+      return InspectInput(args->input, args->flags, args->json);
+    }
     const auto file = codec::ZcvFile::Open(args->input);
     const codec::VolumeInfo& info = file->info();
     const auto parts = file->volume().MeasureParts();
@@ -49,6 +117,9 @@ void RegisterInspect(CLI::App& app) {
     j["spacing"] = {info.spacing[0], info.spacing[1], info.spacing[2]};
     j["voxel_type"] = volume::VoxelTypeName(info.voxel_type);
     j["channels"] = info.channels;
+    const OrientationReport orientation = ReportOrientation(info.has_orientation, info.orientation,
+                                                            info.orientation_source, info.spacing);
+    AddOrientation(orientation, j);
     j["uncompressed_bytes"] = info.UncompressedBytes();
     j["compressed_bytes"] = file->file_size();
     j["ratio"] = ratio;
@@ -79,7 +150,7 @@ void RegisterInspect(CLI::App& app) {
     j["null_cell_fraction"] =
         static_cast<double>(parts.null_cells) / static_cast<double>(parts.cells);
     if (!args->against.empty()) {
-      const volume::Volume original = volume::ReadVolume(args->against, args->flags.ToRawOptions());
+      const volume::Volume original = args->flags.Read(args->against);
       const volume::Volume decoded = codec::DecodeToVolume(file->volume(), args->threads);
       const codec::ErrorStats e = codec::CompareVolumes(original, decoded);
       j["rmse"] = e.rmse;
@@ -99,6 +170,8 @@ void RegisterInspect(CLI::App& app) {
                 static_cast<long long>(info.dims[2]), volume::VoxelTypeName(info.voxel_type),
                 info.channels, info.spacing[0], info.spacing[1], info.spacing[2]);
     std::printf("value range       %g .. %g (data units)\n", info.data_min, info.data_max);
+    std::printf("orientation       %s\n", orientation.text.c_str());
+    std::printf("affine            %s\n", volume::FormatAffine(orientation.affine).c_str());
     std::printf(
         "size              %llu bytes of %lld uncompressed: ratio %.2f:1, %.3f bits/voxel\n",
         static_cast<unsigned long long>(file->file_size()),

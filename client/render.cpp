@@ -3,6 +3,7 @@
 #include <cstring>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "client/commands.h"
 #include "client/farm_connection.h"
@@ -29,6 +30,8 @@ struct Rendered {
   double master_seconds = 0;                // farm only: the master's job start → last tile
   uint32_t background_tiles = 0;            // farm only: tiles the master filled itself
   proto::FrameResult totals;                // farm only: the master's totals (no pixels)
+  std::optional<volume::Affine> affine;     // the volume's index → world affine
+  std::string orientation_source = "none";  // where it came from (orientation.h names)
 };
 
 }  // namespace
@@ -40,7 +43,7 @@ void RegisterRender(CLI::App& app) {
     bool shade = false, no_shade = false, alpha = false, stats = false, json = false,
          no_skip = false, redistribute = false;
     int threads = 0;
-    std::string master, token_file;
+    std::string master, token_file, view;
     VolumeFlags flags;
   };
   auto args = std::make_shared<Args>();
@@ -51,9 +54,19 @@ void RegisterRender(CLI::App& app) {
       ->required();
   cmd->add_option("-o,--output", args->output, "image: .png, .exr, .tif")->required();
   cmd->add_option("--size", args->size, "WxH pixels")->capture_default_str();
-  cmd->add_option("--azimuth", args->azimuth, "degrees; 0 looks along +y")->capture_default_str();
-  cmd->add_option("--elevation", args->elevation, "degrees in [-90, 90]; positive looks down")
-      ->capture_default_str();
+  CLI::Option* azimuth =
+      cmd->add_option("--azimuth", args->azimuth,
+                      "degrees about the patient's superior axis; 0 is the anterior view, 90 the "
+                      "patient's left side")
+          ->capture_default_str();
+  CLI::Option* elevation =
+      cmd->add_option("--elevation", args->elevation, "degrees in [-90, 90]; positive looks down")
+          ->capture_default_str();
+  cmd->add_option("--view", args->view,
+                  "a named view: anterior, posterior, left, right, superior, inferior (instead of "
+                  "--azimuth/--elevation)")
+      ->excludes(azimuth)
+      ->excludes(elevation);
   cmd->add_option("--zoom", args->zoom, "magnification")->capture_default_str();
   cmd->add_option("--perspective", args->fov,
                   "perspective camera with this field of view (degrees)");
@@ -96,6 +109,11 @@ void RegisterRender(CLI::App& app) {
     req.width = static_cast<int>(size[0]);
     req.height = static_cast<int>(size[1]);
     req.camera = {args->azimuth, args->elevation, args->zoom, args->fov};
+    if (!args->view.empty()) {
+      render::ApplyView(args->view, &req.camera);  // a view is a pair of angles, here and on a farm
+      args->azimuth = req.camera.azimuth_deg;
+      args->elevation = req.camera.elevation_deg;
+    }
     render::ValidateCameraParams(req.camera);
     req.step = args->step;
     req.ert = args->ert;
@@ -117,10 +135,11 @@ void RegisterRender(CLI::App& app) {
       if (args->threads != 0)
         throw Error("--threads applies to local renders; farm workers use their own --threads");
       if (args->no_skip) throw Error("--no-skip applies to local renders only");
-      if (!args->flags.dims.empty() || !args->flags.type.empty() || !args->flags.spacing.empty())
+      if (!args->flags.dims.empty() || !args->flags.type.empty() || !args->flags.spacing.empty() ||
+          !args->flags.orientation.empty() || args->flags.volume_index != 0)
         throw Error(
-            "--dims/--type/--spacing describe a local raw file; with --master, VOLUME names a "
-            "volume the master serves");
+            "--dims/--type/--spacing/--orientation/--volume-index describe a local input file; "
+            "with --master, VOLUME names a volume the master serves");
       // Farm render: the master hands our tiles to its workers; the image is written here.
       proto::JobSubmit job;
       job.set_volume(args->volume);
@@ -156,6 +175,14 @@ void RegisterRender(CLI::App& app) {
       proto::Envelope m = conn.ReceiveOrThrow();
       if (!m.has_job_accepted()) throw Error("the master did not accept the job");
       out.volume_sha256 = m.job_accepted().volume_sha256();
+      if (m.job_accepted().index_to_world_size() == 12) {
+        volume::Affine affine{};
+        for (int i = 0; i < 12; ++i)
+          affine[static_cast<size_t>(i)] = m.job_accepted().index_to_world(i);
+        affine[15] = 1.0;
+        out.affine = affine;
+        out.orientation_source = m.job_accepted().orientation_source();
+      }
       std::unique_ptr<ProgressBar> bar;
       // The frame arrives in bands of rows; the last band carries the totals.
       FloatBuffer pixels;
@@ -224,8 +251,7 @@ void RegisterRender(CLI::App& app) {
       if (is_zcv)
         zcv = codec::ZcvFile::Open(args->volume);
       else
-        dense_volume = std::make_unique<volume::Volume>(
-            volume::ReadVolume(args->volume, args->flags.ToRawOptions()));
+        dense_volume = std::make_unique<volume::Volume>(args->flags.Read(args->volume));
       const auto t0 = std::chrono::steady_clock::now();
       std::unique_ptr<render::VolumeSource> source;
       if (is_zcv)
@@ -246,6 +272,12 @@ void RegisterRender(CLI::App& app) {
       bar.Finish();
       out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       if (zcv) out.volume_sha256 = zcv->Sha256();
+      out.affine = source->frame().affine();
+      const auto src = zcv ? (zcv->info().has_orientation ? zcv->info().orientation_source
+                                                          : volume::OrientationSource::kNone)
+                           : (dense_volume->has_orientation ? dense_volume->orientation_source
+                                                            : volume::OrientationSource::kNone);
+      out.orientation_source = volume::OrientationSourceName(src);
     }
     const render::Frame& frame = out.frame;
     const double seconds = out.seconds;
@@ -266,6 +298,18 @@ void RegisterRender(CLI::App& app) {
         {"zerocast:ert", std::to_string(req.ert)},
     };
     if (!out.volume_sha256.empty()) meta.emplace_back("zerocast:volume_sha256", out.volume_sha256);
+    const std::string view = render::ViewName(req.camera);
+    meta.emplace_back("zerocast:view", view.empty() ? "custom" : view);
+    if (out.affine) {
+      const bool oriented = out.orientation_source != "none";
+      meta.emplace_back("zerocast:world_frame",
+                        oriented ? "RAS mm (patient), orientation " +
+                                       volume::OrientationLetters(*out.affine) + " from " +
+                                       out.orientation_source
+                                 : "RAS mm (patient) assumed: no orientation, index axes read "
+                                   "as R, A, S");
+      meta.emplace_back("zerocast:affine", volume::FormatAffine(*out.affine));
+    }
     if (!args->master.empty()) meta.emplace_back("zerocast:master", args->master);
     image::WriteImage(args->output, img, meta);
 

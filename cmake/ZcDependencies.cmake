@@ -19,3 +19,12 @@ if(_oiio_inc)
 endif()
 
 find_package(GDCM REQUIRED CONFIG)
+
+# nifti_clib (Debian libnifti2-dev): NIfTI-1/-2 and Analyze headers and orientation matrices.
+# Found by hand: its CMake package names tool executables that a -dev install lacks.
+find_path(NIFTI_INCLUDE_DIR nifti2_io.h PATH_SUFFIXES nifti REQUIRED)
+find_library(NIFTI2_LIBRARY nifti2 REQUIRED)
+find_library(ZNZ_LIBRARY znz REQUIRED)
+add_library(zc_nifti INTERFACE)
+target_include_directories(zc_nifti SYSTEM INTERFACE ${NIFTI_INCLUDE_DIR})
+target_link_libraries(zc_nifti INTERFACE ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY} ZLIB::ZLIB)

@@ -32,8 +32,8 @@ constexpr uint32_t kPreAuthMaxFrame = 64 * 1024;
 struct VolumeEntry {
   std::string path, name, stem, sha256;
   uint64_t size = 0;
-  std::array<int64_t, 3> dims{};  // from the header: which tiles' rays miss the volume
-  std::array<double, 3> spacing{};
+  render::WorldFrame frame;        // from the header: which tiles' rays miss the volume
+  std::string orientation_source;  // its name (orientation.h), for clients' image metadata
 };
 
 }  // namespace
@@ -139,12 +139,13 @@ struct Master::State {
       try {
         if (old != volumes.end()) {
           v.sha256 = old->sha256;
-          v.dims = old->dims;
-          v.spacing = old->spacing;
+          v.frame = old->frame;
+          v.orientation_source = old->orientation_source;
         } else {
           const codec::VolumeInfo info = codec::ReadZcvInfo(v.path);  // validates the header
-          v.dims = info.dims;
-          v.spacing = info.spacing;
+          v.frame = render::FrameOf(info);
+          v.orientation_source = volume::OrientationSourceName(
+              info.has_orientation ? info.orientation_source : volume::OrientationSource::kNone);
           v.sha256 = Sha256FileHex(v.path);
         }
       } catch (const Error& err) {
@@ -434,10 +435,10 @@ struct Master::State {
     // Tiles whose rays all miss the volume are the background: filled here, never sent out
     // (the renderer's own test, so the pixels are the ones a worker would send).
     const render::Camera camera({req.azimuth(), req.elevation(), req.zoom(), req.perspective_fov()},
-                                v->dims, v->spacing, static_cast<int>(req.width()),
+                                v->frame, static_cast<int>(req.width()),
                                 static_cast<int>(req.height()));
-    const std::vector<uint8_t> background =
-        render::BackgroundTiles(camera, render::SampleDelta(req.step(), v->spacing), job->tiles);
+    const std::vector<uint8_t> background = render::BackgroundTiles(
+        camera, render::SampleDelta(req.step(), v->frame.spacing()), job->tiles);
     scheduler.AddJob(job->id, static_cast<uint32_t>(job->tiles.size()), &background);
     job->channels = req.alpha() ? 4 : 3;
     job->pixel_bytes = static_cast<size_t>(job->channels) * farm::SampleBytes(req.pixel_format());
@@ -455,6 +456,9 @@ struct Master::State {
     proto::Envelope a;
     a.mutable_job_accepted()->set_job_id(job->id);
     a.mutable_job_accepted()->set_volume_sha256(v->sha256);
+    for (int i = 0; i < 12; ++i)
+      a.mutable_job_accepted()->add_index_to_world(v->frame.affine()[static_cast<size_t>(i)]);
+    a.mutable_job_accepted()->set_orientation_source(v->orientation_source);
     p.session->Deliver(a);
     jobs.push_back(std::move(job));
     // Members load their part at once (before any tile): their peers will ask for it.

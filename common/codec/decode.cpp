@@ -22,6 +22,7 @@ volume::Volume DecodeToVolume(const CompressedVolume& cv, int threads) {
   v.rescale_intercept = info.rescale_intercept;
   v.has_orientation = info.has_orientation;
   v.orientation = info.orientation;
+  v.orientation_source = info.orientation_source;
   v.source = cv.source();
   v.data.resize(v.ByteSize());
   const auto bc = cv.block_counts();

@@ -321,6 +321,7 @@ EncodedVolume Encode(const Volume& vol, const EncodeOptions& options) {
   info.fixed_offset = source.fixed_offset();
   info.has_orientation = vol.has_orientation;
   info.orientation = vol.orientation;
+  info.orientation_source = vol.orientation_source;
   info.target = options.target;
   info.lossless = options.target >= 1.0;
   info.details_total = static_cast<uint64_t>(

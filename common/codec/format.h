@@ -56,8 +56,10 @@ struct VolumeInfo {
   double fixed_scale = 1.0, fixed_offset = 0.0;         // f32 fixed-point mapping (stored units)
   std::array<int32_t, 3> sample_min{}, sample_max{};    // per codec channel, of the original
   double data_min = 0.0, data_max = 0.0;  // original values in data units (scalar or luma)
+  // The index → RAS world affine (volume::Volume's, orientation.h) when the source had one.
   bool has_orientation = false;
   std::array<double, 16> orientation{};
+  volume::OrientationSource orientation_source = volume::OrientationSource::kNone;
   // Codec parameters.
   double target = 0.07;        // requested fraction of detail coefficients kept
   bool lossless = false;       // target 100%: every coefficient exact

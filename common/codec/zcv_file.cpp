@@ -80,7 +80,7 @@ void WriteHeaderFields(ByteWriter& w, const VolumeInfo& info) {
   for (auto v : info.sample_max) w.I32(v);
   w.F64(info.data_min);
   w.F64(info.data_max);
-  w.U8(info.has_orientation ? 1 : 0);
+  w.U8(info.has_orientation ? static_cast<uint8_t>(info.orientation_source) : 0);
   for (auto v : info.orientation) w.F64(v);
   w.F64(info.target);
   w.F64(info.threshold);
@@ -94,7 +94,7 @@ void WriteHeaderFields(ByteWriter& w, const VolumeInfo& info) {
   for (auto h : info.histogram) w.U64(h);
 }
 
-VolumeInfo ReadHeaderFields(ByteReader& r, const std::string& name) {
+VolumeInfo ReadHeaderFields(ByteReader& r, const std::string& name, uint32_t version) {
   VolumeInfo info;
   auto bad = [&](const std::string& what) {
     throw Error(name + ": corrupt header section: " + what);
@@ -130,8 +130,25 @@ VolumeInfo ReadHeaderFields(ByteReader& r, const std::string& name) {
   }
   info.data_min = r.F64();
   info.data_max = r.F64();
-  info.has_orientation = r.U8() != 0;
+  const uint8_t orientation_source = r.U8();
   for (auto& v : info.orientation) v = r.F64();
+  if (version >= 4 && orientation_source != 0) {
+    if (orientation_source > volume::kMaxOrientationSource)
+      bad("unknown orientation source " + std::to_string(orientation_source));
+    info.orientation_source = static_cast<volume::OrientationSource>(orientation_source);
+    info.has_orientation = true;
+    try {
+      volume::CheckAffine(info.orientation, "orientation");
+    } catch (const Error& e) {
+      bad(e.what());
+    }
+    const auto s = volume::ColumnLengths(info.orientation);
+    for (int a = 0; a < 3; ++a)
+      if (std::fabs(s[a] - info.spacing[a]) > 1e-6 * s[a])
+        bad("spacing disagrees with the orientation");
+  } else {
+    info.orientation = {};  // version 3 carried it without applying it: index × spacing
+  }
   info.target = r.F64();
   info.threshold = r.F64();
   info.step_level1 = r.I32();
@@ -234,9 +251,10 @@ void ZcvFile::Load() {
   if (std::memcmp(b.data(), kMagic, 8) != 0)
     throw Error(n + ": not a .zcv file (bad magic in header section)");
   const uint32_t version = Load32(b, 8);
-  if (version != kZcvVersion)
+  if (version < kOldestZcvVersion || version > kZcvVersion)
     throw Error(n + ": unsupported .zcv version " + std::to_string(version) +
-                " (this build reads version " + std::to_string(kZcvVersion) + ")");
+                " (this build reads versions " + std::to_string(kOldestZcvVersion) + " to " +
+                std::to_string(kZcvVersion) + ")");
   header_length_ = Load32(b, 12);
   if (header_length_ < 16 + kDirectoryBytes || header_length_ > b.size())
     throw Error(n + ": header section truncated or corrupt (header length " +
@@ -285,7 +303,7 @@ void ZcvFile::Load() {
   for (int s = 0; s < 3; ++s)
     if (Crc32(b.subspan(offsets_[s], lengths_[s])) != Load32(b, t + 12 + 4 * s))
       throw Error(n + ": " + kSectionNames[s] + " section checksum mismatch (the file is corrupt)");
-  VolumeInfo info = ReadHeaderFields(r, n);
+  VolumeInfo info = ReadHeaderFields(r, n, version);
   volume_ = std::make_unique<CompressedVolume>(info, b.subspan(offsets_[0], lengths_[0]),
                                                b.subspan(offsets_[1], lengths_[1]),
                                                b.subspan(offsets_[2], lengths_[2]), n);

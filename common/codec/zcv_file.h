@@ -1,7 +1,8 @@
 // The .zcv container (DESIGN §5), little-endian:
 //
 //   header    magic "ZCVOL\r\n\x1a", u32 version, u32 header length, the VolumeInfo fields
-//             (dims, spacing, type, channels, rescale, value ranges, orientation, codec
+//             (dims, spacing, type, channels, rescale, value ranges, orientation source and
+//             affine, codec
 //             parameters, measured error, 256-bin histogram) and the section directory
 //             (offset and length of the block table, octree and payload)
 //   block table  16 bytes per block (format.h BlockEntry)
@@ -26,7 +27,11 @@
 
 namespace zc::codec {
 
-inline constexpr uint32_t kZcvVersion = 3;  // 2: supercell segments; 3: 48-byte octree entries
+// 2: supercell segments; 3: 48-byte octree entries; 4: the orientation is applied (patient
+// space, DESIGN §3) and its byte names its source. Version 3 files still open: their
+// orientation was only carried, so they read as index × spacing (no orientation).
+inline constexpr uint32_t kZcvVersion = 4;
+inline constexpr uint32_t kOldestZcvVersion = 3;
 inline constexpr size_t kZcvTrailerBytes = 36;
 
 std::vector<uint8_t> SerializeZcv(const EncodedVolume& encoded);

@@ -19,6 +19,7 @@ PartitionedSource::PartitionedSource(const codec::CompressedVolume& volume, Peer
            (owned_->part().index == plan_.part.index && owned_->part().count == plan_.part.count));
   dims_ = ranges_.dims();
   spacing_ = ranges_.spacing();
+  frame_ = ranges_.frame();
   rgb_ = ranges_.rgb();
   value_scale_ = ranges_.value_scale();
   value_offset_ = ranges_.value_offset();

@@ -3,6 +3,7 @@
 # nlohmann_json::nlohmann_json (transfer_function.cpp parses TF files).
 set(ZC_RENDER_CAMERA_TF_SOURCES
   ${CMAKE_CURRENT_LIST_DIR}/camera.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/world_frame.cpp
   ${CMAKE_CURRENT_LIST_DIR}/transfer_function.cpp
   ${CMAKE_CURRENT_LIST_DIR}/presets.cpp)
 set(ZC_RENDER_CAMERA_TF_TESTS

@@ -90,27 +90,52 @@ void ValidateCameraParams(const CameraParams& p) {
                 " must be a field of view within (0, 180) degrees");
 }
 
-Camera::Camera(const CameraParams& params, std::array<int64_t, 3> dims,
-               std::array<double, 3> spacing, int width, int height)
-    : params_(params), width_(width), height_(height) {
+namespace {
+
+constexpr NamedView kViews[] = {{"anterior", 0, 0}, {"posterior", 180, 0}, {"left", 90, 0},
+                                {"right", 270, 0},  {"superior", 180, 90}, {"inferior", 0, -90}};
+
+}  // namespace
+
+std::span<const NamedView> NamedViews() {
+  return kViews;
+}
+
+void ApplyView(const std::string& name, CameraParams* params) {
+  std::string names;
+  for (const NamedView& v : kViews) {
+    if (name == v.name) {
+      params->azimuth_deg = v.azimuth_deg;
+      params->elevation_deg = v.elevation_deg;
+      return;
+    }
+    names += std::string(names.empty() ? "" : ", ") + v.name;
+  }
+  throw Error("--view '" + name + "' is not a view (" + names + ")");
+}
+
+std::string ViewName(const CameraParams& params) {
+  for (const NamedView& v : kViews)
+    if (params.azimuth_deg == v.azimuth_deg && params.elevation_deg == v.elevation_deg)
+      return v.name;
+  return "";
+}
+
+Camera::Camera(const CameraParams& params, const WorldFrame& frame, int width, int height)
+    : params_(params), frame_(frame), width_(width), height_(height) {
   ValidateCameraParams(params);
   if (width <= 0 || height <= 0)
     throw Error("--size " + std::to_string(width) + "x" + std::to_string(height) +
                 " must be positive");
-  for (int i = 0; i < 3; ++i) {
-    ZC_CHECK(dims[i] > 0);
-    ZC_CHECK(spacing[i] > 0 && std::isfinite(spacing[i]));
-    box_max_[i] = static_cast<double>(dims[i]) * spacing[i];
-  }
-  center_ = box_max_ * 0.5;
-  radius_ = Length(box_max_) / 2;
+  const Vec3d center = frame_.center();
+  const double radius = frame_.radius();
 
   const double theta = params.azimuth_deg * kDegToRad;
   const double phi = params.elevation_deg * kDegToRad;
   const double cos_phi = std::cos(phi);
-  d_ = {std::sin(theta) * cos_phi, std::cos(theta) * cos_phi, -std::sin(phi)};
+  d_ = {std::sin(theta) * cos_phi, -std::cos(theta) * cos_phi, -std::sin(phi)};
   if (std::abs(cos_phi) < 1e-9) {
-    r_ = {std::cos(theta), -std::sin(theta), 0.0};
+    r_ = {-std::cos(theta), -std::sin(theta), 0.0};
   } else {
     r_ = Normalize(Cross(d_, Vec3d{0, 0, 1}));
   }
@@ -120,11 +145,11 @@ Camera::Camera(const CameraParams& params, std::array<int64_t, 3> dims,
   if (perspective()) {
     const double half_fov = 0.5 * params.perspective_fov_deg * kDegToRad;
     scale_ = 2 * std::tan(half_fov) / min_dim;
-    eye_ = center_ - d_ * ((radius_ / std::sin(half_fov)) / params.zoom);
+    eye_ = center - d_ * ((radius / std::sin(half_fov)) / params.zoom);
   } else {
-    const double h = radius_ / params.zoom;
+    const double h = radius / params.zoom;
     scale_ = 2 * h / min_dim;
-    plane_base_ = center_ - d_ * (2 * radius_);
+    plane_base_ = center - d_ * (2 * radius);
   }
 }
 

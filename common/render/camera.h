@@ -1,12 +1,15 @@
 // The camera of DESIGN §3 and the ray/box arithmetic every renderer must share.
 //
-// World space: the volume's box is [0, n·s]; x, y, z are the grid's first, second and third
-// index axes. Angles are degrees and are converted as deg * (π / 180).
+// World space is the patient's RAS frame in millimetres (world_frame.h places the volume in
+// it): +x the patient's right, +y anterior, +z superior. c is the box centre, R half its
+// diagonal. Angles are degrees and are converted as deg * (π / 180).
 //
-// Basis (double precision): d = (sin θ·cos φ, cos θ·cos φ, −sin φ) for azimuth θ and elevation
+// Basis (double precision): d = (sin θ·cos φ, −cos θ·cos φ, −sin φ) for azimuth θ and elevation
 // φ; right r = Normalize(Cross(d, ẑ)), up u = Cross(r, d). When |cos φ| < 1e-9 (straight down or
-// up) r = (cos θ, −sin θ, 0) exactly. Azimuth 0 / elevation 0 looks along +y with r = +x and
-// u = +z; azimuth 90 looks along +x; elevation 90 looks along −z.
+// up) r = (−cos θ, −sin θ, 0) exactly. Azimuth 0 / elevation 0 is the anterior view: it looks
+// along −y (posterior) with r = −x (the patient's right on the image's left) and u = +z;
+// azimuth grows right-handedly about +z (90 looks along +x: the patient's left side);
+// elevation 90 looks along −z (from above).
 //
 // Pixel (x, y), row 0 at the top, of a W×H image maps to the plane coordinates
 //   a = ((x + 0.5) − W / 2) · scale,  b = (H / 2 − (y + 0.5)) · scale,
@@ -19,6 +22,10 @@
 #include <array>
 #include <cstdint>
 
+#include <span>
+#include <string>
+
+#include "common/render/world_frame.h"
 #include "common/util/math.h"
 
 namespace zc::render {
@@ -35,27 +42,33 @@ struct CameraParams {
 // perspective field of view outside (0, 180).
 void ValidateCameraParams(const CameraParams& params);
 
-struct Ray {
-  Vec3d origin;
-  Vec3d dir;  // unit length (to rounding)
+// DESIGN §3's named views (`--view`), the conventions of 3D Slicer's view buttons: anterior
+// (0, 0), posterior (180, 0), left (90, 0), right (270, 0), superior (180, 90: anterior at the
+// top, the patient's right on the image's right), inferior (0, −90).
+struct NamedView {
+  const char* name;
+  double azimuth_deg, elevation_deg;
 };
+std::span<const NamedView> NamedViews();
+// Sets the azimuth and elevation of `params` to those of the view `name`; zc::Error naming
+// --view and the names otherwise.
+void ApplyView(const std::string& name, CameraParams* params);
+// The named view whose angles `params` has, or "" (for image metadata).
+std::string ViewName(const CameraParams& params);
 
 class Camera {
  public:
-  // Validates `params` (zc::Error) and the image size (zc::Error naming --size); dims and
-  // spacing must be positive (checked invariants: the volume readers validate them).
-  Camera(const CameraParams& params, std::array<int64_t, 3> dims, std::array<double, 3> spacing,
-         int width, int height);
+  // Validates `params` (zc::Error) and the image size (zc::Error naming --size).
+  Camera(const CameraParams& params, const WorldFrame& frame, int width, int height);
 
   Ray PixelRay(int x, int y) const;
 
   Vec3d view_dir() const { return d_; }
   Vec3d right() const { return r_; }
   Vec3d up() const { return u_; }
-  Vec3d box_min() const { return {0, 0, 0}; }
-  Vec3d box_max() const { return box_max_; }
-  Vec3d center() const { return center_; }
-  double radius() const { return radius_; }  // R = |n·s| / 2
+  const WorldFrame& frame() const { return frame_; }
+  Vec3d center() const { return frame_.center(); }
+  double radius() const { return frame_.radius(); }  // R = |A·n| / 2
   bool perspective() const { return params_.perspective_fov_deg != 0; }
   Vec3d eye() const { return eye_; }  // perspective only
   double pixel_scale() const { return scale_; }
@@ -65,8 +78,7 @@ class Camera {
 
  private:
   CameraParams params_;
-  Vec3d box_max_, center_;
-  double radius_ = 0;
+  WorldFrame frame_;
   Vec3d d_, r_, u_;
   Vec3d plane_base_;  // orthographic: c − d·(2R)
   Vec3d eye_;         // perspective: e

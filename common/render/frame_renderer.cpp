@@ -34,13 +34,14 @@ struct ImageBound {
 };
 
 ImageBound BoxImage(const Camera& camera) {
-  const Vec3d lo = camera.box_min(), hi = camera.box_max();
+  const WorldFrame& frame = camera.frame();
+  const Vec3d lo = frame.voxel_box_min(), hi = frame.voxel_box_max();
   const Vec3d d = camera.view_dir(), r = camera.right(), u = camera.up();
   ImageBound bound;
   bound.a0 = bound.b0 = std::numeric_limits<double>::infinity();
   bound.a1 = bound.b1 = -std::numeric_limits<double>::infinity();
   for (int c = 0; c < 8; ++c) {
-    const Vec3d p{c & 1 ? hi.x : lo.x, c & 2 ? hi.y : lo.y, c & 4 ? hi.z : lo.z};
+    const Vec3d p = frame.ToWorld({c & 1 ? hi.x : lo.x, c & 2 ? hi.y : lo.y, c & 4 ? hi.z : lo.z});
     double a = 0, b = 0;
     if (camera.perspective()) {
       const Vec3d v = p - camera.eye();
@@ -67,12 +68,16 @@ ImageBound BoxImage(const Camera& camera) {
   return bound;
 }
 
-// The renderer's own test: no pixel's ray has a sample inside the box.
+// The renderer's own test: no pixel's ray has a sample inside the box (in the voxel
+// coordinates the ray caster computes).
 bool TileMisses(const Camera& camera, double delta, const TileRect& t) {
-  const Vec3d lo = camera.box_min(), hi = camera.box_max();
+  const WorldFrame& frame = camera.frame();
+  const Vec3d lo = frame.voxel_box_min(), hi = frame.voxel_box_max();
   for (int y = t.y0; y < t.y1; ++y)
-    for (int x = t.x0; x < t.x1; ++x)
-      if (!SampleIndexRange(camera.PixelRay(x, y), lo, hi, delta).empty()) return false;
+    for (int x = t.x0; x < t.x1; ++x) {
+      const VoxelRay vr = ToVoxelRay(frame, camera.PixelRay(x, y), delta);
+      if (!SampleIndexRange(vr.AsRay(), lo, hi, 1.0).empty()) return false;
+    }
   return true;
 }
 

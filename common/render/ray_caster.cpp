@@ -181,7 +181,7 @@ Scene::Scene(const VolumeSource& source, const RenderRequest& request,
              std::shared_ptr<const Visibility> reuse)
     : source_(source),
       request_((ValidateRequest(request), request)),
-      camera_(request.camera, source.dims(), source.spacing(), request.width, request.height),
+      camera_(request.camera, source.frame(), request.width, request.height),
       table_(request.tf, source.value_range().min, source.value_range().max, request.step),
       delta_(SampleDelta(request.step, source.spacing())) {
   if (reuse && reuse->Matches(source, table_, request_.skipping))
@@ -199,11 +199,12 @@ struct TileWorker::Impl {
         thread(shared ? shared : owned_thread.get()),
         vpv(sc.source().values_per_voxel()),
         n(sc.source().dims()),
-        s(sc.source().spacing()) {
+        frame(sc.source().frame()) {
     thread->FrameStart();
     bc = source.block_counts();
     cell_grid = {bc[0] * 4, bc[1] * 4, bc[2] * 4};
-    box_hi = camera().box_max();
+    vox_lo = frame.voxel_box_min();
+    vox_hi = frame.voxel_box_max();
     for (int a = 0; a < 3; ++a) top[a] = static_cast<double>(n[a] - 1);
     narrow = n[0] <= INT32_MAX && n[1] <= INT32_MAX && n[2] <= INT32_MAX;
     // The thread's bricks outlive this worker: later frames and jobs of the source reuse them.
@@ -242,25 +243,33 @@ struct TileWorker::Impl {
 
   const Camera& camera() const { return scene.camera(); }
 
-  // Sample position → clamped voxel coordinates: base voxel and fractions (DESIGN §3).
-  void VoxelCoords(const Vec3d& p, int64_t* base, float* frac) const {
-    for (int a = 0; a < 3; ++a) kernels::SplitAxis(p[a] / s[a] - 0.5, top[a], &base[a], &frac[a]);
+  // Voxel coordinates → clamped base voxel and fractions (DESIGN §3).
+  void VoxelCoords(const Vec3d& q, int64_t* base, float* frac) const {
+    for (int a = 0; a < 3; ++a) kernels::SplitAxis(q[a], top[a], &base[a], &frac[a]);
   }
 
-  // Per ray, voxel coordinates of sample k are q0 + k·dq (q = p/s − ½ with p = o + k·Δ·ω,
-  // rearranged to avoid a division per sample; equal to DESIGN §3 up to rounding).
+  // Per ray, voxel coordinates of sample k are q0 + k·dq (world_frame.h's VoxelRay: q =
+  // A⁻¹(p − p₀) with p = o + k·Δ·ω, rearranged to avoid a matrix product per sample; equal to
+  // DESIGN §3 up to rounding). The ray's samples in the box, its cells and its skips all come
+  // from these coordinates.
   struct RayCoords {
     double q0[3], dq[3];
     double inv_dq[3];  // 1 / dq: where the ray meets a plane, as a guess (RegionEnd)
+    Ray AsVoxelRay() const { return {{q0[0], q0[1], q0[2]}, {dq[0], dq[1], dq[2]}}; }
   };
   RayCoords CoordsOf(const Ray& ray) const {
+    const VoxelRay vr = ToVoxelRay(frame, ray, scene.delta());
     RayCoords rc;
     for (int a = 0; a < 3; ++a) {
-      rc.q0[a] = ray.origin[a] / s[a] - 0.5;
-      rc.dq[a] = ray.dir[a] * scene.delta() / s[a];
+      rc.q0[a] = vr.q0[a];
+      rc.dq[a] = vr.dq[a];
       rc.inv_dq[a] = 1.0 / rc.dq[a];
     }
     return rc;
+  }
+  // The ray's samples whose voxel coordinates lie in the box [−½, n − ½]³.
+  SampleRange VoxelRange(const RayCoords& rc) const {
+    return SampleIndexRange(rc.AsVoxelRay(), vox_lo, vox_hi, 1.0);
   }
   __attribute__((always_inline)) void SampleCoords(const RayCoords& rc, int64_t k, int64_t* base,
                                                    float* frac) const {
@@ -437,10 +446,10 @@ struct TileWorker::Impl {
     return vpv == 1 ? kernels::TrilinearStrided<1>(p, f) : kernels::TrilinearStrided<4>(p, f);
   }
 
-  float ValueAt(const Vec3d& p) {
+  float ValueAt(const Vec3d& q) {
     int64_t base[3];
     float f[3];
-    VoxelCoords(p, base, f);
+    VoxelCoords(q, base, f);
     return Interpolate(base, f, vpv - 1);
   }
 
@@ -579,10 +588,10 @@ struct TileWorker::Impl {
   template <int kVpv>
   void RenderRay(int x, int y, float* out) {
     const Ray ray = camera().PixelRay(x, y);
-    const SampleRange range = SampleIndexRange(ray, camera().box_min(), box_hi, scene.delta());
+    const RayCoords rc = CoordsOf(ray);
+    const SampleRange range = VoxelRange(rc);
     const BakedTransferFunction::View table = scene.table().view();
     const float ert = ert_enabled ? static_cast<float>(scene.request().ert) : INFINITY;
-    const RayCoords rc = CoordsOf(ray);
     // The plain path composites transparent samples too (w = 0 leaves every sum as it was):
     // no branch on the data to mispredict.
     const bool plain = kVpv == 1 && !shading.enabled && visible.empty();
@@ -637,7 +646,9 @@ struct TileWorker::Impl {
           for (int ch = 0; ch < 3; ++ch)
             rgb[ch] = kernels::TrilinearStrided<4>(p + ch, f) * (1.0f / 255.0f);
         if (shading.enabled) {
-          Shade(SamplePoint(ray, k, scene.delta()), ray.dir, &rgb[0], &rgb[1], &rgb[2]);
+          const double kd = static_cast<double>(k);
+          Shade({rc.q0[0] + kd * rc.dq[0], rc.q0[1] + kd * rc.dq[1], rc.q0[2] + kd * rc.dq[2]},
+                ray.dir, &rgb[0], &rgb[1], &rgb[2]);
           cur_brick = Brick(cx, cy, cz);  // the gradient's bricks may have evicted it
           cur_slot = last_slot;
         }
@@ -734,18 +745,19 @@ struct TileWorker::Impl {
       if (r.Has(l)) has |= 1u << l;
       rays[l] = camera().PixelRay(r.X(has >> l & 1 ? l : 0), r.Y(has >> l & 1 ? l : 0));
     }
-#if ZC_RENDER_AVX2
-    if constexpr (L == 16)
-      SampleIndexRanges16(rays, has, range);
-    else
-#endif
-      for (int l = 0; l < L; ++l)
-        range[l] = has >> l & 1
-                       ? SampleIndexRange(rays[l], camera().box_min(), box_hi, scene.delta())
-                       : SampleRange{};
-    int64_t k0 = INT64_MAX;
+    Ray voxel_rays[L];
     for (int l = 0; l < L; ++l) {
       p->rc[l] = CoordsOf(rays[l]);
+      voxel_rays[l] = p->rc[l].AsVoxelRay();
+    }
+#if ZC_RENDER_AVX2
+    if constexpr (L == 16)
+      SampleIndexRanges16(voxel_rays, has, range);
+    else
+#endif
+      for (int l = 0; l < L; ++l) range[l] = has >> l & 1 ? VoxelRange(p->rc[l]) : SampleRange{};
+    int64_t k0 = INT64_MAX;
+    for (int l = 0; l < L; ++l) {
       if (range[l].first <= range[l].last) k0 = std::min(k0, range[l].first);
       for (int a = 0; a < 3; ++a) {
         if constexpr (L == 16) p->idq[a][l] = p->rc[l].inv_dq[a];  // EndLazySkips16's only
@@ -1351,13 +1363,14 @@ struct TileWorker::Impl {
                                  (~up & _mm512_cmp_pd_mask(c, lo, _CMP_LT_OQ)));
   }
 
-  // SampleIndexRange of the rays of lanes `has` (the others get an empty range): per axis the
-  // slab guesses and FirstTrue's first check (the guess's predicate true, the one before false)
-  // in vectors, eight rays at a time; a ray whose guesses fail a check takes SampleIndexRange
-  // itself. The same ranges.
+  // VoxelRange of the voxel rays (RayCoords::AsVoxelRay) of lanes `has` (the others get an
+  // empty range): per axis the slab guesses and FirstTrue's first check (the guess's predicate
+  // true, the one before false) in vectors, eight rays at a time; a ray whose guesses fail a
+  // check takes SampleIndexRange itself. The same ranges.
   ZC_AVX512 void SampleIndexRanges16(const Ray* rays, unsigned has, SampleRange* range) const {
-    const Vec3d& lo_box = camera().box_min();
-    const double delta = scene.delta();
+    const Vec3d& lo_box = vox_lo;
+    const Vec3d& box_hi = vox_hi;
+    const double delta = 1.0;
     const __m512d delta_v = _mm512_set1_pd(delta), zero = _mm512_setzero_pd(),
                   one_d = _mm512_set1_pd(1.0);
     const __m512i zero_i = _mm512_setzero_si512(), one_i = _mm512_set1_epi64(1);
@@ -1663,15 +1676,19 @@ struct TileWorker::Impl {
 #endif
 
   // Two-sided Blinn–Phong with a headlight (DESIGN §3): light and eye along −ω, so h = −ω.
-  void Shade(const Vec3d& p, const Vec3d& dir, float* r, float* g, float* b) {
-    float grad[3];
+  // Shades the sample at voxel coordinates q: g_q = central differences one voxel along each
+  // index axis, halved; the world gradient A⁻ᵀ·g_q gives the normal (DESIGN §3).
+  void Shade(const Vec3d& q, const Vec3d& dir, float* r, float* g, float* b) {
+    Vec3d grad_q;
     for (int a = 0; a < 3; ++a) {
-      Vec3d plus = p, minus = p;
-      plus[a] += s[a];
-      minus[a] -= s[a];
-      grad[a] =
-          static_cast<float>((static_cast<double>(ValueAt(plus)) - ValueAt(minus)) / (2.0 * s[a]));
+      Vec3d plus = q, minus = q;
+      plus[a] += 1.0;
+      minus[a] -= 1.0;
+      grad_q[a] = (static_cast<double>(ValueAt(plus)) - ValueAt(minus)) * 0.5;
     }
+    const Vec3d world = frame.WorldGradient(grad_q);
+    const float grad[3] = {static_cast<float>(world.x), static_cast<float>(world.y),
+                           static_cast<float>(world.z)};
     const float len = std::sqrt(grad[0] * grad[0] + grad[1] * grad[1] + grad[2] * grad[2]);
     if (!(len > 0.0f) || !std::isfinite(len)) return;  // zero gradient: unshaded
     const float ndotl =
@@ -1693,9 +1710,9 @@ struct TileWorker::Impl {
   SourceThread* thread;
   int vpv;
   std::array<int64_t, 3> n;
-  std::array<double, 3> s;
+  const WorldFrame& frame;
   std::array<int64_t, 3> cell_grid{};
-  Vec3d box_hi;
+  Vec3d vox_lo, vox_hi;     // the box in voxel coordinates: [−½, n − ½]³
   int64_t* keys = nullptr;  // the thread's BrickCache
   uint8_t* parts = nullptr;
   size_t last_slot = 0, cur_slot = 0;

@@ -38,11 +38,17 @@ class DenseThread : public SourceThread {
 
 }  // namespace
 
+WorldFrame FrameOf(const codec::VolumeInfo& info) {
+  return WorldFrame(info.dims,
+                    info.has_orientation ? info.orientation : volume::IndexAffine(info.spacing));
+}
+
 CompressedSource::CompressedSource(const codec::CompressedVolume& volume) : volume_(volume) {
   const codec::VolumeInfo& info = volume.info();
   ZC_CHECK(volume.has_octree());
   dims_ = info.dims;
-  spacing_ = info.spacing;
+  frame_ = FrameOf(info);
+  spacing_ = frame_.spacing();
   rgb_ = info.IsRgb();
   scale_ = info.SampleScale();
   offset_ = info.SampleOffset();
@@ -194,7 +200,8 @@ DenseSource::DenseSource(const volume::Volume& v) {
   if (v.channels != 1 && v.channels != 3) throw Error(v.source + ": 1 or 3 channels expected");
   volume::CheckFinite(v);
   dims_ = v.dims;
-  spacing_ = v.spacing;
+  frame_ = WorldFrame(v.dims, volume::WorldAffine(v));
+  spacing_ = frame_.spacing();
   rgb_ = v.channels == 3;
   const int vpv = values_per_voxel();
   const auto bc = block_counts();

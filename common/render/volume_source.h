@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "common/codec/compressed_volume.h"
+#include "common/render/world_frame.h"
 #include "common/util/memory.h"
 #include "common/volume/volume.h"
 
@@ -67,7 +68,10 @@ class VolumeSource {
  public:
   virtual ~VolumeSource() = default;
   const std::array<int64_t, 3>& dims() const { return dims_; }
+  // The column lengths of the volume's affine (its spacing along each index axis).
   const std::array<double, 3>& spacing() const { return spacing_; }
+  // Where the volume sits in patient space (world_frame.h).
+  const WorldFrame& frame() const { return frame_; }
   std::array<int64_t, 3> block_counts() const {
     return {(dims_[0] + 15) / 16, (dims_[1] + 15) / 16, (dims_[2] + 15) / 16};
   }
@@ -95,11 +99,15 @@ class VolumeSource {
  protected:
   std::array<int64_t, 3> dims_{};
   std::array<double, 3> spacing_{};
+  WorldFrame frame_;
   bool rgb_ = false;
   float value_scale_ = 1.0f, value_offset_ = 0.0f;
   ValueRange range_;
   std::vector<uint64_t> histogram_;
 };
+
+// A .zcv header's frame: its orientation, or index × spacing without one.
+WorldFrame FrameOf(const codec::VolumeInfo& info);
 
 class CompressedSource : public VolumeSource {
  public:

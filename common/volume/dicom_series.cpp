@@ -385,15 +385,17 @@ Volume ReadDicomSeries(const std::string& path) {
       const Vec3 n = Cross({first_cosines[0], first_cosines[1], first_cosines[2]},
                            {first_cosines[3], first_cosines[4], first_cosines[5]});
       const double z_step = v.spacing[2];
-      v.orientation = Orientation(first_cosines, v.spacing,
-                                  {n[0] * z_step, n[1] * z_step, n[2] * z_step}, first_origin);
-      v.has_orientation = true;
+      SetOrientation(v,
+                     Orientation(first_cosines, v.spacing,
+                                 {n[0] * z_step, n[1] * z_step, n[2] * z_step}, first_origin),
+                     OrientationSource::kDicom);
     } else if (f0.position) {
-      v.orientation = Orientation(
-          iop, v.spacing,
-          {normal[0] * v.spacing[2], normal[1] * v.spacing[2], normal[2] * v.spacing[2]},
-          *f0.position);
-      v.has_orientation = true;
+      SetOrientation(v,
+                     Orientation(iop, v.spacing,
+                                 {normal[0] * v.spacing[2], normal[1] * v.spacing[2],
+                                  normal[2] * v.spacing[2]},
+                                 *f0.position),
+                     OrientationSource::kDicom);
     }
     return v;
   }
@@ -428,10 +430,14 @@ Volume ReadDicomSeries(const std::string& path) {
     const Vec3& p0 = *infos[order.front()].position;
     const Vec3& pn = *infos[order.back()].position;
     const double steps = static_cast<double>(order.size() - 1);
-    v.orientation = Orientation(
+    const Affine m = Orientation(
         iop, v.spacing, {(pn[0] - p0[0]) / steps, (pn[1] - p0[1]) / steps, (pn[2] - p0[2]) / steps},
         p0);
-    v.has_orientation = f0.iop.has_value();
+    if (f0.iop) {
+      SetOrientation(v, m, OrientationSource::kDicom);
+    } else {
+      v.spacing[2] = ColumnLengths(m)[2];
+    }
   } else {
     std::stable_sort(order.begin(), order.end(),
                      [&](size_t a, size_t b) { return infos[a].instance < infos[b].instance; });

@@ -7,8 +7,10 @@
 // SpacingBetweenSlices / SliceThickness. Pixels: PixelRepresentation 1 → i16 (8-bit signed is
 // widened), unsigned ≤ 8 bits → u8, ≤ 16 bits → u16, 8-bit RGB → RGB u8; BitsStored below
 // BitsAllocated is masked (and sign-extended). RescaleSlope/Intercept become the volume's
-// rescale and must agree across slices. Orientation is carried as index → RAS+ world (DICOM's
-// LPS converted). Every slice must match the first in size, pixel format, orientation, pixel
+// rescale and must agree across slices. The orientation is index → RAS+ world (DICOM's LPS
+// converted): columns along the rows, the columns and the step between the first and last
+// sorted slice; a series whose slices step off the normal (gantry tilt: a sheared grid) is
+// refused. Every slice must match the first in size, pixel format, orientation, pixel
 // spacing and series; a mismatch names the file. A single (possibly multi-frame) file is read
 // as a volume of its frames.
 #pragma once

@@ -2,7 +2,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <optional>
 #include <type_traits>
 
@@ -11,6 +13,8 @@
 #include "common/volume/byte_stream.h"
 #include "common/volume/samples.h"
 
+#include <nifti2_io.h>
+
 namespace zc::volume {
 namespace {
 
@@ -18,6 +22,8 @@ constexpr size_t kHeaderBytes = 348;
 constexpr int32_t kNifti2HeaderBytes = 540;
 constexpr uint32_t kWrittenVoxOffset = 352;  // header + the 4-byte "no extensions" flag
 constexpr int kMaxDim = 32767;
+constexpr int kNiftiMsbFirst =
+    2;  // nifti_image::byteorder of big-endian files (nifti_clib MSB_FIRST)
 
 // Field offsets in the NIfTI-1 header.
 constexpr size_t kSizeofHdr = 0, kDim = 40, kDatatype = 70, kBitpix = 72, kPixdim = 76,
@@ -70,189 +76,201 @@ std::optional<VoxelFormat> FormatOf(int datatype) {
   }
 }
 
-// Reads header fields in the file's byte order.
-class HeaderView {
- public:
-  HeaderView(const std::vector<uint8_t>& bytes, bool swap) : bytes_(bytes), swap_(swap) {}
-  int16_t I16(size_t off) const { return Get<int16_t>(off); }
-  int32_t I32(size_t off) const { return Get<int32_t>(off); }
-  float F32(size_t off) const { return Get<float>(off); }
-
- private:
-  template <typename T>
-  T Get(size_t off) const {
-    ZC_CHECK(off + sizeof(T) <= bytes_.size());
-    uint8_t raw[sizeof(T)];
-    std::memcpy(raw, &bytes_[off], sizeof(T));
-    if (swap_) SwapBytesInPlace(raw, sizeof(T));
-    T x;
-    std::memcpy(&x, raw, sizeof(T));
-    return x;
-  }
-  const std::vector<uint8_t>& bytes_;
-  bool swap_;
-};
-
 std::string Num(double x) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%g", x);
   return buf;
 }
 
-// nifti_quatern_to_mat44 of the NIfTI-1 reference implementation.
-std::array<double, 16> QformMatrix(const HeaderView& h, const std::array<double, 3>& spacing) {
-  double b = h.F32(kQuaternB), c = h.F32(kQuaternB + 4), d = h.F32(kQuaternB + 8);
-  double a = 1.0 - (b * b + c * c + d * d);
-  if (a < 1e-7) {
-    a = 1.0 / std::sqrt(b * b + c * c + d * d);
-    b *= a;
-    c *= a;
-    d *= a;
-    a = 0.0;
+// The fields of a NIfTI-1, NIfTI-2 or Analyze header this reader checks, in native units.
+struct RawHeader {
+  int version = 1;  // 0 Analyze 7.5, 1 NIfTI-1, 2 NIfTI-2
+  std::array<int64_t, 8> dim{};
+  int datatype = 0;
+  std::array<double, 8> pixdim{};
+  double vox_offset = 0;
+  bool pair = false;  // header and image in two files (.hdr/.img)
+};
+
+struct NiftiImageDeleter {
+  void operator()(nifti_image* nim) const { nifti_image_free(nim); }
+};
+
+template <typename H>
+RawHeader FieldsOf(const H& h, int version) {
+  RawHeader r;
+  r.version = version;
+  for (int i = 0; i < 8; ++i) {
+    r.dim[i] = h.dim[i];
+    r.pixdim[i] = h.pixdim[i];
+  }
+  r.datatype = h.datatype;
+  r.vox_offset = static_cast<double>(h.vox_offset);
+  return r;
+}
+
+// Reads and checks the header: every field this reader relies on, named when it is bad.
+RawHeader ReadRawHeader(const std::string& path, const std::string& where) {
+  // The first bytes tell NIfTI-1 / Analyze (348) from NIfTI-2 (540) in either byte order, for
+  // messages nifti_clib does not give.
+  const char* header_name = nifti_findhdrname(path.c_str());
+  const std::string header_path = header_name ? header_name : path;
+  std::free(const_cast<char*>(header_name));
+  GzipInput in(header_path, 0);
+  std::vector<uint8_t> first = in.ReadExactly(kHeaderBytes, "NIfTI-1 header");
+  int32_t sizeof_hdr, swapped;
+  std::memcpy(&sizeof_hdr, first.data(), 4);
+  swapped = sizeof_hdr;
+  SwapBytesInPlace({reinterpret_cast<uint8_t*>(&swapped), 4}, 4);
+  const bool n1 = sizeof_hdr == static_cast<int32_t>(kHeaderBytes) ||
+                  swapped == static_cast<int32_t>(kHeaderBytes);
+  const bool n2 = sizeof_hdr == kNifti2HeaderBytes || swapped == kNifti2HeaderBytes;
+  if (!n1 && !n2)
+    throw Error(where + " is not a NIfTI-1, NIfTI-2 or Analyze file: sizeof_hdr is " +
+                std::to_string(sizeof_hdr) + " (expected 348 or 540)");
+  if (n1) {
+    const char* magic = reinterpret_cast<const char*>(&first[kMagic]);
+    const bool single = std::memcmp(magic, "n+1\0", 4) == 0;
+    const bool pair = std::memcmp(magic, "ni1\0", 4) == 0;
+    const bool lower = EndsWith(ToLower(path), ".nii") || EndsWith(ToLower(path), ".nii.gz");
+    if (!single && !pair && lower)
+      throw Error(where + ": bad magic (expected 'n+1'); not a single-file NIfTI-1 volume");
+    if (pair && lower)
+      throw Error(where +
+                  ": magic 'ni1' means a separate .hdr/.img pair; name the .hdr (or .img) "
+                  "file");
   } else {
-    a = std::sqrt(a);
+    in.ReadExactly(kNifti2HeaderBytes - kHeaderBytes, "NIfTI-2 header");
   }
-  const double qfac = h.F32(kPixdim) < 0.0f ? -1.0 : 1.0;
-  const double r[3][3] = {
-      {a * a + b * b - c * c - d * d, 2 * (b * c - a * d), 2 * (b * d + a * c)},
-      {2 * (b * c + a * d), a * a + c * c - b * b - d * d, 2 * (c * d - a * b)},
-      {2 * (b * d - a * c), 2 * (c * d + a * b), a * a + d * d - c * c - b * b}};
-  const double scale[3] = {spacing[0], spacing[1], qfac * spacing[2]};
-  std::array<double, 16> m{};
-  for (int row = 0; row < 3; ++row) {
-    for (int col = 0; col < 3; ++col) m[row * 4 + col] = r[row][col] * scale[col];
-    m[row * 4 + 3] = h.F32(kQoffsetX + 4 * static_cast<size_t>(row));
+  int version = -1;
+  void* raw = nifti_read_header(path.c_str(), &version, 0);
+  if (!raw) throw Error(where + ": nifti_clib cannot read the header (corrupt or truncated)");
+  if (n1 ? sizeof_hdr != static_cast<int32_t>(kHeaderBytes) : sizeof_hdr != kNifti2HeaderBytes)
+    swap_nifti_header(raw, version);  // nifti_read_header leaves the file's byte order
+  RawHeader r;
+  if (version == 2) {
+    r = FieldsOf(*static_cast<nifti_2_header*>(raw), 2);
+    r.pair = std::memcmp(static_cast<nifti_2_header*>(raw)->magic, "ni2", 3) == 0;
+  } else {
+    const auto* h1 = static_cast<nifti_1_header*>(raw);
+    r = FieldsOf(*h1, version == 0 ? 0 : 1);
+    r.pair = version == 0 || std::memcmp(h1->magic, "ni1", 3) == 0;
   }
-  m[15] = 1.0;
-  return m;
+  std::free(raw);
+
+  const int64_t ndim = r.dim[0];
+  if (ndim < 1 || ndim > 7)
+    throw Error(where + ": dim[0] = " + std::to_string(ndim) + " (expected 1 to 7)");
+  for (int a = 1; a <= ndim; ++a)
+    if (r.dim[a] < 1)
+      throw Error(where + ": dim[" + std::to_string(a) + "] = " + std::to_string(r.dim[a]) +
+                  " must be positive");
+  for (int a = static_cast<int>(ndim) + 1; a < 8; ++a) r.dim[a] = 1;
+  if (!FormatOf(r.datatype))
+    throw Error(where + ": unsupported datatype " + std::to_string(r.datatype) +
+                " (supported: 2 uint8, 4 int16, 512 uint16, 16 float32, 128 RGB24; converted: "
+                "256 int8, 8 int32, 768 uint32, 64 float64, 2304 RGBA32)");
+  for (int a = 1; a <= 3 && a <= ndim; ++a) {
+    const double p = r.pixdim[a];
+    if (!std::isfinite(p) || p == 0.0)
+      throw Error(where + ": pixdim[" + std::to_string(a) + "] = " + Num(p) +
+                  " is not a valid voxel spacing");
+  }
+  const double min_offset = r.pair ? 0.0 : (r.version == 2 ? kNifti2HeaderBytes : kHeaderBytes);
+  if (!std::isfinite(r.vox_offset) || r.vox_offset < min_offset ||
+      r.vox_offset != std::floor(r.vox_offset) || r.vox_offset > 1e12)
+    throw Error(where + ": vox_offset = " + Num(r.vox_offset) +
+                " (expected a whole number >= " + Num(min_offset) + ")");
+  return r;
+}
+
+Affine FromDmat44(const nifti_dmat44& m) {
+  Affine a{};
+  for (int row = 0; row < 4; ++row)
+    for (int col = 0; col < 4; ++col) a[static_cast<size_t>(row * 4 + col)] = m.m[row][col];
+  return a;
 }
 
 }  // namespace
 
-Volume ReadNifti(const std::string& path) {
+Volume ReadNifti(const std::string& path, int64_t volume_index) {
   const std::string where = "NIfTI '" + path + "'";
   FileSize(path);  // clear message for a missing file or a directory
-  GzipInput in(path, 0);
-  std::vector<uint8_t> hdr = in.ReadExactly(kHeaderBytes, "NIfTI-1 header");
+  nifti_set_debug_level(0);
+  const RawHeader r = ReadRawHeader(path, where);
+  std::unique_ptr<nifti_image, NiftiImageDeleter> nim(nifti_image_read(path.c_str(), 0));
+  if (!nim) throw Error(where + ": nifti_clib refused the header");
+  const auto format = *FormatOf(r.datatype);
 
-  int32_t sizeof_hdr;
-  std::memcpy(&sizeof_hdr, &hdr[kSizeofHdr], 4);
-  int32_t swapped = sizeof_hdr;
-  SwapBytesInPlace({reinterpret_cast<uint8_t*>(&swapped), 4}, 4);
-  bool swap;
-  if (sizeof_hdr == static_cast<int32_t>(kHeaderBytes)) {
-    swap = false;
-  } else if (swapped == static_cast<int32_t>(kHeaderBytes)) {
-    swap = true;
-  } else if (sizeof_hdr == kNifti2HeaderBytes || swapped == kNifti2HeaderBytes) {
-    throw Error(where + " is NIfTI-2; only NIfTI-1 is supported");
-  } else {
-    throw Error(where + " is not a NIfTI-1 file: sizeof_hdr is " + std::to_string(sizeof_hdr) +
-                " (expected 348)");
+  std::array<int64_t, 3> dims{r.dim[1], r.dim[2], r.dim[3]};
+  const size_t file_voxel_bytes =
+      SampleBytes(format.sample) * static_cast<size_t>(format.file_channels);
+  CheckDims(dims, file_voxel_bytes, path);
+  int64_t volumes = 1;
+  for (int a = 4; a < 8; ++a) {
+    if (r.dim[a] > (int64_t{1} << 40) / volumes)
+      throw Error(where + ": dim[4..7] = " + std::to_string(r.dim[a]) + " overflow");
+    volumes *= r.dim[a];
   }
-  const HeaderView h(hdr, swap);
-
-  const char* magic = reinterpret_cast<const char*>(&hdr[kMagic]);
-  if (std::memcmp(magic, "ni1\0", 4) == 0)
-    throw Error(where +
-                ": magic 'ni1' means a separate .hdr/.img pair; only single-file "
-                "NIfTI-1 (magic 'n+1') is supported");
-  if (std::memcmp(magic, "n+1\0", 4) != 0)
-    throw Error(where + ": bad magic (expected 'n+1'); not a single-file NIfTI-1 volume");
-
-  const int ndim = h.I16(kDim);
-  if (ndim < 1 || ndim > 7)
-    throw Error(where + ": dim[0] = " + std::to_string(ndim) + " (expected 1 to 7)");
-  std::array<int64_t, 3> dims{1, 1, 1};
-  for (int a = 1; a <= ndim; ++a) {
-    const int n = h.I16(kDim + 2 * static_cast<size_t>(a));
-    if (n < 1)
-      throw Error(where + ": dim[" + std::to_string(a) + "] = " + std::to_string(n) +
-                  " must be positive");
-    if (a <= 3) {
-      dims[a - 1] = n;
-    } else if (n != 1) {
-      throw Error(where + ": dim[" + std::to_string(a) + "] = " + std::to_string(n) +
-                  "; only a single 3-D volume is supported (dim[4..7] must be 1)");
-    }
-  }
-
-  const int datatype = h.I16(kDatatype);
-  const auto format = FormatOf(datatype);
-  if (!format)
-    throw Error(where + ": unsupported datatype " + std::to_string(datatype) +
-                " (supported: 2 uint8, 4 int16, 512 uint16, 16 float32, 128 RGB24; converted: "
-                "256 int8, 8 int32, 768 uint32, 64 float64, 2304 RGBA32)");
-
-  std::array<double, 3> spacing{1.0, 1.0, 1.0};
-  for (int a = 0; a < 3; ++a) {
-    const float p = h.F32(kPixdim + 4 * static_cast<size_t>(a + 1));
-    if (a < ndim) {
-      if (!std::isfinite(p) || p == 0.0f)
-        throw Error(where + ": pixdim[" + std::to_string(a + 1) + "] = " + Num(p) +
-                    " is not a valid voxel spacing");
-      spacing[a] = std::fabs(static_cast<double>(p));
-    }
-  }
-
-  const float vox_offset_f = h.F32(kVoxOffset);
-  if (!std::isfinite(vox_offset_f) || vox_offset_f < static_cast<float>(kHeaderBytes) ||
-      vox_offset_f != std::floor(vox_offset_f) || vox_offset_f > 1e12f)
-    throw Error(where + ": vox_offset = " + Num(vox_offset_f) +
-                " (expected a whole number >= 348)");
-  const auto vox_offset = static_cast<uint64_t>(vox_offset_f);
+  if (volume_index < 0 || volume_index >= volumes)
+    throw Error("--volume-index " + std::to_string(volume_index) + ": " + where + " holds " +
+                std::to_string(volumes) + " volume" + (volumes == 1 ? "" : "s") +
+                " (dim[4..7]); choose 0 to " + std::to_string(volumes - 1));
 
   Volume v;
   v.source = path;
   v.dims = dims;
-  const size_t file_voxel_bytes =
-      SampleBytes(format->sample) * static_cast<size_t>(format->file_channels);
-  CheckDims(dims, file_voxel_bytes, path);
   const uint64_t bytes = static_cast<uint64_t>(dims[0] * dims[1] * dims[2]) * file_voxel_bytes;
+  if (volumes > 1 && bytes > (uint64_t{1} << 62) / static_cast<uint64_t>(volumes))
+    throw Error(where + ": dimensions overflow (more than 2^62 bytes)");
+  const uint64_t offset =
+      static_cast<uint64_t>(r.vox_offset) + static_cast<uint64_t>(volume_index) * bytes;
+  const std::string image_path = nim->iname ? nim->iname : path;
 
   std::vector<uint8_t> data;
+  GzipInput in(image_path, 0);
   if (in.compressed()) {
-    in.Skip(vox_offset - kHeaderBytes, "header extensions before vox_offset");
+    in.Skip(offset, "header extensions before vox_offset");
     data = in.ReadExactly(bytes, "voxel data");
-    in.ExpectEnd();
+    if (volume_index == volumes - 1) in.ExpectEnd();
   } else {
-    data = ReadFileRange(path, vox_offset, bytes, "voxel data");
+    data = ReadFileRange(image_path, offset, bytes, "voxel data");
   }
+  if (volumes > 1)
+    v.notices.push_back("'" + path + "' holds " + std::to_string(volumes) +
+                        " volumes (dim[4..7]); reading volume " + std::to_string(volume_index) +
+                        " (--volume-index N picks another)");
 
-  if (format->file_channels == 4) {  // RGBA32: keep RGB
+  if (format.file_channels == 4) {  // RGBA32: keep RGB
     const size_t n = data.size() / 4;
     for (size_t i = 0; i < n; ++i)
       for (size_t c = 0; c < 3; ++c) data[i * 3 + c] = data[i * 4 + c];
     data.resize(n * 3);
+    v.notices.push_back("'" + path + "': RGBA32 read as RGB (alpha dropped)");
   }
-  v.channels = format->file_channels == 1 ? 1 : 3;
-  const bool file_big_endian = swap ? !kHostBigEndian : kHostBigEndian;
-  StoreSamples(std::move(data), format->sample, file_big_endian, v);
-  v.spacing = spacing;
+  v.channels = format.file_channels == 1 ? 1 : 3;
+  StoreSamples(std::move(data), format.sample, nim->byteorder == kNiftiMsbFirst, v);
+  for (int a = 0; a < 3; ++a) v.spacing[a] = std::fabs(r.pixdim[a + 1]);
 
-  const float slope = h.F32(kSclSlope), inter = h.F32(kSclInter);
-  if (v.channels == 1 && std::isfinite(slope) && slope != 0.0f) {
+  const double slope = nim->scl_slope, inter = nim->scl_inter;
+  if (v.channels == 1 && std::isfinite(slope) && slope != 0.0) {
     v.rescale_slope = slope;
     v.rescale_intercept = std::isfinite(inter) ? inter : 0.0;
   }
 
-  if (h.I16(kSformCode) > 0) {
-    for (int row = 0; row < 3; ++row)
-      for (int col = 0; col < 4; ++col)
-        v.orientation[row * 4 + col] =
-            h.F32(kSrowX + 16 * static_cast<size_t>(row) + 4 * static_cast<size_t>(col));
-    v.orientation[15] = 1.0;
-    v.has_orientation = true;
-  } else if (h.I16(kQformCode) > 0) {
-    v.orientation = QformMatrix(h, spacing);
-    v.has_orientation = true;
-  }
-  for (double x : v.orientation) {
-    if (!std::isfinite(x)) {
-      v.has_orientation = false;
-      v.orientation = {};
-      break;
-    }
+  if (r.version != 0 && nim->sform_code > 0) {
+    SetOrientation(v, FromDmat44(nim->sto_xyz), OrientationSource::kSform);
+  } else if (r.version != 0 && nim->qform_code > 0) {
+    SetOrientation(v, FromDmat44(nim->qto_xyz), OrientationSource::kQform);
+  } else {
+    // nifti_clib's method 1 (neither transform): x = pixdim · index.
+    SetOrientation(v, FromDmat44(nim->qto_xyz), OrientationSource::kPixdim);
+    v.notices.push_back(
+        "'" + path + "' has " +
+        (r.version == 0 ? std::string("an Analyze header (no orientation)")
+                        : std::string("neither an sform nor a qform (both codes 0)")) +
+        ": its index axes are taken as R, A, S with the pixdim spacing, so left and right may "
+        "be swapped");
   }
   CheckFinite(v);
   return v;

@@ -203,7 +203,7 @@ std::string Fmt(double x) {
 
 }  // namespace
 
-Volume ReadNrrd(const std::string& path) {
+Volume ReadNrrd(const std::string& path, int64_t volume_index) {
   const std::string where = "NRRD '" + path + "'";
   FileSize(path);
   const Header h = ReadHeader(path, where);
@@ -218,7 +218,7 @@ Volume ReadNrrd(const std::string& path) {
   const long long dimension = ParseInt(Require(h, "dimension", where), where + ": 'dimension'");
   if (dimension < 2 || dimension > 4)
     throw Error(where + ": 'dimension' " + std::to_string(dimension) +
-                " is not supported (3; 2 for one slice; 4 for RGB)");
+                " is not supported (3; 2 for one slice; 4 for RGB or several volumes)");
   const std::vector<std::string> size_words = Words(Require(h, "sizes", where));
   if (static_cast<long long>(size_words.size()) != dimension)
     throw Error(where + ": 'sizes' has " + std::to_string(size_words.size()) +
@@ -229,26 +229,37 @@ Volume ReadNrrd(const std::string& path) {
     if (n <= 0) throw Error(where + ": 'sizes' values must be positive, got '" + w + "'");
     sizes.push_back(n);
   }
-  const int first_spatial = dimension == 4 ? 1 : 0;
+  // 4-D: a first axis of 3 uchar is RGB; otherwise the last axis counts volumes.
+  const bool rgb = dimension == 4 && sizes[0] == 3;
+  if (rgb && *sample != SampleType::kU8)
+    throw Error(where +
+                ": a 4-D NRRD with a first axis of size 3 is RGB, which must be uchar (got '" +
+                type_text + "')");
+  const int first_spatial = rgb ? 1 : 0;
+  const int64_t volumes = dimension == 4 && !rgb ? sizes[3] : 1;
   Volume v;
   v.source = path;
-  if (dimension == 4) {
-    if (sizes[0] != 3 || *sample != SampleType::kU8)
-      throw Error(where +
-                  ": a 4-D NRRD must be RGB: a first axis of size 3 and type uchar (got "
-                  "size " +
-                  std::to_string(sizes[0]) + ", type '" + type_text + "')");
-    v.channels = 3;
-  }
+  if (rgb) v.channels = 3;
   for (int a = 0; a < 3; ++a) {
     const size_t axis = static_cast<size_t>(first_spatial + a);
     v.dims[a] = axis < sizes.size() ? sizes[axis] : 1;
   }
+  if (volume_index < 0 || volume_index >= volumes)
+    throw Error("--volume-index " + std::to_string(volume_index) + ": " + where + " holds " +
+                std::to_string(volumes) + " volume" + (volumes == 1 ? "" : "s") +
+                " (its fourth axis); choose 0 to " + std::to_string(volumes - 1));
   const size_t voxel_bytes = SampleBytes(*sample) * static_cast<size_t>(v.channels);
   CheckDims(v.dims, voxel_bytes, path);
   const uint64_t bytes = static_cast<uint64_t>(v.VoxelCount()) * voxel_bytes;
+  if (volumes > 1 && bytes > (uint64_t{1} << 62) / static_cast<uint64_t>(volumes))
+    throw Error(where + ": 'sizes' overflow (more than 2^62 bytes)");
+  const uint64_t skip_volumes = static_cast<uint64_t>(volume_index) * bytes;
+  if (volumes > 1)
+    v.notices.push_back("'" + path + "' holds " + std::to_string(volumes) +
+                        " volumes (its fourth axis); reading volume " +
+                        std::to_string(volume_index) + " (--volume-index N picks another)");
 
-  const int spatial = static_cast<int>(dimension) - first_spatial;
+  const int spatial = std::min(3, static_cast<int>(dimension) - first_spatial);
   if (const std::string* dirs = Find(h, "space directions")) {
     const auto vecs = ParseVectors(*dirs, where, "space directions");
     if (static_cast<long long>(vecs.size()) != dimension)
@@ -273,17 +284,24 @@ Volume ReadNrrd(const std::string& path) {
           throw Error(where + ": 'space origin' must be one (x,y,z) vector, got '" + *o + "'");
         for (int r = 0; r < 3; ++r) origin[r] = ov[0][r];
       }
-      const std::string space = ToLower(Find(h, "space") ? *Find(h, "space") : "");
-      double flip[3] = {1.0, 1.0, 1.0};
-      if (space == "left-posterior-superior" || space == "lps") flip[0] = flip[1] = -1.0;
-      if (space == "left-anterior-superior" || space == "las") flip[0] = -1.0;
+      const std::string space_text = Find(h, "space") ? *Find(h, "space") : "";
+      const std::string space = ToLower(space_text);
+      Affine m{};
       for (int r = 0; r < 3; ++r) {
         for (int c = 0; c < 3; ++c)
-          v.orientation[r * 4 + c] = flip[r] * vecs[static_cast<size_t>(first_spatial + c)][r];
-        v.orientation[r * 4 + 3] = flip[r] * origin[r];
+          m[static_cast<size_t>(r * 4 + c)] = vecs[static_cast<size_t>(first_spatial + c)][r];
+        m[static_cast<size_t>(r * 4 + 3)] = origin[r];
       }
-      v.orientation[15] = 1.0;
-      v.has_orientation = true;
+      m[15] = 1.0;
+      if (space == "left-posterior-superior" || space == "lps" || space == "scanner-xyz") {
+        m = LpsToRas(m);
+      } else if (space == "left-anterior-superior" || space == "las") {
+        for (int c = 0; c < 4; ++c) m[static_cast<size_t>(c)] = -m[static_cast<size_t>(c)];
+      } else if (space != "right-anterior-superior" && space != "ras") {
+        v.notices.push_back("'" + path + "': space '" + space_text +
+                            "' is not a patient space; its x, y, z are taken as R, A, S");
+      }
+      SetOrientation(v, m, OrientationSource::kNrrdSpace);
     }
   } else if (const std::string* sp = Find(h, "spacings")) {
     const std::vector<std::string> words = Words(*sp);
@@ -346,24 +364,24 @@ Volume ReadNrrd(const std::string& path) {
   if (!gzip) {
     if (byte_skip == -1) {
       const uint64_t size = FileSize(data_path);
-      if (size < offset + bytes)
+      if (size < offset + bytes * static_cast<uint64_t>(volumes))
         throw Error("'" + data_path + "' is truncated: expected " + std::to_string(bytes) +
                     " bytes of voxel data, the file has " +
                     std::to_string(size > offset ? size - offset : 0) + " after the header");
-      offset = size - bytes;
+      offset = size - bytes * static_cast<uint64_t>(volumes);
     } else {
       offset += static_cast<uint64_t>(byte_skip);
     }
-    data = ReadFileRange(data_path, offset, bytes, "voxel data");
+    data = ReadFileRange(data_path, offset + skip_volumes, bytes, "voxel data");
   } else {
     if (byte_skip == -1) throw Error(where + ": 'byte skip: -1' is only valid with raw encoding");
     GzipInput in(data_path, offset);
     if (!in.compressed())
       throw Error(where + ": encoding is gzip but the data in '" + data_path +
                   "' is not gzip-compressed");
-    in.Skip(static_cast<uint64_t>(byte_skip), "'byte skip' bytes");
+    in.Skip(static_cast<uint64_t>(byte_skip) + skip_volumes, "'byte skip' bytes");
     data = in.ReadExactly(bytes, "voxel data");
-    in.ExpectEnd();
+    if (volume_index == volumes - 1) in.ExpectEnd();
   }
   StoreSamples(std::move(data), *sample, big_endian, v);
 

@@ -172,8 +172,9 @@ Volume ReadRaw(const std::string& path, const RawOptions& options) {
   v.spacing = l.spacing;
   v.rescale_slope = l.rescale_slope;
   v.rescale_intercept = l.rescale_intercept;
-  v.has_orientation = l.has_orientation;
-  v.orientation = l.orientation;
+  if (l.has_orientation) {
+    SetOrientation(v, l.orientation, OrientationSource::kSidecar);
+  }
   CheckFinite(v);
   return v;
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 
@@ -31,9 +32,16 @@ std::vector<uint8_t> Convert(const std::vector<uint8_t>& in) {
   return out;
 }
 
-// 32-bit integers: exact 16-bit storage when the values allow it, else float.
+std::string Num(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", x);
+  return buf;
+}
+
+// 32-bit integers: exact 16-bit storage when the values allow it, else float (a notice says
+// which, and the largest rounding error).
 template <typename T>
-void StoreInt32(const std::vector<uint8_t>& bytes, Volume& v) {
+void StoreInt32(const std::vector<uint8_t>& bytes, Volume& v, const char* from) {
   const size_t n = bytes.size() / sizeof(T);
   T lo = std::numeric_limits<T>::max(), hi = std::numeric_limits<T>::lowest();
   for (size_t i = 0; i < n; ++i) {
@@ -42,15 +50,28 @@ void StoreInt32(const std::vector<uint8_t>& bytes, Volume& v) {
     hi = std::max(hi, x);
   }
   const int64_t lo64 = static_cast<int64_t>(lo), hi64 = static_cast<int64_t>(hi);
+  const std::string range =
+      n == 0 ? "no values" : "values " + Num(double(lo64)) + ".." + Num(double(hi64));
   if (n == 0 || (lo64 >= 0 && hi64 <= 65535)) {
     v.type = VoxelType::kU16;
     v.data = Convert<T, uint16_t>(bytes);
+    v.notices.push_back("'" + v.source + "': " + from + " stored as u16, exactly (" + range + ")");
   } else if (lo64 >= -32768 && hi64 <= 32767) {
     v.type = VoxelType::kI16;
     v.data = Convert<T, int16_t>(bytes);
+    v.notices.push_back("'" + v.source + "': " + from + " stored as i16, exactly (" + range + ")");
   } else {
     v.type = VoxelType::kF32;
     v.data = Convert<T, float>(bytes);
+    double worst = 0;
+    for (size_t i = 0; i < n; ++i) {
+      const T x = Load<T>(&bytes[i * sizeof(T)]);
+      worst = std::max(
+          worst, std::fabs(static_cast<double>(static_cast<float>(x)) - static_cast<double>(x)));
+    }
+    v.notices.push_back("'" + v.source + "': " + from + " stored as f32 (" + range +
+                        " do not fit 16 bits); largest rounding error " + Num(worst) +
+                        (worst == 0 ? " (exact)" : ""));
   }
 }
 
@@ -142,12 +163,13 @@ void StoreSamples(std::vector<uint8_t> bytes, SampleType type, bool big_endian, 
     case SampleType::kI8:
       v.type = VoxelType::kI16;
       v.data = Convert<int8_t, int16_t>(bytes);
+      v.notices.push_back("'" + v.source + "': int8 stored as i16, exactly");
       return;
     case SampleType::kI32:
-      StoreInt32<int32_t>(bytes, v);
+      StoreInt32<int32_t>(bytes, v, "int32");
       return;
     case SampleType::kU32:
-      StoreInt32<uint32_t>(bytes, v);
+      StoreInt32<uint32_t>(bytes, v, "uint32");
       return;
     case SampleType::kF64: {
       const size_t n = bytes.size() / sizeof(double);
@@ -159,6 +181,15 @@ void StoreSamples(std::vector<uint8_t> bytes, SampleType type, bool big_endian, 
       }
       v.type = VoxelType::kF32;
       v.data = Convert<double, float>(bytes);
+      double worst = 0, worst_rel = 0;
+      for (size_t i = 0; i < n; ++i) {
+        const double x = Load<double>(&bytes[i * sizeof(double)]);
+        const double e = std::fabs(static_cast<double>(static_cast<float>(x)) - x);
+        worst = std::max(worst, e);
+        if (x != 0) worst_rel = std::max(worst_rel, e / std::fabs(x));
+      }
+      v.notices.push_back("'" + v.source + "': float64 stored as f32; largest rounding error " +
+                          Num(worst) + " (relative " + Num(worst_rel) + ")");
       return;
     }
   }

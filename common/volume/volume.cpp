@@ -50,6 +50,18 @@ std::string FormatDims(const std::array<int64_t, 3>& dims) {
   return std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" + std::to_string(dims[2]);
 }
 
+Affine WorldAffine(const Volume& v) {
+  return v.has_orientation ? v.orientation : IndexAffine(v.spacing);
+}
+
+void SetOrientation(Volume& v, const Affine& m, OrientationSource source) {
+  CheckAffine(m, "'" + v.source + "'");
+  v.orientation = m;
+  v.has_orientation = source != OrientationSource::kNone;
+  v.orientation_source = source;
+  v.spacing = ColumnLengths(m);
+}
+
 void CheckDims(const std::array<int64_t, 3>& dims, size_t bytes_per_voxel,
                const std::string& source) {
   const std::string shown = FormatDims(dims);
@@ -82,6 +94,14 @@ void CheckConsistent(const Volume& v) {
     if (!(std::isfinite(v.spacing[a]) && v.spacing[a] > 0.0))
       throw Error(src + ": spacing " + std::to_string(v.spacing[a]) + " along axis " +
                   std::to_string(a) + " must be positive and finite");
+  }
+  if (v.has_orientation) {
+    CheckAffine(v.orientation, src);
+    const std::array<double, 3> s = ColumnLengths(v.orientation);
+    for (int a = 0; a < 3; ++a)
+      if (std::fabs(s[a] - v.spacing[a]) > 1e-6 * s[a])
+        throw Error(src + ": spacing " + std::to_string(v.spacing[a]) + " along axis " +
+                    std::to_string(a) + " differs from the orientation's " + std::to_string(s[a]));
   }
   if (!std::isfinite(v.rescale_slope) || v.rescale_slope == 0.0 ||
       !std::isfinite(v.rescale_intercept))

@@ -1,7 +1,8 @@
 // The in-memory volume grid: what every reader produces and every writer and the encoder take.
 //
 // Voxels keep the file's storage order: index (i, j, k) with i fastest, channels interleaved
-// (RGB volumes: 3 channels of u8). Orientation metadata is carried along, never applied.
+// (RGB volumes: 3 channels of u8). The orientation (orientation.h) places them in patient
+// space; the renderer applies it, nothing resamples the grid.
 #pragma once
 
 #include <array>
@@ -9,6 +10,8 @@
 #include <cstring>
 #include <string>
 #include <vector>
+
+#include "common/volume/orientation.h"
 
 namespace zc::volume {
 
@@ -27,10 +30,15 @@ struct Volume {
   // Data units = stored value * rescale_slope + rescale_intercept (NIfTI scl_*, DICOM → HU).
   double rescale_slope = 1.0;
   double rescale_intercept = 0.0;
-  // Row-major 4x4 voxel-index → world affine when the file has one (carried, not applied).
+  // Row-major 4x4 voxel-index → RAS world affine when the file has one (orientation.h); its
+  // column lengths are `spacing`. Without one the volume's frame is IndexAffine(spacing).
   bool has_orientation = false;
-  std::array<double, 16> orientation{};
-  std::string source;         // where it was read from, for messages
+  Affine orientation{};
+  OrientationSource orientation_source = OrientationSource::kNone;
+  std::string source;  // where it was read from, for messages
+  // One-line remarks a reader made that the user should see (a conversion of the voxel type
+  // and its error, a guessed orientation, which of several volumes was taken).
+  std::vector<std::string> notices;
   std::vector<uint8_t> data;  // native endianness, size == VoxelCount() * BytesPerVoxel()
 
   int64_t VoxelCount() const { return dims[0] * dims[1] * dims[2]; }
@@ -66,6 +74,13 @@ struct Volume {
   }
 };
 
+// The volume's index → world affine: its orientation, or IndexAffine(spacing) without one.
+Affine WorldAffine(const Volume& v);
+
+// Gives v the affine `m` from `source` (CheckAffine naming v.source); the spacing becomes its
+// column lengths.
+void SetOrientation(Volume& v, const Affine& m, OrientationSource source);
+
 // Throws zc::Error naming `source` when dims are non-positive or the byte size of
 // dims × bytes_per_voxel overflows 2^62 (or size_t).
 void CheckDims(const std::array<int64_t, 3>& dims, size_t bytes_per_voxel,
@@ -75,7 +90,8 @@ void CheckDims(const std::array<int64_t, 3>& dims, size_t bytes_per_voxel,
 std::string FormatDims(const std::array<int64_t, 3>& dims);
 
 // Throws zc::Error naming v.source when the fields disagree: dims (CheckDims), channels (1, or
-// 3 with u8), spacing (positive, finite), rescale (finite, slope non-zero) or data size.
+// 3 with u8), spacing (positive, finite), rescale (finite, slope non-zero), orientation
+// (CheckAffine, its column lengths equal to the spacing) or data size.
 void CheckConsistent(const Volume& v);
 
 // Min and max stored value over all voxels and channels.

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "common/image/image_io.h"
@@ -21,6 +22,12 @@ using Result = zc::test::CommandResult;
 
 Result RunCli(const std::string& args) {
   return zc::test::RunCommand(std::string(ZC_CLI_PATH) + " " + args);
+}
+
+// The JSON object a --json command printed on stdout, past any "note: ..." lines on stderr.
+nlohmann::json JsonOf(const std::string& out) {
+  const size_t at = out.compare(0, 1, "{") == 0 ? 0 : out.find("\n{") + 1;
+  return nlohmann::json::parse(out.substr(at));
 }
 
 class Cli : public ::testing::Test {
@@ -48,7 +55,7 @@ TEST_F(Cli, CompressInspectDecompressRawLossless) {
   ASSERT_EQ(r.status, 0) << r.out;
   r = RunCli("inspect " + P("vol.zcv") + " --json --against " + P("vol.raw") + flags);
   ASSERT_EQ(r.status, 0) << r.out;
-  const auto j = nlohmann::json::parse(r.out);
+  const auto j = JsonOf(r.out);
   EXPECT_EQ(j["dims"], nlohmann::json({33, 20, 18}));
   EXPECT_EQ(j["voxel_type"], "u16");
   EXPECT_EQ(j["uncompressed_bytes"], 33 * 20 * 18 * 2);
@@ -74,7 +81,7 @@ TEST_F(Cli, LossyDefaultTargetReportsError) {
   ASSERT_EQ(r.status, 0) << r.out;
   r = RunCli("inspect " + P("vol.zcv") + " --json --against " + P("vol.nii.gz"));
   ASSERT_EQ(r.status, 0) << r.out;
-  const auto j = nlohmann::json::parse(r.out);
+  const auto j = JsonOf(r.out);
   EXPECT_DOUBLE_EQ(j["target"].get<double>(), 0.07);
   EXPECT_GT(j["rmse"].get<double>(), 0.0);
   EXPECT_GT(j["psnr_db"].get<double>(), 20.0);
@@ -123,7 +130,7 @@ TEST_F(Cli, RealHeadRoundTrip) {
   ASSERT_EQ(r.status, 0) << r.out;
   r = RunCli("inspect " + P("head.zcv") + " --json --against " + head);
   ASSERT_EQ(r.status, 0) << r.out;
-  const auto j = nlohmann::json::parse(r.out);
+  const auto j = JsonOf(r.out);
   EXPECT_EQ(j["dims"], nlohmann::json({181, 217, 181}));
   EXPECT_EQ(j["max_abs_error"], 0.0);
 }
@@ -139,7 +146,7 @@ TEST_F(Cli, RenderWritesImageJsonAndProvenance) {
   auto r = RunCli("render " + P("vol.zcv") + " -o " + P("img.png") +
                   " --size 40x30 --azimuth 30 --elevation 15 --json");
   ASSERT_EQ(r.status, 0) << r.out;
-  const auto j = nlohmann::json::parse(r.out);
+  const auto j = JsonOf(r.out);
   for (const char* key : {"seconds", "samples", "samples_skipped", "cells_decoded", "image"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_GT(j["samples"].get<int64_t>(), 0);
@@ -237,6 +244,96 @@ TEST_F(Cli, RenderExtremes) {
   EXPECT_EQ(
       RunCli("render " + P("v.nii") + " -o " + P("tiny.png") + " --step 0.001 --size 8x8").status,
       0);
+}
+
+// --target is a percentage or a fraction with a decimal point; a bare integer is ambiguous.
+TEST_F(Cli, TargetWithoutAmbiguity) {
+  const auto v = zc::test::Phantom({20, 18, 16}, zc::volume::VoxelType::kU8, 255);
+  zc::volume::WriteVolume(v, P("v.nrrd"));
+  for (const char* bad : {"1", "5", "0%", "0.0", "150%", "-3%"}) {
+    SCOPED_TRACE(bad);
+    const auto r = RunCli("compress " + P("v.nrrd") + " -o " + P("x.zcv") + " --target " + bad);
+    EXPECT_EQ(r.status, 1) << r.out;
+    EXPECT_NE(r.out.find("--target"), std::string::npos) << r.out;
+  }
+  const auto r = RunCli("compress " + P("v.nrrd") + " -o " + P("x.zcv") + " --target 5");
+  EXPECT_NE(r.out.find("'5%'"), std::string::npos) << r.out;
+  for (const auto& [text, fraction] :
+       std::vector<std::pair<std::string, double>>{{"7%", 0.07}, {"0.07", 0.07}, {"1.0", 1.0}}) {
+    SCOPED_TRACE(text);
+    ASSERT_EQ(RunCli("compress " + P("v.nrrd") + " -o " + P("y.zcv") + " --quiet --target " + text)
+                  .status,
+              0);
+    const auto j = JsonOf(RunCli("inspect " + P("y.zcv") + " --json").out);
+    EXPECT_DOUBLE_EQ(j["target"].get<double>(), fraction);
+  }
+}
+
+// --view names a pair of angles; with --azimuth or --elevation it is a usage error (exit 2).
+// The image records the view, the world frame and the affine.
+TEST_F(Cli, NamedViewsAndTheirMetadata) {
+  zc::volume::Volume v = zc::test::Phantom({20, 18, 16}, zc::volume::VoxelType::kU8, 255);
+  zc::volume::SetOrientation(v, zc::volume::AffineFromLetters("LAS", {1, 1, 1}, "test"),
+                             zc::volume::OrientationSource::kSform);
+  zc::volume::WriteVolume(v, P("las.nii"));
+  auto r = RunCli("render " + P("las.nii") + " -o " + P("a.png") + " --size 24x24 --view left");
+  ASSERT_EQ(r.status, 0) << r.out;
+  std::map<std::string, std::string> meta;
+  for (const auto& [k, val] : zc::image::ReadImageMetadata(P("a.png"))) meta[k] = val;
+  EXPECT_EQ(meta["zerocast:view"], "left");
+  EXPECT_NE(meta["zerocast:world_frame"].find("LAS from sform"), std::string::npos)
+      << meta["zerocast:world_frame"];
+  EXPECT_EQ(meta["zerocast:affine"], "-1 0 0 -0.5; 0 1 0 0.5; 0 0 1 0.5");
+  EXPECT_NE(meta["zerocast:camera"].find("\"azimuth\":90"), std::string::npos);
+  // The same angles by number give the same pixels.
+  ASSERT_EQ(
+      RunCli("render " + P("las.nii") + " -o " + P("b.png") + " --size 24x24 --azimuth 90").status,
+      0);
+  EXPECT_TRUE(zc::image::ReadImage(P("a.png")).data == zc::image::ReadImage(P("b.png")).data);
+  EXPECT_EQ(
+      RunCli("render " + P("las.nii") + " -o " + P("c.png") + " --view left --azimuth 3").status,
+      2);
+  r = RunCli("render " + P("las.nii") + " -o " + P("c.png") + " --view sideways");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.out.find("anterior, posterior"), std::string::npos) << r.out;
+}
+
+// inspect describes any input as the reader took it, orientation included; a .zcv keeps it.
+TEST_F(Cli, InspectReportsOrientationOfInputsAndZcv) {
+  zc::volume::Volume v = zc::test::Phantom({20, 18, 16}, zc::volume::VoxelType::kI16, 900);
+  zc::volume::SetOrientation(v, zc::volume::AffineFromLetters("LPS", {0.5, 0.5, 2}, "test"),
+                             zc::volume::OrientationSource::kSform);
+  zc::volume::WriteVolume(v, P("lps.nii.gz"));
+  auto r = RunCli("inspect " + P("lps.nii.gz"));
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("LPS, from sform"), std::string::npos) << r.out;
+  auto j = JsonOf(RunCli("inspect " + P("lps.nii.gz") + " --json").out);
+  EXPECT_EQ(j["orientation"], "LPS");
+  EXPECT_EQ(j["orientation_source"], "sform");
+  EXPECT_EQ(j["affine"][0][0].get<double>(), -0.5);
+  EXPECT_EQ(j["dims"], (nlohmann::json{20, 18, 16}));
+  ASSERT_EQ(RunCli("compress " + P("lps.nii.gz") + " -o " + P("lps.zcv") + " --quiet").status, 0);
+  j = JsonOf(RunCli("inspect " + P("lps.zcv") + " --json").out);
+  EXPECT_EQ(j["orientation"], "LPS");
+  EXPECT_EQ(j["affine"][2][2].get<double>(), 2.0);
+  // A raw file takes its orientation from --orientation, or has none.
+  zc::volume::Volume raw = zc::test::Phantom({8, 6, 4}, zc::volume::VoxelType::kU8, 200);
+  zc::volume::WriteVolume(raw, P("r.raw"));
+  j = JsonOf(RunCli("inspect " + P("r.raw") + " --json").out);
+  EXPECT_EQ(j["orientation_source"], "none");
+  j = JsonOf(RunCli("inspect " + P("r.raw") + " --orientation ASR --json").out);
+  EXPECT_EQ(j["orientation"], "ASR");
+  r = RunCli("inspect " + P("r.raw") + " --orientation RAX");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.out.find("--orientation"), std::string::npos) << r.out;
+  r = RunCli("inspect " + P("lps.nii.gz") + " --orientation RAS");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.out.find("carries its own orientation"), std::string::npos) << r.out;
+  { std::ofstream(P("v.foo")) << "x"; }
+  r = RunCli("inspect " + P("v.foo"));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.out.find("unknown volume format '.foo'"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(".mha"), std::string::npos) << r.out;
 }
 
 }  // namespace

@@ -260,7 +260,7 @@ TEST(Golden, EncoderOutputChecksum) {
   o.target = 0.07;
   o.threads = 2;
   const auto bytes = SerializeZcv(Encode(v, o));
-  EXPECT_EQ(Sha256Hex(bytes), "26dac1e7a4e597b45255e6e9b8891c4033e2ee95b8dbc2732f5d17be8943ee6b");
+  EXPECT_EQ(Sha256Hex(bytes), "5a966e33e7484fff6f382afd7094300163add65e46cff55e3a20bace086b14a2");
   o.threads = 1;
   EXPECT_EQ(Sha256Hex(SerializeZcv(Encode(v, o))), Sha256Hex(bytes)) << "depends on thread count";
 }

@@ -28,7 +28,7 @@ Camera MakeCamera(double azimuth, double elevation, double zoom = 1, double fov 
   p.elevation_deg = elevation;
   p.zoom = zoom;
   p.perspective_fov_deg = fov;
-  return Camera(p, {100, 80, 60}, {1.0, 1.5, 2.0}, w, h);
+  return Camera(p, WorldFrame({100, 80, 60}, volume::IndexAffine({1.0, 1.5, 2.0})), w, h);
 }
 
 std::string ErrorMessage(const CameraParams& p) {
@@ -66,18 +66,52 @@ TEST(CameraParams, RefusesOutOfRangeValues) {
   p.azimuth_deg = -720;
   p.perspective_fov_deg = 179.9;
   EXPECT_EQ(ErrorMessage(p), "");
-  EXPECT_THROW(Camera(CameraParams{}, {4, 4, 4}, {1, 1, 1}, 0, 10), Error);
+  EXPECT_THROW(Camera(CameraParams{}, WorldFrame({4, 4, 4}, volume::IndexAffine({1, 1, 1})), 0, 10),
+               Error);
 }
 
-TEST(Camera, DefaultLooksAlongPlusY) {
+// Azimuth 0, elevation 0 is the anterior view: looking posterior (−y) at the face, the
+// patient's right (+x) on the image's left.
+TEST(Camera, DefaultIsTheAnteriorView) {
   const Camera cam = MakeCamera(0, 0);
-  EXPECT_EQ(cam.view_dir(), (Vec3d{0, 1, -0.0}));
-  EXPECT_EQ(cam.right(), (Vec3d{1, 0, 0}));
+  EXPECT_EQ(cam.view_dir(), (Vec3d{0, -1, -0.0}));
+  EXPECT_EQ(cam.right(), (Vec3d{-1, 0, 0}));
   EXPECT_EQ(cam.up(), (Vec3d{0, 0, 1}));
-  EXPECT_EQ(cam.box_min(), (Vec3d{0, 0, 0}));
-  EXPECT_EQ(cam.box_max(), (Vec3d{100, 120, 120}));
+  EXPECT_EQ(cam.frame().ToWorld(cam.frame().voxel_box_min()), (Vec3d{0, 0, 0}));
+  EXPECT_EQ(cam.frame().ToWorld(cam.frame().voxel_box_max()), (Vec3d{100, 120, 120}));
   ExpectNear(cam.center(), {50, 60, 60});
   EXPECT_NEAR(cam.radius(), std::sqrt(100.0 * 100 + 120 * 120 + 120 * 120) / 2, kTol);
+}
+
+TEST(Camera, NamedViewsFollowSlicersButtons) {
+  struct Want {
+    const char* view;
+    Vec3d dir, right, up;
+  };
+  const Want wants[] = {{"anterior", {0, -1, 0}, {-1, 0, 0}, {0, 0, 1}},
+                        {"posterior", {0, 1, 0}, {1, 0, 0}, {0, 0, 1}},
+                        {"left", {1, 0, 0}, {0, -1, 0}, {0, 0, 1}},
+                        {"right", {-1, 0, 0}, {0, 1, 0}, {0, 0, 1}},
+                        {"superior", {0, 0, -1}, {1, 0, 0}, {0, 1, 0}},
+                        {"inferior", {0, 0, 1}, {-1, 0, 0}, {0, 1, 0}}};
+  for (const Want& w : wants) {
+    SCOPED_TRACE(w.view);
+    CameraParams p;
+    ApplyView(w.view, &p);
+    EXPECT_EQ(ViewName(p), w.view);
+    const Camera cam(p, WorldFrame({10, 10, 10}, volume::IndexAffine({1, 1, 1})), 8, 8);
+    ExpectNear(cam.view_dir(), w.dir);
+    ExpectNear(cam.right(), w.right);
+    ExpectNear(cam.up(), w.up);
+  }
+  CameraParams p;
+  try {
+    ApplyView("front", &p);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--view 'front'"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("anterior"), std::string::npos);
+  }
 }
 
 TEST(Camera, Azimuth90LooksAlongPlusX) {
@@ -92,16 +126,16 @@ TEST(Camera, Elevation90LooksDownWithExactRight) {
     const Camera cam = MakeCamera(theta, 90);
     const double t = theta * std::numbers::pi / 180;
     ExpectNear(cam.view_dir(), {0, 0, -1});
-    EXPECT_EQ(cam.right(), (Vec3d{std::cos(t), -std::sin(t), 0.0}));
-    ExpectNear(cam.up(), {std::sin(t), std::cos(t), 0});  // image up = the azimuth's forward
+    EXPECT_EQ(cam.right(), (Vec3d{-std::cos(t), -std::sin(t), 0.0}));
+    ExpectNear(cam.up(), {std::sin(t), -std::cos(t), 0});  // image up = the azimuth's forward
   }
 }
 
 TEST(Camera, ElevationMinus90LooksUp) {
   const Camera cam = MakeCamera(0, -90);
   ExpectNear(cam.view_dir(), {0, 0, 1});
-  EXPECT_EQ(cam.right(), (Vec3d{1, 0, 0}));
-  ExpectNear(cam.up(), {0, -1, 0});
+  EXPECT_EQ(cam.right(), (Vec3d{-1, 0, 0}));
+  ExpectNear(cam.up(), {0, 1, 0});
 }
 
 TEST(Camera, BasisIsOrthonormalNearThePoles) {
@@ -174,25 +208,25 @@ TEST(Camera, PerspectiveRaysStartAtTheEyeAndDivergeSymmetrically) {
   EXPECT_NEAR(tl.dir.x, -tr.dir.x, kTol);
   EXPECT_NEAR(tl.dir.z, bl.dir.z * -1, kTol);
   EXPECT_NEAR(tl.dir.y, br.dir.y, kTol);
-  EXPECT_LT(tl.dir.x, 0);
+  EXPECT_GT(tl.dir.x, 0);  // the image's left is the patient's right (+x)
   EXPECT_GT(tl.dir.z, 0);
   // The edge pixel centers are just inside the half field of view (30°).
   const double half_angle = std::atan(std::tan(30 * std::numbers::pi / 180) * 63 / 64);
-  EXPECT_NEAR(std::atan2(tr.dir.x, tr.dir.y), half_angle, 1e-12);
+  EXPECT_NEAR(std::atan2(-tr.dir.x, -tr.dir.y), half_angle, 1e-12);
 }
 
 TEST(Camera, EyeInsideTheVolumeGivesFiniteRays) {
   const Camera cam = MakeCamera(10, 5, 50, 90);
-  EXPECT_TRUE(InsideBox(cam.eye(), cam.box_min(), cam.box_max()));
+  EXPECT_TRUE(InsideBox(cam.eye(), Vec3d{0, 0, 0}, Vec3d{100, 120, 120}));
   for (int y = 0; y < cam.height(); y += 3) {
     for (int x = 0; x < cam.width(); x += 3) {
       const Ray ray = cam.PixelRay(x, y);
       double t0 = 0, t1 = 0;
-      ASSERT_TRUE(IntersectBox(ray, cam.box_min(), cam.box_max(), &t0, &t1));
+      ASSERT_TRUE(IntersectBox(ray, Vec3d{0, 0, 0}, Vec3d{100, 120, 120}, &t0, &t1));
       EXPECT_LT(t0, 0);
       EXPECT_GT(t1, 0);
       EXPECT_TRUE(std::isfinite(t1));
-      const SampleRange range = SampleIndexRange(ray, cam.box_min(), cam.box_max(), 0.5);
+      const SampleRange range = SampleIndexRange(ray, Vec3d{0, 0, 0}, Vec3d{100, 120, 120}, 0.5);
       EXPECT_EQ(range.first, 0);
       EXPECT_GT(range.count(), 0);
     }

@@ -62,8 +62,9 @@ TEST(RayCaster, UniformSlabTransmittanceMatchesCorrectedOpacity) {
     const Scene scene(src, req);
     // Centre pixel: count its samples exactly, then A = 1 - (1 - α')^N with α' for the step.
     const Ray ray = scene.camera().PixelRay(4, 4);
-    const auto range =
-        SampleIndexRange(ray, scene.camera().box_min(), scene.camera().box_max(), scene.delta());
+    const WorldFrame& frame = scene.camera().frame();
+    const auto range = SampleIndexRange(ToVoxelRay(frame, ray, scene.delta()).AsRay(),
+                                        frame.voxel_box_min(), frame.voxel_box_max(), 1.0);
     const double corrected = 1.0 - std::pow(1.0 - 0.05, step);
     const double expect = 1.0 - std::pow(1.0 - corrected, static_cast<double>(range.count()));
     const float a = f.pixels[(4 * 9 + 4) * 4 + 3];
@@ -101,8 +102,9 @@ TEST(RayCaster, SphereSilhouette) {
     }
 }
 
-// Azimuth 0, elevation 0 looks along +y with +x to the right and +z up; elevation 90 looks
-// down −z with +x right and +y up (DESIGN §3).
+// An unoriented volume's index axes are R, A, S. Azimuth 0, elevation 0 is the anterior view:
+// it looks along −y with +x (the patient's right) on the image's left and +z up; elevation 90
+// at azimuth 0 looks down −z with +x on the left and −y up (DESIGN §3).
 TEST(RayCaster, OrientationConventions) {
   const int n = 24;
   auto marker = [&](int axis) {
@@ -130,9 +132,9 @@ TEST(RayCaster, OrientationConventions) {
   };
   auto req = Request(48, 48, tf);
   {
-    const DenseSource src(marker(0));  // +x marker, front view: right of centre
+    const DenseSource src(marker(0));  // +x marker, anterior view: left of centre
     auto [cx, cy] = centroid(Render(src, req));
-    EXPECT_GT(cx, 5);
+    EXPECT_LT(cx, -5);
     EXPECT_NEAR(cy, 0, 1.5);
   }
   {
@@ -142,11 +144,11 @@ TEST(RayCaster, OrientationConventions) {
     EXPECT_LT(cy, -5);
   }
   {
-    const DenseSource src(marker(1));  // +y marker seen from above: above centre
+    const DenseSource src(marker(1));  // +y marker seen from above at azimuth 0: below centre
     req.camera.elevation_deg = 90;
     auto [cx, cy] = centroid(Render(src, req));
     EXPECT_NEAR(cx, 0, 1.5);
-    EXPECT_LT(cy, -5);
+    EXPECT_GT(cy, 5);
     req.camera.elevation_deg = 0;
     req.camera.azimuth_deg = 90;  // looking along +x: +y is to the left (r = d × z = (0,-1,0))
     const DenseSource src0(marker(1));
@@ -343,7 +345,7 @@ TEST(RayCaster, BackgroundTilesEqualThePerPixelTestForRandomCameras) {
     const CameraParams params{uniform(0, 360), elevations[pick(0, 3)], uniform(0.2, 6),
                               fovs[pick(0, 5)]};
     const int width = pick(1, 48), height = pick(1, 48);
-    const Camera camera(params, dims, spacing, width, height);
+    const Camera camera(params, WorldFrame(dims, volume::IndexAffine(spacing)), width, height);
     const double delta = uniform(0.05, 4);
     const auto tiles = SplitIntoTiles(width, height, pick(1, 16), pick(1, 16));
     const auto fast = BackgroundTiles(camera, delta, tiles);

@@ -5,5 +5,7 @@ zc_add_test_suite(zc_volume_tests
   nifti_io_test.cpp
   slice_stack_test.cpp
   dicom_series_test.cpp
-  io_test.cpp)
+  io_test.cpp
+  metaimage_io_test.cpp
+  orientation_test.cpp)
 target_link_libraries(zc_volume_tests PRIVATE zc::volume zc::image ZLIB::ZLIB GTest::gmock)

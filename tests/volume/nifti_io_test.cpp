@@ -126,7 +126,10 @@ TEST(NiftiIo, BigEndianWithVoxOffsetAndScaling) {
     ExpectSameGeometry(v, back);
     EXPECT_EQ(back.rescale_slope, 2.0);
     EXPECT_EQ(back.rescale_intercept, -5.0);
-    EXPECT_FALSE(back.has_orientation);
+    // Neither sform nor qform: pixdim alone, as nifti_clib defines it, with a notice.
+    EXPECT_EQ(back.orientation_source, OrientationSource::kPixdim);
+    ASSERT_EQ(back.notices.size(), 1u);
+    EXPECT_THAT(back.notices[0], HasSubstr("left and right may be swapped"));
   }
 }
 
@@ -211,7 +214,7 @@ TEST(NiftiIo, ConvertsInt8Int32Float64AndRgba) {
   }
 }
 
-TEST(NiftiIo, AcceptsSingleTimePointAndRefusesSeries) {
+TEST(NiftiIo, FourDimensionalFilesReadTheChosenVolume) {
   ScratchDir dir;
   const Volume v = MakeVolume(VoxelType::kU8);
   NiftiHeader h;
@@ -219,11 +222,72 @@ TEST(NiftiIo, AcceptsSingleTimePointAndRefusesSeries) {
   WriteBytes(dir.File("t1.nii"), Join(Encode(h, false), v.data));
   ExpectSameVoxels(v, ReadVolume(dir.File("t1.nii")));
 
+  Volume second = v;
+  for (uint8_t& b : second.data) b = static_cast<uint8_t>(255 - b);
   h.dim[4] = 2;
-  WriteBytes(dir.File("t2.nii"), Join(Encode(h, false), Join(v.data, v.data)));
-  const std::string msg = ErrorOf([&] { ReadVolume(dir.File("t2.nii")); });
-  EXPECT_THAT(msg, HasSubstr("t2.nii"));
-  EXPECT_THAT(msg, HasSubstr("dim[4]"));
+  for (bool gz : {false, true}) {
+    SCOPED_TRACE(gz);
+    const std::string path = dir.File(gz ? "t2.nii.gz" : "t2.nii");
+    const auto file = Join(Encode(h, false), Join(v.data, second.data));
+    WriteBytes(path, gz ? Gzip(file) : file);
+    const Volume first = ReadVolume(path);
+    ExpectSameVoxels(v, first);
+    EXPECT_THAT(first.notices, ::testing::Contains(HasSubstr("holds 2 volumes")));
+    RawOptions pick;
+    pick.volume_index = 1;
+    ExpectSameVoxels(second, ReadVolume(path, pick));
+    pick.volume_index = 2;
+    const std::string msg = ErrorOf([&] { ReadVolume(path, pick); });
+    EXPECT_THAT(msg, HasSubstr("--volume-index 2"));
+    EXPECT_THAT(msg, HasSubstr("holds 2 volumes"));
+  }
+}
+
+TEST(NiftiIo, NiftiTwoAndAnalyzePairs) {
+  ScratchDir dir;
+  const Volume v = MakeVolume(VoxelType::kI16);
+  // NIfTI-2: the 540-byte header (nifti2.h offsets), little-endian, an sform flipping x.
+  std::vector<uint8_t> h2(544, 0);
+  auto put = [&](std::vector<uint8_t>& b, size_t off, auto x) {
+    std::memcpy(&b[off], &x, sizeof(x));
+  };
+  put(h2, 0, int32_t{540});
+  std::memcpy(&h2[4], "n+2\0\r\n\032\n", 8);
+  put(h2, 12, int16_t{4});   // datatype int16
+  put(h2, 14, int16_t{16});  // bitpix
+  const int64_t dims2[8] = {3, v.dims[0], v.dims[1], v.dims[2], 1, 1, 1, 1};
+  for (size_t i = 0; i < 8; ++i) put(h2, 16 + 8 * i, dims2[i]);
+  const double pix2[8] = {1, 0.5, 1.25, 2, 1, 1, 1, 1};
+  for (size_t i = 0; i < 8; ++i) put(h2, 104 + 8 * i, pix2[i]);
+  put(h2, 168, int64_t{544});
+  put(h2, 348, int32_t{1});  // sform_code
+  const double srow[12] = {-0.5, 0, 0, 10, 0, 1.25, 0, 20, 0, 0, 2, 30};
+  for (size_t i = 0; i < 12; ++i) put(h2, 400 + 8 * i, srow[i]);
+  WriteBytes(dir.File("two.nii"), Join(h2, v.data));
+  const Volume two = ReadVolume(dir.File("two.nii"));
+  ExpectSameVoxels(v, two);
+  EXPECT_EQ(two.orientation_source, OrientationSource::kSform);
+  EXPECT_EQ(OrientationLetters(two.orientation), "LAS");
+  EXPECT_DOUBLE_EQ(two.orientation[3], 10.0);
+  EXPECT_DOUBLE_EQ(two.spacing[2], 2.0);
+
+  // Analyze 7.5: a 348-byte header without magic and the voxels in .img.
+  NiftiHeader h;
+  h.datatype = 4;
+  h.bitpix = 16;
+  h.vox_offset = 0;
+  std::memset(h.magic, 0, 4);
+  std::vector<uint8_t> hdr = Encode(h, false);
+  hdr.resize(348);
+  WriteBytes(dir.File("an.hdr"), hdr);
+  WriteBytes(dir.File("an.img"), v.data);
+  for (const char* name : {"an.hdr", "an.img"}) {
+    SCOPED_TRACE(name);
+    const Volume a = ReadVolume(dir.File(name));
+    ExpectSameVoxels(v, a);
+    EXPECT_EQ(a.orientation_source, OrientationSource::kPixdim);
+    EXPECT_THAT(a.notices, ::testing::Contains(HasSubstr("Analyze")));
+  }
 }
 
 TEST(NiftiIo, BadHeaderFieldsAreNamed) {
@@ -238,8 +302,8 @@ TEST(NiftiIo, BadHeaderFieldsAreNamed) {
   h.sizeof_hdr = 1234;
   cases.push_back({h, "sizeof_hdr"});
   h = {};
-  h.sizeof_hdr = 540;
-  cases.push_back({h, "NIfTI-2"});
+  h.sizeof_hdr = 540;  // a NIfTI-2 size on a NIfTI-1 layout: garbage fields
+  cases.push_back({h, "NIfTI"});
   h = {};
   h.datatype = 1792;
   cases.push_back({h, "datatype 1792"});
