@@ -59,7 +59,8 @@ def parse_args(argv):
     p.add_argument("--tf", required=True, help='ZeroCast TF JSON {"points": [[v,r,g,b,a],...]}')
     p.add_argument("--size", type=numbers(2, int, "x"), default=[512, 512], metavar="WxH")
     p.add_argument("--step", type=float, default=0.5, help="in units of min(spacing)")
-    p.add_argument("--azimuth", type=float, default=0.0, help="degrees; 0 looks along +y")
+    p.add_argument("--azimuth", type=float, default=0.0,
+                   help="degrees about the patient's superior axis; 0 is the anterior view")
     p.add_argument("--elevation", type=float, default=0.0, help="degrees in [-90, 90]")
     p.add_argument("--zoom", type=float, default=1.0)
     p.add_argument("--threads", type=int, default=2)
@@ -143,6 +144,19 @@ def read_volume(vtk, a):
             raise InputError(f"{a.volume}: not a NIfTI file that vtkNIFTIImageReader reads")
         r.SetFileName(a.volume)
         r.Update()
+        h = r.GetNIFTIHeader()
+        if h.GetSFormCode() > 0:
+            rows = [h.GetSRowX(), h.GetSRowY(), h.GetSRowZ()]
+            diagonal = all((rows[i][j] > 0) == (i == j) and (i == j or rows[i][j] == 0)
+                           for i in range(3) for j in range(3))
+        elif h.GetQFormCode() > 0:
+            diagonal = (h.GetQuaternB(), h.GetQuaternC(), h.GetQuaternD()) == (0, 0, 0) and \
+                r.GetQFac() > 0
+        else:
+            diagonal = True  # pixdim alone: index axes are R, A, S
+        if not diagonal:
+            raise InputError(f"{a.volume}: not stored RAS with a diagonal affine; this peer "
+                             "renders DESIGN §3's world frame only for such volumes")
         img, slope = r.GetOutput(), r.GetRescaleSlope()
         rescale = (slope, r.GetRescaleIntercept()) if slope != 0 else (1.0, 0.0)
         if r.GetQFac() < 0:  # VTK reversed the slices; ZeroCast keeps the file's order
@@ -186,13 +200,14 @@ def volume_property(vtk, points, rescale, unit_distance):
 
 
 def setup_camera(cam, img, a, width, height):
-    """DESIGN §3 orthographic camera: d, r, u in double; half-extent R/zoom over min(W, H)."""
+    """DESIGN §3 orthographic camera in patient space (RAS; the volume's index axes are R, A, S
+    here): d, r, u in double; half-extent R/zoom over min(W, H). Azimuth 0 is the anterior view."""
     box = [n * s for n, s in zip(img.GetDimensions(), img.GetSpacing())]
     c, radius = [b / 2 for b in box], math.sqrt(sum(b * b for b in box)) / 2
     th, ph = math.radians(a.azimuth), math.radians(a.elevation)
-    d = [math.sin(th) * math.cos(ph), math.cos(th) * math.cos(ph), -math.sin(ph)]
+    d = [math.sin(th) * math.cos(ph), -math.cos(th) * math.cos(ph), -math.sin(ph)]
     if abs(math.cos(ph)) < 1e-9:
-        r = [math.cos(th), -math.sin(th), 0.0]
+        r = [-math.cos(th), -math.sin(th), 0.0]
     else:  # normalize(d × ẑ)
         r = [d[1] / math.hypot(d[0], d[1]), -d[0] / math.hypot(d[0], d[1]), 0.0]
     u = [r[1] * d[2] - r[2] * d[1], r[2] * d[0] - r[0] * d[2], r[0] * d[1] - r[1] * d[0]]

@@ -6,6 +6,7 @@
 #include "common/codec/zcv_file.h"
 #include "common/util/check.h"
 #include "common/util/file.h"
+#include "common/util/hash.h"
 #include "tests/codec/test_volumes.h"
 
 namespace zc::codec {
@@ -94,6 +95,35 @@ TEST(ZcvFile, RejectsForeignFilesAndVersions) {
 
 TEST(ZcvFile, MissingFileIsAnError) {
   EXPECT_THROW(ZcvFile::Open("/nonexistent/volume.zcv"), Error);
+}
+
+// Version 4 keeps the orientation and its source; a version 3 file (orientation carried, never
+// applied) still opens, as index × spacing.
+TEST(ZcvFile, OrientationAndVersionThreeFiles) {
+  auto v = test::Phantom({20, 18, 16}, volume::VoxelType::kU8, 200);
+  volume::SetOrientation(v, volume::AffineFromLetters("PIL", {0.5, 1, 2}, "test"),
+                         volume::OrientationSource::kNrrdSpace);
+  EncodeOptions o;
+  o.target = 0.1;
+  auto bytes = SerializeZcv(Encode(v, o));
+  const auto f = ZcvFile::FromBytes(bytes, "v4.zcv");
+  EXPECT_TRUE(f->info().has_orientation);
+  EXPECT_EQ(f->info().orientation_source, volume::OrientationSource::kNrrdSpace);
+  EXPECT_EQ(f->info().orientation, v.orientation);
+  // The same bytes as version 3, checksums redone.
+  bytes[8] = 3;
+  const size_t header_length = bytes[12] | bytes[13] << 8 | bytes[14] << 16;
+  const size_t t = bytes.size() - kZcvTrailerBytes;
+  auto put32 = [&](size_t at, uint32_t x) {
+    for (int i = 0; i < 4; ++i) bytes[at + i] = static_cast<uint8_t>(x >> (8 * i));
+  };
+  put32(t + 8, Crc32(std::span<const uint8_t>(bytes).subspan(0, header_length)));
+  put32(t + 32, Crc32(std::span<const uint8_t>(bytes).subspan(t, 32)));
+  const auto old = ZcvFile::FromBytes(bytes, "v3.zcv");
+  EXPECT_FALSE(old->info().has_orientation);
+  EXPECT_EQ(old->info().orientation_source, volume::OrientationSource::kNone);
+  bytes[8] = 2;
+  EXPECT_NE(ErrorOf(bytes).find("unsupported .zcv version 2"), std::string::npos);
 }
 
 }  // namespace

@@ -5,6 +5,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <functional>
 #include <numbers>
 #include <string>
@@ -159,8 +161,8 @@ TEST(PatientSpace, EveryStorageRendersTheSameImagePerView) {
       const Volume stored = Store(n2, m2);
       const std::vector<float> got = Image(stored, req);
       EXPECT_GE(Psnr(want, got), 50.0);
-      std::printf("%s %s: PSNR %.1f dB, max difference %.2g\n", view.name, s.name,
-                  Psnr(want, got), MaxDiff(want, got));
+      std::printf("%s %s: PSNR %.1f dB, max difference %.2g\n", view.name, s.name, Psnr(want, got),
+                  MaxDiff(want, got));
       // The same voxel centres and values: rounding of A⁻¹ is all that differs.
       EXPECT_LE(MaxDiff(want, got), 1e-5);
     }
@@ -247,6 +249,73 @@ TEST(PatientSpace, BackgroundTilesFollowTheObliqueBox) {
     const auto tiles = SplitIntoTiles(96, 80, 8, 8);
     EXPECT_EQ(BackgroundTiles(camera, 0.4, tiles), BackgroundTilesPerPixel(camera, 0.4, tiles))
         << view.name;
+  }
+}
+
+// ../shared/data, or ZC_SHARED_DATA_DIR from the environment (a checkout elsewhere).
+std::string SharedData() {
+  const char* env = std::getenv("ZC_SHARED_DATA_DIR");
+  return env ? env : ZC_SHARED_DATA_DIR;
+}
+
+// The real DICOM series and a NIfTI written from it in RAS storage (voxels reordered, as
+// dcm2niix writes them) render the same head for every view; mirrored left-right they do not.
+TEST(PatientSpace, DicomAndNiftiOfTheSameHeadAgreeOnTheSides) {
+  const std::string dir = SharedData() + "/dicom-mr-brain-pd";
+  if (!std::filesystem::exists(dir)) GTEST_SKIP() << dir << " is absent";
+  const Volume dicom = volume::ReadVolume(dir);
+  ASSERT_EQ(dicom.orientation_source, volume::OrientationSource::kDicom);
+  const std::string letters = volume::OrientationLetters(dicom.orientation);
+  // The storage whose index axes point R, A, S: axis c of the new grid is the DICOM axis whose
+  // letter names that direction, reversed when it points the other way.
+  std::array<int, 3> perm{};
+  std::array<bool, 3> flip{};
+  for (int c = 0; c < 3; ++c)
+    for (int a = 0; a < 3; ++a) {
+      const char l = letters[a];
+      if ((c == 0 && (l == 'R' || l == 'L')) || (c == 1 && (l == 'A' || l == 'P')) ||
+          (c == 2 && (l == 'S' || l == 'I'))) {
+        perm[c] = a;
+        flip[c] = l == 'L' || l == 'P' || l == 'I';
+      }
+    }
+  auto reorder = [&](const std::array<bool, 3>& mirror) {
+    const auto [n2, m2] = Restore(dicom.dims, dicom.orientation, perm, flip);
+    Volume out = dicom;
+    out.dims = n2;
+    const auto* in = reinterpret_cast<const int16_t*>(dicom.data.data());
+    auto* to = reinterpret_cast<int16_t*>(out.data.data());
+    for (int64_t k = 0; k < n2[2]; ++k)
+      for (int64_t j = 0; j < n2[1]; ++j)
+        for (int64_t i = 0; i < n2[0]; ++i) {
+          const int64_t q2[3] = {i, j, k};
+          int64_t q[3];
+          for (int c = 0; c < 3; ++c) {
+            const int64_t x = mirror[c] ? n2[c] - 1 - q2[c] : q2[c];
+            q[perm[c]] = flip[c] ? dicom.dims[perm[c]] - 1 - x : x;
+          }
+          to[out.Index(i, j, k)] = in[dicom.Index(q[0], q[1], q[2])];
+        }
+    volume::SetOrientation(out, m2, volume::OrientationSource::kSform);
+    return out;
+  };
+  const std::string nii =
+      (std::filesystem::temp_directory_path() / "zc_dicom_as_ras.nii.gz").string();
+  volume::WriteVolume(reorder({false, false, false}), nii);
+  const Volume as_nifti = volume::ReadVolume(nii);
+  std::filesystem::remove(nii);
+  EXPECT_EQ(volume::OrientationLetters(as_nifti.orientation), "RAS");
+  const Volume mirrored = reorder({true, false, false});
+  for (const char* view : {"anterior", "superior", "left"}) {
+    SCOPED_TRACE(view);
+    RenderRequest req = Request(view);
+    req.tf = TransferFunction({{80, 1, 1, 1, 0}, {700, 1, 1, 1, 0.3}}, {});
+    const auto want = Image(dicom, req);
+    const double same = Psnr(want, Image(as_nifti, req));
+    const double mirror = Psnr(want, Image(mirrored, req));
+    std::printf("%s: DICOM vs NIfTI %.1f dB, vs the mirrored NIfTI %.1f dB\n", view, same, mirror);
+    EXPECT_GE(same, 50.0);
+    if (std::string(view) != "left") EXPECT_LT(mirror, same - 10.0);
   }
 }
 
