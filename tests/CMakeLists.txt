@@ -45,5 +45,6 @@ add_test(NAME Bench.MasterLoadMeasuresARealMaster
   COMMAND ${PROJECT_SOURCE_DIR}/tests/bench/master_load_test.sh ${PROJECT_BINARY_DIR})
 add_test(NAME Bench.MasterLoadScriptSyntax COMMAND bash -n ${PROJECT_SOURCE_DIR}/bench/master_load.sh)
 add_test(NAME Bench.FarmBenchScriptSyntax COMMAND bash -n ${PROJECT_SOURCE_DIR}/bench/farm_bench.sh)
+add_test(NAME Bench.OrientationBenchScriptSyntax COMMAND bash -n ${PROJECT_SOURCE_DIR}/bench/orientation_bench.sh)
 add_test(NAME Bench.NetToolsRelayDelaysAndKeepsBytes
   COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/bench/net_tools_test.py ${PROJECT_SOURCE_DIR}/bench/net_tools.py)

@@ -9,6 +9,8 @@
 namespace zc {
 
 std::vector<std::string> Split(std::string_view s, char sep);
+// The runs of non-space characters of s ("a  b\tc" → a, b, c).
+std::vector<std::string> SplitWords(std::string_view s);
 std::string Trim(std::string_view s);
 std::string ToLower(std::string_view s);
 bool EndsWith(std::string_view s, std::string_view suffix);

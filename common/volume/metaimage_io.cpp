@@ -87,24 +87,9 @@ const std::string* FindAny(const Header& h, std::initializer_list<const char*> k
   return nullptr;
 }
 
-std::vector<std::string> Words(const std::string& s) {
-  std::vector<std::string> out;
-  std::string cur;
-  for (char ch : s) {
-    if (std::isspace(static_cast<unsigned char>(ch))) {
-      if (!cur.empty()) out.push_back(cur);
-      cur.clear();
-    } else {
-      cur.push_back(ch);
-    }
-  }
-  if (!cur.empty()) out.push_back(cur);
-  return out;
-}
-
 std::vector<double> Numbers(const std::string& text, size_t count, const std::string& where,
                             const std::string& key) {
-  const std::vector<std::string> w = Words(text);
+  const std::vector<std::string> w = SplitWords(text);
   if (w.size() < count)
     throw Error(where + ": '" + key + "' needs " + std::to_string(count) + " numbers, got '" +
                 text + "'");
@@ -222,7 +207,7 @@ Volume ReadMetaImage(const std::string& path, int64_t volume_index) {
     throw Error(where + ": NDims " + std::to_string(ndims) + " is not supported (2, 3 or 4)");
   const std::string* ds = Find(h, "dimsize");
   if (!ds) throw Error(where + ": missing DimSize");
-  const std::vector<std::string> size_words = Words(*ds);
+  const std::vector<std::string> size_words = SplitWords(*ds);
   if (static_cast<long long>(size_words.size()) != ndims)
     throw Error(where + ": DimSize has " + std::to_string(size_words.size()) +
                 " values for NDims " + std::to_string(ndims));

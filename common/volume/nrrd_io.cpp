@@ -86,24 +86,9 @@ Header ReadHeader(const std::string& path, const std::string& where) {
   return h;
 }
 
-std::vector<std::string> Words(const std::string& s) {
-  std::vector<std::string> out;
-  std::string cur;
-  for (char ch : s) {
-    if (std::isspace(static_cast<unsigned char>(ch))) {
-      if (!cur.empty()) out.push_back(cur);
-      cur.clear();
-    } else {
-      cur.push_back(ch);
-    }
-  }
-  if (!cur.empty()) out.push_back(cur);
-  return out;
-}
-
 std::optional<SampleType> ParseNrrdType(const std::string& text) {
   std::string t;
-  for (const std::string& w : Words(ToLower(text))) t += (t.empty() ? "" : " ") + w;
+  for (const std::string& w : SplitWords(ToLower(text))) t += (t.empty() ? "" : " ") + w;
   static const std::map<std::string, SampleType> kTypes = {
       {"signed char", SampleType::kI8},
       {"int8", SampleType::kI8},
@@ -219,7 +204,7 @@ Volume ReadNrrd(const std::string& path, int64_t volume_index) {
   if (dimension < 2 || dimension > 4)
     throw Error(where + ": 'dimension' " + std::to_string(dimension) +
                 " is not supported (3; 2 for one slice; 4 for RGB or several volumes)");
-  const std::vector<std::string> size_words = Words(Require(h, "sizes", where));
+  const std::vector<std::string> size_words = SplitWords(Require(h, "sizes", where));
   if (static_cast<long long>(size_words.size()) != dimension)
     throw Error(where + ": 'sizes' has " + std::to_string(size_words.size()) +
                 " values for dimension " + std::to_string(dimension));
@@ -304,7 +289,7 @@ Volume ReadNrrd(const std::string& path, int64_t volume_index) {
       SetOrientation(v, m, OrientationSource::kNrrdSpace);
     }
   } else if (const std::string* sp = Find(h, "spacings")) {
-    const std::vector<std::string> words = Words(*sp);
+    const std::vector<std::string> words = SplitWords(*sp);
     if (static_cast<long long>(words.size()) != dimension)
       throw Error(where + ": 'spacings' has " + std::to_string(words.size()) +
                   " values for dimension " + std::to_string(dimension));
@@ -337,7 +322,7 @@ Volume ReadNrrd(const std::string& path, int64_t volume_index) {
   const std::string* data_file = Find(h, "data file");
   if (!data_file) data_file = Find(h, "datafile");
   if (data_file) {
-    const std::vector<std::string> words = Words(*data_file);
+    const std::vector<std::string> words = SplitWords(*data_file);
     if (words.size() != 1 || words[0] == "LIST")
       throw Error(where + ": multi-file data ('data file: " + *data_file + "') is not supported");
     fs::path p(words[0]);

@@ -336,4 +336,24 @@ TEST_F(Cli, InspectReportsOrientationOfInputsAndZcv) {
   EXPECT_NE(r.out.find(".mha"), std::string::npos) << r.out;
 }
 
+// The anterior view of the Colin27 head (NIfTI stored RAS) is the previous builds' azimuth
+// 180: the golden image was rendered by the commit before patient space (7086e8d) with
+// `zerocast render ch2.nii.gz -o ch2_old_azimuth180_128.png --size 128x128 --azimuth 180`.
+TEST_F(Cli, ColinHeadAnteriorViewIsThePreviousAzimuth180) {
+  const std::string head = std::string(ZC_MRICRON_DIR) + "/ch2.nii.gz";
+  if (!fs::exists(head)) GTEST_SKIP() << "mricron-data not installed (" << head << " missing)";
+  const auto r = RunCli("render " + head + " -o " + P("a.png") + " --size 128x128 --view anterior");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto got = zc::image::ReadImage(P("a.png"));
+  const auto want =
+      zc::image::ReadImage(std::string(ZC_GOLDEN_DIR) + "/ch2_old_azimuth180_128.png");
+  ASSERT_EQ(got.data.size(), want.data.size());
+  size_t differ = 0;
+  for (size_t i = 0; i < got.data.size(); ++i) differ += got.data[i] != want.data[i];
+  EXPECT_EQ(differ, 0u) << "of " << got.data.size() << " samples";
+  // The default (azimuth 0) is that view too: the face, not the back of the head.
+  ASSERT_EQ(RunCli("render " + head + " -o " + P("b.png") + " --size 128x128").status, 0);
+  EXPECT_TRUE(zc::image::ReadImage(P("b.png")).data == got.data);
+}
+
 }  // namespace
