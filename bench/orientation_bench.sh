@@ -9,7 +9,7 @@
 #                           the same rays.
 # Renders alternate (A, B, A, B, ...) so that load on the shared machine hits both alike; each
 # ratio is printed of the medians and of the best of `render --json` seconds.
-#   bench/orientation_bench.sh BUILD [OLD_BUILD] [--runs 7] [--size 512x512]
+#   bench/orientation_bench.sh BUILD [OLD_BUILD] [--runs 7] [--size 512x512] [--threads N]
 set -euo pipefail
 build=$1
 shift
@@ -20,11 +20,13 @@ if [ $# -gt 0 ] && [ "${1#--}" = "$1" ]; then
 fi
 runs=7
 size=512x512
+threads=0
 while [ $# -gt 0 ]; do
   case $1 in
     --runs) runs=$2; shift 2 ;;
     --size) size=$2; shift 2 ;;
-    *) echo "usage: $0 BUILD [OLD_BUILD] [--runs N] [--size WxH]" >&2; exit 2 ;;
+    --threads) threads=$2; shift 2 ;;
+    *) echo "usage: $0 BUILD [OLD_BUILD] [--runs N] [--size WxH] [--threads N]" >&2; exit 2 ;;
   esac
 done
 head=/usr/share/mricron/templates/ch2.nii.gz
@@ -51,7 +53,7 @@ json.dump(side, open(path, "w"))
 PY
 "$zc" compress "$work/head.raw" -o "$work/oblique.zcv" --target 7% --quiet 2>/dev/null
 
-seconds() { "$@" --json 2>/dev/null | /usr/bin/python3 -c 'import json,sys; print(json.load(sys.stdin)["seconds"])'; }
+seconds() { "$@" --threads "$threads" --json 2>/dev/null | /usr/bin/python3 -c 'import json,sys; print(json.load(sys.stdin)["seconds"])'; }
 median() { sort -g | awk '{a[NR]=$1} END {print (NR % 2) ? a[(NR+1)/2] : (a[NR/2] + a[NR/2+1]) / 2}'; }
 best() { sort -g | head -1; }
 ratio() { /usr/bin/python3 -c "print(round($1 / $2, 3))"; }

@@ -12,6 +12,7 @@
 #include <OpenImageIO/imageio.h>
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -205,6 +206,44 @@ TEST_F(Farm, FrameIsBitIdenticalToLocalRenderForSeveralTileSizes) {
       EXPECT_EQ(tiles + background, 14u * 16u);
     }
   }
+}
+
+// A volume stored obliquely (LAS, rotated 25 degrees about z) renders the same frame on the
+// farm as locally, background tiles included, and both images carry its affine.
+TEST_F(Farm, ObliqueVolumeFrameIsBitIdenticalAndCarriesItsAffine) {
+  auto v = zc::test::Phantom({60, 52, 44}, zc::volume::VoxelType::kU16, 4000);
+  zc::volume::Affine m = zc::volume::AffineFromLetters("LAS", {0.8, 1.0, 1.2}, "test");
+  const double c = std::cos(25 * 3.14159265358979 / 180), s = std::sin(25 * 3.14159265358979 / 180);
+  for (int col = 0; col < 4; ++col) {
+    const double x = m[col], y = m[4 + col];
+    m[col] = c * x - s * y;
+    m[4 + col] = s * x + c * y;
+  }
+  zc::volume::SetOrientation(v, m, zc::volume::OrientationSource::kSform);
+  zc::codec::EncodeOptions o;
+  o.target = 0.07;
+  zc::codec::WriteZcv(zc::codec::Encode(v, o), P("vols/oblique.zcv"));
+  StartMaster();
+  StartWorker("a");
+  WaitForWorkers(1);
+  const std::string view = " --size 80x72 --view superior --zoom 1.3 --tile 8x8";
+  ASSERT_EQ(RunCmd(std::string(ZC_CLI_PATH) + " render " + P("vols/oblique.zcv") + " -o " +
+                   P("local.png") + view)
+                .status,
+            0);
+  const auto r = RunCmd(std::string(ZC_CLI_PATH) + " render oblique --master " + address_ + " -o " +
+                        P("farm.png") + view + " --json");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_GT(nlohmann::json::parse(r.out)["background_tiles"].get<uint32_t>(), 0u);
+  EXPECT_TRUE(zc::image::ReadImage(P("farm.png")).data ==
+              zc::image::ReadImage(P("local.png")).data);
+  std::string local_affine, farm_affine;
+  for (const auto& [k, val] : zc::image::ReadImageMetadata(P("local.png")))
+    if (k == "zerocast:affine") local_affine = val;
+  for (const auto& [k, val] : zc::image::ReadImageMetadata(P("farm.png")))
+    if (k == "zerocast:affine") farm_affine = val;
+  EXPECT_FALSE(local_affine.empty());
+  EXPECT_EQ(farm_affine, local_affine);
 }
 
 // An 8-bit output (PNG, TIFF) travels as the bytes the file stores (protocol 6): the file is
