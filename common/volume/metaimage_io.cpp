@@ -239,19 +239,11 @@ Volume ReadMetaImage(const std::string& path, int64_t volume_index) {
   v.channels = channels;
   v.dims = {sizes[0], sizes[1], sizes[2]};
   const int64_t volumes = sizes[3];
-  if (volume_index < 0 || volume_index >= volumes)
-    throw Error("--volume-index " + std::to_string(volume_index) + ": " + where + " holds " +
-                std::to_string(volumes) + " volume" + (volumes == 1 ? "" : "s") +
-                " (its fourth DimSize); choose 0 to " + std::to_string(volumes - 1));
   const size_t voxel_bytes = SampleBytes(*sample) * static_cast<size_t>(channels);
   CheckDims(v.dims, voxel_bytes, path);
   const uint64_t bytes = static_cast<uint64_t>(v.VoxelCount()) * voxel_bytes;
-  if (volumes > 1 && bytes > (uint64_t{1} << 62) / static_cast<uint64_t>(volumes))
-    throw Error(where + ": DimSize overflows (more than 2^62 bytes)");
-  if (volumes > 1)
-    v.notices.push_back("'" + path + "' holds " + std::to_string(volumes) +
-                        " volumes (its fourth DimSize); reading volume " +
-                        std::to_string(volume_index) + " (--volume-index N picks another)");
+  const uint64_t skip_volumes =
+      PickVolume(v, volume_index, volumes, bytes, where, "its fourth DimSize");
 
   std::array<double, 3> spacing{1.0, 1.0, 1.0};
   if (const std::string* es = Find(h, "elementspacing")) {
@@ -293,7 +285,6 @@ Volume ReadMetaImage(const std::string& path, int64_t volume_index) {
     offset = 0;
     FileSize(data_path);
   }
-  const uint64_t skip_volumes = static_cast<uint64_t>(volume_index) * bytes;
   std::vector<uint8_t> data;
   if (compressed) {
     if (header_size == -1)

@@ -212,19 +212,13 @@ Volume ReadNifti(const std::string& path, int64_t volume_index) {
       throw Error(where + ": dim[4..7] = " + std::to_string(r.dim[a]) + " overflow");
     volumes *= r.dim[a];
   }
-  if (volume_index < 0 || volume_index >= volumes)
-    throw Error("--volume-index " + std::to_string(volume_index) + ": " + where + " holds " +
-                std::to_string(volumes) + " volume" + (volumes == 1 ? "" : "s") +
-                " (dim[4..7]); choose 0 to " + std::to_string(volumes - 1));
 
   Volume v;
   v.source = path;
   v.dims = dims;
   const uint64_t bytes = static_cast<uint64_t>(dims[0] * dims[1] * dims[2]) * file_voxel_bytes;
-  if (volumes > 1 && bytes > (uint64_t{1} << 62) / static_cast<uint64_t>(volumes))
-    throw Error(where + ": dimensions overflow (more than 2^62 bytes)");
-  const uint64_t offset =
-      static_cast<uint64_t>(r.vox_offset) + static_cast<uint64_t>(volume_index) * bytes;
+  const uint64_t offset = static_cast<uint64_t>(r.vox_offset) +
+                          PickVolume(v, volume_index, volumes, bytes, where, "dim[4..7]");
   const std::string image_path = nim->iname ? nim->iname : path;
 
   std::vector<uint8_t> data;
@@ -236,10 +230,6 @@ Volume ReadNifti(const std::string& path, int64_t volume_index) {
   } else {
     data = ReadFileRange(image_path, offset, bytes, "voxel data");
   }
-  if (volumes > 1)
-    v.notices.push_back("'" + path + "' holds " + std::to_string(volumes) +
-                        " volumes (dim[4..7]); reading volume " + std::to_string(volume_index) +
-                        " (--volume-index N picks another)");
 
   if (format.file_channels == 4) {  // RGBA32: keep RGB
     const size_t n = data.size() / 4;

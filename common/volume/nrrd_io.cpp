@@ -229,20 +229,11 @@ Volume ReadNrrd(const std::string& path, int64_t volume_index) {
     const size_t axis = static_cast<size_t>(first_spatial + a);
     v.dims[a] = axis < sizes.size() ? sizes[axis] : 1;
   }
-  if (volume_index < 0 || volume_index >= volumes)
-    throw Error("--volume-index " + std::to_string(volume_index) + ": " + where + " holds " +
-                std::to_string(volumes) + " volume" + (volumes == 1 ? "" : "s") +
-                " (its fourth axis); choose 0 to " + std::to_string(volumes - 1));
   const size_t voxel_bytes = SampleBytes(*sample) * static_cast<size_t>(v.channels);
   CheckDims(v.dims, voxel_bytes, path);
   const uint64_t bytes = static_cast<uint64_t>(v.VoxelCount()) * voxel_bytes;
-  if (volumes > 1 && bytes > (uint64_t{1} << 62) / static_cast<uint64_t>(volumes))
-    throw Error(where + ": 'sizes' overflow (more than 2^62 bytes)");
-  const uint64_t skip_volumes = static_cast<uint64_t>(volume_index) * bytes;
-  if (volumes > 1)
-    v.notices.push_back("'" + path + "' holds " + std::to_string(volumes) +
-                        " volumes (its fourth axis); reading volume " +
-                        std::to_string(volume_index) + " (--volume-index N picks another)");
+  const uint64_t skip_volumes =
+      PickVolume(v, volume_index, volumes, bytes, where, "its fourth axis");
 
   const int spatial = std::min(3, static_cast<int>(dimension) - first_spatial);
   if (const std::string* dirs = Find(h, "space directions")) {

@@ -62,6 +62,21 @@ void SetOrientation(Volume& v, const Affine& m, OrientationSource source) {
   v.spacing = ColumnLengths(m);
 }
 
+uint64_t PickVolume(Volume& v, int64_t index, int64_t volumes, uint64_t volume_bytes,
+                    const std::string& where, const std::string& axis) {
+  if (index < 0 || index >= volumes)
+    throw Error("--volume-index " + std::to_string(index) + ": " + where + " holds " +
+                std::to_string(volumes) + " volume" + (volumes == 1 ? "" : "s") + " (" + axis +
+                "); choose 0 to " + std::to_string(volumes - 1));
+  if (volumes > 1 && volume_bytes > (uint64_t{1} << 62) / static_cast<uint64_t>(volumes))
+    throw Error(where + ": " + axis + " overflows (more than 2^62 bytes)");
+  if (volumes > 1)
+    v.notices.push_back("'" + v.source + "' holds " + std::to_string(volumes) + " volumes (" +
+                        axis + "); reading volume " + std::to_string(index) +
+                        " (--volume-index N picks another)");
+  return static_cast<uint64_t>(index) * volume_bytes;
+}
+
 void CheckDims(const std::array<int64_t, 3>& dims, size_t bytes_per_voxel,
                const std::string& source) {
   const std::string shown = FormatDims(dims);

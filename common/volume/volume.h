@@ -81,6 +81,13 @@ Affine WorldAffine(const Volume& v);
 // column lengths.
 void SetOrientation(Volume& v, const Affine& m, OrientationSource source);
 
+// One volume of a 4-D file holding `volumes` of `volume_bytes` each (`axis` says where the file
+// counts them, e.g. "dim[4..7]"): checks `index` (zc::Error naming --volume-index, `where` and
+// the count) and the total size, adds a notice to v when there are several, and returns the
+// byte offset of volume `index` from the first.
+uint64_t PickVolume(Volume& v, int64_t index, int64_t volumes, uint64_t volume_bytes,
+                    const std::string& where, const std::string& axis);
+
 // Throws zc::Error naming `source` when dims are non-positive or the byte size of
 // dims × bytes_per_voxel overflows 2^62 (or size_t).
 void CheckDims(const std::array<int64_t, 3>& dims, size_t bytes_per_voxel,

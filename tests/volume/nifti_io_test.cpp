@@ -271,6 +271,25 @@ TEST(NiftiIo, NiftiTwoAndAnalyzePairs) {
   EXPECT_DOUBLE_EQ(two.orientation[3], 10.0);
   EXPECT_DOUBLE_EQ(two.spacing[2], 2.0);
 
+  // Dimensions whose product overflows, and an offset past the end, are named; nothing is
+  // allocated for them.
+  auto bad = h2;
+  const int64_t huge[4] = {3, int64_t{1} << 30, int64_t{1} << 30, int64_t{1} << 30};
+  for (size_t i = 0; i < 4; ++i) put(bad, 16 + 8 * i, huge[i]);
+  WriteBytes(dir.File("huge.nii"), Join(bad, v.data));
+  EXPECT_THAT(ErrorOf([&] { ReadVolume(dir.File("huge.nii")); }), HasSubstr("overflow"));
+  bad = h2;
+  put(bad, 168, int64_t{1} << 40);
+  WriteBytes(dir.File("far.nii"), Join(bad, v.data));
+  EXPECT_THAT(ErrorOf([&] { ReadVolume(dir.File("far.nii")); }), HasSubstr("vox_offset"));
+  put(bad, 168, int64_t{4096});  // past the end of the file
+  WriteBytes(dir.File("past.nii"), Join(bad, v.data));
+  EXPECT_THAT(ErrorOf([&] { ReadVolume(dir.File("past.nii")); }), HasSubstr("truncated"));
+  bad = h2;
+  put(bad, 12, int16_t{1536});  // float128
+  WriteBytes(dir.File("f128.nii"), Join(bad, v.data));
+  EXPECT_THAT(ErrorOf([&] { ReadVolume(dir.File("f128.nii")); }), HasSubstr("datatype 1536"));
+
   // Analyze 7.5: a 348-byte header without magic and the voxels in .img.
   NiftiHeader h;
   h.datatype = 4;
