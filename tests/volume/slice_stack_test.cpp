@@ -162,5 +162,21 @@ TEST(SliceStack, SpacingOptionApplies) {
   EXPECT_EQ(ReadVolume(dir.path().string()).spacing[2], 1.0);
 }
 
+TEST(SliceStack, OrientationOptionPlacesTheStack) {
+  ScratchDir dir;
+  image::WriteImage2D(dir.File("1.png"), MakeSlice(4, 4, 1, 8, 0));
+  image::WriteImage2D(dir.File("2.png"), MakeSlice(4, 4, 1, 8, 1));
+  RawOptions opt;
+  opt.spacing = std::array<double, 3>{0.3, 0.3, 1.5};
+  EXPECT_FALSE(ReadVolume(dir.path().string(), opt).has_orientation);
+  opt.orientation = "LPI";
+  const Volume v = ReadVolume(dir.path().string(), opt);
+  EXPECT_EQ(v.orientation_source, OrientationSource::kFlag);
+  EXPECT_EQ(OrientationLetters(v.orientation), "LPI");
+  EXPECT_EQ(v.orientation[10], -1.5);
+  opt.volume_index = 1;
+  EXPECT_THAT(ErrorOf([&] { ReadVolume(dir.path().string(), opt); }), HasSubstr("single volume"));
+}
+
 }  // namespace
 }  // namespace zc::volume
