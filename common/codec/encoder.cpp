@@ -515,6 +515,7 @@ void DescribeOriginal(const Volume& vol, const SampleSource& source, VolumeInfo*
   info->fixed_offset = source.fixed_offset();
   info->has_orientation = vol.has_orientation;
   info->orientation = vol.orientation;
+  info->orientation_source = vol.orientation_source;
   info->details_total = static_cast<uint64_t>(
       std::llround(static_cast<double>(vol.VoxelCount()) * kDetailsPerCell / kVoxelsPerCell));
   std::array<int32_t, 3> lo{INT32_MAX, INT32_MAX, INT32_MAX}, hi{INT32_MIN, INT32_MIN, INT32_MIN};

@@ -80,7 +80,7 @@ void WriteHeaderFields(ByteWriter& w, const VolumeInfo& info) {
   for (auto v : info.sample_max) w.I32(v);
   w.F64(info.data_min);
   w.F64(info.data_max);
-  w.U8(info.has_orientation ? 1 : 0);
+  w.U8(info.has_orientation ? static_cast<uint8_t>(info.orientation_source) : 0);
   for (auto v : info.orientation) w.F64(v);
   w.F64(info.target);
   w.F64(info.threshold);
@@ -135,8 +135,25 @@ VolumeInfo ReadHeaderFields(ByteReader& r, const std::string& name) {
   }
   info.data_min = r.F64();
   info.data_max = r.F64();
-  info.has_orientation = r.U8() != 0;
+  const uint8_t orientation_source = r.U8();
   for (auto& v : info.orientation) v = r.F64();
+  if (orientation_source != 0) {
+    if (orientation_source > volume::kMaxOrientationSource)
+      bad("unknown orientation source " + std::to_string(orientation_source));
+    info.orientation_source = static_cast<volume::OrientationSource>(orientation_source);
+    info.has_orientation = true;
+    try {
+      volume::CheckAffine(info.orientation, "orientation");
+    } catch (const Error& e) {
+      bad(e.what());
+    }
+    const auto s = volume::ColumnLengths(info.orientation);
+    for (int a = 0; a < 3; ++a)
+      if (std::fabs(s[a] - info.spacing[a]) > 1e-6 * s[a])
+        bad("spacing disagrees with the orientation");
+  } else {
+    info.orientation = {};  // no claim: index × spacing
+  }
   info.target = r.F64();
   info.threshold = r.F64();
   info.step_level1 = r.I32();

@@ -1,7 +1,8 @@
 // The .zcv container (DESIGN §5), little-endian:
 //
 //   header    magic "ZCVOL\r\n\x1a", u32 version, u32 header length, the VolumeInfo fields
-//             (dims, spacing, type, channels, rescale, value ranges, orientation, codec
+//             (dims, spacing, type, channels, rescale, value ranges, orientation source and
+//             affine, codec
 //             parameters, measured error, 256-bin histogram) and the section directory
 //             (offset and length of the block table, octree and payload)
 //   block table  16 bytes per block (format.h BlockEntry)
@@ -26,10 +27,12 @@
 
 namespace zc::codec {
 
-// 2: supercell segments; 3: 48-byte octree entries; 5: lossy details are residuals of the
-// smooth prediction (lifting.h), positions are ranks (positions.h), the quality asked for.
-inline constexpr uint32_t kZcvVersion = 5;
-inline constexpr size_t kZcvTrailerBytes = 36;
+// 2: supercell segments; 3: 48-byte octree entries; 4: the orientation is applied (patient
+// space, DESIGN §3) and its byte names its source; 5: lossy details are residuals of the smooth
+// prediction (lifting.h), positions are ranks (positions.h), the quality asked for and the
+// deblocking filter are recorded. Older files decode differently: they are refused with a
+// message to compress the original again.
+inline constexpr uint32_t kZcvVersion = 5;inline constexpr size_t kZcvTrailerBytes = 36;
 
 std::vector<uint8_t> SerializeZcv(const EncodedVolume& encoded);
 void WriteZcv(const EncodedVolume& encoded, const std::string& path);

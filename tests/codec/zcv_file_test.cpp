@@ -6,6 +6,7 @@
 #include "common/codec/zcv_file.h"
 #include "common/util/check.h"
 #include "common/util/file.h"
+#include "common/util/hash.h"
 #include "tests/codec/test_volumes.h"
 
 namespace zc::codec {
@@ -94,6 +95,39 @@ TEST(ZcvFile, RejectsForeignFilesAndVersions) {
 
 TEST(ZcvFile, MissingFileIsAnError) {
   EXPECT_THROW(ZcvFile::Open("/nonexistent/volume.zcv"), Error);
+}
+
+// The file keeps the orientation and its source. A file of an older version (whose cells decode
+// differently) is refused with a message saying how to get a readable one; a newer one is
+// refused as unsupported.
+TEST(ZcvFile, OrientationAndOlderVersions) {
+  auto v = test::Phantom({20, 18, 16}, volume::VoxelType::kU8, 200);
+  volume::SetOrientation(v, volume::AffineFromLetters("PIL", {0.5, 1, 2}, "test"),
+                         volume::OrientationSource::kNrrdSpace);
+  EncodeOptions o;
+  o.target = 0.1;
+  auto bytes = SerializeZcv(Encode(v, o));
+  const auto f = ZcvFile::FromBytes(bytes, "v5.zcv");
+  EXPECT_TRUE(f->info().has_orientation);
+  EXPECT_EQ(f->info().orientation_source, volume::OrientationSource::kNrrdSpace);
+  EXPECT_EQ(f->info().orientation, v.orientation);
+  // The same bytes under other versions, checksums redone.
+  const size_t header_length = bytes[12] | bytes[13] << 8 | bytes[14] << 16;
+  const size_t t = bytes.size() - kZcvTrailerBytes;
+  auto with_version = [&](uint8_t version) {
+    auto b = bytes;
+    b[8] = version;
+    auto put32 = [&](size_t at, uint32_t x) {
+      for (int i = 0; i < 4; ++i) b[at + i] = static_cast<uint8_t>(x >> (8 * i));
+    };
+    put32(t + 8, Crc32(std::span<const uint8_t>(b).subspan(0, header_length)));
+    put32(t + 32, Crc32(std::span<const uint8_t>(b).subspan(t, 32)));
+    return b;
+  };
+  for (uint8_t old : {3, 4})
+    EXPECT_NE(ErrorOf(with_version(old)).find("compress the original again"), std::string::npos)
+        << int(old);
+  EXPECT_NE(ErrorOf(with_version(6)).find("unsupported .zcv version 6"), std::string::npos);
 }
 
 }  // namespace
