@@ -121,6 +121,16 @@ std::array<long long, 2> ParseSize(std::string_view text, std::string_view what)
   return out;
 }
 
+std::string FormatNumber(double v, int significant) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*g", significant, v);
+  return buf;
+}
+
+std::string FormatPercent(double fraction, int significant) {
+  return FormatNumber(fraction * 100.0, significant) + "%";
+}
+
 bool NaturalLess(std::string_view a, std::string_view b) {
   size_t i = 0, j = 0;
   while (i < a.size() && j < b.size()) {

@@ -28,4 +28,10 @@ std::array<long long, 2> ParseSize(std::string_view text, std::string_view what)
 // Natural ordering: "slice2" < "slice10".
 bool NaturalLess(std::string_view a, std::string_view b);
 
+// A number for people: at most `significant` significant digits, no trailing zeros ("12.3",
+// "0.07", "1.5e+06" only where fixed notation would need more than 6 digits).
+std::string FormatNumber(double v, int significant = 4);
+// A fraction as a percentage for people: 0.0712 → "7.12%".
+std::string FormatPercent(double fraction, int significant = 4);
+
 }  // namespace zc

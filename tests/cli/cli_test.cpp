@@ -289,6 +289,34 @@ TEST_F(Cli, RenderExtremes) {
 }
 
 // --target is a percentage or a fraction with a decimal point; a bare integer is ambiguous.
+// compress --psnr picks and prints a target, the file records the request, inspect shows it;
+// --psnr with --target is bad usage.
+TEST_F(Cli, CompressChoosesTheTargetByQuality) {
+  const auto v = zc::test::Phantom({33, 20, 18}, zc::volume::VoxelType::kU16, 4000);
+  {
+    std::ofstream f(P("vol.raw"), std::ios::binary);
+    f.write(reinterpret_cast<const char*>(v.data.data()),
+            static_cast<std::streamsize>(v.data.size()));
+  }
+  const std::string flags = " --dims 33,20,18 --type u16";
+  auto r = RunCli("compress " + P("vol.raw") + flags + " -o " + P("q.zcv") + " --psnr 39");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("chose target "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("the smallest that meets --psnr 39"), std::string::npos) << r.out;
+  r = RunCli("inspect " + P("q.zcv") + " --json --against " + P("vol.raw") + flags);
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto j = JsonOf(r.out);
+  EXPECT_EQ(j["requested_psnr_db"], 39.0);
+  EXPECT_GE(j["psnr_db"].get<double>(), 39.0);
+  EXPECT_EQ(j["face_ratio"].size(), 3u);
+  r = RunCli("inspect " + P("q.zcv"));
+  EXPECT_NE(r.out.find("chosen by         --psnr 39"), std::string::npos) << r.out;
+  r = RunCli("compress " + P("vol.raw") + flags + " -o " + P("x.zcv") + " --psnr 39 --target 5%");
+  EXPECT_EQ(r.status, 2) << r.out;
+  r = RunCli("compress " + P("vol.raw") + flags + " -o " + P("x.zcv") + " --max-error -1");
+  EXPECT_EQ(r.status, 1) << r.out;
+}
+
 TEST_F(Cli, TargetWithoutAmbiguity) {
   const auto v = zc::test::Phantom({20, 18, 16}, zc::volume::VoxelType::kU8, 255);
   zc::volume::WriteVolume(v, P("v.nrrd"));

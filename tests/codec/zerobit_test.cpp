@@ -293,6 +293,56 @@ TEST(Octree, RangesEncloseReconstructionWithRim) {
 
 // The encoder's output for a fixed volume must not change by accident: a deliberate format
 // change bumps kZcvVersion and updates this checksum.
+// --psnr / --max-error: the chosen target meets the request, and one 2.5% smaller does not (the
+// search stops within 2%), on an 8-bit, a 12-bit and a float volume; the file records the request.
+TEST(Quality, RequestsAreMetByTheSmallestTarget) {
+  const auto u8 = Phantom({40, 36, 33}, VoxelType::kU8, 255);
+  const auto u16 = Phantom({36, 40, 30}, VoxelType::kU16, 4095, 3);
+  const auto f32 =
+      MakeVolume({33, 30, 36}, VoxelType::kF32, [](int64_t i, int64_t j, int64_t k, int) {
+        return 50.0 * std::sin(double(i) / 4.0) * std::cos(double(j) / 5.0) + 0.3 * double(k);
+      });
+  for (const auto& [v, request] :
+       {std::pair{&u8, QualityRequest{40.0, 0}}, std::pair{&u16, QualityRequest{38.0, 0}},
+        std::pair{&f32, QualityRequest{0, 0.5}}, std::pair{&u8, QualityRequest{36.0, 12.0}}}) {
+    SCOPED_TRACE(std::to_string(request.min_psnr_db) + " dB / " +
+                 std::to_string(request.max_error));
+    std::vector<double> tried;
+    const EncodedVolume e = EncodeForQuality(*v, request, {}, &tried);
+    EXPECT_LE(tried.size(), 10u);
+    const auto f = ZcvFile::FromBytes(SerializeZcv(e), "q.zcv");
+    const ErrorStats got = CompareVolumes(*v, DecodeToVolume(f->volume()));
+    if (request.min_psnr_db > 0) EXPECT_GE(got.psnr_db, request.min_psnr_db);
+    if (request.max_error > 0) EXPECT_LE(got.max_abs_error, request.max_error);
+    EXPECT_EQ(f->info().requested_psnr_db, request.min_psnr_db);
+    EXPECT_EQ(f->info().requested_max_error, request.max_error);
+    EncodeOptions smaller;
+    smaller.target = e.info.target / 1.025;
+    const EncodedVolume s = Encode(*v, smaller);
+    EXPECT_TRUE((request.min_psnr_db > 0 && s.info.psnr_db < request.min_psnr_db) ||
+                (request.max_error > 0 && s.info.max_abs_error > request.max_error))
+        << "target " << smaller.target << " meets it too";
+  }
+}
+
+// A request that even the lossless end does not meet (float data is 16-bit fixed point) is an
+// error that says what lossless reaches.
+TEST(Quality, UnreachableRequestSaysWhatLosslessReaches) {
+  const auto f32 =
+      MakeVolume({17, 16, 15}, VoxelType::kF32, [](int64_t i, int64_t j, int64_t k, int) {
+        return std::sin(double(i + 2 * j + 3 * k) * 0.37) * 1000.0;
+      });
+  try {
+    EncodeForQuality(f32, {200.0, 0});
+    FAIL() << "200 dB was met";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("even lossless (--target 100%) reaches PSNR"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(EncodeForQuality(f32, {}), Error);
+}
+
 // Every set of positions comes back from its rank, in ⌈log₂ C(m, n)⌉ bits; any rank, even out
 // of range, names n distinct positions.
 TEST(Positions, RanksRoundTripInTheFewestBits) {
