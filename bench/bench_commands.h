@@ -48,9 +48,9 @@ struct SweepArgs {
   std::vector<double> targets{0.01, 0.03, 0.05, 0.07, 0.10, 0.20, 1.0};
   std::vector<double> steps{0.25, 0.5, 1.0, 2.0};
   int width = 256, height = 256, threads = 2, repeats = 3;
-  double azimuth = 0, elevation = 0;
+  std::vector<double> azimuths{0};  // the views; image figures are the worst of them
+  double elevation = 0;
   std::string tf = "auto";
-  bool shade = false;
 };
 int RunSweep(const SweepArgs& args);
 

@@ -14,6 +14,7 @@
 #include "common/codec/decode.h"
 #include "common/codec/encoder.h"
 #include "common/codec/zcv_file.h"
+#include "common/render/presets.h"
 #include "common/util/check.h"
 #include "common/util/strings.h"
 #include "common/volume/io.h"
@@ -106,28 +107,11 @@ int64_t DecodeCells(const CompressedVolume& cv, const std::vector<std::pair<int6
   return sum;
 }
 
-// Otsu's threshold over the header histogram, in data units: a default "visible" cut.
+// The `auto` preset's threshold (Otsu's) over the header histogram: a default "visible" cut,
+// and the foreground of the face ratio.
 double OtsuThreshold(const codec::VolumeInfo& info) {
-  const auto& h = info.histogram;
-  double total = 0, sum = 0;
-  for (int i = 0; i < 256; ++i) {
-    total += static_cast<double>(h[i]);
-    sum += i * static_cast<double>(h[i]);
-  }
-  double wb = 0, sb = 0, best = -1;
-  int best_i = 128;
-  for (int i = 0; i < 256; ++i) {
-    wb += static_cast<double>(h[i]);
-    if (wb == 0 || wb == total) continue;
-    sb += i * static_cast<double>(h[i]);
-    const double mb = sb / wb, mf = (sum - sb) / (total - wb);
-    const double between = wb * (total - wb) * (mb - mf) * (mb - mf);
-    if (between > best) {
-      best = between;
-      best_i = i;
-    }
-  }
-  return info.data_min + (best_i + 1) * (info.data_max - info.data_min) / 256.0;
+  return render::ForegroundThreshold(
+      {info.data_min, info.data_max, {info.histogram.begin(), info.histogram.end()}});
 }
 
 double PsnrOf(const Volume& v, const std::vector<float>& decoded, double peak) {
@@ -176,6 +160,7 @@ int RunCodecBench(const CodecBenchArgs& args) {
     Volume decoded;
     const double t_dec = Seconds([&] { decoded = codec::DecodeToVolume(file->volume()); });
     const codec::ErrorStats err = codec::CompareVolumes(vol, decoded);
+    const auto faces = codec::FaceRatio(vol, decoded, OtsuThreshold(file->info()));
     const double bpv =
         8.0 * static_cast<double>(file->file_size()) / static_cast<double>(vol.VoxelCount());
     nlohmann::json row{
@@ -186,6 +171,7 @@ int RunCodecBench(const CodecBenchArgs& args) {
         {"psnr_db", err.psnr_db},
         {"rmse", err.rmse},
         {"max_abs_error", err.max_abs_error},
+        {"face_ratio", {faces[0], faces[1], faces[2]}},
         {"compress_mb_per_s", mb / t_enc},
         {"decompress_mb_per_s", mb / t_dec}};
     if (!args.no_zfp) {
@@ -199,14 +185,24 @@ int RunCodecBench(const CodecBenchArgs& args) {
       for (float& x : back) x = std::round(x);  // the same integer output our codec gives
       row["zfp_rate_bits_per_voxel"] = za.rate();
       row["zfp_psnr_db"] = PsnrOf(vol, back, peak);
+      Volume zfp_volume = vol;
+      zfp_volume.type = volume::VoxelType::kF32;
+      zfp_volume.data.assign(reinterpret_cast<const uint8_t*>(back.data()),
+                             reinterpret_cast<const uint8_t*>(back.data() + back.size()));
+      const auto zfp_faces = codec::FaceRatio(vol, zfp_volume, OtsuThreshold(file->info()));
+      row["zfp_face_ratio"] = {zfp_faces[0], zfp_faces[1], zfp_faces[2]};
     }
     std::fprintf(
         stderr,
-        "target %5.1f%%: ratio %6.2f:1, %.3f bpv, PSNR %.2f dB%s, %.0f MB/s in, %.0f MB/s out\n",
-        t * 100, row["ratio"].get<double>(), bpv, err.psnr_db,
-        args.no_zfp
-            ? ""
-            : (" (zfp " + std::to_string(row["zfp_psnr_db"].get<double>()) + " dB)").c_str(),
+        "target %5.1f%%: ratio %6.2f:1, %.3f bpv, PSNR %.2f dB, faces %.3f/%.3f/%.3f%s, %.0f MB/s "
+        "in, %.0f MB/s out\n",
+        t * 100, row["ratio"].get<double>(), bpv, err.psnr_db, faces[0], faces[1], faces[2],
+        args.no_zfp ? ""
+                    : (" (zfp " + std::to_string(row["zfp_psnr_db"].get<double>()) + " dB, faces " +
+                       std::to_string(row["zfp_face_ratio"][0].get<double>()).substr(0, 5) + "/" +
+                       std::to_string(row["zfp_face_ratio"][1].get<double>()).substr(0, 5) + "/" +
+                       std::to_string(row["zfp_face_ratio"][2].get<double>()).substr(0, 5) + ")")
+                          .c_str(),
         mb / t_enc, mb / t_dec);
     per_target.push_back(row);
     if (t == args.target) main_file = std::move(file);

@@ -59,20 +59,24 @@ int main(int argc, char** argv) {
   r->add_flag("--json", rb.json, "print one JSON object");
 
   zc::bench::SweepArgs sw;
-  std::string sw_size = "256x256", sw_targets = "1,3,5,7,10,20,100", sw_steps = "0.25,0.5,1,2";
+  std::string sw_size = "256x256", sw_targets = "1,3,5,7,10,20,100", sw_steps = "0.25,0.5,1,2",
+              sw_azimuths = "0";
   CLI::App* sp = app.add_subcommand(
-      "sweep", "Accuracy/speed trade: targets x steps -> image PSNR/SSIM, time (CSV)");
+      "sweep",
+      "Accuracy/speed trade: targets x steps -> volume PSNR, face ratio, shaded and unshaded "
+      "image PSNR and foreground SSIM, time (CSV)");
   sp->add_option("VOLUME", sw.input, "volume file (any readable input)")->required();
   sp->add_option("--csv", sw.csv, "output CSV")->capture_default_str();
   sp->add_option("--size", sw_size, "WxH")->capture_default_str();
   sp->add_option("--targets", sw_targets, "percentages")->capture_default_str();
   sp->add_option("--steps", sw_steps, "steps")->capture_default_str();
   sp->add_option("--tf", sw.tf, "preset or .json")->capture_default_str();
-  sp->add_option("--azimuth", sw.azimuth, "degrees");
+  sp->add_option("--azimuths", sw_azimuths,
+                 "views, degrees, comma-separated (image figures: the worst view)")
+      ->capture_default_str();
   sp->add_option("--elevation", sw.elevation, "degrees");
   sp->add_option("--threads", sw.threads, "threads")->capture_default_str();
   sp->add_option("--repeats", sw.repeats, "timed repeats (median)")->capture_default_str();
-  sp->add_flag("--shade", sw.shade, "shading on");
   zc::bench::SimulateArgs sim;
   std::string sim_size = "512x1024", sim_tiles = "8", sim_workers = "1,2,4,16,96,1000", sim_speeds;
   double sim_latency_us = 50, sim_mbit = 1000;
@@ -230,6 +234,9 @@ int main(int argc, char** argv) {
       sw.steps.clear();
       for (const auto& t : zc::Split(sw_steps, ','))
         sw.steps.push_back(zc::ParseDouble(t, "--steps"));
+      sw.azimuths.clear();
+      for (const auto& t : zc::Split(sw_azimuths, ','))
+        sw.azimuths.push_back(zc::ParseDouble(t, "--azimuths"));
       return zc::bench::RunSweep(sw);
     }
     if (c->parsed()) {

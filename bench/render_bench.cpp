@@ -1,5 +1,6 @@
 // zerocast-bench render / sweep: renderer speed ratios in one run, and the accuracy/speed trade
-// (target ratio × step → image PSNR/SSIM and time).
+// (target ratio × step → volume PSNR and face ratio, shaded and unshaded image PSNR and
+// foreground SSIM, and time).
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -8,10 +9,10 @@
 #include <nlohmann/json.hpp>
 
 #include "bench/bench_commands.h"
-#include "bench/image_metrics.h"
 #include "bench/timing.h"
 #include "common/codec/decode.h"
 #include "common/codec/zcv_file.h"
+#include "common/image/metrics.h"
 #include "common/render/frame_renderer.h"
 #include "common/render/presets.h"
 #include "common/util/check.h"
@@ -110,7 +111,7 @@ int RunRenderBench(const RenderBenchArgs& a) {
   per_sample(out["compressed_vs_uncompressed"], out["compressed_vs_uncompressed"]["seconds_a"],
              out["compressed_vs_uncompressed"]["seconds_b"], fc.counters.samples,
              fd.counters.samples);
-  out["compressed_vs_uncompressed"]["image_psnr_db"] = ImagePsnr(fc.pixels, fd.pixels);
+  out["compressed_vs_uncompressed"]["image_psnr_db"] = image::ImagePsnr(fc.pixels, fd.pixels);
   {
     // Steady state, as on a farm worker: decoded-cell caches kept from frame to frame.
     std::vector<std::unique_ptr<render::SourceThread>> warm_c, warm_d;
@@ -193,55 +194,88 @@ int RunRenderBench(const RenderBenchArgs& a) {
 int RunSweep(const SweepArgs& a) {
   const volume::Volume vol = volume::ReadVolume(a.input, a.raw);
   const render::DenseSource dense(vol);
-  render::RenderRequest base;
-  base.width = a.width;
-  base.height = a.height;
-  base.camera = {a.azimuth, a.elevation, 1, 0};
-  base.tf = ResolveTf(a.tf, dense, a.shade);
-  // The reference: uncompressed, step 0.25, no early termination.
-  auto ref_req = base;
-  ref_req.step = 0.25;
-  ref_req.ert = 1.0;
-  const render::Frame reference = RenderOnce(dense, ref_req, a.threads, 16);
-  std::map<double, render::Frame> dense_at_step;
-  for (double step : a.steps) {
-    auto r = base;
-    r.step = step;
-    dense_at_step[step] = RenderOnce(dense, r, a.threads, 16);
-  }
+  // Per view and shading: the reference (uncompressed, step 0.25, no early termination) and
+  // its foreground.
+  struct Look {
+    double azimuth;
+    bool shade;
+    render::RenderRequest request;
+    render::Frame reference;
+    std::vector<uint8_t> foreground;
+    std::map<double, render::Frame> uncompressed;  // at each step: what compression changes
+  };
+  std::vector<Look> looks;
+  for (bool shade : {false, true})
+    for (double azimuth : a.azimuths) {
+      Look l{azimuth, shade, {}, {}, {}};
+      l.request.width = a.width;
+      l.request.height = a.height;
+      l.request.camera = {azimuth, a.elevation, 1, 0};
+      l.request.tf = ResolveTf(a.tf, dense, shade);
+      auto ref = l.request;
+      ref.step = 0.25;
+      ref.ert = 1.0;
+      l.reference = RenderOnce(dense, ref, a.threads, 16);
+      l.foreground =
+          image::ForegroundMask(l.reference.pixels, a.width, a.height, l.reference.channels);
+      for (double step : a.steps) {
+        auto r = l.request;
+        r.step = step;
+        l.uncompressed[step] = RenderOnce(dense, r, a.threads, 16);
+      }
+      looks.push_back(std::move(l));
+    }
+  const double threshold = render::ForegroundThreshold(
+      {dense.value_range().min, dense.value_range().max, dense.histogram()});
   std::ofstream csv(a.csv);
   if (!csv) throw Error("cannot write '" + a.csv + "'");
-  csv << "target,step,compressed_bytes,ratio,render_seconds,volume_psnr_db,image_psnr_db,image_"
-         "ssim,"
-         "image_psnr_vs_same_step_db,image_ssim_vs_same_step\n";
-  nlohmann::json rows = nlohmann::json::array();
+  csv << "target,step,compressed_bytes,ratio,volume_psnr_db,face_ratio_x,face_ratio_y,"
+         "face_ratio_z,render_seconds,render_seconds_shaded,image_psnr_db,image_ssim,"
+         "image_psnr_shaded_db,image_ssim_shaded,image_psnr_vs_same_step_db,"
+         "image_ssim_vs_same_step,image_psnr_shaded_vs_same_step_db,"
+         "image_ssim_shaded_vs_same_step\n";
+  auto num = [](double x) { return std::isfinite(x) ? std::to_string(x) : std::string("inf"); };
   for (double target : a.targets) {
     const auto file = EncodeInMemory(vol, target);
     const render::CompressedSource src(file->volume());
+    const auto faces = codec::FaceRatio(vol, codec::DecodeToVolume(file->volume()), threshold);
+    const double ratio =
+        static_cast<double>(vol.ByteSize()) / static_cast<double>(file->file_size());
     for (double step : a.steps) {
-      auto r = base;
-      r.step = step;
-      render::Frame f;
-      std::vector<double> times;
-      for (int i = 0; i < a.repeats; ++i)
-        times.push_back(Seconds([&] { f = RenderOnce(src, r, a.threads, 16); }));
-      const double t = Median(times);
-      const auto& same = dense_at_step[step];
-      const double psnr = ImagePsnr(f.pixels, reference.pixels);
-      const double ssim = ImageSsim(f.pixels, reference.pixels, a.width, a.height, f.channels);
-      const double psnr_same = ImagePsnr(f.pixels, same.pixels);
-      const double ssim_same = ImageSsim(f.pixels, same.pixels, a.width, a.height, f.channels);
-      const double ratio =
-          static_cast<double>(vol.ByteSize()) / static_cast<double>(file->file_size());
-      auto num = [](double x) { return std::isfinite(x) ? std::to_string(x) : std::string("inf"); };
-      csv << target << "," << step << "," << file->file_size() << "," << ratio << "," << t << ","
-          << num(file->info().psnr_db) << "," << num(psnr) << "," << ssim << "," << num(psnr_same)
-          << "," << ssim_same << "\n";
+      // Worst view per shading; time of the first view, median of the repeats.
+      double psnr[2] = {INFINITY, INFINITY}, ssim[2] = {1, 1}, seconds[2] = {0, 0};
+      double psnr_same[2] = {INFINITY, INFINITY}, ssim_same[2] = {1, 1};
+      for (const Look& l : looks) {
+        auto r = l.request;
+        r.step = step;
+        render::Frame f;
+        std::vector<double> times;
+        const bool timed = l.azimuth == a.azimuths.front();
+        for (int i = 0; i < (timed ? a.repeats : 1); ++i)
+          times.push_back(Seconds([&] { f = RenderOnce(src, r, a.threads, 16); }));
+        if (timed) seconds[l.shade] = Median(times);
+        psnr[l.shade] = std::min(psnr[l.shade], image::ImagePsnr(f.pixels, l.reference.pixels));
+        ssim[l.shade] =
+            std::min(ssim[l.shade], image::ForegroundSsim(f.pixels, l.reference.pixels, a.width,
+                                                          a.height, f.channels, l.foreground));
+        const render::Frame& same = l.uncompressed.at(step);
+        psnr_same[l.shade] = std::min(psnr_same[l.shade], image::ImagePsnr(f.pixels, same.pixels));
+        ssim_same[l.shade] =
+            std::min(ssim_same[l.shade], image::ForegroundSsim(f.pixels, same.pixels, a.width,
+                                                               a.height, f.channels, l.foreground));
+      }
+      csv << target << "," << step << "," << file->file_size() << "," << ratio << ","
+          << num(file->info().psnr_db) << "," << faces[0] << "," << faces[1] << "," << faces[2]
+          << "," << seconds[0] << "," << seconds[1] << "," << num(psnr[0]) << "," << ssim[0] << ","
+          << num(psnr[1]) << "," << ssim[1] << "," << num(psnr_same[0]) << "," << ssim_same[0]
+          << "," << num(psnr_same[1]) << "," << ssim_same[1] << "\n";
       std::fprintf(stderr,
-                   "target %5.1f%% step %-5g: %8llu bytes, %.3f s, volume %6.2f dB, image %6.2f dB "
-                   "(SSIM %.4f), vs same step %6.2f dB\n",
-                   target * 100, step, static_cast<unsigned long long>(file->file_size()), t,
-                   file->info().psnr_db, psnr, ssim, psnr_same);
+                   "target %6.2f%% step %-5g: %8llu bytes, volume %6.2f dB, faces %.3f/%.3f/%.3f; "
+                   "unshaded %.3f s %6.2f dB SSIM %.4f; shaded %.3f s %6.2f dB SSIM %.4f (vs the "
+                   "same step uncompressed %.4f)\n",
+                   target * 100, step, static_cast<unsigned long long>(file->file_size()),
+                   file->info().psnr_db, faces[0], faces[1], faces[2], seconds[0], psnr[0], ssim[0],
+                   seconds[1], psnr[1], ssim[1], ssim_same[1]);
     }
   }
   return 0;

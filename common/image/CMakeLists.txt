@@ -19,7 +19,7 @@ else()
 endif()
 
 find_package(PNG REQUIRED)
-add_library(zc_image image_io.cpp png_file.cpp)
+add_library(zc_image image_io.cpp png_file.cpp metrics.cpp)
 add_library(zc::image ALIAS zc_image)
 target_link_libraries(zc_image PUBLIC zc::util PRIVATE PNG::PNG ${CMAKE_DL_LIBS} zc::warnings)
 target_compile_definitions(zc_image PRIVATE ZC_IMAGE_PLUGIN_PATH="$<TARGET_FILE:zc_image_oiio>"
