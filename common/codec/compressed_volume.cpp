@@ -411,8 +411,12 @@ void CompressedVolume::DecodePredicted(int64_t block, int cell, GroupsOf&& group
   const int64_t c[3] = {block % block_counts_[0] * 4 + lc[0],
                         block / block_counts_[0] % block_counts_[1] * 4 + lc[1],
                         block / block_counts_[0] / block_counts_[1] * 4 + lc[2]};
-  alignas(32) float lattice[3 * 216];
-  GatherLattice<6>(c, grid.data(), channels, groups_of, lattice);
+  Neighbourhood around(c, grid.data());
+  for (int oz = 0, i = 0; oz < 3; ++oz)
+    for (int oy = 0; oy < 3; ++oy)
+      for (int ox = 0; ox < 3; ++ox, ++i)
+        if ((around.needed >> i) & 1)
+          around.groups[i] = groups_of(c[0] + ox - 1, c[1] + oy - 1, c[2] + oz - 1);
   const BlockLayout& b = blocks_[block];
   const bool residual = ((b.nonnull >> cell) & 1) && b.w1 > 0;
   alignas(32) int32_t sums[3][64];
@@ -431,12 +435,9 @@ void CompressedVolume::DecodePredicted(int64_t block, int cell, GroupsOf&& group
   }
   const Deblocking filter{info_.deblock_alpha, info_.deblock_beta, info_.deblock_clip,
                           info_.deblock_weight};
-  for (int ch = 0; ch < channels; ++ch) {
-    alignas(32) float field[512];
-    PredictField(lattice + 216 * ch, field);
-    ReconstructCell(field, residual ? sums[ch] : nullptr, filter, info_.sample_min[ch],
-                    info_.sample_max[ch], out + 64 * ch);
-  }
+  for (int ch = 0; ch < channels; ++ch)
+    ReconstructPredicted(around, ch, residual ? sums[ch] : nullptr, filter, info_.sample_min[ch],
+                         info_.sample_max[ch], out + 64 * ch);
 }
 
 void CompressedVolume::DecodeCell(int64_t block, int cell, int32_t* out) const {

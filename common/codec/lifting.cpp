@@ -37,102 +37,213 @@ void PredictGroups(const float* a, float* groups) {
 
 void PredictVoxels(const float* g, float* voxels) {
   // Per axis, groups 0..3 of the lattice → voxels 0..3: groups 1 and 2 split with their
-  // neighbours 0, 2 and 1, 3.
-  float x[4][4][4];  // [z][y][vx]
-  for (int z = 0; z < 4; ++z)
-    for (int y = 0; y < 4; ++y) {
-      const float* e = g + 4 * y + 16 * z;
-      Split(e[0], e[1], e[2], &x[z][y][0], &x[z][y][1]);
-      Split(e[1], e[2], e[3], &x[z][y][2], &x[z][y][3]);
+  // neighbours 0, 2 and 1, 3. Axes in the order z, y, x (PredictField's, which vectorizes).
+  float z[4][4][4];  // [vz][y][x]
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < 4; ++x) {
+      const float* e = g + x + 4 * y;
+      Split(e[0], e[16], e[32], &z[0][y][x], &z[1][y][x]);
+      Split(e[16], e[32], e[48], &z[2][y][x], &z[3][y][x]);
     }
-  float y[4][4][4];  // [z][vy][vx]
-  for (int z = 0; z < 4; ++z)
-    for (int vx = 0; vx < 4; ++vx) {
-      Split(x[z][0][vx], x[z][1][vx], x[z][2][vx], &y[z][0][vx], &y[z][1][vx]);
-      Split(x[z][1][vx], x[z][2][vx], x[z][3][vx], &y[z][2][vx], &y[z][3][vx]);
+  float y[4][4][4];  // [vz][vy][x]
+  for (int vz = 0; vz < 4; ++vz)
+    for (int x = 0; x < 4; ++x) {
+      Split(z[vz][0][x], z[vz][1][x], z[vz][2][x], &y[vz][0][x], &y[vz][1][x]);
+      Split(z[vz][1][x], z[vz][2][x], z[vz][3][x], &y[vz][2][x], &y[vz][3][x]);
     }
-  for (int vy = 0; vy < 4; ++vy)
-    for (int vx = 0; vx < 4; ++vx) {
-      const int at = vx + 4 * vy;
-      Split(y[0][vy][vx], y[1][vy][vx], y[2][vy][vx], &voxels[at], &voxels[at + 16]);
-      Split(y[1][vy][vx], y[2][vy][vx], y[3][vy][vx], &voxels[at + 32], &voxels[at + 48]);
+  for (int vz = 0; vz < 4; ++vz)
+    for (int vy = 0; vy < 4; ++vy) {
+      const float* e = y[vz][vy];
+      float* out = voxels + 4 * vy + 16 * vz;
+      Split(e[0], e[1], e[2], &out[0], &out[1]);
+      Split(e[1], e[2], e[3], &out[2], &out[3]);
     }
 }
 
-void PredictField(const float* l, float* field) {
-  // Lattice index l (0..5) splits into field indices 2(l − 1), 2(l − 1) + 1 (l = 1..4). Inner
-  // lattice rows are 1..4, inner field planes 2..5. Each pass computes what a later one or the
-  // deblocking reads: the cell, and beyond each face the two planes at the cell's own rows.
-  auto inner_l = [](int i) { return i >= 1 && i <= 4; };
-  auto inner_f = [](int i) { return i >= 2 && i <= 5; };
-  float x[6][6][8];  // [lz][ly][fx]
+namespace {
+
+typedef float F8 __attribute__((vector_size(32)));
+typedef float F4 __attribute__((vector_size(16)));
+typedef float F2 __attribute__((vector_size(8)));
+typedef int32_t I8 __attribute__((vector_size(32)));
+typedef int32_t I4 __attribute__((vector_size(16)));
+
+// Split on 8 lanes at once: the scalar operations, lane by lane.
+inline void Split8(F8 p, F8 a, F8 n, F8* lo, F8* hi) {
+  const F8 s = (n - p) * 0.125f;
+  *lo = a - s;
+  *hi = a + s;
+}
+
+// Split along the lanes of one row: lanes 0..5 (groups) → lanes 0..7 (voxels), lanes 2g − 2 and
+// 2g − 1 the halves of lane g (g = 1..4). a + (−1)·s is a − s exactly, lane by lane.
+inline F8 SplitLanes(F8 v) {
+  const I8 at = {1, 1, 2, 2, 3, 3, 4, 4}, before = {0, 0, 1, 1, 2, 2, 3, 3},
+           after = {2, 2, 3, 3, 4, 4, 5, 5};
+  const F8 sign = {-1, 1, -1, 1, -1, 1, -1, 1};
+  const F8 s = (__builtin_shuffle(v, after) - __builtin_shuffle(v, before)) * 0.125f;
+  return __builtin_shuffle(v, at) + sign * s;
+}
+
+inline F8 Abs8(F8 x) {
+  return x < 0 ? -x : x;
+}
+
+// The deblocking's correction for boundary voxels p0 (with p1 inside them) against the
+// neighbour's q0, q1, lane by lane (lifting.h Deblocking).
+inline F8 Correction(F8 p0, F8 p1, F8 q0, F8 q1, const Deblocking& f) {
+  const F8 d = (3.0f * (q0 - p0) - (q1 - p1)) * 0.125f;
+  const F8 lo = -f.clip + F8{}, hi = f.clip + F8{};
+  const F8 clamped = d < lo ? lo : (d > hi ? hi : d);
+  const auto ok = (Abs8(p0 - q0) < f.alpha) & (Abs8(p1 - p0) < f.beta) & (Abs8(q1 - q0) < f.beta);
+  return ok ? f.weight * clamped : F8{};
+}
+
+}  // namespace
+
+// The thread sanitizer instruments the clones' resolver, which the loader runs before the
+// sanitizer's runtime exists: no clones in that build (ZC_TSAN).
+#if defined(__SANITIZE_THREAD__)
+#define ZC_AVX2_CLONES
+#else
+#define ZC_AVX2_CLONES __attribute__((target_clones("avx2", "default")))
+#endif
+
+Neighbourhood::Neighbourhood(const int64_t* c, const int64_t* grid) {
+  for (int a = 0; a < 3; ++a)
+    for (int l = 0; l < 6; ++l) {
+      int64_t g = 2 * c[a] - 2 + l;
+      g = g < 0 ? 0 : (g > 2 * grid[a] - 1 ? 2 * grid[a] - 1 : g);
+      offset[a][l] = static_cast<int>((g >> 1) - c[a]);
+      bit[a][l] = static_cast<int>(g & 1);
+    }
+  int used[3] = {};  // per axis: bit o + 1 for each offset o a lattice index comes from
+  for (int a = 0; a < 3; ++a)
+    for (int l = 0; l < 6; ++l) used[a] |= 1 << (offset[a][l] + 1);
+  for (int oz = 0, i = 0; oz < 3; ++oz)
+    for (int oy = 0; oy < 3; ++oy)
+      for (int ox = 0; ox < 3; ++ox, ++i)
+        if ((used[0] >> ox & 1) && (used[1] >> oy & 1) && (used[2] >> oz & 1)) needed |= 1u << i;
+  standard = true;
+  for (int a = 0; a < 3; ++a)
+    for (int l = 0; l < 6; ++l) standard &= offset[a][l] == l / 2 - 1 && bit[a][l] == (l & 1);
+}
+
+namespace {
+
+// The 8×8 transpose of rows r[0..7] into columns c[0..7] (c[j] lane i = r[i] lane j).
+inline void Transpose8(const F8* r, F8* c) {
+  const I8 lo = {0, 8, 1, 9, 4, 12, 5, 13}, hi = {2, 10, 3, 11, 6, 14, 7, 15};
+  const I8 lo2 = {0, 1, 8, 9, 4, 5, 12, 13}, hi2 = {2, 3, 10, 11, 6, 7, 14, 15};
+  const I8 lo4 = {0, 1, 2, 3, 8, 9, 10, 11}, hi4 = {4, 5, 6, 7, 12, 13, 14, 15};
+  F8 a[8], b[8];
+  for (int i = 0; i < 4; ++i) {
+    a[2 * i] = __builtin_shuffle(r[2 * i], r[2 * i + 1], lo);
+    a[2 * i + 1] = __builtin_shuffle(r[2 * i], r[2 * i + 1], hi);
+  }
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j) {
+      b[4 * i + j] = __builtin_shuffle(a[4 * i + j], a[4 * i + 2 + j], lo2);
+      b[4 * i + 2 + j] = __builtin_shuffle(a[4 * i + j], a[4 * i + 2 + j], hi2);
+    }
+  for (int j = 0; j < 4; ++j) {
+    c[j] = __builtin_shuffle(b[j], b[4 + j], lo4);
+    c[4 + j] = __builtin_shuffle(b[j], b[4 + j], hi4);
+  }
+}
+
+}  // namespace
+
+ZC_AVX2_CLONES void ReconstructPredicted(const Neighbourhood& around, int channel,
+                                         const int32_t* sums, const Deblocking& f, int32_t lo,
+                                         int32_t hi, int32_t* out) {
+  // The 6×6×6 lattice in rows along x, 8 lanes (lx 0..5): rows[lz][ly].
+  const auto& o = around.offset;
+  const auto& b = around.bit;
+  F8 rows[6][6];
   for (int lz = 0; lz < 6; ++lz)
     for (int ly = 0; ly < 6; ++ly) {
-      const bool both = inner_l(ly) && inner_l(lz);
-      if (!both && !inner_l(ly) && !inner_l(lz)) continue;
-      const float* e = l + 6 * ly + 36 * lz;
-      for (int g = both ? 1 : 2; g <= (both ? 4 : 3); ++g)
-        Split(e[g - 1], e[g], e[g + 1], &x[lz][ly][2 * g - 2], &x[lz][ly][2 * g - 1]);
-    }
-  float y[6][8][8];  // [lz][fy][fx]
-  for (int lz = 0; lz < 6; ++lz)
-    for (int fx = 0; fx < 8; ++fx) {
-      if (!inner_l(lz) && !inner_f(fx)) continue;
-      const bool all = inner_l(lz) && inner_f(fx);
-      for (int g = all ? 1 : 2; g <= (all ? 4 : 3); ++g)
-        Split(x[lz][g - 1][fx], x[lz][g][fx], x[lz][g + 1][fx], &y[lz][2 * g - 2][fx],
-              &y[lz][2 * g - 1][fx]);
-    }
-  for (int fy = 0; fy < 8; ++fy)
-    for (int fx = 0; fx < 8; ++fx) {
-      if (!inner_f(fx) && !inner_f(fy)) continue;
-      const bool all = inner_f(fx) && inner_f(fy);
-      for (int g = all ? 1 : 2; g <= (all ? 4 : 3); ++g)
-        Split(y[g - 1][fy][fx], y[g][fy][fx], y[g + 1][fy][fx],
-              &field[fx + 8 * fy + 64 * (2 * g - 2)], &field[fx + 8 * fy + 64 * (2 * g - 1)]);
-    }
-}
-
-void ReconstructCell(const float* field, const int32_t* sums, const Deblocking& f, int32_t lo,
-                     int32_t hi, int32_t* out) {
-  // The cell's decoded values before rounding, then the faces' corrections.
-  float v[64], delta[64] = {};
-  for (int z = 0; z < 4; ++z)
-    for (int y = 0; y < 4; ++y)
-      for (int x = 0; x < 4; ++x) {
-        const int at = x + 4 * y + 16 * z;
-        const float p = field[(x + 2) + 8 * (y + 2) + 64 * (z + 2)];
-        v[at] = sums ? p + static_cast<float>(sums[at]) * 0.125f : p;
+      const int n = 3 * (o[1][ly] + 1) + 9 * (o[2][lz] + 1);
+      const int g = 8 * channel + 2 * b[1][ly] + 4 * b[2][lz];
+      if (around.standard) {
+        // Three pairs (group bits 0, 1 of the cells at x offsets −1, 0, 1), in registers.
+        F2 p0, p1, p2;
+        std::memcpy(&p0, around.groups[n] + g, sizeof p0);
+        std::memcpy(&p1, around.groups[n + 1] + g, sizeof p1);
+        std::memcpy(&p2, around.groups[n + 2] + g, sizeof p2);
+        const F4 a = __builtin_shufflevector(p0, p1, 0, 1, 2, 3);
+        const F4 c = __builtin_shufflevector(p2, F2{}, 0, 1, 2, 3);
+        rows[lz][ly] = __builtin_shufflevector(a, c, 0, 1, 2, 3, 4, 5, 6, 7);
+      } else {
+        F8 r = {};
+        for (int lx = 0; lx < 6; ++lx) r[lx] = around.groups[n + o[0][lx] + 1][g + b[0][lx]];
+        rows[lz][ly] = r;
       }
+    }
+  // z, then y (rows of 8 lanes), then x (within the lanes): the field at voxels −2..5 (index
+  // 0..7; the cell's own at 2..5), where it is read: rows with fz or fy in 2..5.
+  F8 zs[8][6];  // [fz][ly]
+  for (int ly = 0; ly < 6; ++ly)
+    for (int g = 1; g <= 4; ++g)
+      Split8(rows[g - 1][ly], rows[g][ly], rows[g + 1][ly], &zs[2 * g - 2][ly], &zs[2 * g - 1][ly]);
+  F8 r[8][8];  // [fz][fy], lanes fx
+  for (int fz = 0; fz < 8; ++fz) {
+    F8 ys[8];
+    for (int g = 1; g <= 4; ++g)
+      Split8(zs[fz][g - 1], zs[fz][g], zs[fz][g + 1], &ys[2 * g - 2], &ys[2 * g - 1]);
+    const bool inner_z = fz >= 2 && fz <= 5;
+    for (int fy = inner_z ? 0 : 2; fy < (inner_z ? 8 : 6); ++fy) r[fz][fy] = SplitLanes(ys[fy]);
+  }
+  // The cell's own rows take their residual (lanes 2..5).
+  if (sums)
+    for (int z = 0; z < 4; ++z)
+      for (int y = 0; y < 4; ++y) {
+        I4 s4;
+        std::memcpy(&s4, sums + 4 * y + 16 * z, sizeof s4);
+        const I8 s = __builtin_shufflevector(s4, I4{}, 4, 4, 0, 1, 2, 3, 4, 4);
+        r[z + 2][y + 2] = r[z + 2][y + 2] + __builtin_convertvector(s, F8) * 0.125f;
+      }
+  F8 delta[4][4] = {};  // [z][y], lanes as the rows'
   if (f.weight > 0) {
-    // Along axis a, voxel position i (0..3) of the cell at (u, w) on the other two axes.
-    constexpr int kCellStride[3] = {1, 4, 16}, kFieldStride[3] = {1, 8, 64};
-    for (int a = 0; a < 3; ++a) {
-      const int b = (a + 1) % 3, c = (a + 2) % 3;
-      for (int u = 0; u < 4; ++u)
-        for (int w = 0; w < 4; ++w) {
-          const int cell_base = u * kCellStride[b] + w * kCellStride[c];
-          const int field_base = (u + 2) * kFieldStride[b] + (w + 2) * kFieldStride[c];
-          for (int side = 0; side < 2; ++side) {
-            // Own boundary voxel and the one inside it; the neighbour's first and second.
-            const int i0 = side ? 3 : 0, i1 = side ? 2 : 1, n0 = side ? 6 : 1, n1 = side ? 7 : 0;
-            const float p0 = v[cell_base + i0 * kCellStride[a]];
-            const float p1 = v[cell_base + i1 * kCellStride[a]];
-            const float q0 = field[field_base + n0 * kFieldStride[a]];
-            const float q1 = field[field_base + n1 * kFieldStride[a]];
-            if (!(std::abs(p0 - q0) < f.alpha && std::abs(p1 - p0) < f.beta &&
-                  std::abs(q1 - q0) < f.beta))
-              continue;
-            const float d = (3.0f * (q0 - p0) - (q1 - p1)) * 0.125f;
-            delta[cell_base + i0 * kCellStride[a]] += f.weight * std::clamp(d, -f.clip, f.clip);
-          }
-        }
+    // x faces: the own rows as columns (lane = row), lane 2 against 1, 0 and lane 5 against 6, 7.
+    for (int half = 0; half < 2; ++half) {
+      F8 in[8], col[8];
+      for (int i = 0; i < 8; ++i) in[i] = r[2 + 2 * half + i / 4][2 + i % 4];
+      Transpose8(in, col);
+      const F8 minus = Correction(col[2], col[3], col[1], col[0], f);
+      const F8 plus = Correction(col[5], col[4], col[6], col[7], f);
+      for (int i = 0; i < 8; ++i) {
+        F8& d = delta[2 * half + i / 4][i % 4];
+        d[2] += minus[i];
+        d[5] += plus[i];
+      }
+    }
+    // y and z faces: whole rows against the rows beyond the face.
+    const F8 own = {0, 0, 1, 1, 1, 1, 0, 0};
+    for (int z = 0; z < 4; ++z) {
+      const F8* p = r[z + 2];
+      delta[z][0] += own * Correction(p[2], p[3], p[1], p[0], f);
+      delta[z][3] += own * Correction(p[5], p[4], p[6], p[7], f);
+    }
+    for (int y = 0; y < 4; ++y) {
+      const int fy = y + 2;
+      delta[0][y] += own * Correction(r[2][fy], r[3][fy], r[1][fy], r[0][fy], f);
+      delta[3][y] += own * Correction(r[5][fy], r[4][fy], r[6][fy], r[7][fy], f);
     }
   }
-  for (int at = 0; at < 64; ++at) {
-    const float x = std::clamp(v[at] + delta[at] + 0.5f, -2.0e9f, 2.0e9f);
-    out[at] = std::clamp(static_cast<int32_t>(std::floor(x)), lo, hi);
-  }
+  const I8 vlo = lo + I8{}, vhi = hi + I8{};
+  const F8 fmin = -2.0e9f + F8{}, fmax = 2.0e9f + F8{};
+  for (int z = 0; z < 4; ++z)
+    for (int y = 0; y < 4; ++y) {
+      // round(x) = floor(x + ½), x clamped far inside int32 first (a damaged file).
+      F8 x = r[z + 2][y + 2] + delta[z][y] + 0.5f;
+      x = x < fmin ? fmin : (x > fmax ? fmax : x);
+      I8 q = __builtin_convertvector(x, I8);
+      q = q - (__builtin_convertvector(q, F8) > x ? 1 : 0);
+      q = q < vlo ? vlo : (q > vhi ? vhi : q);
+      const I4 own = __builtin_shufflevector(q, q, 2, 3, 4, 5);
+      std::memcpy(out + 4 * y + 16 * z, &own, sizeof own);
+    }
 }
 
 void DecodedGroups(const float* averages, const int32_t* level2_sums, float* groups) {

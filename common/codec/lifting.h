@@ -106,11 +106,6 @@ void GatherLattice(const int64_t* c, const int64_t* grid, int channels, GroupsOf
       }
 }
 
-// The predicted field around a cell from its 6×6×6 lattice: voxels −2..5 on each axis (8×8×8, x
-// fastest, the cell's own at 2..5), wherever the deblocking reads them: the cell and the two
-// planes beyond each face (elsewhere undefined). The cell's own 64 have PredictVoxels' very bits.
-void PredictField(const float* groups216, float* field512);
-
 // The post-filter across a lossy file's cell faces: on each face, for each of its 16 voxels, the
 // cell's boundary voxel p0 and the one inside it p1 (decoded), and the neighbour's first two q0,
 // q1 as predicted (the neighbour's residual is not at hand), the boundary voxel takes
@@ -121,10 +116,24 @@ struct Deblocking {
   float alpha = 0, beta = 0, clip = 0, weight = 0;
 };
 
-// A lossy cell's voxels: its predicted field plus the level-1 residual sums (null: none), the
-// faces deblocked, round(·) clamped to [lo, hi].
-void ReconstructCell(const float* field512, const int32_t* level1_sums64, const Deblocking& filter,
-                     int32_t lo, int32_t hi, int32_t* out64);
+// The cells around grid cell c whose groups decode it, and where each of its 6×6×6 lattice's
+// entries comes from: lattice index l (0..5) on an axis is global group 2c − 2 + l, clamped to
+// the grid (a boundary group stands in for the missing one), in the cell at offset[axis][l]
+// (−1, 0, 1) as group bit bit[axis][l]. The caller fills groups[(ox + 1) + 3(oy + 1) + 9(oz + 1)]
+// for every `needed` neighbour with that cell's decoded groups (channel-major, 8 each).
+struct Neighbourhood {
+  int offset[3][6], bit[3][6];
+  uint32_t needed = 0;    // bit i: groups[i] is read
+  bool standard = false;  // away from the grid's faces: index l is offset l / 2 − 1, bit l & 1
+  const float* groups[27] = {};
+  Neighbourhood(const int64_t* c, const int64_t* grid);
+};
+
+// A lossy cell's voxels of one channel: the predicted field around it (z, then y, then x, as
+// PredictVoxels, whose bits its own voxels have), its level-1 residual sums added (null: none),
+// its faces deblocked against the neighbours' predicted voxels, round(·) clamped to [lo, hi].
+void ReconstructPredicted(const Neighbourhood& around, int channel, const int32_t* level1_sums64,
+                          const Deblocking& filter, int32_t lo, int32_t hi, int32_t* out64);
 
 // A cell average as the predictor reads it: a cell sum T₀ (64 samples) in voxel units.
 inline float CellAverageOf(int32_t cell_sum) {

@@ -376,7 +376,7 @@ TEST(Golden, EncoderOutputChecksum) {
   o.target = 0.07;
   o.threads = 2;
   const auto bytes = SerializeZcv(Encode(v, o));
-  EXPECT_EQ(Sha256Hex(bytes), "4c8a6b90c96ecf69a851f7ea86a6c0a2797d396a3d4ff6e2c66631fad57a9d18");
+  EXPECT_EQ(Sha256Hex(bytes), "c5d92703324355b1296b00404a465dd0d41a03cf279d981bf2f39c785abd8436");
   o.threads = 1;
   EXPECT_EQ(Sha256Hex(SerializeZcv(Encode(v, o))), Sha256Hex(bytes)) << "depends on thread count";
 }
