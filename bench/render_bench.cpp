@@ -207,7 +207,7 @@ int RunSweep(const SweepArgs& a) {
   std::vector<Look> looks;
   for (bool shade : {false, true})
     for (double azimuth : a.azimuths) {
-      Look l{azimuth, shade, {}, {}, {}};
+      Look l{azimuth, shade, {}, {}, {}, {}};
       l.request.width = a.width;
       l.request.height = a.height;
       l.request.camera = {azimuth, a.elevation, 1, 0};

@@ -30,9 +30,11 @@ namespace zc::codec {
 // 2: supercell segments; 3: 48-byte octree entries; 4: the orientation is applied (patient
 // space, DESIGN §3) and its byte names its source; 5: lossy details are residuals of the smooth
 // prediction (lifting.h), positions are ranks (positions.h), the quality asked for and the
-// deblocking filter are recorded. Older files decode differently: they are refused with a
-// message to compress the original again.
-inline constexpr uint32_t kZcvVersion = 5;inline constexpr size_t kZcvTrailerBytes = 36;
+// deblocking filter are recorded; 6: the prediction runs z, then y, then x (the decoder's
+// vector order), so a version-5 file's residuals mean other values. Older files decode
+// differently: they are refused with a message to compress the original again.
+inline constexpr uint32_t kZcvVersion = 6;
+inline constexpr size_t kZcvTrailerBytes = 36;
 
 std::vector<uint8_t> SerializeZcv(const EncodedVolume& encoded);
 void WriteZcv(const EncodedVolume& encoded, const std::string& path);

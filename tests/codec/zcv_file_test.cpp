@@ -124,10 +124,10 @@ TEST(ZcvFile, OrientationAndOlderVersions) {
     put32(t + 32, Crc32(std::span<const uint8_t>(b).subspan(t, 32)));
     return b;
   };
-  for (uint8_t old : {3, 4})
-    EXPECT_NE(ErrorOf(with_version(old)).find("compress the original again"), std::string::npos)
+  for (const int old : {3, 4, 5})
+    EXPECT_NE(ErrorOf(with_version(static_cast<uint8_t>(old))).find("compress the original again"), std::string::npos)
         << int(old);
-  EXPECT_NE(ErrorOf(with_version(6)).find("unsupported .zcv version 6"), std::string::npos);
+  EXPECT_NE(ErrorOf(with_version(7)).find("unsupported .zcv version 7"), std::string::npos);
 }
 
 }  // namespace

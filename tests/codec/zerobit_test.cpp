@@ -312,8 +312,12 @@ TEST(Quality, RequestsAreMetByTheSmallestTarget) {
     EXPECT_LE(tried.size(), 10u);
     const auto f = ZcvFile::FromBytes(SerializeZcv(e), "q.zcv");
     const ErrorStats got = CompareVolumes(*v, DecodeToVolume(f->volume()));
-    if (request.min_psnr_db > 0) EXPECT_GE(got.psnr_db, request.min_psnr_db);
-    if (request.max_error > 0) EXPECT_LE(got.max_abs_error, request.max_error);
+    if (request.min_psnr_db > 0) {
+      EXPECT_GE(got.psnr_db, request.min_psnr_db);
+    }
+    if (request.max_error > 0) {
+      EXPECT_LE(got.max_abs_error, request.max_error);
+    }
     EXPECT_EQ(f->info().requested_psnr_db, request.min_psnr_db);
     EXPECT_EQ(f->info().requested_max_error, request.max_error);
     EncodeOptions smaller;
@@ -376,7 +380,7 @@ TEST(Golden, EncoderOutputChecksum) {
   o.target = 0.07;
   o.threads = 2;
   const auto bytes = SerializeZcv(Encode(v, o));
-  EXPECT_EQ(Sha256Hex(bytes), "c5d92703324355b1296b00404a465dd0d41a03cf279d981bf2f39c785abd8436");
+  EXPECT_EQ(Sha256Hex(bytes), "927330a18df252b8233b53d25063c26ef80cfe17dc5ae980d9076c1523082ef5");
   o.threads = 1;
   EXPECT_EQ(Sha256Hex(SerializeZcv(Encode(v, o))), Sha256Hex(bytes)) << "depends on thread count";
 }
