@@ -21,7 +21,7 @@
 #include "bench/bench_commands.h"
 #include "common/farm/job_spec.h"
 #include "common/net/address.h"
-#include "common/net/auth.h"
+#include "common/net/handshake.h"
 #include "common/net/messages.h"
 #include "common/net/session.h"
 #include "common/util/check.h"
@@ -56,34 +56,52 @@ enum class Stats { kNone, kBefore, kAfter };
 
 class Load {
  public:
-  Load(asio::io_context& io, const MasterLoadArgs& a) : io_(io), a_(a), beat_(io) {}
+  Load(asio::io_context& io, const MasterLoadArgs& args) : io_(io), args_(args), beat_(io) {}
 
   void Run() {
-    const net::HostPort hp = net::ParseHostPort(a_.master, "--master");
-    tcp::resolver resolver(io_);
-    const auto endpoints = resolver.resolve(hp.host, std::to_string(hp.port));
-    for (int i = 0; i < a_.workers; ++i)
-      Connect(endpoints, proto::ROLE_WORKER, "load-" + std::to_string(i));
-    client_ = Connect(endpoints, proto::ROLE_CLIENT, "master-load");
+    const net::HostPort master = net::ParseHostPort(args_.master, "--master");
+    for (int i = 0; i < args_.workers; ++i)
+      Spawn(Join(master, proto::ROLE_WORKER, "load-" + std::to_string(i)));
+    Spawn(Join(master, proto::ROLE_CLIENT, "master-load"));
     Heartbeats();
     io_.run();
     if (!error_.empty()) throw Error(error_);
   }
 
  private:
-  std::shared_ptr<net::Session> Connect(const tcp::resolver::results_type& endpoints,
-                                        proto::Role role, const std::string& name) {
-    tcp::socket socket(io_);
-    asio::connect(socket, endpoints);
-    socket.set_option(tcp::no_delay(true));
+  void Spawn(asio::awaitable<void> task) {
+    asio::co_spawn(io_, std::move(task), [this](std::exception_ptr e) {
+      if (!e) return;
+      try {
+        std::rethrow_exception(e);
+      } catch (const std::exception& what) {
+        Fail(std::string("joining the master: ") + what.what());
+      }
+    });
+  }
+
+  // One fake peer: the handshake every peer runs, then a session.
+  asio::awaitable<void> Join(net::HostPort master, proto::Role role, std::string name) {
+    tcp::socket socket = co_await net::Connect(master);
+    net::JoinOptions join;
+    join.secret = args_.token;
+    join.role = role;
+    join.name = name;
+    join.hello.emplace();
+    join.hello->set_host("master-load");
+    join.hello->set_cores(1);
+    join.hello->set_threads(1);
+    join.hello->set_build("zerocast-bench master-load");
+    co_await net::JoinServer(socket, join);
+    if (finished_) co_return;
     auto s = net::Session::Create(std::move(socket));
-    s->Start([this, role, name](net::Session& session,
-                                proto::Envelope m) { OnMessage(session, role, name, m); },
+    s->Start([this](net::Session& session, proto::Envelope m) { OnMessage(session, m); },
              [this](net::Session&, const std::string& reason) {
                if (!finished_) Fail("the master closed a connection: " + reason);
              });
     sessions_.push_back(s);
-    return s;
+    if (role == proto::ROLE_CLIENT) client_ = s;
+    if (++ready_ == args_.workers + 1) WaitForWorkers();  // every worker and the client
   }
 
   void Fail(const std::string& what) {
@@ -106,28 +124,10 @@ class Load {
     });
   }
 
-  void OnMessage(net::Session& s, proto::Role role, const std::string& name,
-                 const proto::Envelope& m) {
+  void OnMessage(net::Session& s, const proto::Envelope& m) {
     if (finished_) return;
     if (measuring_) ++counted_.from_master;
-    if (m.has_challenge()) {
-      proto::Envelope r;
-      *r.mutable_auth_response() = net::AnswerChallenge(a_.token, m.challenge(), role, name);
-      Send(s, r);
-    } else if (m.has_auth_result()) {
-      if (!m.auth_result().ok()) return Fail("refused: " + m.auth_result().message());
-      proto::Envelope h;
-      auto* hello = h.mutable_hello();
-      hello->set_protocol_version(net::kProtocolVersion);
-      hello->set_role(role);
-      hello->set_name(name);
-      hello->set_host("master-load");
-      hello->set_cores(1);
-      hello->set_threads(1);
-      hello->set_build("zerocast-bench master-load");
-      Send(s, h);
-      if (++ready_ == a_.workers + 1) WaitForWorkers();  // every worker and the client
-    } else if (m.has_tile_assignments()) {
+    if (m.has_tile_assignments()) {
       proto::Envelope e;
       auto* results = e.mutable_tile_results();
       for (const auto& t : m.tile_assignments().tiles()) {
@@ -158,11 +158,11 @@ class Load {
           stats_ = Stats::kNone;
           return Submit();
         }
-        Report(ProcessCpuSeconds(a_.master_pid) - cpu0_, serial - serial0_);
+        Report(ProcessCpuSeconds(args_.master_pid) - cpu0_, serial - serial0_);
         return Stop();
       }
       if (j.is_object() && j.contains("workers") &&
-          j["workers"].size() >= static_cast<size_t>(a_.workers))
+          j["workers"].size() >= static_cast<size_t>(args_.workers))
         return Submit();
       asio::post(io_, [this] { WaitForWorkers(); });
     } else if (m.has_frame_result()) {
@@ -188,15 +188,15 @@ class Load {
   void Submit() {
     proto::Envelope e;
     auto* job = e.mutable_job_submit();
-    job->set_volume(a_.volume);
-    job->set_width(static_cast<uint32_t>(a_.width));
-    job->set_height(static_cast<uint32_t>(a_.height));
-    job->set_zoom(a_.zoom);
+    job->set_volume(args_.volume);
+    job->set_width(static_cast<uint32_t>(args_.width));
+    job->set_height(static_cast<uint32_t>(args_.height));
+    job->set_zoom(args_.zoom);
     job->set_transfer_function_json(std::string(farm::kPresetPrefix) + "auto");
     job->set_step(0.5);
     job->set_ert(0.99);
-    job->set_tile_width(static_cast<uint32_t>(a_.tile));
-    job->set_tile_height(static_cast<uint32_t>(a_.tile));
+    job->set_tile_width(static_cast<uint32_t>(args_.tile));
+    job->set_tile_height(static_cast<uint32_t>(args_.tile));
     farm::ValidateJob(*job);
     frame_start_ = Clock::now();
     Send(*client_, e);
@@ -209,10 +209,10 @@ class Load {
     } else {  // the first frame warms up (the master loads the volume, builds its tiles)
       measuring_ = true;
       counted_ = {};
-      cpu0_ = ProcessCpuSeconds(a_.master_pid);
+      cpu0_ = ProcessCpuSeconds(args_.master_pid);
       return AskStats(Stats::kBefore);
     }
-    if (static_cast<int>(frame_seconds_.size()) == a_.frames) return AskStats(Stats::kAfter);
+    if (static_cast<int>(frame_seconds_.size()) == args_.frames) return AskStats(Stats::kAfter);
     Submit();
   }
 
@@ -228,7 +228,7 @@ class Load {
     for (double s : frame_seconds_) total += s;
     const double messages = static_cast<double>(counted_.to_master + counted_.from_master);
     const double frames = static_cast<double>(frame_seconds_.size());
-    nlohmann::json j{{"workers", a_.workers},
+    nlohmann::json j{{"workers", args_.workers},
                      {"frames", frame_seconds_.size()},
                      {"tiles_per_frame", static_cast<double>(counted_.tiles) / frames},
                      {"messages_per_frame", messages / frames},
@@ -240,7 +240,7 @@ class Load {
                      {"master_io_threads", io_threads_},
                      {"master_serial_seconds_per_frame", serial / frames},
                      {"master_serial_us_per_message", 1e6 * serial / messages}};
-    if (a_.json) {
+    if (args_.json) {
       std::printf("%s\n", j.dump(2).c_str());
       return;
     }
@@ -249,7 +249,7 @@ class Load {
         "frame, frame %.4f s; master CPU %.4f s per frame (%.0f%% of the frame), %.2f us per "
         "tile, %.2f us per message, of which serial (its scheduling strand, %d io threads) "
         "%.2f us\n",
-        a_.workers, frame_seconds_.size(), a_.width, a_.height, a_.tile, a_.tile,
+        args_.workers, frame_seconds_.size(), args_.width, args_.height, args_.tile, args_.tile,
         j["tiles_per_frame"].get<double>(), j["messages_per_frame"].get<double>(), total / frames,
         cpu / frames, 100 * cpu / total, j["master_cpu_us_per_tile"].get<double>(),
         j["master_cpu_us_per_message"].get<double>(), io_threads_,
@@ -257,7 +257,7 @@ class Load {
   }
 
   asio::io_context& io_;
-  const MasterLoadArgs& a_;
+  const MasterLoadArgs& args_;
   asio::steady_timer beat_;
   std::vector<std::shared_ptr<net::Session>> sessions_;
   std::shared_ptr<net::Session> client_;

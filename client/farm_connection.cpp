@@ -1,12 +1,13 @@
 #include "client/farm_connection.h"
 
 #include <chrono>
-#include <future>
 
 #include "common/net/address.h"
 #include "common/net/asio.h"
 #include "common/net/auth.h"
+#include "common/net/blocking.h"
 #include "common/net/framing.h"
+#include "common/net/handshake.h"
 #include "common/net/messages.h"
 #include "common/util/check.h"
 
@@ -19,53 +20,40 @@ struct FarmConnection::Impl {
   // When the client last said something: heartbeats are due 2 s after it, however much the
   // master sends meanwhile (progress every 100 ms must not keep the client silent).
   std::chrono::steady_clock::time_point last_sent = std::chrono::steady_clock::now();
-
-  template <typename T>
-  T Run(net::asio::awaitable<T> op) {
-    auto f = net::asio::co_spawn(io, std::move(op), net::asio::use_future);
-    io.restart();
-    io.run();
-    return f.get();
-  }
 };
 
 FarmConnection::FarmConnection(const std::string& master, const std::string& token_file)
     : impl_(std::make_unique<Impl>()) {
   impl_->master = master;
-  const net::HostPort hp = net::ParseHostPort(master, "--master");
-  const std::string secret = token_file.empty() ? std::string() : net::ReadTokenFile(token_file);
+  const net::HostPort address = net::ParseHostPort(master, "--master");
+  net::JoinOptions join;
+  join.secret = token_file.empty() ? std::string() : net::ReadTokenFile(token_file);
+  join.role = proto::ROLE_CLIENT;
+  join.name = "zerocast";
+  join.hello.emplace();
   try {
-    Impl* impl = impl_.get();
-    impl->Run(
-        [impl, hp]() -> net::asio::awaitable<void> { impl->socket = co_await net::Connect(hp); }());
+    impl_->socket = net::RunBlocking(impl_->io, net::Connect(address));
   } catch (const std::exception& e) {
     throw Error("cannot reach the master at " + master + ": " + e.what());
   }
-  const proto::Envelope challenge = Receive();
-  if (!challenge.has_challenge())
-    throw Error("the master at " + master + " did not send a challenge");
-  proto::Envelope answer;
-  *answer.mutable_auth_response() =
-      net::AnswerChallenge(secret, challenge.challenge(), proto::ROLE_CLIENT, "zerocast");
-  Send(answer);
-  const proto::Envelope result = Receive();
-  if (!result.has_auth_result() || !result.auth_result().ok())
+  try {
+    net::RunBlocking(impl_->io, net::JoinServer(impl_->socket, join));
+  } catch (const net::HandshakeRefused& e) {
     throw Error("the master at " + master + " refused the token" +
-                (result.has_auth_result() && !result.auth_result().message().empty()
-                     ? ": " + result.auth_result().message()
-                     : std::string()));
-  proto::Envelope hello;
-  hello.mutable_hello()->set_protocol_version(net::kProtocolVersion);
-  hello.mutable_hello()->set_role(proto::ROLE_CLIENT);
-  hello.mutable_hello()->set_name("zerocast");
-  Send(hello);
+                (std::string(e.what()).empty() ? std::string() : ": " + std::string(e.what())));
+  } catch (const net::ProtocolError& e) {
+    throw Error("lost the connection to the master at " + master + ": " + e.what());
+  } catch (const Error& e) {
+    throw Error("the master at " + master + " does not speak the farm protocol: " + e.what());
+  }
+  impl_->last_sent = std::chrono::steady_clock::now();
 }
 
 FarmConnection::~FarmConnection() = default;
 
 void FarmConnection::Send(const proto::Envelope& m) {
   try {
-    impl_->Run(net::WriteFrame(impl_->socket, m));
+    net::RunBlocking(impl_->io, net::WriteFrame(impl_->socket, m));
     impl_->last_sent = std::chrono::steady_clock::now();
   } catch (const std::exception& e) {
     throw Error("lost the connection to the master at " + impl_->master + ": " + e.what());
@@ -109,7 +97,7 @@ proto::Envelope FarmConnection::Receive() {
   };
   try {
     net::asio::co_spawn(impl.io, heartbeats(), net::asio::detached);
-    return impl.Run(read());
+    return net::RunBlocking(impl.io, read());
   } catch (const net::ProtocolError& e) {
     if (e.kind() == net::ProtocolError::Kind::kEof)
       throw Error("the master at " + impl_->master + " closed the connection");

@@ -1,5 +1,5 @@
 add_library(zc_master master.cpp)
 add_library(zc::master ALIAS zc_master)
-target_link_libraries(zc_master PUBLIC zc::net zc::farm zc::scheduler zc::util PRIVATE nlohmann_json::nlohmann_json zc::warnings)
+target_link_libraries(zc_master PUBLIC zc::net zc::farm zc::util PRIVATE nlohmann_json::nlohmann_json zc::warnings)
 add_executable(zerocast-master main.cpp)
 target_link_libraries(zerocast-master PRIVATE zc::master CLI11::CLI11 zc::warnings)

@@ -1,10 +1,6 @@
-# What the farm's daemons and client share: the job specification on the wire.
-add_library(zc_farm job_spec.cpp)
+# What the farm's daemons, client and simulator share: the job on the wire and its render
+# request (job_spec), and the master's tile scheduling policy, pure computation that the farm
+# simulator drives unchanged (tile_scheduler).
+add_library(zc_farm job_spec.cpp tile_scheduler.cpp)
 add_library(zc::farm ALIAS zc_farm)
 target_link_libraries(zc_farm PUBLIC zc::render zc::proto zc::util PRIVATE zc::warnings)
-
-# The master's tile scheduling policy, pure computation (also driven by the farm simulator).
-add_library(zc_scheduler tile_scheduler.cpp)
-add_library(zc::scheduler ALIAS zc_scheduler)
-target_include_directories(zc_scheduler PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../..)
-target_link_libraries(zc_scheduler PRIVATE zc::warnings)

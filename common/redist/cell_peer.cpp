@@ -10,61 +10,17 @@
 #include <cerrno>
 #include <cstring>
 
-#include "common/net/auth.h"
+#include "common/net/blocking.h"
 #include "common/net/framing.h"
+#include "common/net/handshake.h"
 #include "common/net/messages.h"
 #include "common/util/check.h"
 
 namespace zc::redist {
 namespace {
 
-constexpr uint32_t kPreAuthMaxFrame = 64 * 1024;
-
 std::string Errno() {
   return std::strerror(errno);
-}
-
-void WriteAll(int fd, const uint8_t* data, size_t size) {
-  while (size > 0) {
-    const ssize_t n = ::send(fd, data, size, MSG_NOSIGNAL);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) throw Error("send failed: " + Errno());
-    data += n;
-    size -= static_cast<size_t>(n);
-  }
-}
-
-// False at a clean end of stream before the first byte.
-bool ReadExact(int fd, uint8_t* data, size_t size) {
-  size_t got = 0;
-  while (got < size) {
-    const ssize_t n = ::recv(fd, data + got, size - got, 0);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) throw Error("timed out");
-    if (n < 0) throw Error("receive failed: " + Errno());
-    if (n == 0) {
-      if (got == 0) return false;
-      throw Error("connection closed mid-frame");
-    }
-    got += static_cast<size_t>(n);
-  }
-  return true;
-}
-
-void Send(int fd, const proto::Envelope& e) {
-  const net::FrameBytes frame = net::EncodeFrame(e);
-  WriteAll(fd, frame.data(), frame.size());
-}
-
-// One frame, parsed; false at a clean end of stream.
-bool Receive(int fd, uint32_t max_frame, proto::Envelope& e) {
-  uint8_t header[net::kFrameHeaderBytes];
-  if (!ReadExact(fd, header, sizeof header)) return false;
-  const uint32_t size = net::CheckedFrameLength(header, max_frame);
-  std::vector<uint8_t> body(size);
-  if (!ReadExact(fd, body.data(), size)) throw Error("connection closed mid-frame");
-  e = net::ParseFrameBody(body.data(), size);
-  return true;
 }
 
 bool IsLoopback(const sockaddr* a) {
@@ -196,118 +152,106 @@ std::shared_ptr<const OwnedCells> CellServer::Find(const Key& key) {
   return found;
 }
 
-void CellServer::Serve(int fd) {
-  try {
-    // Authentication, as with the master: the peer proves the shared secret for a fresh nonce.
-    const net::Nonce nonce = net::MakeNonce();
-    proto::Envelope challenge;
-    *challenge.mutable_challenge() = net::MakeChallenge(nonce);
-    Send(fd, challenge);
-    proto::Envelope m;
-    if (Receive(fd, kPreAuthMaxFrame, m)) {
-      const bool ok = m.has_auth_response() && m.auth_response().role() == proto::ROLE_PEER &&
-                      (token_.empty() || net::VerifyAuthResponse(token_, nonce, m.auth_response()));
-      proto::Envelope result;
-      result.mutable_auth_result()->set_ok(ok);
-      if (!ok)
-        result.mutable_auth_result()->set_message(
-            "wrong token: the shared secret does not match this worker's");
-      Send(fd, result);
-      while (ok && Receive(fd, net::kDefaultMaxFrame, m)) {
-        if (!m.has_cell_request()) {
-          Send(fd, net::ErrorEnvelope(proto::ERROR_BAD_REQUEST, "expected a cell request"));
-          break;
-        }
-        const auto& r = m.cell_request();
-        std::shared_ptr<const OwnedCells> cells;
-        if (r.count() > 0 && r.index() < r.count())
-          cells = Find({r.volume_sha256(), r.index(), r.count()});
-        if (!cells) {
-          Send(fd,
-               net::ErrorEnvelope(proto::ERROR_NOT_FOUND,
-                                  "this worker does not serve part " + std::to_string(r.index()) +
-                                      " of " + std::to_string(r.count()) + " of volume " +
-                                      r.volume_sha256().substr(0, 12)));
-          break;
-        }
-        proto::Envelope reply;
-        std::string* data = reply.mutable_cell_reply()->mutable_data();
-        data->reserve(static_cast<size_t>(r.cells_size()) *
-                      (1 + 4 * static_cast<size_t>(cells->values_per_cell())));
-        bool bad = false;
-        for (const uint64_t key : r.cells()) {
-          const auto block = static_cast<int64_t>(key / codec::kCellsPerBlock);
-          if (!cells->Owns(block)) {
-            bad = true;
-            break;
-          }
-          PackCell(cells->Cell(block, static_cast<int>(key % codec::kCellsPerBlock)),
-                   cells->values_per_cell(), *data);
-        }
-        if (bad) {
-          Send(fd,
-               net::ErrorEnvelope(proto::ERROR_BAD_REQUEST, "a cell outside the part requested"));
-          break;
-        }
-        Send(fd, reply);
-        std::lock_guard lock(mutex_);
-        cells_served_ += static_cast<uint64_t>(r.cells_size());
-      }
-    }
-  } catch (const std::exception&) {
-    // A broken peer connection ends that connection only.
+// One request's reply: the cells, or an Error after which the connection ends.
+proto::Envelope CellServer::Answer(const proto::Envelope& request) {
+  if (!request.has_cell_request())
+    return net::ErrorEnvelope(proto::ERROR_BAD_REQUEST, "expected a cell request");
+  const auto& r = request.cell_request();
+  std::shared_ptr<const OwnedCells> cells;
+  if (r.count() > 0 && r.index() < r.count())
+    cells = Find({r.volume_sha256(), r.index(), r.count()});
+  if (!cells)
+    return net::ErrorEnvelope(proto::ERROR_NOT_FOUND,
+                              "this worker does not serve part " + std::to_string(r.index()) +
+                                  " of " + std::to_string(r.count()) + " of volume " +
+                                  r.volume_sha256().substr(0, 12));
+  proto::Envelope reply;
+  std::string* data = reply.mutable_cell_reply()->mutable_data();
+  data->reserve(static_cast<size_t>(r.cells_size()) *
+                (1 + 4 * static_cast<size_t>(cells->values_per_cell())));
+  for (const uint64_t key : r.cells()) {
+    const auto block = static_cast<int64_t>(key / codec::kCellsPerBlock);
+    if (!cells->Owns(block))
+      return net::ErrorEnvelope(proto::ERROR_BAD_REQUEST, "a cell outside the part requested");
+    PackCell(cells->Cell(block, static_cast<int>(key % codec::kCellsPerBlock)),
+             cells->values_per_cell(), *data);
   }
-  std::lock_guard lock(mutex_);
+  return reply;
+}
+
+net::asio::awaitable<void> CellServer::Converse(net::tcp::socket& socket) {
+  // Authentication, as with the master: the peer proves the shared secret for a fresh nonce.
+  net::AcceptOptions accept;
+  accept.secret = token_;
+  accept.roles = {proto::ROLE_PEER};
+  accept.expect_hello = false;
+  accept.refusal = "wrong token: the shared secret does not match this worker's";
+  co_await net::AcceptPeer(socket, accept);
+  while (true) {
+    const proto::Envelope request = co_await net::ReadFrame(socket);
+    const proto::Envelope reply = Answer(request);
+    co_await net::WriteFrame(socket, reply);
+    if (reply.has_error()) co_return;
+    std::lock_guard lock(mutex_);
+    cells_served_ += static_cast<uint64_t>(request.cell_request().cells_size());
+  }
+}
+
+void CellServer::Serve(int fd) {
+  // The connection's own io_context on this thread: a request waiting for its part to be
+  // published blocks nobody else.
+  net::asio::io_context io;
+  net::tcp::socket socket(io);
+  try {
+    sockaddr_storage local{};
+    socklen_t length = sizeof local;
+    ::getsockname(fd, reinterpret_cast<sockaddr*>(&local), &length);
+    socket.assign(local.ss_family == AF_INET6 ? net::tcp::v6() : net::tcp::v4(), fd);
+    net::RunBlocking(io, Converse(socket));
+  } catch (const std::exception&) {
+    // A broken or refused peer connection ends that connection only.
+  }
+  std::lock_guard lock(mutex_);  // Stop() shuts the fds in this list down: not a reused one
   std::erase(connections_, fd);
-  ::close(fd);
+  net::error_code ignored;
+  if (socket.is_open())
+    socket.close(ignored);
+  else
+    ::close(fd);
 }
 
 // ---- client ----
 
 CellClient::CellClient(const net::HostPort& server, const std::string& token,
                        const std::string& name, std::chrono::milliseconds timeout)
-    : server_(server) {
-  AddrInfo ai(server, false);
-  std::string why = "no address";
-  for (addrinfo* a = ai.list; a && fd_ < 0; a = a->ai_next) {
-    const int fd = ::socket(a->ai_family, a->ai_socktype | SOCK_CLOEXEC, a->ai_protocol);
-    if (fd < 0) continue;
-    if (::connect(fd, a->ai_addr, a->ai_addrlen) != 0) {
-      why = Errno();
-      ::close(fd);
-      continue;
-    }
-    fd_ = fd;
-  }
-  if (fd_ < 0) throw Error("cannot reach the peer at " + server.ToString() + ": " + why);
-  const int one = 1;
-  ::setsockopt(fd_, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
-  timeval tv{};
-  tv.tv_sec = static_cast<time_t>(timeout.count() / 1000);
-  tv.tv_usec = static_cast<suseconds_t>((timeout.count() % 1000) * 1000);
-  ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-  ::setsockopt(fd_, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof tv);
+    : server_(server), timeout_(timeout) {
   try {
-    proto::Envelope m;
-    if (!Receive(fd_, kPreAuthMaxFrame, m) || !m.has_challenge())
-      throw Error("no challenge from the cell server");
-    proto::Envelope answer;
-    *answer.mutable_auth_response() =
-        net::AnswerChallenge(token, m.challenge(), proto::ROLE_PEER, name);
-    Send(fd_, answer);
-    if (!Receive(fd_, kPreAuthMaxFrame, m) || !m.has_auth_result())
-      throw Error("no authentication result");
-    if (!m.auth_result().ok()) throw Error("refused: " + m.auth_result().message());
-  } catch (const Error& e) {
-    ::close(fd_);
-    fd_ = -1;
+    socket_ = net::RunBlocking(io_, net::Connect(server));
+  } catch (const std::exception& e) {
+    throw Error("cannot reach the peer at " + server.ToString() + ": " + e.what());
+  }
+  net::JoinOptions join;
+  join.secret = token;
+  join.role = proto::ROLE_PEER;
+  join.name = name;
+  try {
+    net::RunBlocking(io_, net::JoinServer(socket_, join), timeout_, &socket_);
+  } catch (const net::HandshakeRefused& e) {
+    throw Error("peer " + server.ToString() + ": refused: " + e.what());
+  } catch (const std::exception& e) {
     throw Error("peer " + server.ToString() + ": " + e.what());
   }
 }
 
-CellClient::~CellClient() {
-  if (fd_ >= 0) ::close(fd_);
+CellClient::~CellClient() = default;
+
+namespace {
+net::asio::awaitable<proto::Envelope> Exchange(net::tcp::socket& socket,
+                                               const proto::Envelope& request) {
+  co_await net::WriteFrame(socket, request);
+  co_return co_await net::ReadFrame(socket);
 }
+}  // namespace
 
 size_t CellClient::Fetch(const std::string& sha, Part part, std::span<const uint64_t> keys,
                          int values_per_cell, float* out) {
@@ -318,9 +262,8 @@ size_t CellClient::Fetch(const std::string& sha, Part part, std::span<const uint
     r->set_index(part.index);
     r->set_count(part.count);
     r->mutable_cells()->Add(keys.begin(), keys.end());
-    Send(fd_, request);
-    proto::Envelope reply;
-    if (!Receive(fd_, net::kDefaultMaxFrame, reply)) throw Error("the connection closed");
+    const proto::Envelope reply =
+        net::RunBlocking(io_, Exchange(socket_, request), timeout_, &socket_);
     if (reply.has_error()) throw Error(reply.error().message());
     if (!reply.has_cell_reply()) throw Error("expected a cell reply");
     const std::string& data = reply.cell_reply().data();
@@ -328,7 +271,7 @@ size_t CellClient::Fetch(const std::string& sha, Part part, std::span<const uint
     for (size_t i = 0; i < keys.size(); ++i)
       UnpackCell(data, at, out + i * static_cast<size_t>(values_per_cell), values_per_cell);
     return data.size();
-  } catch (const Error& e) {
+  } catch (const std::exception& e) {
     throw Error("fetching cells from the peer at " + server_.ToString() + ": " + e.what());
   }
 }

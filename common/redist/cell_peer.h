@@ -1,14 +1,16 @@
 // Worker-to-worker cell transfer for the redistribution baseline, over the farm's framing
-// (4-byte length + Envelope) and its challenge–response authentication (role ROLE_PEER).
+// (4-byte length + Envelope) and its handshake (common/net/handshake.h, role ROLE_PEER, no
+// hello).
 //
 //   CellServer server({"10.0.0.2", 0}, token);       // a worker's --peers address
 //   server.Publish(sha, part, owned_cells);           // requests for that part wait until then
 //   CellClient client(server_address, token, name);   // one per render thread and owner
 //   client.Fetch(sha, part, keys, values_per_cell, out);
 //
-// Both ends use blocking sockets: a render thread that lacks a cell can do nothing else until
-// it arrives, which is exactly the cost the baseline has. The server runs one thread per
-// connection (a farm has few peers: workers × render threads).
+// Both ends block: a render thread that lacks a cell can do nothing else until it arrives,
+// which is exactly the cost the baseline has. Each connection runs the protocol's coroutines on
+// an io_context of its own (net::RunBlocking); the server runs one thread per connection (a
+// farm has few peers: workers × render threads).
 #pragma once
 
 #include <chrono>
@@ -25,6 +27,7 @@
 
 #include "common/net/address.h"
 #include "common/redist/partition.h"
+#include "proto/zerocast.pb.h"
 
 namespace zc::redist {
 
@@ -50,6 +53,8 @@ class CellServer {
   using Key = std::tuple<std::string, uint32_t, uint32_t>;  // sha, index, count
   void AcceptLoop();
   void Serve(int fd);
+  net::asio::awaitable<void> Converse(net::tcp::socket& socket);
+  proto::Envelope Answer(const proto::Envelope& request);
   std::shared_ptr<const OwnedCells> Find(const Key& key);
 
   net::HostPort address_;
@@ -83,7 +88,9 @@ class CellClient {
 
  private:
   net::HostPort server_;
-  int fd_ = -1;
+  std::chrono::milliseconds timeout_;
+  net::asio::io_context io_;
+  net::tcp::socket socket_{io_};
 };
 
 }  // namespace zc::redist

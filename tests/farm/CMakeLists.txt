@@ -7,7 +7,7 @@ target_compile_definitions(zc_farm_tests PRIVATE
 add_dependencies(zc_farm_tests zerocast zerocast-master zerocast-worker)
 
 zc_add_test_suite(zc_scheduler_tests scheduler_test.cpp)
-target_link_libraries(zc_scheduler_tests PRIVATE zc::scheduler)
+target_link_libraries(zc_scheduler_tests PRIVATE zc::farm)
 
 zc_add_test_suite(zc_job_spec_tests job_spec_test.cpp)
 target_link_libraries(zc_job_spec_tests PRIVATE zc::farm)

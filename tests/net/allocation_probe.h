@@ -1,6 +1,7 @@
 // Measures the largest single operator-new allocation made while a probe is alive (this test
 // binary replaces the global operator new). Proves the framing never allocates from a length a
-// peer merely claims.
+// peer merely claims. The replacement records only while a probe exists, one at a time, so the
+// switch is scoped to the test that creates it.
 #pragma once
 
 #include <cstddef>
@@ -9,7 +10,10 @@ namespace zc::net::testing {
 
 class AllocationProbe {
  public:
-  AllocationProbe();
+  AllocationProbe();   // starts recording, from zero
+  ~AllocationProbe();  // stops
+  AllocationProbe(const AllocationProbe&) = delete;
+  AllocationProbe& operator=(const AllocationProbe&) = delete;
   size_t largest() const;  // bytes
 };
 

@@ -6,17 +6,13 @@
 #include <fstream>
 #include <random>
 
-#include "common/net/framing.h"
 #include "common/util/check.h"
 #include "common/util/hash.h"
-#include "tests/net/net_test_util.h"
 
 namespace zc::net {
 namespace {
 
 namespace fs = std::filesystem;
-using testing::ConnectedPair;
-using testing::RunTask;
 
 class TokenFile : public ::testing::Test {
  protected:
@@ -119,43 +115,6 @@ TEST(Auth, MalformedChallengeIsAnError) {
   proto::Challenge challenge;
   challenge.set_nonce("short");
   EXPECT_THROW(AnswerChallenge("s3cret", challenge, proto::ROLE_WORKER, "w1"), Error);
-}
-
-// The whole exchange over a real connection, as master and worker run it.
-TEST(Auth, HandshakeOverSocket) {
-  asio::io_context io;
-  auto [master_socket, worker_socket] = ConnectedPair(io);
-  auto run_master = [&](std::string secret) -> asio::awaitable<bool> {
-    const Nonce nonce = MakeNonce();
-    proto::Envelope challenge;
-    *challenge.mutable_challenge() = MakeChallenge(nonce);
-    co_await WriteFrame(master_socket, challenge);
-    const proto::Envelope answer = co_await ReadFrame(master_socket, 4096);
-    proto::Envelope result;
-    result.mutable_auth_result()->set_ok(answer.has_auth_response() &&
-                                         VerifyAuthResponse(secret, nonce, answer.auth_response()));
-    co_await WriteFrame(master_socket, result);
-    co_return result.auth_result().ok();
-  };
-  auto run_worker = [&](std::string secret) -> asio::awaitable<bool> {
-    const proto::Envelope challenge = co_await ReadFrame(worker_socket);
-    proto::Envelope answer;
-    *answer.mutable_auth_response() =
-        AnswerChallenge(secret, challenge.challenge(), proto::ROLE_WORKER, "w1");
-    co_await WriteFrame(worker_socket, answer);
-    co_return (co_await ReadFrame(worker_socket)).auth_result().ok();
-  };
-  for (const bool same_secret : {true, false}) {
-    bool master_done = false, master_ok = false;
-    asio::co_spawn(io, run_master("s3cret"), [&](std::exception_ptr e, bool ok) {
-      EXPECT_FALSE(e);
-      master_ok = ok;
-      master_done = true;
-    });
-    EXPECT_EQ(RunTask(io, run_worker(same_secret ? "s3cret" : "wrong")), same_secret);
-    ASSERT_TRUE(testing::RunUntil(io, [&] { return master_done; }));
-    EXPECT_EQ(master_ok, same_secret);
-  }
 }
 
 }  // namespace
