@@ -1,15 +1,34 @@
 // zerocast-master: serves the .zcv files of a directory and a dynamic tile pool (DESIGN §6).
-// Runs on one io_context thread; all state below is touched only from that thread.
+//
+// A thin router over named parts: it accepts connections and runs the handshake
+// (net::AcceptPeer), then routes each message to the part it concerns —
+//   PeerRegistry   who is connected (peer_registry.h)
+//   VolumeLibrary  the volumes served, and their chunks for workers (volume_library.h)
+//   JobTable       jobs from submit to finished frame (job_table.h, frame_bands.h)
+//   Dispatcher     tiles to workers over farm::TileScheduler (dispatcher.h)
+//   listings       what `zerocast workers|jobs|volumes` show (listings.h)
+//
+// Threading: every connection reads, parses and writes on a strand of its own, so with
+// io_threads > 1 the system calls and parsing run in parallel; all the state below lives on
+// one strand (executor()), where each message is handled in turn.
 #pragma once
 
 #include <chrono>
 #include <cstdint>
-#include <map>
 #include <memory>
+#include <span>
 #include <string>
 
+#include "common/farm/tile_scheduler.h"
 #include "common/net/address.h"
 #include "common/net/asio.h"
+#include "common/net/handshake.h"
+#include "common/net/session.h"
+#include "master/dispatcher.h"
+#include "master/job_table.h"
+#include "master/listings.h"
+#include "master/peer_registry.h"
+#include "master/volume_library.h"
 
 namespace zc::master {
 
@@ -43,8 +62,45 @@ class Master {
   void Stop();
 
  private:
-  struct State;
-  std::unique_ptr<State> state_;
+  asio::awaitable<void> AcceptLoop();
+  asio::awaitable<void> Admit(tcp::socket socket);  // handshake, then registration
+  void Register(std::shared_ptr<tcp::socket> socket, const net::PeerIdentity& identity,
+                const std::string& address);
+  void OnMessage(net::Session& session, proto::Envelope message);
+  void OnWorkerMessage(Peer& worker, const proto::Envelope& message);
+  void OnClientMessage(Peer& client, const proto::Envelope& message);
+  void OnClose(net::Session& session);
+  void Refuse(Peer& peer, proto::ErrorCode code, const std::string& message);
+
+  void OnSubmit(Peer& client, const proto::JobSubmit& request);
+  void OnCancel(Peer& client, uint64_t id);
+  void OnList(Peer& client, proto::ListWhat what);
+  void OnVolumeRequest(Peer& worker, const proto::VolumeRequest& request);
+  void OnTileResults(Peer& worker, std::span<const proto::TileResult* const> results);
+  enum class ResultEffect { kNone, kFinishedJob, kClosed };
+  ResultEffect OnTileResult(Peer& worker, const proto::TileResult& result);
+  void OnWorkerError(Peer& worker, const proto::Error& error);
+
+  void Finish(Job& job);
+  void FailJob(uint64_t id, proto::ErrorCode code, const std::string& message);
+  void EndJob(uint64_t id);
+  void Dispatch(WorkerId only = 0);
+  void TimedDispatch();  // Dispatch, counted in the strand's serial time
+  void CheckHeartbeats();
+
+  asio::io_context& io_;
+  asio::strand<asio::io_context::executor_type> strand_;
+  MasterOptions options_;
+  farm::TileScheduler scheduler_;
+  PeerRegistry peers_;
+  VolumeLibrary library_;
+  JobTable jobs_;
+  Dispatcher dispatcher_;
+  tcp::acceptor acceptor_;
+  asio::steady_timer heartbeat_timer_;
+  MasterCounters counters_;
+  net::AcceptOptions accept_options_;
+  bool stopping_ = false;
 };
 
 }  // namespace zc::master

@@ -23,6 +23,7 @@ add_subdirectory(render)
 add_subdirectory(cli)
 add_subdirectory(net)
 add_subdirectory(farm)
+add_subdirectory(master)
 add_subdirectory(redist)
 
 add_test(NAME Deploy.SystemdUnitsVerify

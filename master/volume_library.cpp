@@ -1,0 +1,109 @@
+#include "master/volume_library.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "common/codec/zcv_file.h"
+#include "common/net/messages.h"
+#include "common/util/check.h"
+#include "common/util/hash.h"
+
+namespace zc::master {
+namespace fs = std::filesystem;
+
+VolumeLibrary::VolumeLibrary(std::string directory) : directory_(std::move(directory)) {}
+
+void VolumeLibrary::Scan() {
+  std::vector<VolumeEntry> found;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(directory_, ec)) {
+    if (!e.is_regular_file() || e.path().extension() != ".zcv") continue;
+    VolumeEntry v;
+    v.path = e.path().string();
+    v.name = e.path().filename().string();
+    v.stem = e.path().stem().string();
+    v.size = e.file_size();
+    const auto known = std::find_if(volumes_.begin(), volumes_.end(), [&](const VolumeEntry& x) {
+      return x.path == v.path && x.size == v.size;
+    });
+    try {
+      if (known != volumes_.end()) {
+        v.sha256 = known->sha256;
+        v.dims = known->dims;
+        v.spacing = known->spacing;
+      } else {
+        const codec::VolumeInfo info = codec::ReadZcvInfo(v.path);  // validates the header
+        v.dims = info.dims;
+        v.spacing = info.spacing;
+        v.sha256 = Sha256FileHex(v.path);
+      }
+    } catch (const Error& err) {
+      std::fprintf(stderr, "zerocast-master: skipping %s: %s\n", v.path.c_str(), err.what());
+      continue;
+    }
+    found.push_back(v);
+  }
+  volumes_ = std::move(found);
+}
+
+const VolumeEntry* VolumeLibrary::Find(const std::string& key) {
+  for (int pass = 0; pass < 2; ++pass) {
+    for (const auto& v : volumes_)
+      if (v.name == key || v.stem == key || v.sha256 == key) return &v;
+    Scan();
+  }
+  return nullptr;
+}
+
+std::string VolumeLibrary::Names() const {
+  std::string names;
+  for (const auto& v : volumes_) names += (names.empty() ? "" : ", ") + v.name;
+  return names.empty() ? "no volumes" : names;
+}
+
+VolumeLibrary::Served VolumeLibrary::Serve(
+    const proto::VolumeRequest& request, uint32_t chunk_bytes,
+    const std::function<bool(const proto::Envelope&)>& deliver) {
+  Served served;
+  const VolumeEntry* v = Find(request.sha256());
+  if (!v || v->sha256 != request.sha256()) {
+    deliver(
+        net::ErrorEnvelope(proto::ERROR_NOT_FOUND, "no volume with SHA-256 " + request.sha256()));
+    return served;
+  }
+  std::ifstream in(v->path, std::ios::binary);
+  if (!in || request.offset() > v->size) {
+    deliver(net::ErrorEnvelope(proto::ERROR_NOT_FOUND, "cannot read volume " + v->name));
+    return served;
+  }
+  const uint64_t end = request.length() == 0
+                           ? v->size
+                           : std::min<uint64_t>(v->size, request.offset() + request.length());
+  in.seekg(static_cast<std::streamoff>(request.offset()));
+  for (uint64_t at = request.offset(); at < end;) {
+    const uint64_t n = std::min<uint64_t>(chunk_bytes, end - at);
+    proto::Envelope e;
+    auto* chunk = e.mutable_volume_chunk();
+    chunk->set_sha256(v->sha256);
+    chunk->set_offset(at);
+    chunk->set_total_size(v->size);
+    std::string data(n, '\0');
+    in.read(data.data(), static_cast<std::streamsize>(n));
+    if (static_cast<uint64_t>(in.gcount()) != n) {
+      deliver(net::ErrorEnvelope(proto::ERROR_INTERNAL, "read error on " + v->name));
+      return served;
+    }
+    chunk->set_data(std::move(data));
+    if (!deliver(e)) {
+      served.sink_full = true;
+      return served;
+    }
+    served.bytes += n;
+    at += n;
+  }
+  return served;
+}
+
+}  // namespace zc::master

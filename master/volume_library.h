@@ -1,0 +1,56 @@
+// The volumes a master serves (DESIGN §6): the .zcv files of one directory, known by file
+// name, stem or SHA-256, and never a path outside it. Workers fetch them in chunks.
+//
+//   VolumeLibrary library("/srv/volumes");
+//   library.Scan();
+//   const VolumeEntry* v = library.Find("head");      // rescans once when the key is unknown
+//   library.Serve(request, 1 << 20, deliver);          // a VolumeRequest as VolumeChunks
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "proto/zerocast.pb.h"
+
+namespace zc::master {
+
+struct VolumeEntry {
+  std::string path, name, stem, sha256;
+  uint64_t size = 0;
+  std::array<int64_t, 3> dims{};  // from the header: which tiles' rays miss the volume
+  std::array<double, 3> spacing{};
+};
+
+class VolumeLibrary {
+ public:
+  explicit VolumeLibrary(std::string directory);
+
+  // Reads the directory again. A file is hashed only when it is new or its size changed; one
+  // whose header does not validate is skipped with a line on stderr.
+  void Scan();
+  // The volume named `key` (file name, stem or SHA-256); scans again once when none is.
+  const VolumeEntry* Find(const std::string& key);
+  const std::vector<VolumeEntry>& volumes() const { return volumes_; }
+  const std::string& directory() const { return directory_; }
+  std::string Names() const;  // "a.zcv, b.zcv", or "no volumes"
+
+  struct Served {
+    uint64_t bytes = 0;      // volume bytes the sink took
+    bool sink_full = false;  // the sink refused a chunk: the rest was not sent
+  };
+  // Answers a worker's request: bytes [offset, offset + length) of the volume with that
+  // SHA-256 (length 0: to the end) as VolumeChunks of at most chunk_bytes each, in order, to
+  // `deliver` until it returns false. A request it cannot serve (unknown volume, an offset
+  // past the end, a read error) gets one Error message instead (or after the chunks sent).
+  Served Serve(const proto::VolumeRequest& request, uint32_t chunk_bytes,
+               const std::function<bool(const proto::Envelope&)>& deliver);
+
+ private:
+  std::string directory_;
+  std::vector<VolumeEntry> volumes_;
+};
+
+}  // namespace zc::master
