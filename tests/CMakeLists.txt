@@ -24,6 +24,7 @@ add_subdirectory(cli)
 add_subdirectory(net)
 add_subdirectory(farm)
 add_subdirectory(master)
+add_subdirectory(worker)
 add_subdirectory(redist)
 
 add_test(NAME Deploy.SystemdUnitsVerify
