@@ -9,10 +9,7 @@
 
 namespace zc::farm {
 
-namespace {
-
-// Every field but the transfer function.
-render::RenderRequest BasicRequest(const proto::JobSubmit& j) {
+render::RenderRequest UnresolvedRequest(const proto::JobSubmit& j) {
   render::RenderRequest r;
   r.width = static_cast<int>(j.width());
   r.height = static_cast<int>(j.height());
@@ -24,7 +21,11 @@ render::RenderRequest BasicRequest(const proto::JobSubmit& j) {
   return r;
 }
 
-}  // namespace
+std::string JobTransferFunction(const std::string& tf_flag) {
+  if (EndsWith(ToLower(tf_flag), ".json")) return render::TransferFunction::Load(tf_flag).ToJson();
+  if (!tf_flag.empty() && tf_flag.front() == '{') return tf_flag;
+  return std::string(kPresetPrefix) + tf_flag;
+}
 
 void ValidateJob(const proto::JobSubmit& j) {
   if (j.volume().empty()) throw Error("the job names no volume");
@@ -34,8 +35,7 @@ void ValidateJob(const proto::JobSubmit& j) {
   if (j.tile_width() == 0 || j.tile_height() == 0 || j.tile_width() > 4096 ||
       j.tile_height() > 4096)
     throw Error("--tile: tile sides must be within 1..4096 pixels");
-  const render::RenderRequest r = BasicRequest(j);
-  render::ValidateRequest(r);
+  render::ValidateRequest(UnresolvedRequest(j));
   if (j.transfer_function_json().empty()) throw Error("the job carries no transfer function");
   SampleBytes(j.pixel_format());
 }
@@ -86,7 +86,7 @@ render::TransferFunction ResolveTransferFunction(const std::string& spec,
 
 render::RenderRequest ToRenderRequest(const proto::JobSubmit& j,
                                       const render::VolumeSource& source) {
-  render::RenderRequest r = BasicRequest(j);
+  render::RenderRequest r = UnresolvedRequest(j);
   r.tf = ResolveTransferFunction(j.transfer_function_json(), source, j.shade());
   return r;
 }

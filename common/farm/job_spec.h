@@ -1,6 +1,7 @@
-// The render request as it crosses the wire, and its conversion to the renderer's request.
-// Shared by the client (which builds it from flags), the master (which validates it) and the
-// worker (which renders it), so all three agree on every field.
+// The render request as it crosses the wire (proto::JobSubmit), and its one conversion to the
+// renderer's request. The client builds a job from its flags (client/render_flags.h) and a
+// local render turns it into a render::RenderRequest here exactly as a worker does; the master
+// validates it. So all of them agree on every field.
 #pragma once
 
 #include <span>
@@ -16,15 +17,23 @@ namespace zc::farm {
 // is (the worker) from the volume's header statistics, exactly as a local render does.
 inline constexpr const char* kPresetPrefix = "preset:";
 
-// Throws zc::Error naming the field when the request is out of range.
+// Throws zc::Error naming the field when the request is out of range for a farm.
 void ValidateJob(const proto::JobSubmit& job);
+
+// What the job's transfer-function field holds for a --tf argument: "preset:NAME" for a
+// preset, the file's JSON for a .json file (read here: zc::Error naming it), JSON text as is.
+std::string JobTransferFunction(const std::string& tf_flag);
+
+// Every field of the request but the transfer function (which needs the volume's statistics
+// to be resolved).
+render::RenderRequest UnresolvedRequest(const proto::JobSubmit& job);
 
 // Resolves the transfer function (preset or JSON) against `source` and builds the request.
 render::RenderRequest ToRenderRequest(const proto::JobSubmit& job,
                                       const render::VolumeSource& source);
 
-// Resolves a --tf argument (preset name or .json file) and shading flags into a TF the
-// same way for local and farm renders.
+// Resolves a transfer-function spec (as JobTransferFunction makes it, or a --tf argument:
+// preset name or .json file) and the shading override into a TF.
 render::TransferFunction ResolveTransferFunction(const std::string& spec,
                                                  const render::VolumeSource& source,
                                                  proto::Shade shade);

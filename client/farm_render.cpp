@@ -1,0 +1,94 @@
+#include "client/farm_render.h"
+
+#include <chrono>
+#include <cstring>
+#include <memory>
+
+#include "client/farm_connection.h"
+#include "common/farm/job_spec.h"
+#include "common/util/check.h"
+#include "common/util/progress.h"
+
+namespace zc::client {
+namespace {
+
+// Receives the frame's bands (rows top to bottom, each band after the previous); returns the
+// last band's summary (no pixels) and the frame's samples as floats.
+proto::FrameResult ReceiveFrame(FarmConnection& connection, const proto::JobSubmit& job,
+                                bool show_progress, FloatBuffer& pixels) {
+  std::unique_ptr<ProgressBar> bar;
+  const size_t sample_bytes = farm::SampleBytes(job.pixel_format());
+  uint32_t rows_received = 0;
+  while (true) {
+    proto::Envelope m = connection.ReceiveOrThrow();
+    if (m.has_progress()) {
+      if (!bar)
+        bar =
+            std::make_unique<ProgressBar>("farm render", m.progress().tiles_total(), show_progress);
+      bar->Set(m.progress().tiles_done());
+      continue;
+    }
+    if (!m.has_frame_result()) continue;
+    const auto& band = m.frame_result();
+    if (band.width() != job.width() || band.height() != job.height() ||
+        band.row0() != rows_received || band.row0() + band.rows() > band.height())
+      throw Error("the master sent a frame band out of order or of the wrong size");
+    const size_t row_samples = static_cast<size_t>(band.width()) * band.channels();
+    if (band.pixels().size() != band.rows() * row_samples * sample_bytes)
+      throw Error("the master sent a frame band of the wrong size");
+    pixels.resize(static_cast<size_t>(band.height()) * row_samples);
+    float* to = pixels.data() + band.row0() * row_samples;
+    if (sample_bytes == 1) {  // b / 255 quantizes back to b when the image is written
+      const auto* from = reinterpret_cast<const uint8_t*>(band.pixels().data());
+      for (size_t i = 0; i < band.pixels().size(); ++i) to[i] = from[i] / 255.0f;
+    } else {
+      std::memcpy(to, band.pixels().data(), band.pixels().size());
+    }
+    rows_received += band.rows();
+    if (rows_received == band.height()) {
+      if (bar) bar->Finish();
+      m.mutable_frame_result()->clear_pixels();  // keep the totals, not a second copy
+      return std::move(*m.mutable_frame_result());
+    }
+  }
+}
+
+}  // namespace
+
+Rendered RenderOnFarm(const proto::JobSubmit& job, const std::string& master,
+                      const std::string& token_file, bool show_progress) {
+  FarmConnection connection(master, token_file);
+  const auto start = std::chrono::steady_clock::now();
+  proto::Envelope submit;
+  *submit.mutable_job_submit() = job;
+  connection.Send(submit);
+  const proto::Envelope accepted = connection.ReceiveOrThrow();
+  if (!accepted.has_job_accepted()) throw Error("the master did not accept the job");
+  Rendered out;
+  out.volume_sha256 = accepted.job_accepted().volume_sha256();
+  FloatBuffer pixels;
+  const proto::FrameResult f = ReceiveFrame(connection, job, show_progress, pixels);
+  out.frame.width = static_cast<int>(f.width());
+  out.frame.height = static_cast<int>(f.height());
+  out.frame.channels = static_cast<int>(f.channels());
+  out.frame.pixels = std::move(pixels);
+  out.frame.counters.samples = f.samples();
+  out.frame.counters.samples_skipped = f.samples_skipped();
+  out.frame.counters.cells_decoded = f.cells_decoded();
+  out.frame.counters.cache_hits = f.cache_hits();
+  out.frame.counters.rays_terminated = f.rays_terminated();
+  out.frame.tiles = static_cast<int64_t>(render::SplitIntoTiles(static_cast<int>(job.width()),
+                                                                static_cast<int>(job.height()),
+                                                                static_cast<int>(job.tile_width()),
+                                                                static_cast<int>(job.tile_height()))
+                                             .size());
+  out.workers.assign(f.workers().begin(), f.workers().end());
+  out.master_seconds = f.seconds();
+  out.background_tiles = f.background_tiles();
+  out.totals = f;
+  out.totals.clear_workers();
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return out;
+}
+
+}  // namespace zc::client
