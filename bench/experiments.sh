@@ -1,25 +1,35 @@
 #!/usr/bin/env bash
-# Regenerates the experiments of docs/experiments.md in one command (issue 5 §3):
-#   bench/experiments.sh BUILD [OUT_DIR]          (default OUT_DIR: out/experiments)
+# Regenerates the experiments of docs/experiments.md in one command:
+#   bench/experiments.sh [--dry-run] BUILD [OUT_DIR]     (default OUT_DIR: out/experiments)
+# --dry-run prints every command it would run (the root-only ones too) and runs none.
 # Makes the volumes (the real Colin27 head from Debian's mricron-data, and the CT-like
 # 512x512x1440 volume derived from it), then runs: the codec benchmark on both (Fig. 1), the
 # loopback farm benchmark in two views, the scheduler simulation (CSV + PNG, 512x1024 and
 # 4096x4096), and, as root, the emulated-network and heterogeneous-farm runs and the
 # reconstruction-vs-redistribution comparison (Fig. 3) (skipped, saying so, otherwise). Every result goes to OUT_DIR with the command that made it.
 set -euo pipefail
+dry_run=0
+if [ "${1:-}" = --dry-run ]; then dry_run=1; shift; fi
+[ $# -ge 1 ] || { echo "usage: experiments.sh [--dry-run] BUILD [OUT_DIR]" >&2; exit 2; }
 build=$(readlink -f "$1")
-out=$(mkdir -p "${2:-out/experiments}" && readlink -f "${2:-out/experiments}")
+if [ "$dry_run" = 1 ]; then
+  out=$(readlink -m "${2:-out/experiments}")
+else
+  out=$(mkdir -p "${2:-out/experiments}" && readlink -f "${2:-out/experiments}")
+fi
 here=$(dirname "$(readlink -f "$0")")
 bench="$build/bench/zerocast-bench"
 zc="$build/client/zerocast"
 head_nii=/usr/share/mricron/templates/ch2.nii.gz
-[ -f "$head_nii" ] || { echo "experiments.sh: $head_nii missing (apt-get install mricron-data)" >&2; exit 1; }
+[ -f "$head_nii" ] || [ "$dry_run" = 1 ] || { echo "experiments.sh: $head_nii missing (apt-get install mricron-data)" >&2; exit 1; }
 log="$out/commands.txt"
+[ "$dry_run" = 1 ] && log=/dev/null
 : > "$log"
 run() {  # output-file command...
   local dest=$1
   shift
   echo "\$ $* > $(basename "$dest")" | tee -a "$log"
+  [ "$dry_run" = 1 ] && return 0
   "$@" > "$dest" 2> "${dest%.*}.log"  # results on stdout, progress on stderr
 }
 echo "machine: $(nproc) CPUs, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs); $(date -u)" | tee -a "$log"
@@ -90,10 +100,10 @@ done
 run "$out/sim_validate.txt" "$bench" simulate "$vm" --workers 1,2 --tiles 8 --zoom 2.2 \
   --latency-us 10 --master-syscall-us 12 --worker-io-us 12 --measure-threads 1
 run "$out/sim_cpu_validate.txt" "$here/cpu_validate.sh" "$build" "$vm" --workers 1,2,3,4
-for csv in "$out"/sim_*.csv; do "$here/plot_scaling.sh" "$csv" "${csv%.csv}.png" >> "$log"; done
+[ "$dry_run" = 1 ] || for csv in "$out"/sim_*.csv; do "$here/plot_scaling.sh" "$csv" "${csv%.csv}.png" >> "$log"; done
 
 # Emulated networks and a heterogeneous farm: root only.
-if [ "$(id -u)" = 0 ]; then
+if [ "$(id -u)" = 0 ] || [ "$dry_run" = 1 ]; then
   run "$out/netns_cold_100m.txt" "$here/netns_farm.sh" "$build" "$vm" cold --rate 100mbit
   run "$out/netns_cold_100m_5ms.txt" "$here/netns_farm.sh" "$build" "$vm" cold --rate 100mbit --delay-ms 5
   run "$out/netns_cold_1g.txt" "$here/netns_farm.sh" "$build" "$vm" cold --rate 1gbit
@@ -117,4 +127,5 @@ if [ "$(id -u)" = 0 ]; then
 else
   echo "experiments.sh: not root: emulated-network and heterogeneous runs skipped" | tee -a "$log"
 fi
+[ "$dry_run" = 1 ] && { echo "experiments.sh: dry run: nothing was run"; exit 0; }
 echo "experiments.sh: results in $out (commands in $(basename "$log"))"

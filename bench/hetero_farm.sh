@@ -3,18 +3,27 @@
 # to a CPU quota through a cgroup v1 cpu controller (root), so the dynamic tile pool has to
 # balance workers of different speeds. Prints, per frame, who rendered how many tiles and the
 # frame time, against the same frame on the fast worker alone.
-#   bench/hetero_farm.sh BUILD VOLUME.zcv [--quota 50] [-- render flags]
+#   bench/hetero_farm.sh BUILD VOLUME.zcv [--quota 50] [--dry-run] [-- render flags]
+#   --dry-run: check the arguments and print the plan; touch nothing
 set -euo pipefail
+[ $# -ge 2 ] || { echo "usage: hetero_farm.sh BUILD VOLUME.zcv [--quota 50] [--dry-run] [-- render flags]" >&2; exit 2; }
 build=$(readlink -f "$1") volume=$(readlink -f "$2")
 shift 2
-quota=50 flags=(--size 512x1024 --tile 8x8 --zoom 2.2)
+quota=50 flags=(--size 512x1024 --tile 8x8 --zoom 2.2) dry_run=0
 while [ $# -gt 0 ]; do
   case $1 in
+    --dry-run) dry_run=1; shift ;;
     --quota) quota=$2; shift 2 ;;
     --) shift; flags=("$@"); break ;;
     *) echo "hetero_farm.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
+[[ $quota =~ ^[1-9][0-9]?$|^100$ ]] || { echo "hetero_farm.sh: --quota $quota is not a percentage of one CPU (1-100)" >&2; exit 2; }
+[ -f "$volume" ] || { echo "hetero_farm.sh: no volume $volume" >&2; exit 2; }
+if [ "$dry_run" = 1 ]; then
+  echo "hetero_farm.sh: dry run: a fast worker, and a slow one held to $quota% of one CPU (cfs quota $((quota * 1000)) of 100000 us) in /sys/fs/cgroup/cpu/zerocast-slow-PID; render flags: ${flags[*]}"
+  exit 0
+fi
 [ "$(id -u)" = 0 ] || { echo "hetero_farm.sh: needs root (cgroup cpu quota)" >&2; exit 1; }
 cg=/sys/fs/cgroup/cpu/zerocast-slow-$$
 [ -d /sys/fs/cgroup/cpu ] || { echo "hetero_farm.sh: no cgroup v1 cpu controller" >&2; exit 1; }

@@ -14,13 +14,17 @@
 #       [--set all|visible] [--tf PRESET] [--batch 256]   paper Fig. 3: each of n workers fetches the cells it
 #       lacks from the n parts of FULL.zcv (zerocast-bench cells, the redistribute mode's cell
 #       servers), all n at once; reconstruction = decoding the same set from VOLUME.zcv
+#   --dry-run (any experiment): check the arguments and print the plan; touch nothing
 set -euo pipefail
+usage() { echo "usage: netns_farm.sh BUILD VOLUME.zcv cold|frames|cells [options] (see the script's header)" >&2; exit 2; }
+[ $# -ge 3 ] || usage
 build=$(readlink -f "$1") volume=$(readlink -f "$2") experiment=$3
 shift 3
 rate=100mbit delay_ms=0 worker_counts=1,2 flags=(--size 512x1024 --tile 8x8)
-full= cell_set=all tf=auto batch=256
+full= cell_set=all tf=auto batch=256 dry_run=0
 while [ $# -gt 0 ]; do
   case $1 in
+    --dry-run) dry_run=1; shift ;;
     --rate) rate=$2; shift 2 ;;
     --delay-ms) delay_ms=$2; shift 2 ;;
     --workers) worker_counts=$2; shift 2 ;;
@@ -32,10 +36,29 @@ while [ $# -gt 0 ]; do
     *) echo "netns_farm.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
-[ "$(id -u)" = 0 ] || { echo "netns_farm.sh: needs root (network namespaces, tc)" >&2; exit 1; }
+case $experiment in
+  cold | frames) ;;
+  cells) [ -n "$full" ] || { echo "netns_farm.sh: cells needs --full FULL.zcv (the volume the parts hold)" >&2; exit 2; } ;;
+  *) echo "netns_farm.sh: experiment is cold, frames or cells" >&2; exit 2 ;;
+esac
+[[ $rate =~ ^[0-9]+[kmg]?bit$ ]] || { echo "netns_farm.sh: --rate $rate is not a tc rate such as 100mbit" >&2; exit 2; }
+[[ $delay_ms =~ ^[0-9]+([.][0-9]+)?$ ]] || { echo "netns_farm.sh: --delay-ms $delay_ms is not a number" >&2; exit 2; }
+[[ $worker_counts =~ ^[1-9][0-9]*(,[1-9][0-9]*)*$ ]] || { echo "netns_farm.sh: --workers $worker_counts is not a list of counts" >&2; exit 2; }
+[[ $cell_set == all || $cell_set == visible ]] || { echo "netns_farm.sh: --set is all or visible" >&2; exit 2; }
+[ -f "$volume" ] || { echo "netns_farm.sh: no volume $volume" >&2; exit 2; }
+[ -z "$full" ] || [ -f "$full" ] || { echo "netns_farm.sh: no volume $full" >&2; exit 2; }
 here=$(dirname "$(readlink -f "$0")")
 tools="$here/net_tools.py"
 max_workers=$(echo "$worker_counts" | tr , '\n' | sort -n | tail -1)
+if [ "$dry_run" = 1 ]; then
+  echo "netns_farm.sh: dry run: experiment $experiment on $volume${full:+ (parts from $full)}"
+  echo "namespaces: zc-hub zc-m $(for i in $(seq "$max_workers"); do printf 'zc-w%d ' "$i"; done)"
+  echo "links: $rate each way per node (tbf); one-way delay $delay_ms ms (user-space relay)"
+  echo "master 10.77.0.1:7700; workers for counts $worker_counts; render flags: ${flags[*]}"
+  [ "$experiment" = cells ] && echo "cells: set $cell_set, --tf $tf, $batch cells per request"
+  exit 0
+fi
+[ "$(id -u)" = 0 ] || { echo "netns_farm.sh: needs root (network namespaces, tc)" >&2; exit 1; }
 work=$(mktemp -d)
 namespaces=(zc-hub zc-m)
 for i in $(seq "$max_workers"); do namespaces+=("zc-w$i"); done
@@ -149,7 +172,6 @@ case $experiment in
     done
     ;;
   cells)
-    [ -n "$full" ] || { echo "netns_farm.sh: cells needs --full FULL.zcv (the volume the parts hold)" >&2; exit 2; }
     bench="$build/bench/zerocast-bench"
     recon=$("$bench" cells decode "$volume" --set "$cell_set" --tf "$tf")
     recon_s=$(echo "$recon" | python3 -c 'import json,sys; print(json.load(sys.stdin)["decode_seconds"])')

@@ -30,22 +30,31 @@ add_subdirectory(redist)
 add_test(NAME Deploy.SystemdUnitsVerify
   COMMAND ${PROJECT_SOURCE_DIR}/tests/deploy/verify_units.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
 set_tests_properties(Deploy.SystemdUnitsVerify PROPERTIES SKIP_RETURN_CODE 77)
-add_test(NAME Deploy.SlurmScriptSyntax COMMAND bash -n ${PROJECT_SOURCE_DIR}/deploy/slurm/zerocast-farm.sbatch)
-add_test(NAME Bench.NetnsFarmScriptSyntax COMMAND bash -n ${PROJECT_SOURCE_DIR}/bench/netns_farm.sh)
-add_test(NAME Bench.HeteroFarmScriptSyntax COMMAND bash -n ${PROJECT_SOURCE_DIR}/bench/hetero_farm.sh)
-add_test(NAME Bench.ExperimentsScriptSyntax COMMAND bash -n ${PROJECT_SOURCE_DIR}/bench/experiments.sh)
-add_test(NAME Bench.PlotScalingWritesAPng
-  COMMAND ${PROJECT_SOURCE_DIR}/tests/bench/plot_scaling_test.sh ${PROJECT_SOURCE_DIR})
-add_test(NAME Bench.FarmSweepRunsAndSplitsTheTime
-  COMMAND ${PROJECT_SOURCE_DIR}/tests/bench/farm_sweep_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
-add_test(NAME Bench.CpuValidateScriptSyntax COMMAND bash -n ${PROJECT_SOURCE_DIR}/bench/cpu_validate.sh)
-add_test(NAME Bench.CellsFetchedEqualLocalDecode
-  COMMAND ${PROJECT_SOURCE_DIR}/tests/bench/cells_test.sh ${PROJECT_BINARY_DIR})
-add_test(NAME Bench.SimulateReplaysSavedCosts
-  COMMAND ${PROJECT_SOURCE_DIR}/tests/bench/simulate_test.sh ${PROJECT_BINARY_DIR})
-add_test(NAME Bench.MasterLoadMeasuresARealMaster
-  COMMAND ${PROJECT_SOURCE_DIR}/tests/bench/master_load_test.sh ${PROJECT_BINARY_DIR})
-add_test(NAME Bench.MasterLoadScriptSyntax COMMAND bash -n ${PROJECT_SOURCE_DIR}/bench/master_load.sh)
-add_test(NAME Bench.FarmBenchScriptSyntax COMMAND bash -n ${PROJECT_SOURCE_DIR}/bench/farm_bench.sh)
+add_test(NAME Deploy.SlurmFarmScriptRendersThroughShims
+  COMMAND ${PROJECT_SOURCE_DIR}/tests/deploy/slurm_farm_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+
+# The bench scripts, each run on a tiny input (or, where it needs root and fixed network
+# namespaces, through its dry run and its refusals). Arguments: the source and build trees.
+function(zc_add_script_test name script)
+  add_test(NAME ${name} COMMAND ${PROJECT_SOURCE_DIR}/tests/bench/${script} ${ARGN})
+endfunction()
+set(src ${PROJECT_SOURCE_DIR})
+set(build ${PROJECT_BINARY_DIR})
+zc_add_script_test(Bench.FarmBenchMeasuresBothFarmsOnATinyFrame farm_bench_test.sh ${src} ${build})
+zc_add_script_test(Bench.MasterLoadScriptFitsTheMastersCostPerMessage master_load_script_test.sh
+  ${src} ${build})
+zc_add_script_test(Bench.CpuValidateComparesTheSimulatorWithRealFarms cpu_validate_test.sh
+  ${src} ${build})
+zc_add_script_test(Bench.HeteroFarmChecksItsArgumentsAndRunsWithAQuota hetero_farm_test.sh
+  ${src} ${build})
+set_tests_properties(Bench.HeteroFarmChecksItsArgumentsAndRunsWithAQuota PROPERTIES
+  SKIP_RETURN_CODE 77)
+zc_add_script_test(Bench.NetnsFarmDryRunsAndRefusesBadArguments netns_farm_test.sh ${src})
+zc_add_script_test(Bench.ExperimentsPlanNamesRunnableCommands experiments_test.sh ${src} ${build})
+zc_add_script_test(Bench.PlotScalingWritesAPng plot_scaling_test.sh ${src})
+zc_add_script_test(Bench.FarmSweepRunsAndSplitsTheTime farm_sweep_test.sh ${src} ${build})
+zc_add_script_test(Bench.CellsFetchedEqualLocalDecode cells_test.sh ${build})
+zc_add_script_test(Bench.SimulateReplaysSavedCosts simulate_test.sh ${build})
+zc_add_script_test(Bench.MasterLoadMeasuresARealMaster master_load_test.sh ${build})
 add_test(NAME Bench.NetToolsRelayDelaysAndKeepsBytes
   COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/bench/net_tools_test.py ${PROJECT_SOURCE_DIR}/bench/net_tools.py)

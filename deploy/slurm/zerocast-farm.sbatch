@@ -9,7 +9,7 @@ volumes=$1 volume=$2 out=$3
 shift 3
 bin=${ZEROCAST_BIN:-$(dirname "$(command -v zerocast)")}
 token=$(mktemp -p "${SLURM_SUBMIT_DIR:-$PWD}" .zerocast-token.XXXXXX)
-trap 'rm -f "$token"; kill 0 2>/dev/null || true' EXIT
+trap 'rm -f "$token"; trap "" TERM; kill 0 2>/dev/null || true' EXIT  # stops the steps, not this script
 head -c 32 /dev/urandom | od -An -tx1 | tr -d ' \n' > "$token"
 master_node=$(scontrol show hostnames "$SLURM_JOB_NODELIST" | head -n 1)
 port=${ZEROCAST_PORT:-7700}

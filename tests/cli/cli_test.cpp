@@ -36,7 +36,12 @@ class Cli : public ::testing::Test {
   fs::path dir_;
 };
 
-TEST_F(Cli, CompressInspectDecompressRawLossless) {
+// Suites by what they exercise: compress / inspect / decompress, exit statuses, render.
+class CliCompress : public Cli {};
+class CliExitStatus : public Cli {};
+class CliRender : public Cli {};
+
+TEST_F(CliCompress, CompressInspectDecompressRawLossless) {
   const auto v = zc::test::Phantom({33, 20, 18}, zc::volume::VoxelType::kU16, 4000);
   {
     std::ofstream f(P("vol.raw"), std::ios::binary);
@@ -67,7 +72,7 @@ TEST_F(Cli, CompressInspectDecompressRawLossless) {
   EXPECT_TRUE(bytes == v.data);
 }
 
-TEST_F(Cli, LossyDefaultTargetReportsError) {
+TEST_F(CliCompress, LossyDefaultTargetReportsError) {
   const auto v = zc::test::Phantom({40, 40, 40}, zc::volume::VoxelType::kU8, 255);
   zc::volume::WriteVolume(v, P("vol.nii.gz"));
   auto r = RunCli("compress " + P("vol.nii.gz") + " -o " + P("vol.zcv"));
@@ -81,7 +86,7 @@ TEST_F(Cli, LossyDefaultTargetReportsError) {
   EXPECT_GT(j["ratio"].get<double>(), 1.0);
 }
 
-TEST_F(Cli, BadInputsExitOneWithAMessage) {
+TEST_F(CliExitStatus, BadInputsExitOneWithAMessage) {
   auto r = RunCli("inspect " + P("missing.zcv"));
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.out.find("missing.zcv"), std::string::npos) << r.out;
@@ -104,7 +109,7 @@ TEST_F(Cli, BadInputsExitOneWithAMessage) {
   EXPECT_EQ(r.status, 1) << r.out;
 }
 
-TEST_F(Cli, BadUsageExitsTwo) {
+TEST_F(CliExitStatus, BadUsageExitsTwo) {
   EXPECT_EQ(RunCli("").status, 2);
   EXPECT_EQ(RunCli("compress").status, 2);
   EXPECT_EQ(RunCli("frobnicate").status, 2);
@@ -116,7 +121,7 @@ TEST_F(Cli, BadUsageExitsTwo) {
   }
 }
 
-TEST_F(Cli, RealHeadRoundTrip) {
+TEST_F(CliCompress, RealHeadRoundTrip) {
   const std::string head = std::string(ZC_MRICRON_DIR) + "/ch2.nii.gz";
   if (!fs::exists(head)) GTEST_SKIP() << "mricron-data not installed (" << head << " absent)";
   auto r = RunCli("compress " + head + " -o " + P("head.zcv") + " --target 100%");
@@ -132,7 +137,7 @@ TEST_F(Cli, RealHeadRoundTrip) {
 
 namespace {
 
-TEST_F(Cli, RenderWritesImageJsonAndProvenance) {
+TEST_F(CliRender, RenderWritesImageJsonAndProvenance) {
   const auto v = zc::test::Phantom({30, 28, 26}, zc::volume::VoxelType::kU16, 4000);
   zc::volume::WriteVolume(v, P("vol.nrrd"));
   ASSERT_EQ(RunCli("compress " + P("vol.nrrd") + " -o " + P("vol.zcv") + " --quiet").status, 0);
@@ -170,7 +175,7 @@ TEST_F(Cli, RenderWritesImageJsonAndProvenance) {
 
 // The image module (OpenImageIO) is loaded only to write the image: a render maps none of
 // its libraries, and a missing module is a clear error that names the way to point at it.
-TEST_F(Cli, ImageModuleIsLoadedOnlyToWriteAndAMissingOneIsAClearError) {
+TEST_F(CliRender, ImageModuleIsLoadedOnlyToWriteAndAMissingOneIsAClearError) {
   const auto v = zc::test::Phantom({20, 18, 16}, zc::volume::VoxelType::kU16, 4000);
   zc::volume::WriteVolume(v, P("vol.nrrd"));
   ASSERT_EQ(RunCli("compress " + P("vol.nrrd") + " -o " + P("vol.zcv") + " --quiet").status, 0);
@@ -192,7 +197,7 @@ TEST_F(Cli, ImageModuleIsLoadedOnlyToWriteAndAMissingOneIsAClearError) {
   EXPECT_EQ(r.out.find("libOpenImageIO"), std::string::npos) << r.out;
 }
 
-TEST_F(Cli, RenderRefusesBadArguments) {
+TEST_F(CliRender, RenderRefusesBadArguments) {
   const auto v = zc::test::Phantom({12, 12, 12}, zc::volume::VoxelType::kU8, 255);
   zc::volume::WriteVolume(v, P("vol.nii"));
   ASSERT_EQ(RunCli("compress " + P("vol.nii") + " -o " + P("vol.zcv") + " --quiet").status, 0);
@@ -217,7 +222,7 @@ TEST_F(Cli, RenderRefusesBadArguments) {
   EXPECT_FALSE(fs::exists(P("x.png")));
 }
 
-TEST_F(Cli, RenderExtremes) {
+TEST_F(CliRender, RenderExtremes) {
   const auto one = zc::test::MakeVolume({1, 1, 1}, zc::volume::VoxelType::kU8,
                                         [](int64_t, int64_t, int64_t, int) { return 9.0; });
   zc::volume::WriteVolume(one, P("one.nii"));

@@ -86,7 +86,7 @@ render::Frame Render(const render::VolumeSource& source, int threads) {
   return render::RenderFrame(scene, o);
 }
 
-TEST(Redistribute, FrameFromPeersEqualsTheCompressedFrame) {
+TEST(PartitionedSource, FrameFromPeersEqualsTheCompressedFrame) {
   for (double target : {1.0, 0.07}) {
     const auto file = Compressed(target);
     const codec::CompressedVolume& volume = file->volume();
@@ -122,7 +122,7 @@ TEST(Redistribute, FrameFromPeersEqualsTheCompressedFrame) {
   }
 }
 
-TEST(Redistribute, FetchCountersCountRemoteCellsOnly) {
+TEST(PartitionedSource, FetchCountersCountRemoteCellsOnly) {
   const auto file = Compressed(1.0);
   const codec::CompressedVolume& volume = file->volume();
   CellServer server({"127.0.0.1", 0}, "");
@@ -148,7 +148,7 @@ TEST(Redistribute, FetchCountersCountRemoteCellsOnly) {
   EXPECT_EQ(t->cell_hits(), 1u);
 }
 
-TEST(Redistribute, WrongTokenAndUnservedPartsAreRefusedWithReasons) {
+TEST(CellPeer, WrongTokenAndUnservedPartsAreRefusedWithReasons) {
   const auto file = Compressed(1.0);
   CellServer server({"127.0.0.1", 0}, "right");
   server.set_publish_wait(std::chrono::milliseconds(50));
@@ -174,7 +174,7 @@ TEST(Redistribute, WrongTokenAndUnservedPartsAreRefusedWithReasons) {
   EXPECT_THROW(CellServer({"0.0.0.0", 0}, ""), Error);
 }
 
-TEST(Redistribute, StopEndsConnectionsAndLaterFetchesFailClearly) {
+TEST(CellPeer, StopEndsConnectionsAndLaterFetchesFailClearly) {
   const auto file = Compressed(1.0);
   auto owned = std::make_shared<OwnedCells>(file->volume(), Part{0, 1}, 1);
   auto server = std::make_unique<CellServer>(net::HostPort{"127.0.0.1", 0}, "");
