@@ -1,6 +1,7 @@
 #include "common/redist/cell_peer.h"
 
 #include <arpa/inet.h>
+#include <fcntl.h>
 #include <netdb.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
@@ -9,6 +10,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <functional>
 
 #include "common/net/blocking.h"
 #include "common/net/framing.h"
@@ -21,6 +23,74 @@ namespace {
 
 std::string Errno() {
   return std::strerror(errno);
+}
+
+void WriteAll(int fd, const uint8_t* data, size_t size) {
+  while (size > 0) {
+    const ssize_t n = ::send(fd, data, size, MSG_NOSIGNAL);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) throw Error("send failed: " + Errno());
+    data += n;
+    size -= static_cast<size_t>(n);
+  }
+}
+
+// False at a clean end of stream before the first byte.
+bool ReadExact(int fd, uint8_t* data, size_t size) {
+  size_t got = 0;
+  while (got < size) {
+    const ssize_t n = ::recv(fd, data + got, size - got, 0);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) throw Error("timed out");
+    if (n < 0) throw Error("receive failed: " + Errno());
+    if (n == 0) {
+      if (got == 0) return false;
+      throw Error("connection closed mid-frame");
+    }
+    got += static_cast<size_t>(n);
+  }
+  return true;
+}
+
+void Send(int fd, const proto::Envelope& e) {
+  const net::FrameBytes frame = net::EncodeFrame(e);
+  WriteAll(fd, frame.data(), frame.size());
+}
+
+// One frame, parsed; false at a clean end of stream.
+bool Receive(int fd, uint32_t max_frame, proto::Envelope& e) {
+  uint8_t header[net::kFrameHeaderBytes];
+  if (!ReadExact(fd, header, sizeof header)) return false;
+  const uint32_t size = net::CheckedFrameLength(header, max_frame);
+  std::vector<uint8_t> body(size);
+  if (!ReadExact(fd, body.data(), size)) throw Error("connection closed mid-frame");
+  e = net::ParseFrameBody(body.data(), size);
+  return true;
+}
+
+// Runs the farm's handshake (net::AcceptPeer or JoinServer, in `steps`) on the connected fd
+// through an asio socket, then hands the fd back in blocking mode: a request then costs one
+// blocking system call per frame and side where the reactor costs three. The fd stays the
+// caller's, open, unless the handshake timed out: then it is closed and `fd` set to -1.
+void Handshake(int& fd, const std::function<net::asio::awaitable<void>(net::tcp::socket&)>& steps,
+               std::chrono::milliseconds timeout) {
+  net::asio::io_context io;
+  net::tcp::socket socket(io);
+  sockaddr_storage local{};
+  socklen_t length = sizeof local;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&local), &length);
+  socket.assign(local.ss_family == AF_INET6 ? net::tcp::v6() : net::tcp::v4(), fd);
+  try {
+    net::RunBlocking(io, steps(socket), timeout, timeout.count() > 0 ? &socket : nullptr);
+  } catch (...) {
+    if (socket.is_open())
+      socket.release();
+    else
+      fd = -1;
+    throw;
+  }
+  socket.release();
+  ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
 }
 
 bool IsLoopback(const sockaddr* a) {
@@ -179,79 +249,83 @@ proto::Envelope CellServer::Answer(const proto::Envelope& request) {
   return reply;
 }
 
-net::asio::awaitable<void> CellServer::Converse(net::tcp::socket& socket) {
-  // Authentication, as with the master: the peer proves the shared secret for a fresh nonce.
-  net::AcceptOptions accept;
-  accept.secret = token_;
-  accept.roles = {proto::ROLE_PEER};
-  accept.expect_hello = false;
-  accept.refusal = "wrong token: the shared secret does not match this worker's";
-  co_await net::AcceptPeer(socket, accept);
-  while (true) {
-    const proto::Envelope request = co_await net::ReadFrame(socket);
-    const proto::Envelope reply = Answer(request);
-    co_await net::WriteFrame(socket, reply);
-    if (reply.has_error()) co_return;
-    std::lock_guard lock(mutex_);
-    cells_served_ += static_cast<uint64_t>(request.cell_request().cells_size());
-  }
-}
-
 void CellServer::Serve(int fd) {
-  // The connection's own io_context on this thread: a request waiting for its part to be
-  // published blocks nobody else.
-  net::asio::io_context io;
-  net::tcp::socket socket(io);
   try {
-    sockaddr_storage local{};
-    socklen_t length = sizeof local;
-    ::getsockname(fd, reinterpret_cast<sockaddr*>(&local), &length);
-    socket.assign(local.ss_family == AF_INET6 ? net::tcp::v6() : net::tcp::v4(), fd);
-    net::RunBlocking(io, Converse(socket));
+    // Authentication, as with the master: the peer proves the shared secret for a fresh nonce.
+    net::AcceptOptions accept;
+    accept.secret = token_;
+    accept.roles = {proto::ROLE_PEER};
+    accept.expect_hello = false;
+    accept.refusal = "wrong token: the shared secret does not match this worker's";
+    Handshake(
+        fd,
+        [&accept](net::tcp::socket& socket) -> net::asio::awaitable<void> {
+          co_await net::AcceptPeer(socket, accept);
+        },
+        std::chrono::milliseconds(0));
+    proto::Envelope request;
+    while (Receive(fd, net::kDefaultMaxFrame, request)) {
+      const proto::Envelope reply = Answer(request);
+      Send(fd, reply);
+      if (reply.has_error()) break;
+      std::lock_guard lock(mutex_);
+      cells_served_ += static_cast<uint64_t>(request.cell_request().cells_size());
+    }
   } catch (const std::exception&) {
     // A broken or refused peer connection ends that connection only.
   }
   std::lock_guard lock(mutex_);  // Stop() shuts the fds in this list down: not a reused one
   std::erase(connections_, fd);
-  net::error_code ignored;
-  if (socket.is_open())
-    socket.close(ignored);
-  else
-    ::close(fd);
+  ::close(fd);
 }
 
 // ---- client ----
 
 CellClient::CellClient(const net::HostPort& server, const std::string& token,
                        const std::string& name, std::chrono::milliseconds timeout)
-    : server_(server), timeout_(timeout) {
-  try {
-    socket_ = net::RunBlocking(io_, net::Connect(server));
-  } catch (const std::exception& e) {
-    throw Error("cannot reach the peer at " + server.ToString() + ": " + e.what());
+    : server_(server) {
+  AddrInfo ai(server, false);
+  std::string why = "no address";
+  for (addrinfo* a = ai.list; a && fd_ < 0; a = a->ai_next) {
+    const int fd = ::socket(a->ai_family, a->ai_socktype | SOCK_CLOEXEC, a->ai_protocol);
+    if (fd < 0) continue;
+    if (::connect(fd, a->ai_addr, a->ai_addrlen) != 0) {
+      why = Errno();
+      ::close(fd);
+      continue;
+    }
+    fd_ = fd;
   }
+  if (fd_ < 0) throw Error("cannot reach the peer at " + server.ToString() + ": " + why);
+  const int one = 1;
+  ::setsockopt(fd_, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+  timeval tv{};
+  tv.tv_sec = static_cast<time_t>(timeout.count() / 1000);
+  tv.tv_usec = static_cast<suseconds_t>((timeout.count() % 1000) * 1000);
+  ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  ::setsockopt(fd_, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof tv);
   net::JoinOptions join;
   join.secret = token;
   join.role = proto::ROLE_PEER;
   join.name = name;
+  std::string failure;
   try {
-    net::RunBlocking(io_, net::JoinServer(socket_, join), timeout_, &socket_);
+    Handshake(
+        fd_, [&join](net::tcp::socket& socket) { return net::JoinServer(socket, join); }, timeout);
+    return;
   } catch (const net::HandshakeRefused& e) {
-    throw Error("peer " + server.ToString() + ": refused: " + e.what());
+    failure = std::string("refused: ") + e.what();
   } catch (const std::exception& e) {
-    throw Error("peer " + server.ToString() + ": " + e.what());
+    failure = e.what();
   }
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+  throw Error("peer " + server.ToString() + ": " + failure);
 }
 
-CellClient::~CellClient() = default;
-
-namespace {
-net::asio::awaitable<proto::Envelope> Exchange(net::tcp::socket& socket,
-                                               const proto::Envelope& request) {
-  co_await net::WriteFrame(socket, request);
-  co_return co_await net::ReadFrame(socket);
+CellClient::~CellClient() {
+  if (fd_ >= 0) ::close(fd_);
 }
-}  // namespace
 
 size_t CellClient::Fetch(const std::string& sha, Part part, std::span<const uint64_t> keys,
                          int values_per_cell, float* out) {
@@ -262,8 +336,9 @@ size_t CellClient::Fetch(const std::string& sha, Part part, std::span<const uint
     r->set_index(part.index);
     r->set_count(part.count);
     r->mutable_cells()->Add(keys.begin(), keys.end());
-    const proto::Envelope reply =
-        net::RunBlocking(io_, Exchange(socket_, request), timeout_, &socket_);
+    Send(fd_, request);
+    proto::Envelope reply;
+    if (!Receive(fd_, net::kDefaultMaxFrame, reply)) throw Error("the connection closed");
     if (reply.has_error()) throw Error(reply.error().message());
     if (!reply.has_cell_reply()) throw Error("expected a cell reply");
     const std::string& data = reply.cell_reply().data();
@@ -271,7 +346,7 @@ size_t CellClient::Fetch(const std::string& sha, Part part, std::span<const uint
     for (size_t i = 0; i < keys.size(); ++i)
       UnpackCell(data, at, out + i * static_cast<size_t>(values_per_cell), values_per_cell);
     return data.size();
-  } catch (const std::exception& e) {
+  } catch (const Error& e) {
     throw Error("fetching cells from the peer at " + server_.ToString() + ": " + e.what());
   }
 }

@@ -7,10 +7,10 @@
 //   CellClient client(server_address, token, name);   // one per render thread and owner
 //   client.Fetch(sha, part, keys, values_per_cell, out);
 //
-// Both ends block: a render thread that lacks a cell can do nothing else until it arrives,
-// which is exactly the cost the baseline has. Each connection runs the protocol's coroutines on
-// an io_context of its own (net::RunBlocking); the server runs one thread per connection (a
-// farm has few peers: workers × render threads).
+// Both ends use blocking sockets: a render thread that lacks a cell can do nothing else until
+// it arrives, which is exactly the cost the baseline has. The handshake is the farm's own
+// coroutine, run on the connection before it turns blocking (net::RunBlocking). The server runs
+// one thread per connection (a farm has few peers: workers × render threads).
 #pragma once
 
 #include <chrono>
@@ -53,7 +53,6 @@ class CellServer {
   using Key = std::tuple<std::string, uint32_t, uint32_t>;  // sha, index, count
   void AcceptLoop();
   void Serve(int fd);
-  net::asio::awaitable<void> Converse(net::tcp::socket& socket);
   proto::Envelope Answer(const proto::Envelope& request);
   std::shared_ptr<const OwnedCells> Find(const Key& key);
 
@@ -88,9 +87,7 @@ class CellClient {
 
  private:
   net::HostPort server_;
-  std::chrono::milliseconds timeout_;
-  net::asio::io_context io_;
-  net::tcp::socket socket_{io_};
+  int fd_ = -1;
 };
 
 }  // namespace zc::redist
