@@ -4,14 +4,14 @@
 # part lacks, in batches and one at a time, and each cell equals a local decode; decode mode
 # reconstructs the whole set.
 set -euo pipefail
+. "$(dirname "$(readlink -f "$0")")/../support/head_volume.sh"
 build=$1
 bench="$build/bench/zerocast-bench"
 work=$(mktemp -d)
 pids=()
 cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; wait 2>/dev/null || true; rm -rf "$work"; }
 trap cleanup EXIT
-"$build/client/zerocast" compress /usr/share/mricron/templates/ch2.nii.gz -o "$work/head.zcv" \
-  --target 100% > /dev/null 2>&1
+compress_head "$build" "$work/head.zcv" 100%
 for i in 0 1; do
   "$bench" cells serve "$work/head.zcv" --part "$i/2" --listen 127.0.0.1:0 > "$work/serve$i.txt" 2>&1 &
   pids+=($!)

@@ -3,11 +3,9 @@
 # workers, one 128x128 frame each (large enough for a few clock ticks of worker CPU time)
 # against the simulator: a row per worker count with the simulated frame time and its errors.
 set -euo pipefail
+. "$(dirname "$(readlink -f "$0")")/../support/head_volume.sh"
 src=$1 build=$2
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-"$build/client/zerocast" compress /usr/share/mricron/templates/ch2.nii.gz -o "$work/head.zcv" \
-  --target 7% > /dev/null 2>&1
+scratch_head "$build"
 "$src/bench/cpu_validate.sh" "$build" "$work/head.zcv" --workers 1,2 --repeats 1 \
   -- --size 128x128 --tile 8x8 --zoom 2 > "$work/out.txt" 2> "$work/err.txt" || { cat "$work/out.txt" "$work/err.txt" >&2; exit 1; }
 cat "$work/out.txt"

@@ -4,11 +4,9 @@
 # speedup, each farm's communication + idle share, the workers' RSS and the volume bytes (the
 # warm frames add none).
 set -euo pipefail
+. "$(dirname "$(readlink -f "$0")")/../support/head_volume.sh"
 src=$1 build=$2
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-"$build/client/zerocast" compress /usr/share/mricron/templates/ch2.nii.gz -o "$work/head.zcv" \
-  --target 7% > /dev/null 2>&1
+scratch_head "$build"
 REPEATS=1 "$src/bench/farm_bench.sh" "$build" "$work/head.zcv" --size 48x40 --tile 8x8 \
   > "$work/out.txt" 2> "$work/err.txt" || { cat "$work/out.txt" "$work/err.txt" >&2; exit 1; }
 cat "$work/out.txt"

@@ -4,12 +4,10 @@
 # 32x32 frames, the slow worker at 50%): every frame line names who rendered what. Elsewhere
 # the run is skipped, saying so (exit 77).
 set -euo pipefail
+. "$(dirname "$(readlink -f "$0")")/../support/head_volume.sh"
 src=$1 build=$2
 script="$src/bench/hetero_farm.sh"
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-"$build/client/zerocast" compress /usr/share/mricron/templates/ch2.nii.gz -o "$work/head.zcv" \
-  --target 7% > /dev/null 2>&1
+scratch_head "$build"
 "$script" "$build" "$work/head.zcv" --quota 30 --dry-run -- --size 32x32 > "$work/plan.txt"
 grep -q "held to 30% of one CPU (cfs quota 30000 of 100000 us)" "$work/plan.txt"
 grep -q "render flags: --size 32x32" "$work/plan.txt"

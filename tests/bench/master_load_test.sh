@@ -4,14 +4,14 @@
 # tile of 3 measured frames, and the master's CPU per frame, tile and message is reported;
 # a wrong --master-pid is a clear error.
 set -euo pipefail
+. "$(dirname "$(readlink -f "$0")")/../support/head_volume.sh"
 build=$1
 work=$(mktemp -d)
 master_pid=
 cleanup() { [ -n "$master_pid" ] && kill "$master_pid" 2>/dev/null; wait 2>/dev/null || true; rm -rf "$work"; }
 trap cleanup EXIT
 mkdir "$work/vols"
-"$build/client/zerocast" compress /usr/share/mricron/templates/ch2.nii.gz -o "$work/vols/head.zcv" \
-  --target 7% > /dev/null 2>&1
+compress_head "$build" "$work/vols/head.zcv"
 "$build/master/zerocast-master" --listen 127.0.0.1:0 --volumes "$work/vols" > "$work/master.log" 2>&1 &
 master_pid=$!
 for _ in $(seq 100); do grep -q "Listening on zc://" "$work/master.log" && break; sleep 0.1; done

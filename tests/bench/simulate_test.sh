@@ -3,12 +3,10 @@
 # deploy/setup.sh): tile costs saved once replay to the same single-worker frame; a costs file
 # of another view is refused with a message; --steal and --timeline run on the replayed costs.
 set -euo pipefail
+. "$(dirname "$(readlink -f "$0")")/../support/head_volume.sh"
 build=$1
 bench="$build/bench/zerocast-bench"
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-"$build/client/zerocast" compress /usr/share/mricron/templates/ch2.nii.gz -o "$work/head.zcv" \
-  --target 7% > /dev/null 2>&1
+scratch_head "$build"
 view=(--size 128x128 --tiles 8 --measure-threads 1)
 "$bench" simulate "$work/head.zcv" "${view[@]}" --workers 1 --json \
   --save-costs "$work/costs.json" > "$work/saved.json" 2> /dev/null

@@ -5,6 +5,7 @@
 # the workers and stops them on exit. It runs in a session of its own: its exit trap signals
 # its whole process group.
 set -euo pipefail
+. "$(dirname "$(readlink -f "$0")")/../support/head_volume.sh"
 src=$1 build=$2
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
@@ -12,8 +13,7 @@ mkdir -p "$work/bin" "$work/vols" "$work/shims"
 for p in client/zerocast master/zerocast-master worker/zerocast-worker; do
   ln -s "$build/$p" "$work/bin/"
 done
-"$build/client/zerocast" compress /usr/share/mricron/templates/ch2.nii.gz -o "$work/vols/head.zcv" \
-  --target 7% > /dev/null 2>&1
+compress_head "$build" "$work/vols/head.zcv"
 cat > "$work/shims/scontrol" <<'SH'
 #!/usr/bin/env bash
 [ "$1 $2" = "show hostnames" ] && echo 127.0.0.1
