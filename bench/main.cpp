@@ -7,6 +7,7 @@
 #include "common/util/check.h"
 #include "common/util/strings.h"
 
+// One long function: the flag table of every subcommand, read top to bottom like --help.
 int main(int argc, char** argv) {
   CLI::App app{"ZeroCast benchmarks (ratios against a baseline measured in the same run)"};
   app.require_subcommand(1);

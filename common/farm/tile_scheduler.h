@@ -36,10 +36,8 @@ struct SchedulerOptions {
   // Guided tail: once the pools run low, a worker may hold at most
   // max(tail_credits_per_thread, ceil(pending tiles / all workers' threads)) tiles per thread,
   // so the frame does not end with some workers' queues deep and others empty. 0 = off (full
-  // windows to the end). The default, 1, was better or equal in every simulated farm (4 to 96
-  // workers, 8×8 and 16×16 tiles, two views; docs/experiments.md): at 96 workers with a
-  // master on 4 network threads 85% → 96% efficiency, with one network thread unchanged
-  // (~86%), at 16 workers 95% → 98% in the default view.
+  // windows to the end). The default, 1, was better or equal in every farm simulated
+  // (docs/experiments.md has the figures).
   int tail_credits_per_thread = 1;
   // With nothing pending, a worker about to run dry (no more tiles than threads) first takes
   // tiles, up to two per thread, from workers that hold at least two more than it does: each
@@ -47,8 +45,8 @@ struct SchedulerOptions {
   // a revocation (TakeRevocations) telling it to drop the tile unless it has started it, and
   // whichever result comes first wins. With nothing to take it gets plain duplicates, up to
   // two per thread. Off (the default): any worker with credit gets duplicates, oldest tiles
-  // first, and their holders render them too. In the simulation of 96 workers this wins when
-  // the master's cost per message is below ~7 us and loses above (docs/experiments.md).
+  // first, and their holders render them too. Off by default because it pays only when the
+  // master's cost per message is small (docs/experiments.md, "the end of a frame").
   bool steal_queued = false;
 };
 
