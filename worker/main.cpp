@@ -11,6 +11,27 @@
 #include "common/util/strings.h"
 #include "worker/worker.h"
 
+namespace {
+
+// "10G", "512M", "4096": bytes, with an optional K, M, G or T suffix (powers of 1024).
+uint64_t ParseByteSize(const std::string& text, const char* flag) {
+  std::string digits = text;
+  uint64_t unit = 1;
+  const char suffix = digits.empty() ? '\0' : static_cast<char>(std::toupper(digits.back()));
+  if (suffix == 'K' || suffix == 'M' || suffix == 'G' || suffix == 'T') {
+    unit = suffix == 'K'   ? 1ull << 10
+           : suffix == 'M' ? 1ull << 20
+           : suffix == 'G' ? 1ull << 30
+                           : 1ull << 40;
+    digits.pop_back();
+  }
+  const long long n = zc::ParseInt(digits, flag);
+  if (n <= 0) throw zc::Error(std::string(flag) + " must be positive, got '" + text + "'");
+  return static_cast<uint64_t>(n) * unit;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   zc::KeepLargeBlocksInHeap();
   CLI::App app{"ZeroCast worker: renders tiles of the volumes a master serves"};
@@ -42,21 +63,7 @@ int main(int argc, char** argv) {
     o.name = name;
     if (!peers.empty()) o.peers = zc::net::ParseHostPort(peers, "--peers");
     if (!token_file.empty()) o.token = zc::net::ReadTokenFile(token_file);
-    {
-      std::string digits = cache_limit;
-      uint64_t unit = 1;
-      const char suffix = digits.empty() ? '\0' : static_cast<char>(std::toupper(digits.back()));
-      if (suffix == 'K' || suffix == 'M' || suffix == 'G' || suffix == 'T') {
-        unit = suffix == 'K'   ? 1ull << 10
-               : suffix == 'M' ? 1ull << 20
-               : suffix == 'G' ? 1ull << 30
-                               : 1ull << 40;
-        digits.pop_back();
-      }
-      const long long n = zc::ParseInt(digits, "--cache-limit");
-      if (n <= 0) throw zc::Error("--cache-limit must be positive, got '" + cache_limit + "'");
-      o.cache_limit = static_cast<uint64_t>(n) * unit;
-    }
+    o.cache_limit = ParseByteSize(cache_limit, "--cache-limit");
     zc::worker::Worker worker(o);  // stops on SIGINT / SIGTERM
     return worker.Run();
   } catch (const std::exception& e) {
