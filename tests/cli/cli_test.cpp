@@ -10,8 +10,8 @@
 
 #include "common/image/image_io.h"
 #include "common/volume/io.h"
-#include "tests/codec/test_volumes.h"
-#include "tests/run_command.h"
+#include "tests/support/run_command.h"
+#include "tests/support/test_volumes.h"
 
 namespace fs = std::filesystem;
 

@@ -9,7 +9,7 @@
 #include "common/farm/job_spec.h"
 #include "common/render/transfer_function.h"
 #include "common/util/check.h"
-#include "tests/scratch.h"
+#include "tests/support/scratch.h"
 
 namespace zc::client {
 namespace {

@@ -9,7 +9,7 @@
 #include "common/codec/zcv_file.h"
 #include "common/util/check.h"
 #include "common/util/hash.h"
-#include "tests/codec/test_volumes.h"
+#include "tests/support/test_volumes.h"
 
 namespace zc::codec {
 namespace {

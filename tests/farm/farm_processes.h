@@ -26,8 +26,8 @@
 #include "common/codec/encoder.h"
 #include "common/codec/zcv_file.h"
 #include "common/image/image_io.h"
-#include "tests/codec/test_volumes.h"
-#include "tests/run_command.h"
+#include "tests/support/run_command.h"
+#include "tests/support/test_volumes.h"
 
 extern char** environ;
 

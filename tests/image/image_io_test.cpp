@@ -11,7 +11,7 @@
 #include <random>
 
 #include "common/util/check.h"
-#include "tests/scratch.h"
+#include "tests/support/scratch.h"
 
 namespace zc::image {
 namespace {

@@ -7,7 +7,7 @@
 #include <string>
 
 #include "common/farm/job_spec.h"
-#include "tests/net/net_test_util.h"
+#include "tests/support/net_test_util.h"
 
 namespace zc::master {
 namespace {

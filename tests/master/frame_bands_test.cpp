@@ -5,7 +5,7 @@
 #include <numeric>
 #include <string>
 
-#include "tests/net/net_test_util.h"
+#include "tests/support/net_test_util.h"
 
 namespace zc::master {
 namespace {

@@ -5,7 +5,7 @@
 #include <string>
 
 #include "common/farm/job_spec.h"
-#include "tests/scratch.h"
+#include "tests/support/scratch.h"
 #include "tests/support/zcv_fixtures.h"
 
 namespace zc::master {

@@ -3,8 +3,8 @@
 #include <gtest/gtest.h>
 
 #include "common/farm/job_spec.h"
-#include "tests/net/net_test_util.h"
-#include "tests/scratch.h"
+#include "tests/support/net_test_util.h"
+#include "tests/support/scratch.h"
 #include "tests/support/zcv_fixtures.h"
 
 namespace zc::master {

@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/net/net_test_util.h"
+#include "tests/support/net_test_util.h"
 
 namespace zc::master {
 namespace {

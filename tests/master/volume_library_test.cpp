@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "common/util/hash.h"
-#include "tests/scratch.h"
+#include "tests/support/scratch.h"
 #include "tests/support/zcv_fixtures.h"
 
 namespace zc::master {

@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "common/util/check.h"
-#include "tests/net/net_test_util.h"
+#include "tests/support/net_test_util.h"
 
 namespace zc::net {
 namespace {

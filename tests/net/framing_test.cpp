@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "tests/net/allocation_probe.h"
-#include "tests/net/net_test_util.h"
+#include "tests/support/net_test_util.h"
 
 namespace zc::net {
 namespace {

@@ -6,7 +6,7 @@
 #include <thread>
 #include <vector>
 
-#include "tests/net/net_test_util.h"
+#include "tests/support/net_test_util.h"
 
 namespace zc::net {
 namespace {

@@ -12,7 +12,7 @@
 #include "common/render/frame_renderer.h"
 #include "common/render/ray_caster.h"
 #include "common/util/check.h"
-#include "tests/codec/test_volumes.h"
+#include "tests/support/test_volumes.h"
 
 namespace zc::redist {
 namespace {

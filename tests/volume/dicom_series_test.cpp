@@ -6,7 +6,7 @@
 #include <numeric>
 
 #include "common/volume/io.h"
-#include "tests/volume/test_volumes.h"
+#include "tests/support/test_volumes.h"
 
 namespace zc::volume {
 namespace {

@@ -3,7 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "tests/volume/test_volumes.h"
+#include "tests/support/test_volumes.h"
 
 namespace zc::volume {
 namespace {

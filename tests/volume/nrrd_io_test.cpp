@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "common/volume/io.h"
-#include "tests/volume/test_volumes.h"
+#include "tests/support/test_volumes.h"
 
 namespace zc::volume {
 namespace {

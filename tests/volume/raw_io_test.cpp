@@ -7,7 +7,7 @@
 
 #include "common/util/check.h"
 #include "common/volume/io.h"
-#include "tests/volume/test_volumes.h"
+#include "tests/support/test_volumes.h"
 
 namespace zc::volume {
 namespace {

@@ -5,7 +5,7 @@
 
 #include "common/image/image_io.h"
 #include "common/volume/io.h"
-#include "tests/volume/test_volumes.h"
+#include "tests/support/test_volumes.h"
 
 namespace zc::volume {
 namespace {

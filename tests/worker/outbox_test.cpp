@@ -4,7 +4,7 @@
 
 #include <vector>
 
-#include "tests/net/net_test_util.h"
+#include "tests/support/net_test_util.h"
 
 namespace zc::worker {
 namespace {

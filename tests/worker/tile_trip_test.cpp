@@ -9,8 +9,8 @@
 #include "common/net/framing.h"
 #include "common/util/hash.h"
 #include "master/volume_library.h"
-#include "tests/net/net_test_util.h"
-#include "tests/scratch.h"
+#include "tests/support/net_test_util.h"
+#include "tests/support/scratch.h"
 #include "tests/support/zcv_fixtures.h"
 #include "worker/job_scenes.h"
 

@@ -10,7 +10,7 @@
 
 #include "common/util/hash.h"
 #include "master/volume_library.h"
-#include "tests/scratch.h"
+#include "tests/support/scratch.h"
 #include "tests/support/zcv_fixtures.h"
 
 namespace zc::worker {
