@@ -1,6 +1,7 @@
 #include "common/redist/cell_peer.h"
 
 #include <arpa/inet.h>
+#include <fcntl.h>
 #include <netdb.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
@@ -9,16 +10,16 @@
 
 #include <cerrno>
 #include <cstring>
+#include <functional>
 
-#include "common/net/auth.h"
+#include "common/net/blocking.h"
 #include "common/net/framing.h"
+#include "common/net/handshake.h"
 #include "common/net/messages.h"
 #include "common/util/check.h"
 
 namespace zc::redist {
 namespace {
-
-constexpr uint32_t kPreAuthMaxFrame = 64 * 1024;
 
 std::string Errno() {
   return std::strerror(errno);
@@ -65,6 +66,31 @@ bool Receive(int fd, uint32_t max_frame, proto::Envelope& e) {
   if (!ReadExact(fd, body.data(), size)) throw Error("connection closed mid-frame");
   e = net::ParseFrameBody(body.data(), size);
   return true;
+}
+
+// Runs the farm's handshake (net::AcceptPeer or JoinServer, in `steps`) on the connected fd
+// through an asio socket, then hands the fd back in blocking mode: a request then costs one
+// blocking system call per frame and side where the reactor costs three. The fd stays the
+// caller's, open, unless the handshake timed out: then it is closed and `fd` set to -1.
+void Handshake(int& fd, const std::function<net::asio::awaitable<void>(net::tcp::socket&)>& steps,
+               std::chrono::milliseconds timeout) {
+  net::asio::io_context io;
+  net::tcp::socket socket(io);
+  sockaddr_storage local{};
+  socklen_t length = sizeof local;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&local), &length);
+  socket.assign(local.ss_family == AF_INET6 ? net::tcp::v6() : net::tcp::v4(), fd);
+  try {
+    net::RunBlocking(io, steps(socket), timeout, timeout.count() > 0 ? &socket : nullptr);
+  } catch (...) {
+    if (socket.is_open())
+      socket.release();
+    else
+      fd = -1;
+    throw;
+  }
+  socket.release();
+  ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
 }
 
 bool IsLoopback(const sockaddr* a) {
@@ -196,68 +222,59 @@ std::shared_ptr<const OwnedCells> CellServer::Find(const Key& key) {
   return found;
 }
 
+// One request's reply: the cells, or an Error after which the connection ends.
+proto::Envelope CellServer::Answer(const proto::Envelope& request) {
+  if (!request.has_cell_request())
+    return net::ErrorEnvelope(proto::ERROR_BAD_REQUEST, "expected a cell request");
+  const auto& r = request.cell_request();
+  std::shared_ptr<const OwnedCells> cells;
+  if (r.count() > 0 && r.index() < r.count())
+    cells = Find({r.volume_sha256(), r.index(), r.count()});
+  if (!cells)
+    return net::ErrorEnvelope(proto::ERROR_NOT_FOUND,
+                              "this worker does not serve part " + std::to_string(r.index()) +
+                                  " of " + std::to_string(r.count()) + " of volume " +
+                                  r.volume_sha256().substr(0, 12));
+  proto::Envelope reply;
+  std::string* data = reply.mutable_cell_reply()->mutable_data();
+  data->reserve(static_cast<size_t>(r.cells_size()) *
+                (1 + 4 * static_cast<size_t>(cells->values_per_cell())));
+  for (const uint64_t key : r.cells()) {
+    const auto block = static_cast<int64_t>(key / codec::kCellsPerBlock);
+    if (!cells->Owns(block))
+      return net::ErrorEnvelope(proto::ERROR_BAD_REQUEST, "a cell outside the part requested");
+    PackCell(cells->Cell(block, static_cast<int>(key % codec::kCellsPerBlock)),
+             cells->values_per_cell(), *data);
+  }
+  return reply;
+}
+
 void CellServer::Serve(int fd) {
   try {
     // Authentication, as with the master: the peer proves the shared secret for a fresh nonce.
-    const net::Nonce nonce = net::MakeNonce();
-    proto::Envelope challenge;
-    *challenge.mutable_challenge() = net::MakeChallenge(nonce);
-    Send(fd, challenge);
-    proto::Envelope m;
-    if (Receive(fd, kPreAuthMaxFrame, m)) {
-      const bool ok = m.has_auth_response() && m.auth_response().role() == proto::ROLE_PEER &&
-                      (token_.empty() || net::VerifyAuthResponse(token_, nonce, m.auth_response()));
-      proto::Envelope result;
-      result.mutable_auth_result()->set_ok(ok);
-      if (!ok)
-        result.mutable_auth_result()->set_message(
-            "wrong token: the shared secret does not match this worker's");
-      Send(fd, result);
-      while (ok && Receive(fd, net::kDefaultMaxFrame, m)) {
-        if (!m.has_cell_request()) {
-          Send(fd, net::ErrorEnvelope(proto::ERROR_BAD_REQUEST, "expected a cell request"));
-          break;
-        }
-        const auto& r = m.cell_request();
-        std::shared_ptr<const OwnedCells> cells;
-        if (r.count() > 0 && r.index() < r.count())
-          cells = Find({r.volume_sha256(), r.index(), r.count()});
-        if (!cells) {
-          Send(fd,
-               net::ErrorEnvelope(proto::ERROR_NOT_FOUND,
-                                  "this worker does not serve part " + std::to_string(r.index()) +
-                                      " of " + std::to_string(r.count()) + " of volume " +
-                                      r.volume_sha256().substr(0, 12)));
-          break;
-        }
-        proto::Envelope reply;
-        std::string* data = reply.mutable_cell_reply()->mutable_data();
-        data->reserve(static_cast<size_t>(r.cells_size()) *
-                      (1 + 4 * static_cast<size_t>(cells->values_per_cell())));
-        bool bad = false;
-        for (const uint64_t key : r.cells()) {
-          const auto block = static_cast<int64_t>(key / codec::kCellsPerBlock);
-          if (!cells->Owns(block)) {
-            bad = true;
-            break;
-          }
-          PackCell(cells->Cell(block, static_cast<int>(key % codec::kCellsPerBlock)),
-                   cells->values_per_cell(), *data);
-        }
-        if (bad) {
-          Send(fd,
-               net::ErrorEnvelope(proto::ERROR_BAD_REQUEST, "a cell outside the part requested"));
-          break;
-        }
-        Send(fd, reply);
-        std::lock_guard lock(mutex_);
-        cells_served_ += static_cast<uint64_t>(r.cells_size());
-      }
+    net::AcceptOptions accept;
+    accept.secret = token_;
+    accept.roles = {proto::ROLE_PEER};
+    accept.expect_hello = false;
+    accept.refusal = "wrong token: the shared secret does not match this worker's";
+    Handshake(
+        fd,
+        [&accept](net::tcp::socket& socket) -> net::asio::awaitable<void> {
+          co_await net::AcceptPeer(socket, accept);
+        },
+        std::chrono::milliseconds(0));
+    proto::Envelope request;
+    while (Receive(fd, net::kDefaultMaxFrame, request)) {
+      const proto::Envelope reply = Answer(request);
+      Send(fd, reply);
+      if (reply.has_error()) break;
+      std::lock_guard lock(mutex_);
+      cells_served_ += static_cast<uint64_t>(request.cell_request().cells_size());
     }
   } catch (const std::exception&) {
-    // A broken peer connection ends that connection only.
+    // A broken or refused peer connection ends that connection only.
   }
-  std::lock_guard lock(mutex_);
+  std::lock_guard lock(mutex_);  // Stop() shuts the fds in this list down: not a reused one
   std::erase(connections_, fd);
   ::close(fd);
 }
@@ -287,22 +304,23 @@ CellClient::CellClient(const net::HostPort& server, const std::string& token,
   tv.tv_usec = static_cast<suseconds_t>((timeout.count() % 1000) * 1000);
   ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
   ::setsockopt(fd_, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof tv);
+  net::JoinOptions join;
+  join.secret = token;
+  join.role = proto::ROLE_PEER;
+  join.name = name;
+  std::string failure;
   try {
-    proto::Envelope m;
-    if (!Receive(fd_, kPreAuthMaxFrame, m) || !m.has_challenge())
-      throw Error("no challenge from the cell server");
-    proto::Envelope answer;
-    *answer.mutable_auth_response() =
-        net::AnswerChallenge(token, m.challenge(), proto::ROLE_PEER, name);
-    Send(fd_, answer);
-    if (!Receive(fd_, kPreAuthMaxFrame, m) || !m.has_auth_result())
-      throw Error("no authentication result");
-    if (!m.auth_result().ok()) throw Error("refused: " + m.auth_result().message());
-  } catch (const Error& e) {
-    ::close(fd_);
-    fd_ = -1;
-    throw Error("peer " + server.ToString() + ": " + e.what());
+    Handshake(
+        fd_, [&join](net::tcp::socket& socket) { return net::JoinServer(socket, join); }, timeout);
+    return;
+  } catch (const net::HandshakeRefused& e) {
+    failure = std::string("refused: ") + e.what();
+  } catch (const std::exception& e) {
+    failure = e.what();
   }
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+  throw Error("peer " + server.ToString() + ": " + failure);
 }
 
 CellClient::~CellClient() {

@@ -1,5 +1,6 @@
 // Worker-to-worker cell transfer for the redistribution baseline, over the farm's framing
-// (4-byte length + Envelope) and its challenge–response authentication (role ROLE_PEER).
+// (4-byte length + Envelope) and its handshake (common/net/handshake.h, role ROLE_PEER, no
+// hello).
 //
 //   CellServer server({"10.0.0.2", 0}, token);       // a worker's --peers address
 //   server.Publish(sha, part, owned_cells);           // requests for that part wait until then
@@ -7,8 +8,9 @@
 //   client.Fetch(sha, part, keys, values_per_cell, out);
 //
 // Both ends use blocking sockets: a render thread that lacks a cell can do nothing else until
-// it arrives, which is exactly the cost the baseline has. The server runs one thread per
-// connection (a farm has few peers: workers × render threads).
+// it arrives, which is exactly the cost the baseline has. The handshake is the farm's own
+// coroutine, run on the connection before it turns blocking (net::RunBlocking). The server runs
+// one thread per connection (a farm has few peers: workers × render threads).
 #pragma once
 
 #include <chrono>
@@ -25,6 +27,7 @@
 
 #include "common/net/address.h"
 #include "common/redist/partition.h"
+#include "proto/zerocast.pb.h"
 
 namespace zc::redist {
 
@@ -50,6 +53,7 @@ class CellServer {
   using Key = std::tuple<std::string, uint32_t, uint32_t>;  // sha, index, count
   void AcceptLoop();
   void Serve(int fd);
+  proto::Envelope Answer(const proto::Envelope& request);
   std::shared_ptr<const OwnedCells> Find(const Key& key);
 
   net::HostPort address_;

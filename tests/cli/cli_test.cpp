@@ -11,8 +11,8 @@
 
 #include "common/image/image_io.h"
 #include "common/volume/io.h"
-#include "tests/codec/test_volumes.h"
-#include "tests/run_command.h"
+#include "tests/support/run_command.h"
+#include "tests/support/test_volumes.h"
 
 namespace fs = std::filesystem;
 
@@ -43,7 +43,12 @@ class Cli : public ::testing::Test {
   fs::path dir_;
 };
 
-TEST_F(Cli, CompressInspectDecompressRawLossless) {
+// Suites by what they exercise: compress / inspect / decompress, exit statuses, render.
+class CliCompress : public Cli {};
+class CliExitStatus : public Cli {};
+class CliRender : public Cli {};
+
+TEST_F(CliCompress, CompressInspectDecompressRawLossless) {
   const auto v = zc::test::Phantom({33, 20, 18}, zc::volume::VoxelType::kU16, 4000);
   {
     std::ofstream f(P("vol.raw"), std::ios::binary);
@@ -74,7 +79,7 @@ TEST_F(Cli, CompressInspectDecompressRawLossless) {
   EXPECT_TRUE(bytes == v.data);
 }
 
-TEST_F(Cli, LossyDefaultTargetReportsError) {
+TEST_F(CliCompress, LossyDefaultTargetReportsError) {
   const auto v = zc::test::Phantom({40, 40, 40}, zc::volume::VoxelType::kU8, 255);
   zc::volume::WriteVolume(v, P("vol.nii.gz"));
   auto r = RunCli("compress " + P("vol.nii.gz") + " -o " + P("vol.zcv"));
@@ -88,7 +93,7 @@ TEST_F(Cli, LossyDefaultTargetReportsError) {
   EXPECT_GT(j["ratio"].get<double>(), 1.0);
 }
 
-TEST_F(Cli, BadInputsExitOneWithAMessage) {
+TEST_F(CliExitStatus, BadInputsExitOneWithAMessage) {
   auto r = RunCli("inspect " + P("missing.zcv"));
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.out.find("missing.zcv"), std::string::npos) << r.out;
@@ -111,7 +116,7 @@ TEST_F(Cli, BadInputsExitOneWithAMessage) {
   EXPECT_EQ(r.status, 1) << r.out;
 }
 
-TEST_F(Cli, BadUsageExitsTwo) {
+TEST_F(CliExitStatus, BadUsageExitsTwo) {
   EXPECT_EQ(RunCli("").status, 2);
   EXPECT_EQ(RunCli("compress").status, 2);
   EXPECT_EQ(RunCli("frobnicate").status, 2);
@@ -123,7 +128,7 @@ TEST_F(Cli, BadUsageExitsTwo) {
   }
 }
 
-TEST_F(Cli, RealHeadRoundTrip) {
+TEST_F(CliCompress, RealHeadRoundTrip) {
   const std::string head = std::string(ZC_MRICRON_DIR) + "/ch2.nii.gz";
   if (!fs::exists(head)) GTEST_SKIP() << "mricron-data not installed (" << head << " absent)";
   auto r = RunCli("compress " + head + " -o " + P("head.zcv") + " --target 100%");
@@ -139,7 +144,7 @@ TEST_F(Cli, RealHeadRoundTrip) {
 
 namespace {
 
-TEST_F(Cli, RenderWritesImageJsonAndProvenance) {
+TEST_F(CliRender, RenderWritesImageJsonAndProvenance) {
   const auto v = zc::test::Phantom({30, 28, 26}, zc::volume::VoxelType::kU16, 4000);
   zc::volume::WriteVolume(v, P("vol.nrrd"));
   ASSERT_EQ(RunCli("compress " + P("vol.nrrd") + " -o " + P("vol.zcv") + " --quiet").status, 0);
@@ -178,7 +183,7 @@ TEST_F(Cli, RenderWritesImageJsonAndProvenance) {
 // The image module (OpenImageIO) is loaded only for what needs it: a render to PNG maps none
 // of its libraries (libpng writes the file), one to EXR or TIFF loads it to write the image,
 // and a missing module is then a clear error that names the way to point at it.
-TEST_F(Cli, ImageModuleIsLoadedOnlyForExrOrTiffAndAMissingOneIsAClearError) {
+TEST_F(CliRender, ImageModuleIsLoadedOnlyForExrOrTiffAndAMissingOneIsAClearError) {
   const auto v = zc::test::Phantom({20, 18, 16}, zc::volume::VoxelType::kU16, 4000);
   zc::volume::WriteVolume(v, P("vol.nrrd"));
   ASSERT_EQ(RunCli("compress " + P("vol.nrrd") + " -o " + P("vol.zcv") + " --quiet").status, 0);
@@ -241,7 +246,7 @@ TEST_F(Cli, FarmCommandsTakeTheMasterFromTheEnvironment) {
   EXPECT_EQ(r.out.rfind("zerocast ", 0), 0u) << r.out;
 }
 
-TEST_F(Cli, RenderRefusesBadArguments) {
+TEST_F(CliRender, RenderRefusesBadArguments) {
   const auto v = zc::test::Phantom({12, 12, 12}, zc::volume::VoxelType::kU8, 255);
   zc::volume::WriteVolume(v, P("vol.nii"));
   ASSERT_EQ(RunCli("compress " + P("vol.nii") + " -o " + P("vol.zcv") + " --quiet").status, 0);
@@ -266,7 +271,7 @@ TEST_F(Cli, RenderRefusesBadArguments) {
   EXPECT_FALSE(fs::exists(P("x.png")));
 }
 
-TEST_F(Cli, RenderExtremes) {
+TEST_F(CliRender, RenderExtremes) {
   const auto one = zc::test::MakeVolume({1, 1, 1}, zc::volume::VoxelType::kU8,
                                         [](int64_t, int64_t, int64_t, int) { return 9.0; });
   zc::volume::WriteVolume(one, P("one.nii"));
@@ -291,7 +296,7 @@ TEST_F(Cli, RenderExtremes) {
 // --target is a percentage or a fraction with a decimal point; a bare integer is ambiguous.
 // compress --psnr picks and prints a target, the file records the request, inspect shows it;
 // --psnr with --target is bad usage.
-TEST_F(Cli, CompressChoosesTheTargetByQuality) {
+TEST_F(CliCompress, ChoosesTheTargetByQuality) {
   const auto v = zc::test::Phantom({33, 20, 18}, zc::volume::VoxelType::kU16, 4000);
   {
     std::ofstream f(P("vol.raw"), std::ios::binary);
@@ -317,7 +322,7 @@ TEST_F(Cli, CompressChoosesTheTargetByQuality) {
   EXPECT_EQ(r.status, 1) << r.out;
 }
 
-TEST_F(Cli, TargetWithoutAmbiguity) {
+TEST_F(CliCompress, TargetWithoutAmbiguity) {
   const auto v = zc::test::Phantom({20, 18, 16}, zc::volume::VoxelType::kU8, 255);
   zc::volume::WriteVolume(v, P("v.nrrd"));
   for (const char* bad : {"1", "5", "0%", "0.0", "150%", "-3%"}) {
@@ -341,7 +346,7 @@ TEST_F(Cli, TargetWithoutAmbiguity) {
 
 // --view names a pair of angles; with --azimuth or --elevation it is a usage error (exit 2).
 // The image records the view, the world frame and the affine.
-TEST_F(Cli, NamedViewsAndTheirMetadata) {
+TEST_F(CliRender, NamedViewsAndTheirMetadata) {
   zc::volume::Volume v = zc::test::Phantom({20, 18, 16}, zc::volume::VoxelType::kU8, 255);
   zc::volume::SetOrientation(v, zc::volume::AffineFromLetters("LAS", {1, 1, 1}, "test"),
                              zc::volume::OrientationSource::kSform);
@@ -409,7 +414,7 @@ TEST_F(Cli, InspectReportsOrientationOfInputsAndZcv) {
 // The anterior view of the Colin27 head (NIfTI stored RAS) is the previous builds' azimuth
 // 180: the golden image was rendered by the commit before patient space (7086e8d) with
 // `zerocast render ch2.nii.gz -o ch2_old_azimuth180_128.png --size 128x128 --azimuth 180`.
-TEST_F(Cli, ColinHeadAnteriorViewIsThePreviousAzimuth180) {
+TEST_F(CliRender, ColinHeadAnteriorViewIsThePreviousAzimuth180) {
   const std::string head = std::string(ZC_MRICRON_DIR) + "/ch2.nii.gz";
   if (!fs::exists(head)) GTEST_SKIP() << "mricron-data not installed (" << head << " missing)";
   const auto r = RunCli("render " + head + " -o " + P("a.png") + " --size 128x128 --view anterior");

@@ -7,7 +7,7 @@
 #include "common/util/check.h"
 #include "common/util/file.h"
 #include "common/util/hash.h"
-#include "tests/codec/test_volumes.h"
+#include "tests/support/test_volumes.h"
 
 namespace zc::codec {
 namespace {

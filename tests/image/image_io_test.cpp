@@ -15,7 +15,7 @@
 #include "common/image/plugin_api.h"
 #include "common/util/check.h"
 #include "common/util/file.h"
-#include "tests/scratch.h"
+#include "tests/support/scratch.h"
 
 namespace zc::image {
 namespace {

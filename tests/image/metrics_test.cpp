@@ -9,7 +9,7 @@
 #include <fstream>
 #include <random>
 
-#include "tests/run_command.h"
+#include "tests/support/run_command.h"
 
 namespace zc::image {
 namespace {
