@@ -96,11 +96,14 @@ int64_t GatherRaw(const Volume& v, const std::vector<std::pair<int64_t, int>>& c
   return 0;
 }
 
+// As the renderer decodes (through a fresh CellDecoder, whose table of decoded groups lets
+// neighbouring cells share their neighbourhood's work), in the given order.
 int64_t DecodeCells(const CompressedVolume& cv, const std::vector<std::pair<int64_t, int>>& cells) {
   int64_t sum = 0;
-  int32_t buf[64];
+  int32_t buf[3 * 64];
+  codec::CellDecoder decoder(cv);
   for (const auto& [b, c] : cells) {
-    cv.DecodeCell(b, c, buf);
+    decoder.DecodeCell(b, c, buf);
     DoNotOptimize(buf);
     sum += buf[(b + c) & 63];
   }

@@ -143,8 +143,8 @@ inline void Transpose8(const F8* r, F8* c) {
   }
   for (int i = 0; i < 2; ++i)
     for (int j = 0; j < 2; ++j) {
-      b[4 * i + j] = __builtin_shuffle(a[4 * i + j], a[4 * i + 2 + j], lo2);
-      b[4 * i + 2 + j] = __builtin_shuffle(a[4 * i + j], a[4 * i + 2 + j], hi2);
+      b[4 * i + 2 * j] = __builtin_shuffle(a[4 * i + j], a[4 * i + 2 + j], lo2);
+      b[4 * i + 2 * j + 1] = __builtin_shuffle(a[4 * i + j], a[4 * i + 2 + j], hi2);
     }
   for (int j = 0; j < 4; ++j) {
     c[j] = __builtin_shuffle(b[j], b[4 + j], lo4);

@@ -11,8 +11,9 @@
 // Per axis, both levels split a value a with neighbours p (before) and n (after) into the two
 // halves a ∓ (n − p)/8: exact for linear data, mean-preserving (the halves average to a), so a
 // cell's average and a group's average stay what they were, and the details (Haar, as before)
-// only correct what the prediction missed. The three axes are applied in turn (x, y, z), a
-// tensor product, so trilinear data is predicted exactly.
+// only correct what the prediction missed. The three axes are applied in turn (groups: x, y,
+// z; voxels: z, y, x, the order the decoder vectorizes), a tensor product, so trilinear data
+// is predicted exactly.
 //
 // Everything is float arithmetic in one fixed order, written once and used by both the encoder
 // and the decoder: the encoder's residuals are against the very predictions the decoder makes,

@@ -380,7 +380,7 @@ TEST(Golden, EncoderOutputChecksum) {
   o.target = 0.07;
   o.threads = 2;
   const auto bytes = SerializeZcv(Encode(v, o));
-  EXPECT_EQ(Sha256Hex(bytes), "927330a18df252b8233b53d25063c26ef80cfe17dc5ae980d9076c1523082ef5");
+  EXPECT_EQ(Sha256Hex(bytes), "52c9e03d4951437a584aa44a59052d5bed30c3d153e59af6643723d1c907eab0");
   o.threads = 1;
   EXPECT_EQ(Sha256Hex(SerializeZcv(Encode(v, o))), Sha256Hex(bytes)) << "depends on thread count";
 }
