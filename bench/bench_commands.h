@@ -21,9 +21,9 @@ struct CodecBenchArgs {
 };
 int RunCodecBench(const CodecBenchArgs& args);
 
-// Derives a CT-like volume from a real one (DESIGN data README): trilinear upsampling to
-// `dims`, values × scale, seeded Gaussian noise, clipped to [0, clip]; written as u16 raw with
-// a JSON sidecar, slice by slice.
+// Derives a CT-like volume from a real one (the CT-like volume of docs/codec.md): trilinear
+// upsampling to `dims`, values × scale, seeded Gaussian noise, clipped to [0, clip]; written as u16
+// raw with a JSON sidecar, slice by slice.
 struct MakeCtArgs {
   std::string input, output;
   std::array<int64_t, 3> dims{512, 512, 1440};

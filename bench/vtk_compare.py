@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Peer timing: render a volume with VTK's vtkFixedPointVolumeRayCastMapper (benchmark only).
 
-Renders the view that DESIGN.md §3 defines for ZeroCast (orthographic camera from azimuth and
+Renders the view that docs/design.md §3 defines for ZeroCast (orthographic camera from azimuth and
 elevation, step in units of min(spacing), the same transfer function, no shading) so that
 `zerocast render` and VTK can be timed on the same volume, image size, step, TF and thread
 count (see bench/vtk_compare.md). Usage: xvfb-run -a python3 bench/vtk_compare.py --help.
@@ -156,7 +156,7 @@ def read_volume(vtk, a):
             diagonal = True  # pixdim alone: index axes are R, A, S
         if not diagonal:
             raise InputError(f"{a.volume}: not stored RAS with a diagonal affine; this peer "
-                             "renders DESIGN §3's world frame only for such volumes")
+                             "renders docs/design.md §3's world frame only for such volumes")
         img, slope = r.GetOutput(), r.GetRescaleSlope()
         rescale = (slope, r.GetRescaleIntercept()) if slope != 0 else (1.0, 0.0)
         if r.GetQFac() < 0:  # VTK reversed the slices; ZeroCast keeps the file's order
@@ -170,7 +170,7 @@ def read_volume(vtk, a):
     if img.GetNumberOfScalarComponents() != 1 or min(img.GetDimensions()) < 2:
         raise InputError(f"{a.volume}: {img.GetNumberOfScalarComponents()} components, dims "
                          f"{img.GetDimensions()}: needs 1 component and >= 2 voxels per axis")
-    # DESIGN §3 centres voxel i at (i + 1/2)·s; VTK puts point i at origin + i·s.
+    # docs/design.md §3 centres voxel i at (i + 1/2)·s; VTK puts point i at origin + i·s.
     img.SetOrigin(*[s / 2 for s in img.GetSpacing()])
     return img, rescale
 
@@ -200,7 +200,7 @@ def volume_property(vtk, points, rescale, unit_distance):
 
 
 def setup_camera(cam, img, a, width, height):
-    """DESIGN §3 orthographic camera in patient space (RAS; the volume's index axes are R, A, S
+    """docs/design.md §3 orthographic camera in patient space (RAS; the volume's index axes are R, A, S
     here): d, r, u in double; half-extent R/zoom over min(W, H). Azimuth 0 is the anterior view."""
     box = [n * s for n, s in zip(img.GetDimensions(), img.GetSpacing())]
     c, radius = [b / 2 for b in box], math.sqrt(sum(b * b for b in box)) / 2
@@ -214,8 +214,8 @@ def setup_camera(cam, img, a, width, height):
     cam.ParallelProjectionOn()
     cam.SetFocalPoint(*c)
     cam.SetPosition(*[ci - 2 * radius * di for ci, di in zip(c, d)])
-    cam.SetViewUp(*u)  # VTK's screen right is d × up = r, as in DESIGN
-    # VTK's parallel scale is half the viewport *height*; DESIGN's R/zoom spans min(W, H).
+    cam.SetViewUp(*u)  # VTK's screen right is d × up = r, as in docs/design.md §3
+    # VTK's parallel scale is half the viewport *height*; docs/design.md §3's R/zoom spans min(W, H).
     cam.SetParallelScale(radius / a.zoom * height / min(width, height))
 
 

@@ -1,4 +1,4 @@
-// A farm render from the client's side (DESIGN §6): submit the job to the master, show its
+// A farm render from the client's side (docs/design.md §6): submit the job to the master, show its
 // progress, and put the frame together from the bands of rows the master sends.
 #pragma once
 

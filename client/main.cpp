@@ -1,4 +1,5 @@
-// zerocast: the command-line client (DESIGN §8). Exit status 0 success, 1 error, 2 bad usage.
+// zerocast: the command-line client (docs/design.md §8). Exit status 0 success, 1 error, 2 bad
+// usage.
 #include <cstdio>
 #include <exception>
 

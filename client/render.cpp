@@ -98,7 +98,7 @@ void WriteImage(const RenderFlags& flags, const proto::JobSubmit& job, Rendered&
   image::WriteImage(flags.output, img, meta);
 }
 
-// --stats on stderr and --json on stdout (DESIGN §8: the keys are relied on outside).
+// --stats on stderr and --json on stdout (docs/design.md §8: the keys are relied on outside).
 void Report(const RenderFlags& flags, const proto::JobSubmit& job, const Rendered& out) {
   const render::Frame& frame = out.frame;
   const auto& c = frame.counters;

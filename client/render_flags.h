@@ -1,4 +1,4 @@
-// The flags of `zerocast render` (DESIGN §8) and the one mapping from them to a job: the
+// The flags of `zerocast render` (docs/design.md §8) and the one mapping from them to a job: the
 // proto::JobSubmit a farm master receives. A local render turns the same job into its
 // render::RenderRequest through farm::ToRenderRequest, as a worker does, so the two agree on
 // every field.

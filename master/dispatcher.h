@@ -1,5 +1,5 @@
-// Hands tiles out (DESIGN §6): asks the scheduler which worker gets which tile now and turns
-// its answer into one TileAssignments message per worker and burst, and one TileRevoke per
+// Hands tiles out (docs/design.md §6): asks the scheduler which worker gets which tile now and
+// turns its answer into one TileAssignments message per worker and burst, and one TileRevoke per
 // worker for the tiles taken back. The policy itself is farm::TileScheduler's.
 #pragma once
 

@@ -1,5 +1,5 @@
-// The master's jobs (DESIGN §6): one frame each, from a client's submit to its last tile. A job
-// holds its request, its tiles, the frame as results fill it, and what each worker spent on it;
+// The master's jobs (docs/design.md §6): one frame each, from a client's submit to its last tile. A
+// job holds its request, its tiles, the frame as results fill it, and what each worker spent on it;
 // the table keeps the jobs in FIFO order and the buffers of frames already sent, for reuse.
 //
 //   Job& job = table.Add(client, request, volume, {}, {}, background);   // background filled

@@ -1,5 +1,5 @@
-// What `zerocast workers|jobs|volumes --json` print (DESIGN §8): the master's state as JSON.
-// The keys are relied on outside the project: add, never rename.
+// What `zerocast workers|jobs|volumes --json` print (docs/design.md §8): the master's state as
+// JSON. The keys are relied on outside the project: add, never rename.
 #pragma once
 
 #include <cstdint>

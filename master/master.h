@@ -1,4 +1,5 @@
-// zerocast-master: serves the .zcv files of a directory and a dynamic tile pool (DESIGN §6).
+// zerocast-master: serves the .zcv files of a directory and a dynamic tile pool (docs/design.md
+// §6).
 //
 // A thin router over named parts: it accepts connections and runs the handshake
 // (net::AcceptPeer), then routes each message to the part it concerns —

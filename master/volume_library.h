@@ -1,4 +1,4 @@
-// The volumes a master serves (DESIGN §6): the .zcv files of one directory, known by file
+// The volumes a master serves (docs/design.md §6): the .zcv files of one directory, known by file
 // name, stem or SHA-256, and never a path outside it. Workers fetch them in chunks.
 //
 //   VolumeLibrary library("/srv/volumes");

@@ -1,4 +1,4 @@
-// How a worker introduces itself to the master (DESIGN §6): host, cores, threads, build, a
+// How a worker introduces itself to the master (docs/design.md §6): host, cores, threads, build, a
 // quick measured speed, its cell server and the volumes it has cached.
 #pragma once
 

@@ -1,5 +1,5 @@
-// A tile's first stop on a worker (DESIGN §6): its job. The master sends a job's request with
-// its first tile on the connection; the job's scene is built once its volume is cached (or,
+// A tile's first stop on a worker (docs/design.md §6): its job. The master sends a job's request
+// with its first tile on the connection; the job's scene is built once its volume is cached (or,
 // for a redistribute job, once its partition is ready) and the tile goes on to the render
 // pool. Tiles whose volume is still on its way wait here and go on when it arrives. io thread.
 #pragma once

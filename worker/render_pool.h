@@ -1,4 +1,4 @@
-// A worker's render threads (DESIGN §6): tiles queue here once their job's scene is ready;
+// A worker's render threads (docs/design.md §6): tiles queue here once their job's scene is ready;
 // each thread renders them through tile workers of its own (which keep the decoded cells of
 // recent volumes across jobs) and hands each result to the outbox.
 #pragma once

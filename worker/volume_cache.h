@@ -1,4 +1,4 @@
-// A worker's volumes (DESIGN §6): a content-addressed cache directory (CACHE/<sha256>.zcv)
+// A worker's volumes (docs/design.md §6): a content-addressed cache directory (CACHE/<sha256>.zcv)
 // filled by resumable, verified fetches from the master and kept within a byte limit (least
 // recently used first), and the volumes opened from it, compressed in memory.
 //

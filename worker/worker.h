@@ -1,6 +1,6 @@
 // zerocast-worker: connects to a master, keeps the volumes it is asked for in a local
 // content-addressed cache, renders the tiles it pulls on N threads and streams the pixels back
-// (DESIGN §6). The volume stays compressed in memory.
+// (docs/design.md §6). The volume stays compressed in memory.
 //
 // A thin router over named parts. It connects (reconnecting with backoff), runs the handshake
 // (net::JoinServer) and routes each message; a tile travels in one direction through

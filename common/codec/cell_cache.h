@@ -19,7 +19,7 @@ namespace zc::codec {
 
 class CellCache {
  public:
-  static constexpr size_t kDefaultBytes = size_t{16} << 20;  // DESIGN §6: 16 MiB per thread
+  static constexpr size_t kDefaultBytes = size_t{16} << 20;  // docs/design.md §6: 16 MiB per thread
 
   explicit CellCache(const CompressedVolume& volume, size_t capacity_bytes = kDefaultBytes);
   CellCache(const CellCache&) = delete;

@@ -1,4 +1,4 @@
-// The .zcv container (DESIGN §5), little-endian:
+// The .zcv container (docs/design.md §5), little-endian:
 //
 //   header    magic "ZCVOL\r\n\x1a", u32 version, u32 header length, the VolumeInfo fields
 //             (dims, spacing, type, channels, rescale, value ranges, orientation source and
@@ -28,8 +28,8 @@
 namespace zc::codec {
 
 // 2: supercell segments; 3: 48-byte octree entries; 4: the orientation is applied (patient
-// space, DESIGN §3) and its byte names its source; 5: lossy details are residuals of the smooth
-// prediction (lifting.h), positions are ranks (positions.h), the quality asked for and the
+// space, docs/design.md §3) and its byte names its source; 5: lossy details are residuals of the
+// smooth prediction (lifting.h), positions are ranks (positions.h), the quality asked for and the
 // deblocking filter are recorded; 6: the prediction runs z, then y, then x (the decoder's
 // vector order), so a version-5 file's residuals mean other values. Older files decode
 // differently: they are refused with a message to compress the original again.

@@ -1,5 +1,5 @@
-// The master's tile scheduling policy (DESIGN §6) as pure computation: no sockets, no clock of
-// its own. The master drives it with real time and real workers; the farm simulator
+// The master's tile scheduling policy (docs/design.md §6) as pure computation: no sockets, no clock
+// of its own. The master drives it with real time and real workers; the farm simulator
 // (bench/farm_sim) drives the same class with virtual time and simulated workers.
 //
 // Policy: jobs run FIFO (an idle worker may start the next job's tiles); each job has a pool of

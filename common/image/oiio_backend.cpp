@@ -112,8 +112,8 @@ void WriteImage(const std::string& path, const FloatImage& image,
   OIIO::ImageSpec spec(image.width, image.height, image.channels,
                        kind == OutputKind::kByte ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT);
   if (image.channels == 4) spec.alpha_channel = 3;
-  // PNG has no associated alpha: store the bytes as they are (ToByte of every sample, DESIGN §3)
-  // rather than letting OIIO divide colour by alpha.
+  // PNG has no associated alpha: store the bytes as they are (ToByte of every sample,
+  // docs/design.md §3) rather than letting OIIO divide colour by alpha.
   if (Extension(path) == ".png") spec.attribute("oiio:UnassociatedAlpha", 1);
   for (const auto& [key, value] : metadata) spec.attribute(key, value);
   if (IsTiff(path) && !metadata.empty()) {

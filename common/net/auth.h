@@ -1,5 +1,5 @@
-// Shared-secret authentication by challenge and response (DESIGN §6); the secret never goes on
-// the wire.
+// Shared-secret authentication by challenge and response (docs/design.md §6); the secret never goes
+// on the wire.
 //
 //   master: nonce = MakeNonce(), sends Challenge{nonce}
 //   peer:   sends AnswerChallenge(secret, challenge, role, name)

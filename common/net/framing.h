@@ -1,5 +1,5 @@
-// Length-prefixed protobuf framing (DESIGN §6): a 4-byte big-endian length, then one serialized
-// zc::proto::Envelope of exactly that many bytes.
+// Length-prefixed protobuf framing (docs/design.md §6): a 4-byte big-endian length, then one
+// serialized zc::proto::Envelope of exactly that many bytes.
 //
 // The reader checks the length against a maximum before it allocates anything, and even then
 // grows its buffer only as bytes actually arrive, so a peer that claims 64 MiB and sends ten

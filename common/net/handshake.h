@@ -1,5 +1,5 @@
-// The opening of every farm connection (DESIGN §6), written once for every peer: the master and
-// a worker's cell server accept with AcceptPeer; workers, clients, cell clients and the
+// The opening of every farm connection (docs/design.md §6), written once for every peer: the master
+// and a worker's cell server accept with AcceptPeer; workers, clients, cell clients and the
 // master-load bench join with JoinServer.
 //
 //   server                                  joining peer

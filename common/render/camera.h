@@ -1,4 +1,4 @@
-// The camera of DESIGN §3 and the ray/box arithmetic every renderer must share.
+// The camera of docs/design.md §3 and the ray/box arithmetic every renderer must share.
 //
 // World space is the patient's RAS frame in millimetres (world_frame.h places the volume in
 // it): +x the patient's right, +y anterior, +z superior. c is the box centre, R half its
@@ -42,7 +42,7 @@ struct CameraParams {
 // perspective field of view outside (0, 180).
 void ValidateCameraParams(const CameraParams& params);
 
-// DESIGN §3's named views (`--view`), the conventions of 3D Slicer's view buttons: anterior
+// docs/design.md §3's named views (`--view`), the conventions of 3D Slicer's view buttons: anterior
 // (0, 0), posterior (180, 0), left (90, 0), right (270, 0), superior (180, 90: anterior at the
 // top, the patient's right on the image's right), inferior (0, −90).
 struct NamedView {

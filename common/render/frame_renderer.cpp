@@ -23,7 +23,7 @@ std::vector<TileRect> SplitIntoTiles(int width, int height, int tw, int th) {
 
 namespace {
 
-// The box's image in plane coordinates (a, b) of DESIGN §3: a bounding rectangle of the
+// The box's image in plane coordinates (a, b) of docs/design.md §3: a bounding rectangle of the
 // projected corners, widened by two pixels. Every ray whose (a, b) lies outside it misses the
 // box by far more than rounding could change (the hit set is the projection of a convex box:
 // inside the corners' hull). `valid` is false when no such bound exists (perspective with the
@@ -87,7 +87,7 @@ std::vector<uint8_t> BackgroundTiles(const Camera& camera, double delta,
                                      const std::vector<TileRect>& tiles) {
   std::vector<uint8_t> background(tiles.size(), 0);
   const ImageBound bound = BoxImage(camera);
-  // Plane coordinates of pixel centers, as the camera computes them (DESIGN §3).
+  // Plane coordinates of pixel centers, as the camera computes them (docs/design.md §3).
   const double scale = camera.pixel_scale(), w2 = camera.width() / 2.0, h2 = camera.height() / 2.0;
   const auto a_of = [&](int x) { return ((x + 0.5) - w2) * scale; };
   const auto b_of = [&](int y) { return (h2 - (y + 0.5)) * scale; };

@@ -1,7 +1,7 @@
 // Built-in transfer functions (`--tf PRESET`), chosen by name from the volume's statistics.
 //
 // Values are data units (after rescale; CT in Hounsfield units). Presets leave shading off
-// (DESIGN §3: shading is on only when asked); `--shade` adds it. Opacities are per slab of
+// (docs/design.md §3: shading is on only when asked); `--shade` adds it. Opacities are per slab of
 // thickness min(spacing), as for TF files.
 //
 //   auto     Any volume, from its histogram. The threshold t separating background from

@@ -243,15 +243,15 @@ struct TileWorker::Impl {
 
   const Camera& camera() const { return scene.camera(); }
 
-  // Voxel coordinates → clamped base voxel and fractions (DESIGN §3).
+  // Voxel coordinates → clamped base voxel and fractions (docs/design.md §3).
   void VoxelCoords(const Vec3d& q, int64_t* base, float* frac) const {
     for (int a = 0; a < 3; ++a) kernels::SplitAxis(q[a], top[a], &base[a], &frac[a]);
   }
 
   // Per ray, voxel coordinates of sample k are q0 + k·dq (world_frame.h's VoxelRay: q =
   // A⁻¹(p − p₀) with p = o + k·Δ·ω, rearranged to avoid a matrix product per sample; equal to
-  // DESIGN §3 up to rounding). The ray's samples in the box, its cells and its skips all come
-  // from these coordinates.
+  // docs/design.md §3 up to rounding). The ray's samples in the box, its cells and its skips all
+  // come from these coordinates.
   struct RayCoords {
     double q0[3], dq[3];
     double inv_dq[3];  // 1 / dq: where the ray meets a plane, as a guess (RegionEnd)
@@ -535,7 +535,7 @@ struct TileWorker::Impl {
     float a = 0;
   };
 
-  // Composites one classified sample: w = (1 − A)·α′, C += w·rgb, A += w (DESIGN §3). With
+  // Composites one classified sample: w = (1 − A)·α′, C += w·rgb, A += w (docs/design.md §3). With
   // α′ = 0, w = 0 leaves every sum as it was.
 #if ZC_RENDER_SSE2
   __attribute__((always_inline)) static void Composite(Accum* acc, __m128 rgba, float alpha) {
@@ -582,8 +582,8 @@ struct TileWorker::Impl {
     }
   }
 
-  // One ray, DESIGN §3: samples k in the box, front to back. `cur_*` is the cell of the last
-  // sample taken and its brick; a sample in another cell first asks the visibility masks and
+  // One ray, docs/design.md §3: samples k in the box, front to back. `cur_*` is the cell of the
+  // last sample taken and its brick; a sample in another cell first asks the visibility masks and
   // skips the invisible region it entered (exactly: RegionEnd uses the sampler's coordinates).
   template <int kVpv>
   void RenderRay(int x, int y, float* out) {
@@ -1675,9 +1675,9 @@ struct TileWorker::Impl {
 #endif
 #endif
 
-  // Two-sided Blinn–Phong with a headlight (DESIGN §3): light and eye along −ω, so h = −ω.
+  // Two-sided Blinn–Phong with a headlight (docs/design.md §3): light and eye along −ω, so h = −ω.
   // Shades the sample at voxel coordinates q: g_q = central differences one voxel along each
-  // index axis, halved; the world gradient A⁻ᵀ·g_q gives the normal (DESIGN §3).
+  // index axis, halved; the world gradient A⁻ᵀ·g_q gives the normal (docs/design.md §3).
   void Shade(const Vec3d& q, const Vec3d& dir, float* r, float* g, float* b) {
     Vec3d grad_q;
     for (int a = 0; a < 3; ++a) {

@@ -1,4 +1,4 @@
-// The ray caster: DESIGN §3 image formation over a VolumeSource, tile by tile.
+// The ray caster: docs/design.md §3 image formation over a VolumeSource, tile by tile.
 //
 //   Scene scene(source, request);          // immutable: camera, baked TF, visibility masks
 //   TileWorker worker(scene);              // one per thread: caches and counters

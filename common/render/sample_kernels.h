@@ -1,6 +1,6 @@
 // The ray caster's per-sample arithmetic, each step in two forms: a plain scalar one, which is
 // the definition, and an SSE2 one that performs the very same IEEE operations in the same order
-// on several lanes at once (DESIGN §3: vectorized paths must give the scalar bits). The ray
+// on several lanes at once (docs/design.md §3: vectorized paths must give the scalar bits). The ray
 // caster uses the SSE2 form where the compiler targets it; tests/render/sample_kernels_test.cpp
 // checks that both give identical bits.
 //

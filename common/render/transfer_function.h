@@ -1,4 +1,4 @@
-// Transfer function (DESIGN §3 Classification) and the baked table the sampler reads.
+// Transfer function (docs/design.md §3 Classification) and the baked table the sampler reads.
 //
 // File format (JSON):
 //   {"points": [[value, r, g, b, alpha], ...], "shade": false,

@@ -1,4 +1,4 @@
-// Where a volume sits in patient space (DESIGN §3) and the maps between world and voxel
+// Where a volume sits in patient space (docs/design.md §3) and the maps between world and voxel
 // coordinates that the camera, the ray caster and a farm master's background test share.
 //
 // World space is RAS millimetres; voxel (i, j, k) has its centre at p = A·(i, j, k)ᵀ + p₀
@@ -33,7 +33,8 @@ class WorldFrame {
   const volume::Affine& affine() const { return affine_; }
   // The column lengths of A: the spacing along each index axis.
   const std::array<double, 3>& spacing() const { return spacing_; }
-  // The box's centre A·(n − 1)/2 + p₀ and half its diagonal |A·n| / 2 (DESIGN §3's c and R).
+  // The box's centre A·(n − 1)/2 + p₀ and half its diagonal |A·n| / 2 (docs/design.md §3's c and
+  // R).
   Vec3d center() const { return center_; }
   double radius() const { return radius_; }
   Vec3d voxel_box_min() const { return {-0.5, -0.5, -0.5}; }

@@ -1,4 +1,4 @@
-// Index → patient-world affines (DESIGN §3): voxel (i, j, k) has its centre at
+// Index → patient-world affines (docs/design.md §3): voxel (i, j, k) has its centre at
 // p = A·(i, j, k)ᵀ + p₀ in RAS millimetres (+x the patient's right, +y anterior, +z superior).
 //
 // A Volume holds the affine row-major in a 4×4 (`orientation`, last row 0 0 0 1) with the

@@ -55,7 +55,7 @@ TEST(RenderFlags, EveryFlagLandsInItsJobField) {
   EXPECT_EQ(job.transfer_function_json(), std::string(farm::kPresetPrefix) + "mri");
   EXPECT_EQ(job.pixel_format(), proto::PIXEL_FORMAT_FLOAT32);  // EXR keeps floats
   EXPECT_FALSE(job.redistribute());
-  // DESIGN §8's defaults.
+  // docs/design.md §8's defaults.
   const proto::JobSubmit plain = Parse({"head", "-o", "x.png"}).ToJob();
   EXPECT_EQ(plain.width(), 512u);
   EXPECT_EQ(plain.height(), 512u);

@@ -13,7 +13,8 @@ namespace {
 namespace asio = net::asio;
 using net::tcp;
 
-// The keys DESIGN §8 promises (and the ones scripts read) are there, with the state's values.
+// The keys docs/design.md §8 promises (and the ones scripts read) are there, with the state's
+// values.
 TEST(Listings, WorkersJobsAndVolumesCarryTheKeysClientsRead) {
   asio::io_context io;
   auto [mine, theirs] = net::testing::ConnectedPair(io);

@@ -1,5 +1,5 @@
-// DESIGN §3's patient space end to end: the same anatomy stored in different index orders and
-// affines renders the same image for every named view, and the patient's right lands on the
+// docs/design.md §3's patient space end to end: the same anatomy stored in different index orders
+// and affines renders the same image for every named view, and the patient's right lands on the
 // image's left in the anterior view.
 #include <gtest/gtest.h>
 

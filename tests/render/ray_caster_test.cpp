@@ -104,7 +104,7 @@ TEST(RayCaster, SphereSilhouette) {
 
 // An unoriented volume's index axes are R, A, S. Azimuth 0, elevation 0 is the anterior view:
 // it looks along −y with +x (the patient's right) on the image's left and +z up; elevation 90
-// at azimuth 0 looks down −z with +x on the left and −y up (DESIGN §3).
+// at azimuth 0 looks down −z with +x on the left and −y up (docs/design.md §3).
 TEST(RayCaster, OrientationConventions) {
   const int n = 24;
   auto marker = [&](int axis) {

@@ -14,8 +14,8 @@ bool SameBits(float a, float b) {
   return std::memcmp(&a, &b, sizeof a) == 0;
 }
 
-// The SSE2 forms must give the scalar definitions' bits (DESIGN §3), for coordinates below 0,
-// above the top, on it, at ±0 and in between.
+// The SSE2 forms must give the scalar definitions' bits (docs/design.md §3), for coordinates below
+// 0, above the top, on it, at ±0 and in between.
 TEST(SampleKernels, Split3Sse2GivesTheScalarBits) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(-40, 300);
