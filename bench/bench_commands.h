@@ -39,6 +39,7 @@ struct RenderBenchArgs {
   int width = 512, height = 512, threads = 2, repeats = 3, tile = 16;
   std::string tf = "auto";
   bool shade = false, json = false;
+  bool predict = true;  // the lossy codec's prediction (false: plain Haar, --predictor none)
 };
 int RunRenderBench(const RenderBenchArgs& args);
 

@@ -57,6 +57,10 @@ int main(int argc, char** argv) {
   r->add_option("--repeats", rb.repeats, "timed repeats per side (median)")->capture_default_str();
   r->add_option("--tile", rb.tile, "tile edge")->capture_default_str();
   r->add_flag("--shade", rb.shade, "shading on");
+  std::string rb_predictor = "lifting";
+  r->add_option("--predictor", rb_predictor, "the lossy codec's predictor: lifting or none")
+      ->check(CLI::IsMember({"lifting", "none"}))
+      ->capture_default_str();
   r->add_flag("--json", rb.json, "print one JSON object");
 
   zc::bench::SweepArgs sw;
@@ -220,6 +224,7 @@ int main(int argc, char** argv) {
     }
     if (r->parsed()) {
       rb.target = zc::ParsePercent(rb_target, "--target");
+      rb.predict = rb_predictor == "lifting";
       const auto s = zc::ParseSize(rb_size, "--size");
       rb.width = static_cast<int>(s[0]);
       rb.height = static_cast<int>(s[1]);

@@ -21,9 +21,11 @@
 namespace zc::bench {
 namespace {
 
-std::unique_ptr<codec::ZcvFile> EncodeInMemory(const volume::Volume& v, double target) {
+std::unique_ptr<codec::ZcvFile> EncodeInMemory(const volume::Volume& v, double target,
+                                               bool predict = true) {
   codec::EncodeOptions o;
   o.target = target;
+  o.predict = predict;
   return codec::ZcvFile::FromBytes(codec::SerializeZcv(codec::Encode(v, o)), v.source + ".zcv");
 }
 
@@ -54,13 +56,14 @@ render::Frame RenderOnce(const render::VolumeSource& src, const render::RenderRe
 
 int RunRenderBench(const RenderBenchArgs& a) {
   const volume::Volume vol = volume::ReadVolume(a.input, a.raw);
-  const auto file = EncodeInMemory(vol, a.target);
+  const auto file = EncodeInMemory(vol, a.target, a.predict);
   const render::DenseSource dense(vol);
   const render::CompressedSource compressed(file->volume());
   nlohmann::json out;
   out["volume"] = a.input;
   out["dims"] = {vol.dims[0], vol.dims[1], vol.dims[2]};
   out["target"] = a.target;
+  out["predictor"] = a.predict ? "lifting" : "none";
   out["compressed_bytes"] = file->file_size();
   out["threads"] = a.threads;
   render::RenderRequest req;

@@ -13,7 +13,7 @@ namespace zc::client {
 
 void RegisterCompress(CLI::App& app) {
   struct Args {
-    std::string input, output, target = "7%";
+    std::string input, output, target = "7%", predictor = "lifting";
     double psnr = 0, max_error = 0;
     int threads = 0;
     bool quiet = false;
@@ -41,6 +41,12 @@ void RegisterCompress(CLI::App& app) {
                   "choose the smallest target whose largest error (data units) is at most this")
       ->excludes(target);
   (void)psnr;
+  cmd->add_option("--predictor", args->predictor,
+                  "lossy details as residuals of a smooth prediction (lifting: no steps on cell "
+                  "faces) or as plain Haar details (none: cells decode several times faster, "
+                  "with steps on cell faces that shading shows)")
+      ->check(CLI::IsMember({"lifting", "none"}))
+      ->capture_default_str();
   cmd->add_option("--threads", args->threads, "encoder threads (default: hardware threads)");
   cmd->add_flag("--quiet", args->quiet, "print nothing on success");
   args->flags.Add(cmd);
@@ -51,6 +57,7 @@ void RegisterCompress(CLI::App& app) {
       throw Error("--psnr and --max-error must be positive");
     options.target = quality.asked() ? 0.07 : ParseTarget(args->target);
     options.threads = args->threads;
+    options.predict = args->predictor == "lifting";
     args->flags.ToRawOptions();  // flag errors before the (possibly long) read
     const volume::Volume vol = args->flags.Read(args->input);
     codec::EncodedVolume encoded;

@@ -731,6 +731,54 @@ void EncodeLossless(const SampleSource& source, const BlockGrid& grid, int threa
   Assemble(encoded, out);
 }
 
+// Lossy without the prediction (--predictor none): plain Haar details of the samples, one global
+// threshold. A cell then decodes from its own record alone, at the cost of the steps that
+// dropped details leave on cell faces (docs/codec.md).
+void EncodePlain(const SampleSource& source, const BlockGrid& grid, double target,
+                 double quant_factor, int threads, EncodedVolume* out,
+                 const std::function<void()>& tick) {
+  VolumeInfo& info = out->info;
+  const int channels = source.channels();
+  struct Scratch {
+    BlockSamples samples;
+    std::unique_ptr<BlockDetails> details = std::make_unique<BlockDetails>();
+    std::unique_ptr<BlockCodes> codes = std::make_unique<BlockCodes>();
+    int64_t sums[kCellsPerBlock * 3];
+  };
+  std::vector<Scratch> scratch(threads);
+  auto details_of = [&](int64_t b, int thread) -> const BlockDetails& {
+    Scratch& s = scratch[thread];
+    const auto bc = grid.BlockCoords(b);
+    source.GatherBlock(bc[0], bc[1], bc[2], s.samples.v.data());
+    PlainDetails(s.samples, channels, s.details.get(), s.sums);
+    return *s.details;
+  };
+  Quantizer q = Quantizer::ForThreshold(kInfinityBits, quant_factor);
+  if (target > 0.0) {
+    const uint64_t wanted =
+        static_cast<uint64_t>(std::llround(target * static_cast<double>(info.details_total)));
+    q = Quantizer::ForThreshold(
+        ThresholdFor(wanted, grid.BlockCount(), channels, threads, details_of, tick), quant_factor);
+  }
+  std::vector<EncodedBlock> encoded(grid.BlockCount());
+  ParallelForWithThread(grid.BlockCount(), threads, [&](int64_t b, int thread) {
+    Scratch& s = scratch[thread];
+    QuantizeBlock(details_of(b, thread), channels, q, s.codes.get());
+    for (int c = 0; c < kCellsPerBlock; ++c)
+      for (int ch = 0; ch < channels; ++ch)
+        s.codes->average[c][ch] = q.StoredAverage(s.sums[c * 3 + ch]);
+    encoded[b] = WriteBlock(*s.codes, channels);
+    tick();
+  });
+  info.threshold = q.threshold_bits >= kInfinityBits ? std::numeric_limits<double>::infinity()
+                                                     : std::bit_cast<float>(q.threshold_bits);
+  info.step_level1 = q.step1;
+  info.step_level2 = q.step2;
+  info.average_shift = q.shift;
+  info.predictor = Predictor::kNone;
+  Assemble(encoded, out);
+}
+
 // Lossy: residuals against the smooth prediction (lifting.h), one global threshold.
 void EncodePredicted(const SampleSource& source, const BlockGrid& grid, double target,
                      double quant_factor, int threads, EncodedVolume* out,
@@ -886,8 +934,10 @@ EncodedVolume Encode(const Volume& vol, const EncodeOptions& options) {
 
   if (info.lossless)
     EncodeLossless(source, grid, threads, &out, tick);
-  else
+  else if (options.predict)
     EncodePredicted(source, grid, options.target, options.quant_factor, threads, &out, tick);
+  else
+    EncodePlain(source, grid, options.target, options.quant_factor, threads, &out, tick);
 
   std::vector<uint16_t> recon;
   int32_t recon_base = 0;

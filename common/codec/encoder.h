@@ -16,6 +16,10 @@ struct EncodeOptions {
   double target = 0.07;
   // Quantization step of surviving details in units of the threshold (orthonormal scale).
   double quant_factor = 1.0;
+  // Lossy only: code the details as residuals of the smooth prediction (lifting.h; smooth faces,
+  // a cell decodes from its neighbourhood) or, false, as plain Haar details (a cell decodes from
+  // its own record, several times faster, with steps on cell faces where details were dropped).
+  bool predict = true;
   int threads = 0;  // 0 = hardware threads
   // Called with the fraction done (0..1) from the encoding threads; may be empty.
   std::function<void(double)> progress;

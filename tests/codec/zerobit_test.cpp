@@ -20,9 +20,11 @@ using test::MakeVolume;
 using test::Phantom;
 using volume::VoxelType;
 
-std::unique_ptr<ZcvFile> RoundTrip(const volume::Volume& v, double target) {
+// predict: the lossy codec's smooth prediction (the default) or plain Haar (--predictor none).
+std::unique_ptr<ZcvFile> RoundTrip(const volume::Volume& v, double target, bool predict = true) {
   EncodeOptions o;
   o.target = target;
+  o.predict = predict;
   return ZcvFile::FromBytes(SerializeZcv(Encode(v, o)), "test.zcv");
 }
 
@@ -143,23 +145,39 @@ TEST(Lossy, SmoothVolumeKeepsNoStepsOnCellFaces) {
 
 TEST(Lossy, KeptFractionMatchesTarget) {
   const auto v = Phantom({64, 48, 40}, VoxelType::kU16, 4095);
-  for (double t : {0.03, 0.07, 0.2}) {
-    const auto f = RoundTrip(v, t);
-    const double kept = double(f->info().details_kept) / double(f->info().details_total);
-    EXPECT_NEAR(kept, t, t * 0.02 + 1e-4) << "target " << t;
-  }
+  for (bool predict : {true, false})
+    for (double t : {0.03, 0.07, 0.2}) {
+      const auto f = RoundTrip(v, t, predict);
+      EXPECT_EQ(f->volume().predicted(), predict);
+      const double kept = double(f->info().details_kept) / double(f->info().details_total);
+      EXPECT_NEAR(kept, t, t * 0.02 + 1e-4) << "target " << t << " predict " << predict;
+    }
 }
 
 TEST(Lossy, ErrorShrinksAsTargetGrows) {
   const auto v = Phantom({48, 48, 48}, VoxelType::kU8, 255);
-  double last = 1e9;
-  for (double t : {0.01, 0.05, 0.2, 0.6}) {
-    const auto f = RoundTrip(v, t);
-    const ErrorStats e = CompareVolumes(v, DecodeToVolume(f->volume()));
-    EXPECT_LT(e.rmse, last) << "target " << t;
-    EXPECT_NEAR(e.rmse, f->info().rmse, 1e-9);
-    last = e.rmse;
+  for (bool predict : {true, false}) {
+    double last = 1e9;
+    for (double t : {0.01, 0.05, 0.2, 0.6}) {
+      const auto f = RoundTrip(v, t, predict);
+      const ErrorStats e = CompareVolumes(v, DecodeToVolume(f->volume()));
+      EXPECT_LT(e.rmse, last) << "target " << t << " predict " << predict;
+      EXPECT_NEAR(e.rmse, f->info().rmse, 1e-9);
+      last = e.rmse;
+    }
   }
+}
+
+// Plain Haar keeps the cell faces' steps the prediction removes (the reason it is not the
+// default), at a similar error for the same target.
+TEST(Lossy, PlainHaarLeavesStepsOnCellFaces) {
+  const auto v = Phantom({64, 48, 40}, VoxelType::kU16, 4095);
+  const auto predicted = RoundTrip(v, 0.07, true), plain = RoundTrip(v, 0.07, false);
+  const double cut = 1000;  // inside the phantom's ball
+  const auto faces_predicted = FaceRatio(v, DecodeToVolume(predicted->volume()), cut);
+  const auto faces_plain = FaceRatio(v, DecodeToVolume(plain->volume()), cut);
+  for (int a = 0; a < 3; ++a) EXPECT_GT(faces_plain[a], faces_predicted[a]) << "axis " << a;
+  EXPECT_GT(plain->info().psnr_db, 0.8 * predicted->info().psnr_db);
 }
 
 TEST(RandomAccess, VoxelEqualsCellEqualsFullDecode) {
@@ -171,8 +189,9 @@ TEST(RandomAccess, VoxelEqualsCellEqualsFullDecode) {
                                          return double((i * 7 + j * 3 + k * (c + 1) * 5) % 256);
                                        },
                                        3);
-    for (double t : {0.05, 0.3, 1.0}) {
-      const auto f = RoundTrip(v, t);
+    for (const auto& [t, predict] : std::vector<std::pair<double, bool>>{
+             {0.05, true}, {0.3, true}, {1.0, true}, {0.05, false}}) {
+      const auto f = RoundTrip(v, t, predict);
       const auto& cv = f->volume();
       const auto full = DecodeToVolume(cv);
       int32_t cell[3 * 64];
@@ -260,33 +279,35 @@ TEST(RandomAccess, DamagedRecordsDecodeAlikeEverywhere) {
 
 TEST(Octree, RangesEncloseReconstructionWithRim) {
   const auto v = Phantom({40, 36, 20}, VoxelType::kU16, 4095);
-  const auto f = RoundTrip(v, 0.05);
-  const auto& cv = f->volume();
-  const auto d = DecodeToVolume(cv);
-  const auto bc = cv.block_counts();
-  for (int64_t b = 0; b < cv.block_count(); ++b) {
-    const int64_t bx = b % bc[0], by = (b / bc[0]) % bc[1], bz = b / (bc[0] * bc[1]);
-    for (int c = 0; c < 64; ++c) {
-      const auto cc = CellCoords(c);
-      const SampleRange r = cv.CellRange(b, c);
-      const SampleRange s = cv.SupercellRange(b, c / 8);
-      const SampleRange br = cv.BlockRange(b);
-      EXPECT_LE(br.min, s.min);
-      EXPECT_GE(br.max, s.max);
-      EXPECT_LE(s.min, r.min);
-      EXPECT_GE(s.max, r.max);
-      // The cell and the voxel after it on each axis: what a trilinear sample whose base voxel
-      // lies in the cell reads.
-      for (int64_t z = bz * 16 + cc[2] * 4; z <= bz * 16 + cc[2] * 4 + 4; ++z)
-        for (int64_t y = by * 16 + cc[1] * 4; y <= by * 16 + cc[1] * 4 + 4; ++y)
-          for (int64_t x = bx * 16 + cc[0] * 4; x <= bx * 16 + cc[0] * 4 + 4; ++x) {
-            const int64_t i = std::clamp<int64_t>(x, 0, v.dims[0] - 1);
-            const int64_t j = std::clamp<int64_t>(y, 0, v.dims[1] - 1);
-            const int64_t k = std::clamp<int64_t>(z, 0, v.dims[2] - 1);
-            const double val = d.StoredValue(d.Index(i, j, k));
-            ASSERT_LE(r.min, val);
-            ASSERT_GE(r.max, val);
-          }
+  for (bool predict : {true, false}) {
+    const auto f = RoundTrip(v, 0.05, predict);
+    const auto& cv = f->volume();
+    const auto d = DecodeToVolume(cv);
+    const auto bc = cv.block_counts();
+    for (int64_t b = 0; b < cv.block_count(); ++b) {
+      const int64_t bx = b % bc[0], by = (b / bc[0]) % bc[1], bz = b / (bc[0] * bc[1]);
+      for (int c = 0; c < 64; ++c) {
+        const auto cc = CellCoords(c);
+        const SampleRange r = cv.CellRange(b, c);
+        const SampleRange s = cv.SupercellRange(b, c / 8);
+        const SampleRange br = cv.BlockRange(b);
+        EXPECT_LE(br.min, s.min);
+        EXPECT_GE(br.max, s.max);
+        EXPECT_LE(s.min, r.min);
+        EXPECT_GE(s.max, r.max);
+        // The cell and the voxel after it on each axis: what a trilinear sample whose base voxel
+        // lies in the cell reads.
+        for (int64_t z = bz * 16 + cc[2] * 4; z <= bz * 16 + cc[2] * 4 + 4; ++z)
+          for (int64_t y = by * 16 + cc[1] * 4; y <= by * 16 + cc[1] * 4 + 4; ++y)
+            for (int64_t x = bx * 16 + cc[0] * 4; x <= bx * 16 + cc[0] * 4 + 4; ++x) {
+              const int64_t i = std::clamp<int64_t>(x, 0, v.dims[0] - 1);
+              const int64_t j = std::clamp<int64_t>(y, 0, v.dims[1] - 1);
+              const int64_t k = std::clamp<int64_t>(z, 0, v.dims[2] - 1);
+              const double val = d.StoredValue(d.Index(i, j, k));
+              ASSERT_LE(r.min, val) << "predict " << predict;
+              ASSERT_GE(r.max, val) << "predict " << predict;
+            }
+      }
     }
   }
 }
