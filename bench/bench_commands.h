@@ -52,6 +52,7 @@ struct SweepArgs {
   std::vector<double> azimuths{0};  // the views; image figures are the worst of them
   double elevation = 0;
   std::string tf = "auto";
+  bool predict = true;  // the lossy codec's prediction (false: plain Haar)
 };
 int RunSweep(const SweepArgs& args);
 

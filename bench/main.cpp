@@ -81,6 +81,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   sp->add_option("--elevation", sw.elevation, "degrees");
   sp->add_option("--threads", sw.threads, "threads")->capture_default_str();
+  std::string sw_predictor = "lifting";
+  sp->add_option("--predictor", sw_predictor, "the lossy codec's predictor: lifting or none")
+      ->check(CLI::IsMember({"lifting", "none"}))
+      ->capture_default_str();
   sp->add_option("--repeats", sw.repeats, "timed repeats (median)")->capture_default_str();
   zc::bench::SimulateArgs sim;
   std::string sim_size = "512x1024", sim_tiles = "8", sim_workers = "1,2,4,16,96,1000", sim_speeds;
@@ -243,6 +247,7 @@ int main(int argc, char** argv) {
       sw.azimuths.clear();
       for (const auto& t : zc::Split(sw_azimuths, ','))
         sw.azimuths.push_back(zc::ParseDouble(t, "--azimuths"));
+      sw.predict = sw_predictor == "lifting";
       return zc::bench::RunSweep(sw);
     }
     if (c->parsed()) {

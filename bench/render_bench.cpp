@@ -239,7 +239,7 @@ int RunSweep(const SweepArgs& a) {
          "image_ssim_shaded_vs_same_step\n";
   auto num = [](double x) { return std::isfinite(x) ? std::to_string(x) : std::string("inf"); };
   for (double target : a.targets) {
-    const auto file = EncodeInMemory(vol, target);
+    const auto file = EncodeInMemory(vol, target, a.predict);
     const render::CompressedSource src(file->volume());
     const auto faces = codec::FaceRatio(vol, codec::DecodeToVolume(file->volume()), threshold);
     const double ratio =
