@@ -322,6 +322,29 @@ TEST_F(CliCompress, ChoosesTheTargetByQuality) {
   EXPECT_EQ(r.status, 1) << r.out;
 }
 
+// --predictor none writes plain Haar (inspect says so, and its cell faces show steps the
+// default's do not); an unknown predictor is a usage error.
+TEST_F(CliCompress, PredictorNoneWritesPlainHaar) {
+  const auto v = zc::test::Phantom({40, 36, 32}, zc::volume::VoxelType::kU16, 4000);
+  zc::volume::WriteVolume(v, P("vol.nrrd"));
+  double faces[2] = {};
+  for (const std::string predictor : {"lifting", "none"}) {
+    const std::string out = P(predictor + ".zcv");
+    ASSERT_EQ(
+        RunCli("compress " + P("vol.nrrd") + " -o " + out + " --quiet --predictor " + predictor)
+            .status,
+        0);
+    const auto r = RunCli("inspect " + out + " --json --against " + P("vol.nrrd"));
+    ASSERT_EQ(r.status, 0) << r.out;
+    const auto j = JsonOf(r.out);
+    EXPECT_EQ(j["predictor"], predictor);
+    faces[predictor == "none"] = j["face_ratio"][0].get<double>();
+  }
+  EXPECT_GT(faces[1], faces[0]);
+  EXPECT_EQ(RunCli("compress " + P("vol.nrrd") + " -o " + P("x.zcv") + " --predictor cubic").status,
+            2);
+}
+
 TEST_F(CliCompress, TargetWithoutAmbiguity) {
   const auto v = zc::test::Phantom({20, 18, 16}, zc::volume::VoxelType::kU8, 255);
   zc::volume::WriteVolume(v, P("v.nrrd"));
