@@ -1,5 +1,8 @@
 #include "worker/outbox.h"
 
+#include <cstdio>
+#include <exception>
+
 namespace zc::worker {
 namespace {
 
@@ -52,17 +55,28 @@ void Outbox::Flush() {
   proto::Envelope e;
   auto* batch = e.mutable_tile_results();
   size_t bytes = 0;
+  const auto send = [&] {
+    try {
+      session_->Deliver(e);
+    } catch (const std::exception& error) {
+      // A message the peer would refuse (the master validates tiles against this; a result
+      // that still does not fit must not take the worker down): its tiles are re-issued
+      // when their lease ends.
+      std::fprintf(stderr, "zerocast-worker: could not send %d tile results: %s\n",
+                   batch->tiles_size(), error.what());
+    }
+    batch->clear_tiles();
+    bytes = 0;
+  };
   for (auto& [result, generation] : ready) {
     if (generation != generation_) continue;  // rendered for a connection that is gone
+    // A batch never holds more than kMaxBatchPixelBytes besides its first tile, which fits a
+    // message on its own (farm::kMaxTilePixelBytes).
+    if (batch->tiles_size() > 0 && bytes + result.pixels().size() > kMaxBatchPixelBytes) send();
     bytes += result.pixels().size();
     *batch->add_tiles() = std::move(result);
-    if (bytes > kMaxBatchPixelBytes) {
-      session_->Deliver(e);
-      batch->clear_tiles();
-      bytes = 0;
-    }
   }
-  if (batch->tiles_size() > 0) session_->Deliver(e);
+  if (batch->tiles_size() > 0) send();
 }
 
 }  // namespace zc::worker

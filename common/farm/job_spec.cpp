@@ -37,7 +37,16 @@ void ValidateJob(const proto::JobSubmit& j) {
     throw Error("--tile: tile sides must be within 1..4096 pixels");
   render::ValidateRequest(UnresolvedRequest(j));
   if (j.transfer_function_json().empty()) throw Error("the job carries no transfer function");
-  SampleBytes(j.pixel_format());
+  const uint64_t channels = j.alpha() ? 4 : 3;
+  const uint64_t tile_bytes =
+      uint64_t{j.tile_width()} * j.tile_height() * channels * SampleBytes(j.pixel_format());
+  if (tile_bytes > kMaxTilePixelBytes)
+    throw Error("--tile: a " + std::to_string(j.tile_width()) + "x" +
+                std::to_string(j.tile_height()) + " tile of " + std::to_string(channels) + " " +
+                (SampleBytes(j.pixel_format()) == 1 ? "8-bit" : "float") + " channels is " +
+                std::to_string(tile_bytes >> 20) + " MiB, over the farm's " +
+                std::to_string(kMaxTilePixelBytes >> 20) +
+                " MiB per tile (one message); use smaller tiles");
 }
 
 size_t SampleBytes(proto::PixelFormat format) {

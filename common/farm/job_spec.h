@@ -17,7 +17,12 @@ namespace zc::farm {
 // is (the worker) from the volume's header statistics, exactly as a local render does.
 inline constexpr const char* kPresetPrefix = "preset:";
 
-// Throws zc::Error naming the field when the request is out of range for a farm.
+// A tile's pixels travel in one message, whose limit is net::kDefaultMaxFrame (64 MiB): a
+// tile's pixel bytes stay below this, with room for the message around them.
+inline constexpr uint64_t kMaxTilePixelBytes = uint64_t{60} << 20;
+
+// Throws zc::Error naming the field when the request is out of range for a farm, a tile too
+// large to travel in one message included.
 void ValidateJob(const proto::JobSubmit& job);
 
 // What the job's transfer-function field holds for a --tf argument: "preset:NAME" for a

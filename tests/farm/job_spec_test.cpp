@@ -45,6 +45,33 @@ TEST(JobSpec, PixelFormatsAreKnownOrRefused) {
   }
 }
 
+// A tile's pixels travel in one message: a tile too large for it is refused at submission,
+// naming the flag (a 2400x2400 float tile once killed every worker it reached).
+TEST(JobSpec, TilesTooLargeForOneMessageAreRefused) {
+  proto::JobSubmit j = ValidJob();
+  j.set_width(2400);
+  j.set_height(2400);
+  j.set_tile_width(2400);
+  j.set_tile_height(2400);
+  try {
+    farm::ValidateJob(j);  // 3 float channels: 66 MiB
+    FAIL() << "a 2400x2400 float tile was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--tile: a 2400x2400 tile of 3 float channels is 65 MiB"),
+              std::string::npos)
+        << e.what();
+  }
+  j.set_pixel_format(proto::PIXEL_FORMAT_UINT8);  // the same tile as bytes: 16 MiB
+  EXPECT_NO_THROW(farm::ValidateJob(j));
+  j.set_pixel_format(proto::PIXEL_FORMAT_FLOAT32);
+  j.set_tile_width(2000);
+  j.set_tile_height(2000);
+  EXPECT_NO_THROW(farm::ValidateJob(j));  // 46 MiB
+  j.set_alpha(true);                      // 4 channels: 61 MiB
+  EXPECT_THROW(farm::ValidateJob(j), Error);
+  EXPECT_LE(uint64_t{2000} * 2000 * 3 * 4, farm::kMaxTilePixelBytes);
+}
+
 TEST(JobSpec, PixelsTravelAsFloatsOrAsTheBytesAFileStores) {
   const std::vector<float> samples{0.0f,  1.0f,   0.5f,
                                    -2.0f, 3.0f,   std::nanf(""),
