@@ -1,5 +1,5 @@
 find_package(zfp REQUIRED CONFIG)
-add_executable(zerocast-bench main.cpp codec_bench.cpp make_ct.cpp render_bench.cpp farm_sim.cpp
+add_executable(zerocast-bench main.cpp codec_bench.cpp make_ct.cpp render_bench.cpp views_bench.cpp farm_sim.cpp
   cell_transfer.cpp master_load.cpp)
 target_link_libraries(zerocast-bench PRIVATE zc::render zc::codec zc::volume zc::util zc::farm
   zc::scheduler zc::redist zc::net zfp::zfp CLI11::CLI11 nlohmann_json::nlohmann_json zc::warnings)

@@ -42,6 +42,19 @@ struct RenderBenchArgs {
 };
 int RunRenderBench(const RenderBenchArgs& args);
 
+// Shaded against unshaded frames of the same camera over a list of azimuths (scene built once,
+// caches warm), the median over the views (bench/views_vs_vtk.sh pairs it with VTK's).
+struct ViewsBenchArgs {
+  std::string input;
+  volume::RawOptions raw;
+  double target = 0.07, step = 1, elevation = 0, zoom = 1.3, perspective = 30;
+  std::vector<double> azimuths{0, 45, 90, 135, 180, 225, 270, 315};
+  int width = 512, height = 512, threads = 2, repeats = 5, tile = 16;
+  std::string tf;
+  bool uncompressed = false, json = false;
+};
+int RunViewsBench(const ViewsBenchArgs& args);
+
 struct SweepArgs {
   std::string input, csv = "sweep.csv";
   volume::RawOptions raw;

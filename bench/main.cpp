@@ -57,6 +57,27 @@ int main(int argc, char** argv) {
   r->add_flag("--shade", rb.shade, "shading on");
   r->add_flag("--json", rb.json, "print one JSON object");
 
+  zc::bench::ViewsBenchArgs vb;
+  std::string vb_target = "7%", vb_size = "512x512", vb_azimuths = "0,45,90,135,180,225,270,315";
+  CLI::App* vw = app.add_subcommand(
+      "views", "Shaded vs unshaded frames of the same cameras over a turn of azimuths");
+  vw->add_option("VOLUME", vb.input, "volume file (any readable input)")->required();
+  vw->add_option("--tf", vb.tf, "preset or .json")->required();
+  vw->add_option("--target", vb_target, "compression target")->capture_default_str();
+  vw->add_option("--size", vb_size, "WxH")->capture_default_str();
+  vw->add_option("--step", vb.step, "step")->capture_default_str();
+  vw->add_option("--azimuths", vb_azimuths, "degrees, comma-separated")->capture_default_str();
+  vw->add_option("--elevation", vb.elevation, "degrees")->capture_default_str();
+  vw->add_option("--zoom", vb.zoom, "zoom")->capture_default_str();
+  vw->add_option("--perspective", vb.perspective, "field of view in degrees, 0 = orthographic")
+      ->capture_default_str();
+  vw->add_option("--threads", vb.threads, "threads")->capture_default_str();
+  vw->add_option("--repeats", vb.repeats, "timed repeats per frame (median)")
+      ->capture_default_str();
+  vw->add_option("--tile", vb.tile, "tile edge")->capture_default_str();
+  vw->add_flag("--uncompressed", vb.uncompressed, "render the volume uncompressed");
+  vw->add_flag("--json", vb.json, "print one JSON object");
+
   zc::bench::SweepArgs sw;
   std::string sw_size = "256x256", sw_targets = "1,3,5,7,10,20,100", sw_steps = "0.25,0.5,1,2";
   CLI::App* sp = app.add_subcommand(
@@ -218,6 +239,19 @@ int main(int argc, char** argv) {
       rb.width = static_cast<int>(s[0]);
       rb.height = static_cast<int>(s[1]);
       return zc::bench::RunRenderBench(rb);
+    }
+    if (vw->parsed()) {
+      vb.target = zc::ParsePercent(vb_target, "--target");
+      const auto s = zc::ParseSize(vb_size, "--size");
+      vb.width = static_cast<int>(s[0]);
+      vb.height = static_cast<int>(s[1]);
+      vb.azimuths.clear();
+      for (const auto& t : zc::Split(vb_azimuths, ','))
+        vb.azimuths.push_back(zc::ParseDouble(t, "--azimuths"));
+      if (vb.azimuths.empty()) throw zc::Error("--azimuths: at least one azimuth");
+      if (vb.repeats < 1 || vb.threads < 1 || vb.tile < 1)
+        throw zc::Error("--repeats, --threads and --tile must be >= 1");
+      return zc::bench::RunViewsBench(vb);
     }
     if (sp->parsed()) {
       const auto s = zc::ParseSize(sw_size, "--size");

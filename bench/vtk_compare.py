@@ -1,10 +1,11 @@
 #!/usr/bin/python3
 """Peer timing: render a volume with VTK's vtkFixedPointVolumeRayCastMapper (benchmark only).
 
-Renders the view that DESIGN.md §3 defines for ZeroCast (orthographic camera from azimuth and
-elevation, step in units of min(spacing), the same transfer function, no shading) so that
-`zerocast render` and VTK can be timed on the same volume, image size, step, TF and thread
-count (see bench/vtk_compare.md). Usage: xvfb-run -a python3 bench/vtk_compare.py --help.
+Renders the view that DESIGN.md §3 defines for ZeroCast (orthographic or perspective camera from
+azimuth, elevation and zoom, step in units of min(spacing), the same transfer function, shaded
+with the TF's Blinn-Phong coefficients when asked) so that `zerocast render` and VTK can be
+timed on the same volume, image size, step, TF, shading and thread count (see
+bench/vtk_compare.md). Several azimuths (--azimuths) give the median over the views. Usage: xvfb-run -a python3 bench/vtk_compare.py --help.
 Needs Debian's python3-vtk9 and xvfb; a python3 that cannot import vtk (e.g. pyenv's) re-runs
 the script with /usr/bin/python3. Exit: 0 ok, 1 bad input or failure, 2 bad usage.
 """
@@ -62,6 +63,12 @@ def parse_args(argv):
     p.add_argument("--azimuth", type=float, default=0.0, help="degrees; 0 looks along +y")
     p.add_argument("--elevation", type=float, default=0.0, help="degrees in [-90, 90]")
     p.add_argument("--zoom", type=float, default=1.0)
+    p.add_argument("--perspective", type=float, default=0.0, metavar="FOV",
+                   help="field of view in degrees (0: orthographic)")
+    p.add_argument("--azimuths", help="comma-separated degrees: time each view, report the "
+                   "median over them (overrides --azimuth)")
+    p.add_argument("--shade", action="store_true",
+                   help="Blinn-Phong shading with the TF's coefficients (also when the TF says so)")
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--output", help="write the VTK image (.png)")
@@ -76,6 +83,10 @@ def parse_args(argv):
         p.error("--threads and --repeats must be at least 1")
     if a.output and not a.output.lower().endswith(".png"):
         p.error("--output must end in .png")
+    try:
+        a.views = ([float(x) for x in a.azimuths.split(",")] if a.azimuths else [a.azimuth])
+    except ValueError:
+        p.error(f"--azimuths must be comma-separated numbers: {a.azimuths!r}")
     return a
 
 
@@ -85,6 +96,8 @@ def check_input(a):
               (math.isfinite(a.azimuth), f"--azimuth {a.azimuth} must be finite"),
               (-90 <= a.elevation <= 90, f"--elevation {a.elevation} must be within [-90, 90]"),
               (math.isfinite(a.zoom) and a.zoom > 0, f"--zoom {a.zoom} must be positive"),
+              (0 <= a.perspective < 180, f"--perspective {a.perspective} must lie in [0, 180)"),
+              (all(math.isfinite(v) for v in a.views), "--azimuths must be finite"),
               (os.path.isfile(a.volume), f"cannot read {a.volume}: no such file"),
               (not a.output or os.path.isdir(os.path.dirname(os.path.abspath(a.output))),
                f"--output {a.output}: no such directory"),
@@ -94,8 +107,12 @@ def check_input(a):
             raise InputError(msg)
 
 
+SHADING_DEFAULTS = {"ambient": 0.3, "diffuse": 0.7, "specular": 0.2, "shininess": 20.0}
+
+
 def load_tf(path):
-    """ZeroCast's TF file, with its checks → (points sorted stably by value, shade flag)."""
+    """ZeroCast's TF file, with its checks → (points sorted stably by value, shade flag,
+    shading coefficients)."""
     try:
         with open(path, encoding="utf-8") as f:
             doc = json.load(f)
@@ -117,7 +134,13 @@ def load_tf(path):
             raise InputError(f"{path}: points[{i}]: r, g, b and alpha must lie in [0, 1]")
         pts.append([float(x) for x in pt])
     pts.sort(key=lambda q: q[0])  # stable: equal values keep file order and make a step
-    return pts, doc.get("shade") is True
+    coeffs = {}
+    for key, default in SHADING_DEFAULTS.items():
+        v = doc.get(key, default)
+        if type(v) not in (int, float) or not math.isfinite(v) or v < 0:
+            raise InputError(f"{path}: {key} must be a finite number >= 0")
+        coeffs[key] = float(v)
+    return pts, doc.get("shade") is True, coeffs
 
 
 def read_volume(vtk, a):
@@ -161,9 +184,11 @@ def read_volume(vtk, a):
     return img, rescale
 
 
-def volume_property(vtk, points, rescale, unit_distance):
+def volume_property(vtk, points, rescale, unit_distance, shading):
     """The same points in stored units. An equal-value group is a step: its first point is
-    placed just below the value, its last at it (ZeroCast is right-continuous)."""
+    placed just below the value, its last at it (ZeroCast is right-continuous). `shading`:
+    None, or DESIGN §3's Blinn-Phong coefficients (VTK lights the volume with the renderer's
+    headlight, as DESIGN's light along −ω)."""
     slope, inter = rescale
     color, opacity = vtk.vtkColorTransferFunction(), vtk.vtkPiecewiseFunction()
     groups = {}
@@ -181,30 +206,47 @@ def volume_property(vtk, points, rescale, unit_distance):
     prop.SetScalarOpacity(opacity)
     prop.SetScalarOpacityUnitDistance(unit_distance)  # alpha is per slab of min(spacing)
     prop.SetInterpolationTypeToLinear()
-    prop.ShadeOff()
+    if shading:
+        prop.ShadeOn()
+        prop.SetAmbient(shading["ambient"])
+        prop.SetDiffuse(shading["diffuse"])
+        prop.SetSpecular(shading["specular"])
+        prop.SetSpecularPower(shading["shininess"])
+    else:
+        prop.ShadeOff()
     return prop
 
 
-def setup_camera(cam, img, a, width, height):
-    """DESIGN §3 orthographic camera: d, r, u in double; half-extent R/zoom over min(W, H)."""
+def setup_camera(cam, img, a, azimuth, width, height):
+    """DESIGN §3 camera: d, r, u in double; orthographic with half-extent R/zoom over
+    min(W, H), or perspective with the eye at c − (R/sin(FOV/2))/zoom·d and FOV over
+    min(W, H)."""
     box = [n * s for n, s in zip(img.GetDimensions(), img.GetSpacing())]
     c, radius = [b / 2 for b in box], math.sqrt(sum(b * b for b in box)) / 2
-    th, ph = math.radians(a.azimuth), math.radians(a.elevation)
+    th, ph = math.radians(azimuth), math.radians(a.elevation)
     d = [math.sin(th) * math.cos(ph), math.cos(th) * math.cos(ph), -math.sin(ph)]
     if abs(math.cos(ph)) < 1e-9:
         r = [math.cos(th), -math.sin(th), 0.0]
     else:  # normalize(d × ẑ)
         r = [d[1] / math.hypot(d[0], d[1]), -d[0] / math.hypot(d[0], d[1]), 0.0]
     u = [r[1] * d[2] - r[2] * d[1], r[2] * d[0] - r[0] * d[2], r[0] * d[1] - r[1] * d[0]]
-    cam.ParallelProjectionOn()
     cam.SetFocalPoint(*c)
-    cam.SetPosition(*[ci - 2 * radius * di for ci, di in zip(c, d)])
     cam.SetViewUp(*u)  # VTK's screen right is d × up = r, as in DESIGN
-    # VTK's parallel scale is half the viewport *height*; DESIGN's R/zoom spans min(W, H).
-    cam.SetParallelScale(radius / a.zoom * height / min(width, height))
+    if a.perspective > 0:
+        half = math.radians(a.perspective) / 2
+        cam.ParallelProjectionOff()
+        cam.SetPosition(*[ci - radius / math.sin(half) / a.zoom * di for ci, di in zip(c, d)])
+        # VTK's view angle spans the viewport's height; DESIGN's FOV spans min(W, H).
+        cam.SetViewAngle(math.degrees(2 * math.atan(math.tan(half) * height / min(width, height))))
+    else:
+        cam.ParallelProjectionOn()
+        cam.SetPosition(*[ci - 2 * radius * di for ci, di in zip(c, d)])
+        # VTK's parallel scale is half the viewport *height*; DESIGN's R/zoom spans min(W, H).
+        cam.SetParallelScale(radius / a.zoom * height / min(width, height))
 
 
 def build_scene(vtk, img, prop, a, width, height):
+    """The mapper, its renderer and an offscreen window (the camera is set per view)."""
     vtk.vtkMultiThreader.SetGlobalMaximumNumberOfThreads(a.threads)
     mapper, volume, ren = (vtk.vtkFixedPointVolumeRayCastMapper(), vtk.vtkVolume(),
                            vtk.vtkRenderer())
@@ -219,13 +261,11 @@ def build_scene(vtk, img, prop, a, width, height):
     volume.SetProperty(prop)
     ren.SetBackground(0, 0, 0)
     ren.AddVolume(volume)
-    setup_camera(ren.GetActiveCamera(), img, a, width, height)
-    ren.ResetCameraClippingRange()
     win = vtk.vtkRenderWindow()
     win.SetOffScreenRendering(1)
     win.SetSize(width, height)
     win.AddRenderer(ren)
-    return mapper, win
+    return mapper, ren, win
 
 
 def write_png(vtk, win, path):
@@ -245,38 +285,51 @@ def main(argv):
     try:
         check_input(a)
         vtk = import_vtk()
-        points, shade = load_tf(a.tf)
-        if shade:
-            print(f"{PROG}: warning: {a.tf} asks for shading; VTK renders unshaded here, so "
-                  "run zerocast render with --no-shade", file=sys.stderr)
+        points, tf_shade, coeffs = load_tf(a.tf)
+        shade = a.shade or tf_shade
         os.environ.setdefault("LP_NUM_THREADS", str(a.threads))  # Mesa llvmpipe's GL threads
         img, rescale = read_volume(vtk, a)
-        prop = volume_property(vtk, points, rescale, min(img.GetSpacing()))
-        mapper, win = build_scene(vtk, img, prop, a, width, height)
-        win.Render()  # warm-up, excluded: GL context, tables, space-leaping min-max volume
-        if tuple(win.GetSize()) != (width, height):
-            raise InputError(f"render window is {win.GetSize()}, not {width}x{height}")
-        times, cast = [], []  # the fixed-point mapper re-casts every ray on each Render
-        for _ in range(a.repeats):
-            t0 = time.perf_counter()
-            win.Render()
-            times.append(time.perf_counter() - t0)
-            cast.append(mapper.GetTimeToDraw())  # the mapper's own timer: ray cast + blit
+        prop = volume_property(vtk, points, rescale, min(img.GetSpacing()),
+                               coeffs if shade else None)
+        mapper, ren, win = build_scene(vtk, img, prop, a, width, height)
+        view_times, view_cast = [], []
+        for azimuth in a.views:
+            setup_camera(ren.GetActiveCamera(), img, a, azimuth, width, height)
+            ren.ResetCameraClippingRange()
+            win.Render()  # warm-up, excluded: GL context, tables, space-leaping min-max volume
+            if tuple(win.GetSize()) != (width, height):
+                raise InputError(f"render window is {win.GetSize()}, not {width}x{height}")
+            times, cast = [], []  # the fixed-point mapper re-casts every ray on each Render
+            for _ in range(a.repeats):
+                t0 = time.perf_counter()
+                win.Render()
+                times.append(time.perf_counter() - t0)
+                cast.append(mapper.GetTimeToDraw())  # the mapper's own timer: ray cast + blit
+            view_times.append(times)
+            view_cast.append(cast)
         if a.output:
             write_png(vtk, win, a.output)
     except InputError as e:
         print(f"{PROG}: error: {e}", file=sys.stderr)
         return 1
-    med, version = statistics.median(times), vtk.vtkVersion.GetVTKVersion()
+    # One view: the median of its renders; several: the median of the views' medians.
+    medians = [statistics.median(t) for t in view_times]
+    med, version = statistics.median(medians), vtk.vtkVersion.GetVTKVersion()
+    mapper_med = statistics.median([statistics.median(c) for c in view_cast])
     if a.json:
-        print(json.dumps({"vtk_seconds_median": med, "vtk_seconds": times, "vtk_version": version,
-                          "width": width, "height": height, "step": a.step, "threads": a.threads,
+        print(json.dumps({"vtk_seconds_median": med, "vtk_seconds": view_times[-1],
+                          "vtk_version": version, "width": width, "height": height,
+                          "step": a.step, "threads": a.threads, "shade": shade,
+                          "perspective": a.perspective, "zoom": a.zoom,
+                          "views": [{"azimuth": az, "vtk_seconds_median": m}
+                                    for az, m in zip(a.views, medians)],
                           "vtk_mapper_threads": mapper.GetNumberOfThreads(),
-                          "vtk_mapper_seconds_median": statistics.median(cast)}))
+                          "vtk_mapper_seconds_median": mapper_med}))
     else:
         print(f"VTK {version} vtkFixedPointVolumeRayCastMapper {width}x{height} step {a.step} "
-              f"threads {a.threads}: median {med:.4f} s over {a.repeats} renders "
-              f"({', '.join(f'{t:.4f}' for t in times)})")
+              f"threads {a.threads}{' shaded' if shade else ''}: median {med:.4f} s over "
+              f"{len(a.views)} view(s) of {a.repeats} renders "
+              f"({', '.join(f'{m:.4f}' for m in medians)})")
     return 0
 
 
