@@ -193,12 +193,7 @@ TileCosts MeasureCosts(const SimulateArgs& a, const render::CompressedSource& so
   });
   c.seconds.assign(c.rects.size(), 0.0);
   const int threads = std::max(1, a.measure_threads);
-  std::vector<std::unique_ptr<render::SourceThread>> cells;
-  std::vector<std::unique_ptr<render::TileWorker>> workers;
-  for (int t = 0; t < threads; ++t) {
-    cells.push_back(source.OpenThread(req.cell_cache_bytes));
-    workers.push_back(std::make_unique<render::TileWorker>(*scene, cells.back().get()));
-  }
+  std::vector<render::RenderThread> state(static_cast<size_t>(threads));  // as a worker's
   const int ch = scene->channels();
   for (int pass = 0; pass < 2; ++pass) {  // the first pass warms the caches, the second counts
     ParallelForWithThread(
@@ -208,7 +203,7 @@ TileCosts MeasureCosts(const SimulateArgs& a, const render::CompressedSource& so
           const auto& r = c.rects[static_cast<size_t>(i)];
           std::vector<float> px(static_cast<size_t>(r.width()) * r.height() * ch);
           const auto t0 = std::chrono::steady_clock::now();
-          workers[static_cast<size_t>(t)]->RenderTile(r, px.data());
+          state[static_cast<size_t>(t)].Worker(*scene).RenderTile(r, px.data());
           c.seconds[static_cast<size_t>(i)] =
               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         },

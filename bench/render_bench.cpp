@@ -40,12 +40,12 @@ render::TransferFunction ResolveTf(const std::string& spec, const render::Volume
 
 render::Frame RenderOnce(const render::VolumeSource& src, const render::RenderRequest& req,
                          int threads, int tile,
-                         std::vector<std::unique_ptr<render::SourceThread>>* warm = nullptr) {
+                         std::vector<std::unique_ptr<render::RenderThread>>* warm = nullptr) {
   const render::Scene scene(src, req);
   render::FrameOptions o;
   o.threads = threads;
   o.tile_width = o.tile_height = tile;
-  o.thread_cells = warm;
+  o.thread_state = warm;
   return render::RenderFrame(scene, o);
 }
 
@@ -113,7 +113,7 @@ int RunRenderBench(const RenderBenchArgs& a) {
   out["compressed_vs_uncompressed"]["image_psnr_db"] = ImagePsnr(fc.pixels, fd.pixels);
   {
     // Steady state, as on a farm worker: decoded-cell caches kept from frame to frame.
-    std::vector<std::unique_ptr<render::SourceThread>> warm_c, warm_d;
+    std::vector<std::unique_ptr<render::RenderThread>> warm_c, warm_d;
     RenderOnce(compressed, req, a.threads, a.tile, &warm_c);
     RenderOnce(dense, req, a.threads, a.tile, &warm_d);
     render::Frame last;
@@ -135,12 +135,12 @@ int RunRenderBench(const RenderBenchArgs& a) {
     std::unique_ptr<render::Scene> sc, sd;
     scene_c = MedianSeconds(3, [&] { sc = std::make_unique<render::Scene>(compressed, req); });
     scene_d = MedianSeconds(3, [&] { sd = std::make_unique<render::Scene>(base, req); });
-    std::vector<std::unique_ptr<render::SourceThread>> warm_c, warm_d;
+    std::vector<std::unique_ptr<render::RenderThread>> warm_c, warm_d;
     const auto frame = [&](const render::Scene& scene, auto* warm) {
       render::FrameOptions o;
       o.threads = a.threads;
       o.tile_width = o.tile_height = a.tile;
-      o.thread_cells = warm;
+      o.thread_state = warm;
       return render::RenderFrame(scene, o);
     };
     const render::Frame first_c = frame(*sc, &warm_c), first_d = frame(*sd, &warm_d);

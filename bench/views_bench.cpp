@@ -50,7 +50,7 @@ int RunViewsBench(const ViewsBenchArgs& a) {
   out["repeats"] = a.repeats;
   std::vector<double> shaded_s, unshaded_s, ratios;
   // One set of per-thread caches for every view and both shadings: a user turning the head.
-  std::vector<std::unique_ptr<render::SourceThread>> warm;
+  std::vector<std::unique_ptr<render::RenderThread>> warm;
   nlohmann::json views = nlohmann::json::array();
   for (const double azimuth : a.azimuths) {
     render::RenderRequest req;
@@ -66,7 +66,7 @@ int RunViewsBench(const ViewsBenchArgs& a) {
     render::FrameOptions o;
     o.threads = a.threads;
     o.tile_width = o.tile_height = a.tile;
-    o.thread_cells = &warm;
+    o.thread_state = &warm;
     const render::Frame first_shaded = render::RenderFrame(scene_shaded, o);
     const render::Frame first_unshaded = render::RenderFrame(scene_unshaded, o);
     const auto [t_s, t_u] =

@@ -12,7 +12,7 @@ packages=(
   libopenimageio-dev openimageio-tools
   libgtest-dev libgmock-dev libbenchmark-dev
   zlib1g-dev libgdcm-dev libzstd-dev libcli11-dev nlohmann-json3-dev libssl-dev
-  libzfp-dev
+  libzfp-dev libhwy-dev
   mricron-data python3-pydicom gnuplot-nox
 )
 

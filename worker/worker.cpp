@@ -55,7 +55,7 @@ struct PartitionedVolume {
 
 struct JobRender {
   uint64_t id = 0;         // the master's job id (a restarted master counts from 1 again)
-  uint64_t serial = 0;     // this worker's own, never reused: what render threads key on
+  uint64_t serial = 0;     // this worker's own, never reused
   std::string volume_sha;  // named by the job's first tile on this connection (protocol 6)
   proto::PixelFormat pixel_format = proto::PIXEL_FORMAT_FLOAT32;  // how its results travel
   const render::VolumeSource* source = nullptr;                   // what its tiles sample
@@ -157,15 +157,8 @@ struct Worker::State {
   // ---- render threads ----
   void RenderLoop() {
     // Decoded cells per volume, kept across jobs (a new camera does not empty the cache), and
-    // the tile workers of recent jobs, which borrow them (so declared after them).
-    std::map<const render::VolumeSource*,
-             std::pair<std::shared_ptr<const void>, std::unique_ptr<render::SourceThread>>>
-        cells;
-    // Keyed by JobRender::serial, not the master's job id: after a master restart job 1 is
-    // another job, and a tile worker of the old one would render from its freed Scene. Each
-    // entry keeps its job (and so its Scene) alive as long as the tile worker exists.
-    std::map<uint64_t, std::pair<std::shared_ptr<JobRender>, std::unique_ptr<render::TileWorker>>>
-        workers;
+    // the tile workers of recent jobs, which borrow them.
+    render::RenderThread state;
     std::vector<float> pixels;
     // Where this thread's time goes, reported with each result: waiting for work (counted from
     // the job's arrival at the earliest), rendering, and everything else (set-up of a tile
@@ -190,29 +183,18 @@ struct Worker::State {
       const auto idle_from = std::max(wait_start, t.job->arrived);
       const double idle = got > idle_from ? seconds(got - idle_from) : 0.0;
 
-      if (!workers.count(t.job->serial)) {
-        if (!cells.count(t.job->source) && cells.size() >= 2) {
-          workers.clear();  // they borrow the caches about to go
-          cells.clear();
-        }
-        if (workers.size() > 4) workers.erase(workers.begin());  // oldest jobs first
-        auto& c = cells[t.job->source];
-        if (!c.second) {
-          c.first = t.job->keep;
-          c.second = t.job->source->OpenThread(t.job->scene->request().cell_cache_bytes);
-        }
-        workers[t.job->serial] = {
-            t.job, std::make_unique<render::TileWorker>(*t.job->scene, c.second.get())};
-      }
-      auto& w = workers[t.job->serial].second;
-      auto* fetching = dynamic_cast<redist::PartitionedThread*>(cells[t.job->source].second.get());
+      // The job keeps its Scene alive as long as its tile worker exists, the volume (or
+      // partition) its cells.
+      state.Cells(*t.job->source, t.job->scene->request().cell_cache_bytes, t.job->keep);
+      render::TileWorker* w = &state.Worker(*t.job->scene, t.job);
+      auto* fetching = dynamic_cast<redist::PartitionedThread*>(&w->cells());
       const int ch = t.job->scene->channels();
       pixels.resize(static_cast<size_t>(t.rect.width()) * t.rect.height() * ch);
       const auto t0 = Clock::now();
       try {
         w->RenderTile(t.rect, pixels.data());
       } catch (const std::exception& e) {  // a peer that cannot deliver a cell
-        workers.erase(t.job->serial);
+        state.Release(*t.job->scene);
         ReportJobError(t.job->id, proto::ERROR_UNAVAILABLE, e.what());
         wait_start = Clock::now();
         continue;

@@ -134,30 +134,32 @@ Frame RenderFrame(const Scene& scene, const FrameOptions& options) {
       static_cast<int>(std::min<int64_t>(options.threads > 0 ? options.threads : HardwareThreads(),
                                          std::max<int64_t>(1, frame.tiles)));
   TileQueue queue(frame.tiles, threads);
-  std::vector<std::unique_ptr<TileWorker>> workers(threads);
-  if (options.thread_cells && options.thread_cells->size() < static_cast<size_t>(threads))
-    options.thread_cells->resize(static_cast<size_t>(threads));
+  std::vector<std::unique_ptr<RenderThread>> own;
+  std::vector<std::unique_ptr<RenderThread>>& state =
+      options.thread_state ? *options.thread_state : own;
+  if (state.size() < static_cast<size_t>(threads)) state.resize(static_cast<size_t>(threads));
+  std::vector<TileCounters> counters(static_cast<size_t>(threads));
+  std::vector<std::vector<uint64_t>> visible_cells(static_cast<size_t>(threads));
   std::atomic<int64_t> done{0};
   ParallelForWithThread(threads, threads, [&](int64_t body, int) {
-    // One TileWorker per body, not per thread: a loaded machine may run both bodies on one
-    // thread, one after the other, and the second must not replace the first's counters.
-    auto& worker = workers[static_cast<size_t>(body)];
-    if (options.thread_cells) {
-      // By body, not by OS thread: body b is TileQueue thread b every frame and starts on the
-      // same tiles, so its cells are the ones it used last frame (whichever OS thread runs it;
-      // one at a time).
-      auto& cells = (*options.thread_cells)[static_cast<size_t>(body)];
-      if (!cells) cells = scene.source().OpenThread(req.cell_cache_bytes);
-      worker = std::make_unique<TileWorker>(scene, cells.get());
-    } else {
-      worker = std::make_unique<TileWorker>(scene);
-    }
+    // By body, not by OS thread: a loaded machine may run both bodies on one thread, one after
+    // the other, and body b is TileQueue thread b every frame and starts on the same tiles, so
+    // its cells are the ones it used last frame (whichever OS thread runs it; one at a time).
+    auto& thread = state[static_cast<size_t>(body)];
+    if (!thread) thread = std::make_unique<RenderThread>();
+    // The scene is the caller's: no tile worker outlives the frame, not even a failed one.
+    struct ReleaseAtEnd {
+      RenderThread& thread;
+      const Scene& scene;
+      ~ReleaseAtEnd() { thread.Release(scene); }
+    } release{*thread, scene};
+    TileWorker& worker = thread->Worker(scene);
     std::vector<float> px;
     for (int64_t t = queue.Next(static_cast<int>(body)); t >= 0;
          t = queue.Next(static_cast<int>(body))) {
       const TileRect& r = tiles[t];
       px.resize(static_cast<size_t>(r.width()) * r.height() * frame.channels);
-      worker->RenderTile(r, px.data());
+      worker.RenderTile(r, px.data());
       for (int y = 0; y < r.height(); ++y)
         std::copy_n(px.data() + static_cast<size_t>(y) * r.width() * frame.channels,
                     static_cast<size_t>(r.width()) * frame.channels,
@@ -166,12 +168,13 @@ Frame RenderFrame(const Scene& scene, const FrameOptions& options) {
       const int64_t d = ++done;
       if (options.progress) options.progress(d, frame.tiles);
     }
+    counters[static_cast<size_t>(body)] = worker.TakeCounters();
+    visible_cells[static_cast<size_t>(body)] = worker.visible_cells();
   });
   std::vector<uint64_t> visible;
-  for (auto& w : workers) {
-    if (!w) continue;
-    frame.counters += w->TakeCounters();
-    const auto& v = w->visible_cells();
+  for (size_t b = 0; b < counters.size(); ++b) {
+    frame.counters += counters[b];
+    const auto& v = visible_cells[b];
     if (visible.size() < v.size()) visible.resize(v.size(), 0);
     for (size_t i = 0; i < v.size(); ++i) visible[i] |= v[i];
   }

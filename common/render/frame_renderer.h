@@ -1,4 +1,4 @@
-// Renders a whole frame locally: a dynamic pool of tiles over threads (one TileWorker each).
+// Renders a whole frame locally: a dynamic pool of tiles over threads (one RenderThread each).
 #pragma once
 
 #include <functional>
@@ -15,10 +15,11 @@ struct FrameOptions {
   int threads = 0;  // 0 = hardware threads
   // Called after each tile with (tiles done, tiles total), from the rendering threads.
   std::function<void(int64_t, int64_t)> progress;
-  // Optional per-thread decoded-cell caches that outlive the frame (of the scene's source):
-  // grown to `threads` entries on first use and reused by later frames, as a farm worker does.
-  // Entry i serves the frame's i-th TileQueue thread, which starts where it did last frame.
-  std::vector<std::unique_ptr<SourceThread>>* thread_cells = nullptr;
+  // Optional per-thread state that outlives the frame (decoded cells and bricks of the scene's
+  // source, which must outlive it): grown to `threads` entries on first use and reused by
+  // later frames, as a farm worker does. Entry i serves the frame's i-th TileQueue thread,
+  // which starts where it did last frame.
+  std::vector<std::unique_ptr<RenderThread>>* thread_state = nullptr;
 };
 
 struct Frame {

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "common/codec/compressed_volume.h"
+#include "common/render/brick_cache.h"
 #include "common/util/memory.h"
 #include "common/volume/volume.h"
 
@@ -35,15 +36,6 @@ inline void PartCell(int64_t blocks_x, int64_t blocks_y, int64_t cx, int64_t cy,
   *cell =
       codec::CellIndex(static_cast<int>(x & 3), static_cast<int>(y & 3), static_cast<int>(z & 3));
 }
-
-// A thread's 5³ sample bricks (a 4³ cell and the +1 apron a trilinear sample reads, in data
-// units), assembled by the ray caster from Cell()s. They depend on the source alone, so they
-// live with the thread's decoded cells and serve its later frames and jobs.
-struct BrickCache {
-  std::vector<int64_t> keys;   // the cell each slot holds, −1 = none
-  std::vector<uint8_t> parts;  // per slot: its parts holding values (ray_caster.cpp)
-  LargeBuffer<char> values;    // floats: slots × 125 × values_per_voxel, then the zero brick
-};
 
 class SourceThread {
  public:

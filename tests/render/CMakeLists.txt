@@ -1,4 +1,4 @@
 include(${PROJECT_SOURCE_DIR}/common/render/CMakeLists_part_camera_tf.cmake)
 zc_add_test_suite(zc_render_tests ${ZC_RENDER_CAMERA_TF_TESTS} ray_caster_test.cpp
-  sample_kernels_test.cpp)
+  packet_kernel_test.cpp)
 target_link_libraries(zc_render_tests PRIVATE zc::render nlohmann_json::nlohmann_json)

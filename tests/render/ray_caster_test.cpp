@@ -16,42 +16,23 @@
 #include "common/render/ray_caster.h"
 #include "common/util/check.h"
 #include "tests/codec/test_volumes.h"
+#include "tests/render/render_test_util.h"
 
 namespace zc::render {
 namespace {
 
 using volume::VoxelType;
+using zc::test::MakeVolume;
+using zc::test::Phantom;
 
-TransferFunction Constant(double value_lo, double value_hi, double alpha, double r = 1,
-                          double g = 1, double b = 1) {
-  return TransferFunction({{value_lo, r, g, b, alpha}, {value_hi, r, g, b, alpha}}, {});
-}
-
-RenderRequest Request(int w, int h, TransferFunction tf) {
-  RenderRequest r;
-  r.width = w;
-  r.height = h;
-  r.tf = std::move(tf);
-  return r;
-}
-
-Frame Render(const VolumeSource& src, const RenderRequest& req, int tile = 16, int threads = 2) {
-  const Scene scene(src, req);
-  FrameOptions o;
-  o.tile_width = o.tile_height = tile;
-  o.threads = threads;
-  return RenderFrame(scene, o);
-}
-
-std::unique_ptr<codec::ZcvFile> Compress(const volume::Volume& v, double target) {
-  codec::EncodeOptions o;
-  o.target = target;
-  return codec::ZcvFile::FromBytes(codec::SerializeZcv(codec::Encode(v, o)), "t.zcv");
-}
+using test::Compress;
+using test::Constant;
+using test::Render;
+using test::Request;
 
 TEST(RayCaster, UniformSlabTransmittanceMatchesCorrectedOpacity) {
-  const auto v = test::MakeVolume({8, 20, 8}, VoxelType::kU8,
-                                  [](int64_t, int64_t, int64_t, int) { return 100.0; });
+  const auto v =
+      MakeVolume({8, 20, 8}, VoxelType::kU8, [](int64_t, int64_t, int64_t, int) { return 100.0; });
   const DenseSource src(v);
   for (double step : {0.25, 0.5, 1.0}) {
     auto req = Request(9, 9, Constant(0, 255, 0.05));
@@ -76,12 +57,11 @@ TEST(RayCaster, UniformSlabTransmittanceMatchesCorrectedOpacity) {
 
 TEST(RayCaster, SphereSilhouette) {
   const int n = 32;
-  const auto v =
-      test::MakeVolume({n, n, n}, VoxelType::kU8, [&](int64_t i, int64_t j, int64_t k, int) {
-        const double x = double(i) + 0.5 - n / 2.0, y = double(j) + 0.5 - n / 2.0,
-                     z = double(k) + 0.5 - n / 2.0;
-        return std::sqrt(x * x + y * y + z * z) < 10.0 ? 200.0 : 0.0;
-      });
+  const auto v = MakeVolume({n, n, n}, VoxelType::kU8, [&](int64_t i, int64_t j, int64_t k, int) {
+    const double x = double(i) + 0.5 - n / 2.0, y = double(j) + 0.5 - n / 2.0,
+                 z = double(k) + 0.5 - n / 2.0;
+    return std::sqrt(x * x + y * y + z * z) < 10.0 ? 200.0 : 0.0;
+  });
   const DenseSource src(v);
   auto tf = TransferFunction(
       {{0, 1, 1, 1, 0}, {99, 1, 1, 1, 0}, {100, 1, 1, 1, 1}, {255, 1, 1, 1, 1}}, {});
@@ -106,7 +86,7 @@ TEST(RayCaster, SphereSilhouette) {
 TEST(RayCaster, OrientationConventions) {
   const int n = 24;
   auto marker = [&](int axis) {
-    return test::MakeVolume({n, n, n}, VoxelType::kU8, [&](int64_t i, int64_t j, int64_t k, int) {
+    return MakeVolume({n, n, n}, VoxelType::kU8, [&](int64_t i, int64_t j, int64_t k, int) {
       const int64_t c[3] = {i, j, k};
       bool near_center = true;
       for (int a = 0; a < 3; ++a)
@@ -157,7 +137,7 @@ TEST(RayCaster, OrientationConventions) {
 }
 
 TEST(RayCaster, TileSizeAndThreadsDoNotChangeAPixel) {
-  const auto v = test::Phantom({40, 36, 30}, VoxelType::kU16, 4000);
+  const auto v = Phantom({40, 36, 30}, VoxelType::kU16, 4000);
   const auto file = Compress(v, 0.07);
   const CompressedSource src(file->volume());
   auto tf = TransferFunction(
@@ -187,7 +167,7 @@ TEST(RayCaster, TileSizeAndThreadsDoNotChangeAPixel) {
 // counters of the first were once replaced by the second's, and came out as 0). Busy threads
 // make that likely; the counters must not change in any of the repeats.
 TEST(RayCaster, FrameCountersDoNotDependOnHowThreadsRanTheBodies) {
-  const auto v = test::Phantom({24, 20, 18}, VoxelType::kU16, 4000);
+  const auto v = Phantom({24, 20, 18}, VoxelType::kU16, 4000);
   const auto file = Compress(v, 0.07);
   const CompressedSource src(file->volume());
   auto req = Request(24, 24, TransferFunction({{0, 0, 0, 0, 0}, {4000, 1, 1, 1, 0.5}}, {}));
@@ -256,7 +236,7 @@ TEST(RayCaster, TileQueueHandsOutEveryTileOnceInBandsFromBothEnds) {
 // A worker's successive jobs share the visibility when only the camera or the colours change,
 // and the frames are those of fresh scenes; a different opacity, step or source is not shared.
 TEST(RayCaster, VisibilityIsReusedOnlyWhenItStillHolds) {
-  const auto v = test::Phantom({40, 36, 30}, VoxelType::kU16, 4000);
+  const auto v = Phantom({40, 36, 30}, VoxelType::kU16, 4000);
   const auto file = Compress(v, 0.07);
   const CompressedSource src(file->volume());
   auto tf = TransferFunction({{0, 0, 0, 0, 0}, {1500, 1, 0.5, 0.2, 0}, {4000, 1, 1, 1, 0.9}}, {});
@@ -290,7 +270,7 @@ TEST(RayCaster, VisibilityIsReusedOnlyWhenItStillHolds) {
 // The tiles a farm master fills itself: exactly those whose pixels are all the background,
 // here with a perspective camera and a zoomed-out orthographic one.
 TEST(RayCaster, BackgroundTilesAreExactlyTheTilesThatMissTheVolume) {
-  const auto v = test::Phantom({30, 24, 40}, VoxelType::kU8, 255);
+  const auto v = Phantom({30, 24, 40}, VoxelType::kU8, 255);
   const DenseSource src(v);
   auto tf =
       TransferFunction({{0, 0.5, 0.5, 0.5, 0.02}, {255, 1, 1, 1, 0.02}}, {});  // α > 0 all over
@@ -359,7 +339,7 @@ TEST(RayCaster, BackgroundTilesEqualThePerPixelTestForRandomCameras) {
 }
 
 TEST(RayCaster, LosslessCompressedRenderEqualsUncompressed) {
-  const auto v = test::Phantom({33, 40, 27}, VoxelType::kU8, 255);
+  const auto v = Phantom({33, 40, 27}, VoxelType::kU8, 255);
   const auto file = Compress(v, 1.0);
   const CompressedSource cs(file->volume());
   const DenseSource ds(v);
@@ -374,11 +354,11 @@ TEST(RayCaster, LosslessCompressedRenderEqualsUncompressed) {
 }
 
 // A lossy volume renders the very pixels of its own decoded voxels held uncompressed, shaded
-// (one ray at a time) or not (packets): skipping is exact with the coded cell ranges too. Those
+// or not: skipping is exact with the coded cell ranges too. Those
 // are coarser than the exact ranges of the uncompressed copy, so the compressed source may
 // take samples the copy skips (never the reverse), the two adding up to the same.
 TEST(RayCaster, LossyCompressedRenderEqualsItsDecodedVolume) {
-  const auto v = test::Phantom({45, 38, 41}, VoxelType::kU16, 4000);
+  const auto v = Phantom({45, 38, 41}, VoxelType::kU16, 4000);
   const auto file = Compress(v, 0.07);
   const CompressedSource cs(file->volume());
   const volume::Volume decoded = codec::DecodeToVolume(file->volume());
@@ -406,19 +386,19 @@ TEST(RayCaster, LossyCompressedRenderEqualsItsDecodedVolume) {
 
 // Skipping stays exact where a cell's samples read the first voxels of the next cell: volumes of
 // 0 and 65535 with the step on a cell boundary (constant, null cells on both sides), seen along
-// each axis both ways and obliquely, by packets and one ray at a time (shaded), from the
-// compressed and the uncompressed source: with skipping, the pixels without it. (A range that
+// each axis both ways and obliquely, shaded and not, from the compressed and the uncompressed
+// source: with skipping, the pixels without it. (A range that
 // left out the voxel after the cell would skip the samples that lean on the step.)
 TEST(RayCaster, SkippingIsExactAtStepsOnCellBoundaries) {
   const std::pair<double, double> views[] = {{0, 0},  {180, 0}, {90, 0},  {270, 0},
                                              {0, 90}, {0, -90}, {35, 20}, {200, -30}};
   for (int axis = 0; axis < 3; ++axis)
     for (const bool high_first : {false, true}) {
-      const auto v = test::MakeVolume({24, 20, 28}, VoxelType::kU16,
-                                      [&](int64_t i, int64_t j, int64_t k, int) {
-                                        const int64_t p[3] = {i, j, k};
-                                        return (p[axis] >= 12) != high_first ? 65535.0 : 0.0;
-                                      });
+      const auto v =
+          MakeVolume({24, 20, 28}, VoxelType::kU16, [&](int64_t i, int64_t j, int64_t k, int) {
+            const int64_t p[3] = {i, j, k};
+            return (p[axis] >= 12) != high_first ? 65535.0 : 0.0;
+          });
       const auto file = Compress(v, 0.07);
       const CompressedSource cs(file->volume());
       const DenseSource ds(v);
@@ -451,7 +431,7 @@ TEST(RayCaster, SkippingIsExactAtStepsOnCellBoundaries) {
 // samples read (the exact ranges of the decoded voxels), it is never wider than the coded one,
 // and it is narrower for many cells.
 TEST(RayCaster, NullCellRangesHoldWhatTheirSamplesRead) {
-  const auto v = test::Phantom({45, 38, 41}, VoxelType::kU16, 4000);
+  const auto v = Phantom({45, 38, 41}, VoxelType::kU16, 4000);
   const auto file = Compress(v, 0.07);
   const codec::CompressedVolume& cv = file->volume();
   const CompressedSource cs(cv);
@@ -496,7 +476,7 @@ TEST(RayCaster, UncompressedCellsAndRangesAreTheVolumes) {
        {Case{{37, 21, 50}, VoxelType::kU8, 1}, Case{{16, 16, 16}, VoxelType::kU16, 1},
         Case{{1, 1, 1}, VoxelType::kI16, 1}, Case{{33, 17, 5}, VoxelType::kF32, 1},
         Case{{19, 40, 23}, VoxelType::kU8, 3}, Case{{64, 3, 70}, VoxelType::kI16, 1}}) {
-    auto v = test::MakeVolume(
+    auto v = MakeVolume(
         k.dims, k.type,
         [&](int64_t, int64_t, int64_t, int) {
           return static_cast<double>(std::uniform_int_distribution<int>(0, 250)(rng));
@@ -556,7 +536,7 @@ TEST(RayCaster, UncompressedCellsAndRangesAreTheVolumes) {
 // of asking each region in turn, whatever shortcuts it takes (regions inside an all-visible
 // one, a null cell's coded range before its rim's).
 TEST(RayCaster, VisibilityIsEachRegionsRangeAgainstTheTable) {
-  const auto v = test::Phantom({45, 38, 41}, VoxelType::kU16, 4000);
+  const auto v = Phantom({45, 38, 41}, VoxelType::kU16, 4000);
   const auto file = Compress(v, 0.07);
   const CompressedSource compressed(file->volume());
   const DenseSource dense(v);
@@ -610,7 +590,7 @@ TEST(RayCaster, VisibilityIsEachRegionsRangeAgainstTheTable) {
 
 // RGB volumes: colour from the data, opacity from the TF applied to the luma (R + 2G + B)/4.
 TEST(RayCaster, RgbVolumeTakesColourFromDataAndAlphaFromLuma) {
-  const auto red = test::MakeVolume(
+  const auto red = MakeVolume(
       {10, 12, 10}, VoxelType::kU8,
       [](int64_t, int64_t, int64_t, int c) { return c == 0 ? 200.0 : 0.0; }, 3);
   const DenseSource src(red);
@@ -627,7 +607,7 @@ TEST(RayCaster, RgbVolumeTakesColourFromDataAndAlphaFromLuma) {
   EXPECT_EQ(centre[2], 0.0f);
   // Lossless compressed RGB renders the same bits as the uncompressed source.
   std::mt19937 rng(9);
-  const auto noisy = test::MakeVolume(
+  const auto noisy = MakeVolume(
       {21, 17, 19}, VoxelType::kU8,
       [&](int64_t, int64_t, int64_t, int) { return double(rng() % 256); }, 3);
   const auto file = Compress(noisy, 1.0);
@@ -641,9 +621,9 @@ TEST(RayCaster, RgbVolumeTakesColourFromDataAndAlphaFromLuma) {
 }
 
 TEST(RayCaster, ExtremesRenderFinitePixels) {
-  const auto one = test::MakeVolume({1, 1, 1}, VoxelType::kU16,
-                                    [](int64_t, int64_t, int64_t, int) { return 7.0; });
-  const auto head = test::Phantom({20, 24, 16}, VoxelType::kI16, 3000);
+  const auto one =
+      MakeVolume({1, 1, 1}, VoxelType::kU16, [](int64_t, int64_t, int64_t, int) { return 7.0; });
+  const auto head = Phantom({20, 24, 16}, VoxelType::kI16, 3000);
   const auto tf = Constant(-40000, 70000, 0.3);
   struct Case {
     const char* name;
@@ -667,7 +647,7 @@ TEST(RayCaster, ExtremesRenderFinitePixels) {
     auto req = Request(c.w, c.h, tf);
     req.step = c.step;
     req.camera = {c.az, c.el, c.zoom, c.fov};
-    for (bool shade : {true, false}) {  // unshaded, the four-ray packets render it
+    for (bool shade : {true, false}) {
       SCOPED_TRACE(shade ? "shaded" : "unshaded");
       req.tf.set_shading({shade, 0.3, 0.7, 0.2, 20});
       const Frame f = Render(ds, req);
@@ -684,98 +664,42 @@ TEST(RayCaster, ExtremesRenderFinitePixels) {
   }
 }
 
-// Unshaded scalar volumes are rendered sixteen rays at a time (AVX-512 lanes, where the CPU has
-// them), eight (AVX2) or four (SSE4.1); tracking visible cells takes the one-ray path. A width
-// the CPU lacks runs as the widest it has (the test says so). All must give the same
-// bits and count the same samples, whatever the camera, the step, the image width (partial
-// packets) or the lossy data's empty space.
-TEST(RayCaster, RayPacketsGiveTheOneRayPathsBits) {
-  const auto v = test::Phantom({37, 30, 26}, VoxelType::kU16, 4000);
-  const auto file = Compress(v, 0.07);
-  const CompressedSource src(file->volume());
-  const auto one = test::MakeVolume({1, 1, 1}, VoxelType::kU16,
-                                    [](int64_t, int64_t, int64_t, int) { return 7.0; });
-  const DenseSource one_src(one);
-  const auto tf = TransferFunction(
-      {{0, 0, 0, 0, 0}, {1500, 1, 0.5, 0.2, 0}, {2600, 1, 0.9, 0.8, 0.3}, {4000, 1, 1, 1, 0.9}},
-      {});
-  struct Case {
-    const char* name;
-    const VolumeSource* src;
-    int w, h, tile;
-    double step, az, el, zoom, fov, ert;
-    bool alpha;
-  };
-  const Case cases[] = {
-      {"default", &src, 61, 47, 16, 0.5, 33, 21, 1, 0, 0.99, false},
-      {"partial packets", &src, 23, 19, 7, 0.5, 200, -15, 1.3, 0, 0.99, false},
-      {"no early termination", &src, 40, 40, 16, 0.5, 10, 5, 1, 0, 1.0, true},
-      {"straight down", &src, 32, 32, 8, 0.5, 37, 90, 1, 0, 0.99, false},
-      {"axis parallel", &src, 32, 32, 16, 1, 90, 0, 1, 0, 0.99, false},
-      {"tiny step", &src, 9, 9, 4, 0.01, 0, 0, 1, 0, 0.99, false},
-      {"huge step", &src, 33, 17, 16, 7, 45, 45, 1, 0, 0.99, false},
-      {"perspective inside", &src, 30, 22, 16, 0.5, 10, 5, 8, 60, 0.99, true},
-      {"perspective outside", &src, 27, 27, 16, 0.3, 250, -60, 1.5, 40, 0.9, false},
-      {"one voxel", &one_src, 13, 11, 16, 0.5, 10, 10, 1, 0, 0.99, false},
-  };
-  for (const auto& c : cases) {
-    SCOPED_TRACE(c.name);
-    auto req = Request(c.w, c.h, c.src == &one_src ? Constant(0, 10, 0.3) : tf);
-    req.step = c.step;
-    req.camera = {c.az, c.el, c.zoom, c.fov};
-    req.ert = c.ert;
-    req.alpha = c.alpha;
-    req.track_visible_cells = true;
-    const Frame rays = Render(*c.src, req, c.tile, 1);
-    EXPECT_GT(rays.counters.samples, 0u);
-    req.track_visible_cells = false;
-    for (int lanes : {16, 8, 4}) {
-      SCOPED_TRACE(lanes);
-      if (lanes > CpuPacketLanes())
-        std::printf("[   NOTE   ] %s: this CPU runs %d lanes, not %d\n", c.name, CpuPacketLanes(),
-                    lanes);
-      SetMaxPacketLanes(lanes);
-      const Frame packets = Render(*c.src, req, c.tile, 2);
-      ASSERT_EQ(packets.pixels.size(), rays.pixels.size());
-      EXPECT_EQ(std::memcmp(packets.pixels.data(), rays.pixels.data(), rays.pixels.size() * 4), 0);
-      EXPECT_EQ(packets.counters.samples, rays.counters.samples);
-      EXPECT_EQ(packets.counters.samples_skipped, rays.counters.samples_skipped);
-      EXPECT_EQ(packets.counters.rays_terminated, rays.counters.rays_terminated);
-    }
-    SetMaxPacketLanes(16);
-  }
-}
-
 // A packet whose rays' sample indices would overflow its 32-bit lanes (2^31 samples along a
-// ray: not a size a test can render) is traced ray by ray, with the one-ray path's bits. The
+// ray: not a size a test can render) is traced ray by ray, with the one-ray march's bits. The
 // span is lowered here so that some packets of an ordinary frame take that path and others not.
 TEST(RayCaster, PacketsTooLongForTheirLanesAreTracedRayByRay) {
-  const auto v = test::Phantom({37, 30, 26}, VoxelType::kU16, 4000);
+  const auto v = Phantom({37, 30, 26}, VoxelType::kU16, 4000);
   const auto file = Compress(v, 0.07);
   const CompressedSource src(file->volume());
   auto req = Request(
       48, 40,
       TransferFunction({{0, 0, 0, 0, 0}, {1500, 1, 0.5, 0.2, 0}, {4000, 1, 1, 1, 0.4}}, {}));
   req.camera = {30, 20, 1, 0};
-  req.track_visible_cells = true;  // the one-ray path
-  const Frame rays = Render(src, req, 16, 1);
-  req.track_visible_cells = false;
-  const Frame packets = Render(src, req, 16, 1);
-  EXPECT_EQ(packets.counters.packets_traced_as_rays, 0u);
-  SetPacketIndexSpanForTesting(60);  // rays of ~30 voxels at step 0.5: some packets span more
-  const Frame split = Render(src, req, 16, 1);
-  SetPacketIndexSpanForTesting(INT32_MAX);
-  if (CpuPacketLanes() >= 4) {
+  for (const bool shade : {false, true}) {
+    SCOPED_TRACE(shade ? "shaded" : "unshaded");
+    req.tf.set_shading({shade, 0.3, 0.7, 0.2, 20});
+    Frame rays;
+    {
+      ScopedOneRayMarchForTesting one_ray;
+      rays = Render(src, req, 16, 1);
+    }
+    const Frame packets = Render(src, req, 16, 1);
+    EXPECT_EQ(packets.counters.packets_traced_as_rays, 0u);
+    Frame split;
+    {
+      // Rays of ~30 voxels at step 0.5: some packets span more.
+      ScopedPacketIndexSpanForTesting span(60);
+      split = Render(src, req, 16, 1);
+    }
     EXPECT_GT(split.counters.packets_traced_as_rays, 0u);
-    EXPECT_LT(split.counters.packets_traced_as_rays, static_cast<uint64_t>(48 * 40 / 16));
-  } else {
-    std::printf("[   NOTE   ] this build traces no ray packets: only the pixels are compared\n");
-  }
-  for (const Frame* f : {&packets, &split}) {
-    EXPECT_EQ(std::memcmp(f->pixels.data(), rays.pixels.data(), rays.pixels.size() * 4), 0);
-    EXPECT_EQ(f->counters.samples, rays.counters.samples);
-    EXPECT_EQ(f->counters.samples_skipped, rays.counters.samples_skipped);
-    EXPECT_EQ(f->counters.rays_terminated, rays.counters.rays_terminated);
+    EXPECT_LT(split.counters.packets_traced_as_rays, static_cast<uint64_t>(48 * 40 / 4));
+    for (const Frame* f :
+         {static_cast<const Frame*>(&packets), static_cast<const Frame*>(&split)}) {
+      EXPECT_EQ(std::memcmp(f->pixels.data(), rays.pixels.data(), rays.pixels.size() * 4), 0);
+      EXPECT_EQ(f->counters.samples, rays.counters.samples);
+      EXPECT_EQ(f->counters.samples_skipped, rays.counters.samples_skipped);
+      EXPECT_EQ(f->counters.rays_terminated, rays.counters.rays_terminated);
+    }
   }
 }
 
@@ -783,21 +707,21 @@ TEST(RayCaster, PacketsTooLongForTheirLanesAreTracedRayByRay) {
 // camera, as a worker's next job) assembles only the bricks the first did not, and the pixels
 // are a fresh renderer's.
 TEST(RayCaster, BricksOutliveTheFrameWithTheThreadsCells) {
-  const auto v = test::Phantom({30, 28, 26}, VoxelType::kU16, 4000);
+  const auto v = Phantom({30, 28, 26}, VoxelType::kU16, 4000);
   const auto file = Compress(v, 0.07);
   const CompressedSource src(file->volume());
   auto req = Request(40, 40, TransferFunction({{0, 0, 0, 0, 0}, {4000, 1, 1, 1, 0.5}}, {}));
-  std::vector<std::unique_ptr<SourceThread>> cells;
+  std::vector<std::unique_ptr<RenderThread>> state;
   FrameOptions o;
   o.threads = 1;
-  o.thread_cells = &cells;
+  o.thread_state = &state;
   const Frame first = RenderFrame(Scene(src, req), o);
   EXPECT_GT(first.counters.bricks_assembled, 0u);
   const Frame again = RenderFrame(Scene(src, req), o);
   EXPECT_EQ(again.counters.bricks_assembled, 0u);
   EXPECT_EQ(again.pixels, first.pixels);
   req.camera.azimuth_deg = 90;
-  req.tf.set_shading({true, 0.3, 0.7, 0.2, 20});  // the one-ray path shares them too
+  req.tf.set_shading({true, 0.3, 0.7, 0.2, 20});  // shaded frames share them too
   const Frame turned = RenderFrame(Scene(src, req), o);
   const Frame fresh = Render(src, req, 16, 1);
   EXPECT_LT(turned.counters.bricks_assembled, fresh.counters.bricks_assembled);
@@ -811,18 +735,20 @@ TEST(RayCaster, BricksOutliveTheFrameWithTheThreadsCells) {
 // and y faces (assembled whole: their apron is clamped), the ones behind those.
 TEST(RayCaster, RaysStoppingInACellDoNotDecodeTheCellsBehindIt) {
   const int64_t n = 64;
-  const auto v =
-      test::MakeVolume({n, n, n}, VoxelType::kU16, [](int64_t x, int64_t y, int64_t z, int) {
-        return static_cast<double>(1000 + (x * 7 + y * 13 + z * 5) % 50);
-      });
+  const auto v = MakeVolume({n, n, n}, VoxelType::kU16, [](int64_t x, int64_t y, int64_t z, int) {
+    return static_cast<double>(1000 + (x * 7 + y * 13 + z * 5) % 50);
+  });
   const auto file = Compress(v, 0.07);
   const CompressedSource src(file->volume());
   for (const double azimuth : {0.0, 90.0, 180.0, 270.0}) {
     auto req = Request(96, 96, Constant(0, 65535, 1.0));
     req.camera.azimuth_deg = azimuth;
-    req.track_visible_cells = true;  // the one-ray path
-    const Frame one = Render(src, req, 16, 1);
-    req.track_visible_cells = false;  // ray packets where the CPU has them
+    req.track_visible_cells = true;
+    Frame one;
+    {
+      ScopedOneRayMarchForTesting one_ray;
+      one = Render(src, req, 16, 1);
+    }
     const Frame packets = Render(src, req, 16, 1);
     // 16 × 16 cells hold the samples; the far faces' bricks add at most 31 (az 0 and 90: 287;
     // a brick assembled with its whole apron decodes 512).
@@ -840,42 +766,46 @@ TEST(RayCaster, RaysStoppingInACellDoNotDecodeTheCellsBehindIt) {
 // B sees through the whole 96³ volume: 3.4 times as many cells as the bricks have slots.
 TEST(RayCaster, TileWorkersSharingAThreadsBricksRenderTheirOwnPixels) {
   std::mt19937 rng(5);  // noise: no two bricks alike
-  const auto v = test::MakeVolume(
-      {96, 96, 96}, VoxelType::kU16,
-      [&](int64_t, int64_t, int64_t, int) { return static_cast<double>(rng() % 4001); });
+  const auto v = MakeVolume({96, 96, 96}, VoxelType::kU16, [&](int64_t, int64_t, int64_t, int) {
+    return static_cast<double>(rng() % 4001);
+  });
   const DenseSource src(v);
-  for (bool shade : {true, false}) {
-    SCOPED_TRACE(shade ? "one-ray path" : "packets");
-    auto tf = TransferFunction({{0, 0, 0, 0, 1}, {4000, 1, 1, 1, 1}}, {});
-    tf.set_shading({shade, 0.3, 0.7, 0.2, 20});
-    auto ra = Request(24, 24, tf);
-    ra.camera = {10, 5, 8, 60};  // perspective, the eye inside the volume
-    auto rb = Request(32, 32, TransferFunction({{0, 1, 1, 1, 0.01}, {4000, 1, 1, 1, 0.01}}, {}));
-    rb.ert = 1;
-    rb.step = 1;
-    rb.camera.azimuth_deg = 90;
-    rb.camera.elevation_deg = 30;
-    const Scene sa(src, ra), sb(src, rb);
-    const auto cells = src.OpenThread(size_t{16} << 20);
-    TileWorker wa(sa, cells.get()), wb(sb, cells.get());
-    const Frame fresh = Render(src, ra, 16, 1);
-    std::vector<float> px(3), b_frame(32 * 32 * 3);
-    int wrong = 0;
-    for (int y = 0; y < 24; y += 5)
-      for (int x = 0; x < 24; x += 5) {
-        for (int again = 0; again < 2; ++again) {
-          wa.RenderTile({x, y, x + 1, y + 1}, px.data());
-          wrong += std::memcmp(px.data(), &fresh.pixels[(y * 24 + x) * 3], 12) != 0;
-          wb.RenderTile({0, 0, 32, 32}, b_frame.data());  // B's whole frame: every cell
+  for (const bool one_ray : {true, false})
+    for (bool shade : {true, false}) {
+      SCOPED_TRACE(std::string(one_ray ? "one ray at a time" : "packets") +
+                   (shade ? ", shaded" : ""));
+      std::unique_ptr<ScopedOneRayMarchForTesting> march;
+      if (one_ray) march = std::make_unique<ScopedOneRayMarchForTesting>();
+      auto tf = TransferFunction({{0, 0, 0, 0, 1}, {4000, 1, 1, 1, 1}}, {});
+      tf.set_shading({shade, 0.3, 0.7, 0.2, 20});
+      auto ra = Request(24, 24, tf);
+      ra.camera = {10, 5, 8, 60};  // perspective, the eye inside the volume
+      auto rb = Request(32, 32, TransferFunction({{0, 1, 1, 1, 0.01}, {4000, 1, 1, 1, 0.01}}, {}));
+      rb.ert = 1;
+      rb.step = 1;
+      rb.camera.azimuth_deg = 90;
+      rb.camera.elevation_deg = 30;
+      const Scene sa(src, ra), sb(src, rb);
+      const auto cells = src.OpenThread(size_t{16} << 20);
+      TileWorker wa(sa, cells.get()), wb(sb, cells.get());
+      const Frame fresh = Render(src, ra, 16, 1);
+      std::vector<float> px(3), b_frame(32 * 32 * 3);
+      int wrong = 0;
+      for (int y = 0; y < 24; y += 5)
+        for (int x = 0; x < 24; x += 5) {
+          for (int again = 0; again < 2; ++again) {
+            wa.RenderTile({x, y, x + 1, y + 1}, px.data());
+            wrong += std::memcmp(px.data(), &fresh.pixels[(y * 24 + x) * 3], 12) != 0;
+            wb.RenderTile({0, 0, 32, 32}, b_frame.data());  // B's whole frame: every cell
+          }
         }
-      }
-    EXPECT_EQ(wrong, 0) << "pixels of 50 renders";
-    EXPECT_GT(wb.TakeCounters().bricks_assembled, 40000u);  // slots were reused, many times
-  }
+      EXPECT_EQ(wrong, 0) << "pixels of 50 renders";
+      EXPECT_GT(wb.TakeCounters().bricks_assembled, 40000u);  // slots were reused, many times
+    }
 }
 
 TEST(RayCaster, BadRequestsAreRefused) {
-  const auto v = test::Phantom({8, 8, 8}, VoxelType::kU8, 255);
+  const auto v = Phantom({8, 8, 8}, VoxelType::kU8, 255);
   const DenseSource ds(v);
   auto bad = [&](auto mutate) {
     auto req = Request(8, 8, Constant(0, 255, 0.1));

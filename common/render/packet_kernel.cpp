@@ -1,0 +1,426 @@
+// The packet kernel for every Highway target: foreach_target.h compiles this file once per
+// instruction set (HWY_NAMESPACE), HWY_EXPORT + HWY_DYNAMIC_DISPATCH pick one at run time.
+// Every target, EMU128 (portable C++) included: the tests compare each one's bits.
+#ifndef HWY_COMPILE_ALL_ATTAINABLE
+#define HWY_COMPILE_ALL_ATTAINABLE
+#endif
+// Highway disables EMU128 (portable C++, 4 lanes) under GCC < 12.3 for a vectorizer bug
+// (GCC PR 106322) and falls back to HWY_SCALAR, whose single lane this kernel's pairs of
+// vectors cannot split. Here EMU128 only runs where tests ask for it (x86-64-v2 and aarch64
+// CPUs all have a native target), and the tests compare its every bit with the one-ray march.
+#ifndef HWY_BROKEN_EMU128
+#define HWY_BROKEN_EMU128 0
+#endif
+// The kernel's lane counts are compile-time (4, 8 or 16 floats): no scalable vectors.
+#ifndef HWY_DISABLED_TARGETS
+#define HWY_DISABLED_TARGETS \
+  (HWY_SCALAR | HWY_SVE | HWY_SVE2 | HWY_SVE_256 | HWY_SVE2_128 | HWY_RVV)
+#endif
+
+#include "common/render/packet_kernel.h"
+
+#include <cfloat>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "common/render/march_context.h"
+#include "common/render/packet_lanes.h"
+
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "common/render/packet_kernel.cpp"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+#include <hwy/highway.h>
+
+HWY_BEFORE_NAMESPACE();
+namespace zc::render {
+namespace HWY_NAMESPACE {
+namespace {
+
+namespace hn = hwy::HWY_NAMESPACE;
+
+using DF = hn::ScalableTag<float>;
+using DI = hn::RebindToSigned<DF>;
+using DU8 = hn::Repartition<uint8_t, DF>;
+using DD = hn::Repartition<double, DF>;  // half the lanes, in doubles
+using DHI = hn::Rebind<int32_t, DD>;
+using DHF = hn::Rebind<float, DD>;
+using VF = hn::Vec<DF>;
+using VI = hn::Vec<DI>;
+using VD = hn::Vec<DD>;
+constexpr int kL = static_cast<int>(hn::MaxLanes(DF()));
+
+// kPartsRead by pattern, a 16-byte table for a byte shuffle.
+alignas(16) constexpr uint8_t kPartsReadTable[16] = {kPartsRead[0], kPartsRead[1], kPartsRead[2],
+                                                     kPartsRead[3], kPartsRead[4], kPartsRead[5],
+                                                     kPartsRead[6], kPartsRead[7]};
+
+// Lanes of a mask as bits (lane l: bit l), and back.
+template <class D, class M>
+HWY_INLINE unsigned Bits(D d, M m) {
+  uint8_t b[8] = {};
+  hn::StoreMaskBits(d, m, b);
+  return static_cast<unsigned>(b[0]) | static_cast<unsigned>(b[1]) << 8;
+}
+template <class D>
+HWY_INLINE auto MaskOf(D d, unsigned bits) {
+  const uint8_t b[8] = {static_cast<uint8_t>(bits), static_cast<uint8_t>(bits >> 8)};
+  return hn::LoadMaskBits(d, b);
+}
+
+// Block b (128 bits) of the result holds lane (lane0 + 4b)'s floats q[o0], q[o0 + 1], q[o1],
+// q[o1 + 1], q = base + at[lane]: lanes lane0, lane0 + 4, ... share one vector until a
+// transpose (Transpose4) sorts the values by kind.
+template <class D>
+HWY_INLINE hn::VFromD<D> GatherPairs(D d, const float* HWY_RESTRICT base,
+                                     const int32_t* HWY_RESTRICT at, int lane0, int o0, int o1) {
+  if constexpr (hn::MaxLanes(D()) == 4) {
+    const hn::Half<D> d2;
+    const float* q = base + at[lane0];
+    return hn::Combine(d, hn::LoadU(d2, q + o1), hn::LoadU(d2, q + o0));
+  } else {
+    const hn::Half<D> dh;
+    constexpr int kBlocks = static_cast<int>(hn::MaxLanes(hn::Half<D>())) / 4;
+    return hn::Combine(d, GatherPairs(dh, base, at, lane0 + 4 * kBlocks, o0, o1),
+                       GatherPairs(dh, base, at, lane0, o0, o1));
+  }
+}
+// The same with lane (lane0 + 4b)'s four floats base[at[lane] + o ..].
+template <class D>
+HWY_INLINE hn::VFromD<D> GatherQuads(D d, const float* HWY_RESTRICT base,
+                                     const int32_t* HWY_RESTRICT at, int lane0, int o) {
+  if constexpr (hn::MaxLanes(D()) == 4) {
+    return hn::LoadU(d, base + at[lane0] + o);
+  } else {
+    const hn::Half<D> dh;
+    constexpr int kBlocks = static_cast<int>(hn::MaxLanes(hn::Half<D>())) / 4;
+    return hn::Combine(d, GatherQuads(dh, base, at, lane0 + 4 * kBlocks, o),
+                       GatherQuads(dh, base, at, lane0, o));
+  }
+}
+// Transposes the 4 × 4 floats of each 128-bit block: block b of v[i] held lane 4b + i's values
+// 0..3; afterwards block b of v[c] holds value c of lanes 4b .. 4b + 3 (lanes in order).
+HWY_INLINE void Transpose4(DF d, VF* v) {
+  const DD dd;
+  const VF t0 = hn::InterleaveLower(d, v[0], v[1]), t1 = hn::InterleaveLower(d, v[2], v[3]);
+  const VF t2 = hn::InterleaveUpper(d, v[0], v[1]), t3 = hn::InterleaveUpper(d, v[2], v[3]);
+  v[0] = hn::BitCast(d, hn::InterleaveLower(dd, hn::BitCast(dd, t0), hn::BitCast(dd, t1)));
+  v[1] = hn::BitCast(d, hn::InterleaveUpper(dd, hn::BitCast(dd, t0), hn::BitCast(dd, t1)));
+  v[2] = hn::BitCast(d, hn::InterleaveLower(dd, hn::BitCast(dd, t2), hn::BitCast(dd, t3)));
+  v[3] = hn::BitCast(d, hn::InterleaveUpper(dd, hn::BitCast(dd, t2), hn::BitCast(dd, t3)));
+}
+
+// The eight corners of every lane's sample in scalar bricks (at: each lane's base voxel):
+// c[dx + 2·dy + 4·dz].
+HWY_INLINE void ScalarCorners(DF d, const float* values, const int32_t* at, VF* c) {
+  constexpr int sy = kBrickEdge, sz = kBrickEdge * kBrickEdge;
+  for (int i = 0; i < 4; ++i) {
+    c[i] = GatherPairs(d, values, at, i, 0, sy);
+    c[4 + i] = GatherPairs(d, values, at, i, sz, sz + sy);
+  }
+  Transpose4(d, c);
+  Transpose4(d, c + 4);
+}
+// The same in bricks of four floats per voxel (RGB and luma; central differences):
+// c[ch][dx + 2·dy + 4·dz] for the channels ch < kChannels.
+template <int kChannels>
+HWY_INLINE void QuadCorners(DF d, const float* values, const int32_t* at, VF (*c)[8]) {
+  for (int corner = 0; corner < 8; ++corner) {
+    const int o =
+        4 * ((corner & 1) + kBrickEdge * ((corner >> 1 & 1) + kBrickEdge * (corner >> 2)));
+    VF v[4];
+    for (int i = 0; i < 4; ++i) v[i] = GatherQuads(d, values, at, i, o);
+    Transpose4(d, v);
+    for (int ch = 0; ch < kChannels; ++ch) c[ch][corner] = v[ch];
+  }
+}
+
+HWY_INLINE VF Lerp(VF a, VF b, VF f) {
+  return hn::Add(a, hn::Mul(hn::Sub(b, a), f));
+}
+// kernels::Trilinear on every lane.
+HWY_INLINE VF Trilinear(const VF* c, VF fx, VF fy, VF fz) {
+  const VF c00 = Lerp(c[0], c[1], fx), c10 = Lerp(c[2], c[3], fx);
+  const VF c01 = Lerp(c[4], c[5], fx), c11 = Lerp(c[6], c[7], fx);
+  return Lerp(Lerp(c00, c10, fy), Lerp(c01, c11, fy), fz);
+}
+
+// kernels::TableRgba's records on every lane (idx8: entry index · 8, tf: fraction) → r, g, b, α.
+HWY_INLINE void TableRgba(DF d, const RgbaStep* steps, const int32_t* idx8, VF tf, VF* rgba) {
+  const float* base = &steps[0].lo.r;
+  rgba[0] = hn::Add(GatherQuads(d, base, idx8, 0, 0),
+                    hn::Mul(GatherQuads(d, base, idx8, 0, 4), hn::Broadcast<0>(tf)));
+  rgba[1] = hn::Add(GatherQuads(d, base, idx8, 1, 0),
+                    hn::Mul(GatherQuads(d, base, idx8, 1, 4), hn::Broadcast<1>(tf)));
+  rgba[2] = hn::Add(GatherQuads(d, base, idx8, 2, 0),
+                    hn::Mul(GatherQuads(d, base, idx8, 2, 4), hn::Broadcast<2>(tf)));
+  rgba[3] = hn::Add(GatherQuads(d, base, idx8, 3, 0),
+                    hn::Mul(GatherQuads(d, base, idx8, 3, 4), hn::Broadcast<3>(tf)));
+  Transpose4(d, rgba);
+}
+
+// kernels::Clamp01 on every lane.
+HWY_INLINE VF Clamp01(DF d, VF v) {
+  const VF zero = hn::Zero(d), one = hn::Set(d, 1.0f);
+  return hn::IfThenElse(hn::Lt(v, zero), zero, hn::IfThenElse(hn::Lt(one, v), one, v));
+}
+
+// kernels::Power on every lane.
+HWY_INLINE VF Power(DF d, VF x, const kernels::ShadingTerms& s) {
+  if (!s.integer_power) {
+    HWY_ALIGN float lanes[kL];
+    hn::Store(x, d, lanes);
+    for (float& v : lanes) v = std::pow(v, s.shininess);
+    return hn::Load(d, lanes);
+  }
+  VF result = hn::Set(d, 1.0f), base = x;
+  for (unsigned e = s.power; e; e >>= 1) {
+    if (e & 1) result = hn::Mul(result, base);
+    base = hn::Mul(base, base);
+  }
+  return result;
+}
+
+// kernels::GradientToWorld and kernels::Shade on the lanes of `shade`; the others keep rgb.
+HWY_INLINE void Shade(DF d, const MarchContext& m, const VF* g, const VF* dir, hn::Mask<DF> shade,
+                      VF* rgb) {
+  const auto& mat = m.gradient_matrix;
+  VF w[3];
+  for (int i = 0; i < 3; ++i)
+    w[i] = hn::Add(
+        hn::Add(hn::Mul(hn::Set(d, mat[3 * i]), g[0]), hn::Mul(hn::Set(d, mat[3 * i + 1]), g[1])),
+        hn::Mul(hn::Set(d, mat[3 * i + 2]), g[2]));
+  const VF len =
+      hn::Sqrt(hn::Add(hn::Add(hn::Mul(w[0], w[0]), hn::Mul(w[1], w[1])), hn::Mul(w[2], w[2])));
+  shade = hn::And(shade, hn::And(hn::Gt(len, hn::Zero(d)), hn::Le(len, hn::Set(d, FLT_MAX))));
+  const VF ndotl = hn::Abs(hn::Div(
+      hn::Add(hn::Add(hn::Mul(w[0], dir[0]), hn::Mul(w[1], dir[1])), hn::Mul(w[2], dir[2])), len));
+  const kernels::ShadingTerms& s = m.shading;
+  const VF diffuse = hn::Add(hn::Set(d, s.ambient), hn::Mul(hn::Set(d, s.diffuse), ndotl));
+  const VF spec = hn::Mul(hn::Set(d, s.specular), Power(d, ndotl, s));
+  for (int c = 0; c < 3; ++c)
+    rgb[c] = hn::IfThenElse(shade, Clamp01(d, hn::Add(hn::Mul(rgb[c], diffuse), spec)), rgb[c]);
+}
+
+// One packet of kL rays: the one-ray march's operations on every lane (ray_march.cpp).
+template <int kVpv, bool kShade>
+void RenderPacket(MarchContext& m, const PacketRect& r) {
+  const DF df;
+  const DI di;
+  const DD dd;
+  const DHI dhi;
+  const DHF dhf;
+  const DU8 du8;
+  PacketLanes<kL> p;
+  if (!StartLanes(m, &p, r)) return MarchRaysOfPacket<kL>(m, r);
+  const float* values = m.bricks.values();
+  const BakedTransferFunction::View& table = m.table;
+  const bool track = !m.visible.empty();
+  const VD zero_d = hn::Zero(dd);
+  VD top_d[3];
+  VI cur[3];  // per axis, the lanes' current cells (−1: none)
+  for (int a = 0; a < 3; ++a) {
+    top_d[a] = hn::Set(dd, m.top[a]);
+    cur[a] = hn::Set(di, -1);
+  }
+  VF acc_r = hn::Zero(df), acc_g = acc_r, acc_b = acc_r, acc_a = acc_r;
+  const VF one = hn::Set(df, 1.0f), ert_v = hn::Set(df, m.ert);
+  const VF vmin_v = hn::Set(df, table.vmin_f), inv_v = hn::Set(df, table.inv_width);
+  const VF entries_f = hn::Set(df, table.entries_f);
+  const VI entries_max = hn::Set(di, table.entries - 1),
+           below_clear = hn::Set(di, m.clear_entries - 1);
+  const VI three = hn::Set(di, 3), low_byte = hn::Set(di, 0xFF);
+  const auto parts_read = hn::LoadDup128(du8, kPartsReadTable);
+  const VI zero_voxel = hn::Set(di, static_cast<int32_t>(Bricks::ZeroSlot() * kBrickVoxels));
+  VF dir[3];
+  for (int a = 0; a < 3; ++a) dir[a] = hn::Load(df, p.dir[a]);
+  VI parts_v = hn::Load(di, p.parts), brick_v = hn::Load(di, p.brick);
+  VI next_v = hn::Load(di, p.next), last_v = hn::Load(di, p.last);
+  HWY_ALIGN int32_t base[3][kL];
+  HWY_ALIGN int32_t at[kL];
+  for (;;) {
+    // Lanes with next ≤ k ≤ last take sample k.
+    const VI k_v = hn::Set(di, p.k);
+    p.act = Bits(di, hn::Not(hn::Or(hn::Gt(k_v, last_v), hn::Gt(next_v, k_v))));
+    if (!p.act) {
+      if (!ResumeLanes(&p)) break;
+      continue;
+    }
+    // Coordinates of sample k (kernels::Split3), half the lanes per vector of doubles.
+    const VD kd = hn::Set(dd, static_cast<double>(p.Absolute(p.k)));
+    VI base_v[3];
+    VF frac_v[3];
+    for (int a = 0; a < 3; ++a) {
+      VD lo = hn::Add(hn::Load(dd, p.q0[a]), hn::Mul(kd, hn::Load(dd, p.dq[a])));
+      VD hi = hn::Add(hn::Load(dd, p.q0[a] + kL / 2), hn::Mul(kd, hn::Load(dd, p.dq[a] + kL / 2)));
+      lo = hn::Min(top_d[a], hn::Max(zero_d, lo));
+      hi = hn::Min(top_d[a], hn::Max(zero_d, hi));
+      const auto ilo = hn::DemoteTo(dhi, lo), ihi = hn::DemoteTo(dhi, hi);
+      base_v[a] = hn::Combine(di, ihi, ilo);
+      frac_v[a] = hn::Combine(df, hn::DemoteTo(dhf, hn::Sub(hi, hn::PromoteTo(dd, ihi))),
+                              hn::DemoteTo(dhf, hn::Sub(lo, hn::PromoteTo(dd, ilo))));
+    }
+    const auto same = hn::And(hn::And(hn::Eq(hn::ShiftRight<2>(base_v[0]), cur[0]),
+                                      hn::Eq(hn::ShiftRight<2>(base_v[1]), cur[1])),
+                              hn::Eq(hn::ShiftRight<2>(base_v[2]), cur[2]));
+    bool stored_base = false;
+    if (const unsigned changed = ~Bits(di, same) & p.act) {
+      for (int a = 0; a < 3; ++a) hn::Store(base_v[a], di, base[a]);
+      stored_base = true;
+      const unsigned entered = EnterCells(m, &p, changed, base);
+      const auto em = MaskOf(di, entered);
+      for (int a = 0; a < 3; ++a) cur[a] = hn::IfThenElse(em, hn::ShiftRight<2>(base_v[a]), cur[a]);
+      brick_v = hn::Load(di, p.brick);
+      parts_v = hn::Load(di, p.parts);
+      if (changed & ~entered) next_v = hn::Load(di, p.next);  // skips moved their next
+      if (!p.act) continue;
+    }
+    p.samples += static_cast<uint64_t>(std::popcount(p.act));
+    const auto taking_i = MaskOf(di, p.act);
+    const VI ox = hn::And(base_v[0], three), oy = hn::And(base_v[1], three),
+             oz = hn::And(base_v[2], three);
+    if (kVpv == 1 && (p.act & ~p.whole)) {
+      // Lanes with a brick that misses parts: the parts each reads (kPartsRead of its pattern,
+      // by a byte shuffle) against those it holds.
+      const VI pattern = hn::Or(hn::IfThenElseZero(hn::Eq(ox, three), hn::Set(di, 1)),
+                                hn::Or(hn::IfThenElseZero(hn::Eq(oy, three), hn::Set(di, 2)),
+                                       hn::IfThenElseZero(hn::Eq(oz, three), hn::Set(di, 4))));
+      const VI reads = hn::BitCast(di, hn::TableLookupBytes(parts_read, hn::BitCast(du8, pattern)));
+      const VI missing = hn::And(hn::AndNot(parts_v, reads), low_byte);
+      if (const unsigned lanes = Bits(di, hn::And(taking_i, hn::Ne(missing, hn::Zero(di))))) {
+        if (!stored_base)
+          for (int a = 0; a < 3; ++a) hn::Store(base_v[a], di, base[a]);
+        stored_base = true;
+        FillLaneParts(m, &p, lanes, base);
+        parts_v = hn::Load(di, p.parts);
+      }
+    }
+    // Each lane's base voxel: brick + (bx & 3) + 5·((by & 3) + 5·(bz & 3)).
+    const VI yz = hn::Add(oy, hn::Add(hn::ShiftLeft<2>(oz), oz));
+    const VI voxel = hn::Add(brick_v, hn::Add(ox, hn::Add(hn::ShiftLeft<2>(yz), yz)));
+    hn::Store(kVpv == 4 ? hn::ShiftLeft<2>(voxel) : voxel, di, at);
+    VF cr, cg, cb, value;
+    VF quad[4][8];
+    if constexpr (kVpv == 1) {
+      VF c[8];
+      ScalarCorners(df, values, at, c);
+      value = Trilinear(c, frac_v[0], frac_v[1], frac_v[2]);
+    } else {
+      QuadCorners<4>(df, values, at, quad);
+      value = Trilinear(quad[3], frac_v[0], frac_v[1], frac_v[2]);
+    }
+    // The table's Position and entry (BakedTransferFunction::View), lane by lane the same.
+    VF pos = hn::Mul(hn::Sub(value, vmin_v), inv_v);
+    pos = hn::IfThenElseZero(hn::Ge(pos, hn::Zero(df)), pos);  // !(p >= 0) → 0, NaN too
+    pos = hn::Min(entries_f, pos);
+    const VI idx = hn::Min(hn::ConvertTo(di, pos), entries_max);
+    // Every lane taking the sample at an entry below clear_entries: α = 0 exactly, so the
+    // composite would leave every sum as it is.
+    if (!(Bits(di, hn::Gt(idx, below_clear)) & p.act)) {
+      ++p.k;
+      continue;
+    }
+    hn::Store(hn::ShiftLeft<3>(idx), di, at);  // RgbaStep records of 8 floats
+    VF rgba[4];
+    TableRgba(df, table.steps, at, hn::Sub(pos, hn::ConvertTo(df, idx)), rgba);
+    cr = rgba[0];
+    cg = rgba[1];
+    cb = rgba[2];
+    const VF ca = rgba[3];
+    if constexpr (kVpv == 4) {
+      const VF inv255 = hn::Set(df, 1.0f / 255.0f);
+      cr = hn::Mul(Trilinear(quad[0], frac_v[0], frac_v[1], frac_v[2]), inv255);
+      cg = hn::Mul(Trilinear(quad[1], frac_v[0], frac_v[1], frac_v[2]), inv255);
+      cb = hn::Mul(Trilinear(quad[2], frac_v[0], frac_v[1], frac_v[2]), inv255);
+    }
+    const auto taking = hn::RebindMask(df, taking_i);
+    if (kShade || track) {
+      if (const unsigned seen = Bits(df, hn::And(taking, hn::Gt(ca, hn::Zero(df))))) {
+        if (!stored_base)
+          for (int a = 0; a < 3; ++a) hn::Store(base_v[a], di, base[a]);
+        if (track) MarkLanesVisible(m, seen, base);
+        if constexpr (kShade) {
+          // The lanes' gradients: their bricks' central differences, interpolated with the
+          // sample's own weights; lanes needing none read the zero brick's.
+          if (const unsigned missing = seen & ~p.gradients) FillLaneGradients(m, &p, missing, base);
+          const auto need = MaskOf(di, seen);
+          const VI off = hn::Sub(voxel, brick_v);
+          hn::Store(hn::ShiftLeft<2>(hn::IfThenElse(need, voxel, hn::Add(zero_voxel, off))), di,
+                    at);
+          VF g[3][8];
+          QuadCorners<3>(df, m.bricks.gradients(), at, g);
+          VF gq[3];
+          for (int c = 0; c < 3; ++c) gq[c] = Trilinear(g[c], frac_v[0], frac_v[1], frac_v[2]);
+          VF rgb[3] = {cr, cg, cb};
+          Shade(df, m, gq, dir, hn::RebindMask(df, need), rgb);
+          cr = rgb[0];
+          cg = rgb[1];
+          cb = rgb[2];
+        }
+      }
+    }
+    // Composite (w = 0 on idle lanes leaves their sums as they are).
+    const VF w = hn::IfThenElseZero(taking, hn::Mul(hn::Sub(one, acc_a), ca));
+    acc_r = hn::Add(acc_r, hn::Mul(w, cr));
+    acc_g = hn::Add(acc_g, hn::Mul(w, cg));
+    acc_b = hn::Add(acc_b, hn::Mul(w, cb));
+    acc_a = hn::Add(acc_a, w);
+    if (const unsigned stop = Bits(df, hn::And(taking, hn::Ge(acc_a, ert_v)))) {
+      StopLanes(m, &p, stop);
+      last_v = hn::Load(di, p.last);
+    }
+    ++p.k;
+  }
+  HWY_ALIGN float sums[4][kL];
+  hn::Store(acc_r, df, sums[0]);
+  hn::Store(acc_g, df, sums[1]);
+  hn::Store(acc_b, df, sums[2]);
+  hn::Store(acc_a, df, sums[3]);
+  FinishLanes(m, p, sums, r);
+}
+
+}  // namespace
+
+PacketKernel KernelFor(int values_per_voxel, bool shade) {
+  PacketKernel k;
+  k.lanes = kL;
+  k.pixels_high = kL >= 16 ? 4 : 2;  // compact packets: their rays stay together
+  k.pixels_wide = kL / k.pixels_high;
+  if (values_per_voxel == 1)
+    k.render = shade ? &RenderPacket<1, true> : &RenderPacket<1, false>;
+  else
+    k.render = shade ? &RenderPacket<4, true> : &RenderPacket<4, false>;
+  k.target = hwy::TargetName(HWY_TARGET);
+  return k;
+}
+
+}  // namespace HWY_NAMESPACE
+}  // namespace zc::render
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace zc::render {
+
+HWY_EXPORT(KernelFor);
+
+PacketKernel ChoosePacketKernel(int values_per_voxel, bool shade) {
+  return HWY_DYNAMIC_DISPATCH(KernelFor)(values_per_voxel, shade);
+}
+
+std::vector<int64_t> PacketKernelTargets() {
+  return hwy::SupportedAndGeneratedTargets();
+}
+
+const char* PacketKernelTargetName(int64_t target) {
+  return hwy::TargetName(target);
+}
+
+ScopedPacketTargetForTesting::ScopedPacketTargetForTesting(int64_t target) {
+  hwy::SetSupportedTargetsForTest(target);
+}
+ScopedPacketTargetForTesting::~ScopedPacketTargetForTesting() {
+  hwy::SetSupportedTargetsForTest(0);
+}
+
+}  // namespace zc::render
+#endif  // HWY_ONCE
