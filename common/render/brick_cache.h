@@ -24,7 +24,7 @@ class VolumeSource;
 
 constexpr int kBrickEdge = 5;
 constexpr int kBrickVoxels = kBrickEdge * kBrickEdge * kBrickEdge;
-constexpr int kGradientStride = 4;  // per voxel: the differences along x, y, z, then 0
+constexpr int kGradientStride = 3;  // per voxel: the differences along x, y and z
 
 // A sample whose base voxel sits at local index 3 on the axes of pattern
 // P = (lx = 3) + 2·(ly = 3) + 4·(lz = 3) reads the parts q ⊆ P: kPartsRead[P].
@@ -43,7 +43,8 @@ struct BrickCache {
   std::vector<uint8_t> parts;  // per slot: its parts holding values
   LargeBuffer<char> values;    // floats: slots × 125 × values per voxel
   // Per slot, the cell whose central differences it holds (−1 = none), and the differences:
-  // slots × 125 × kGradientStride floats. Allocated by the first shaded frame.
+  // slots × 125 × kGradientStride floats and one more (a vector load of the last voxel's
+  // three reads four). Allocated by the first shaded frame.
   std::vector<int64_t> gradient_keys;
   LargeBuffer<char> gradients;
 };

@@ -121,13 +121,13 @@ HWY_INLINE void ScalarCorners(DF d, const float* values, const int32_t* at, VF* 
   Transpose4(d, c);
   Transpose4(d, c + 4);
 }
-// The same in bricks of four floats per voxel (RGB and luma; central differences):
-// c[ch][dx + 2·dy + 4·dz] for the channels ch < kChannels.
-template <int kChannels>
+// The same in bricks of kStride floats per voxel (4: RGB and luma; 3: central differences),
+// loaded four at a time: c[ch][dx + 2·dy + 4·dz] for the channels ch < kChannels.
+template <int kStride, int kChannels>
 HWY_INLINE void QuadCorners(DF d, const float* values, const int32_t* at, VF (*c)[8]) {
   for (int corner = 0; corner < 8; ++corner) {
     const int o =
-        4 * ((corner & 1) + kBrickEdge * ((corner >> 1 & 1) + kBrickEdge * (corner >> 2)));
+        kStride * ((corner & 1) + kBrickEdge * ((corner >> 1 & 1) + kBrickEdge * (corner >> 2)));
     VF v[4];
     for (int i = 0; i < 4; ++i) v[i] = GatherQuads(d, values, at, i, o);
     Transpose4(d, v);
@@ -202,6 +202,120 @@ HWY_INLINE void Shade(DF d, const MarchContext& m, const VF* g, const VF* dir, h
     rgb[c] = hn::IfThenElse(shade, Clamp01(d, hn::Add(hn::Mul(rgb[c], diffuse), spec)), rgb[c]);
 }
 
+constexpr int kHalf = kL / 2;  // lanes per vector of doubles
+
+// SampleIndexRange of the lanes' rays: per axis the slab guesses and FirstTrue's first check
+// (the guess's predicate true, the one before false) in vectors, half the lanes per vector of
+// doubles (indices below 2^52 are exact in them); a ray whose guess fails a check takes
+// SampleIndexRange itself. The same ranges (SampleIndexRange's for every ray).
+HWY_INLINE void SampleRanges(const MarchContext& m, const PacketLanes<kL>& p, unsigned has,
+                             const Ray* rays, SampleRange* range) {
+  const DD dd;
+  const VD delta = hn::Set(dd, m.delta), zero = hn::Zero(dd), one = hn::Set(dd, 1.0);
+  const VD kmax = hn::Set(dd, static_cast<double>(int64_t{1} << 52));
+  // ClampIndexGuess of integral guesses: !(g > 0) → 0 (NaN too), g ≥ 2^52 → 2^52.
+  const auto clamp = [&](VD g) { return hn::IfThenElseZero(hn::Gt(g, zero), hn::Min(g, kmax)); };
+  for (int h = 0; h < 2; ++h) {
+    VD first = zero, last = kmax;
+    auto fail = hn::Lt(one, zero), empty = fail;
+    for (int i = 0; i < 3; ++i) {
+      const VD o = hn::Load(dd, p.origin[i] + h * kHalf), w = hn::Load(dd, p.dir_d[i] + h * kHalf);
+      const VD lo = hn::Set(dd, m.box_min[i]), hi = hn::Set(dd, m.box_max[i]);
+      const auto up = hn::Gt(w, zero), still = hn::Eq(w, zero), moving = hn::Not(still);
+      const auto down = hn::Not(up);
+      // w == 0: every sample sits at o.
+      empty = hn::Or(empty, hn::AndNot(hn::And(hn::Ge(o, lo), hn::Le(o, hi)), still));
+      const auto coord = [&](VD k) { return hn::Add(o, hn::Mul(w, hn::Mul(k, delta))); };
+      const auto entered = [&](VD k) {
+        const VD c = coord(k);
+        return hn::Or(hn::And(up, hn::Ge(c, lo)), hn::And(down, hn::Le(c, hi)));
+      };
+      const auto exited = [&](VD k) {
+        const VD c = coord(k);
+        return hn::Or(hn::And(up, hn::Gt(c, hi)), hn::And(down, hn::Lt(c, lo)));
+      };
+      const VD inv = hn::Div(one, hn::Mul(w, delta));
+      const VD g1 = clamp(hn::Ceil(hn::Mul(hn::Sub(hn::IfThenElse(up, lo, hi), o), inv)));
+      const VD g2 =
+          clamp(hn::Add(hn::Floor(hn::Mul(hn::Sub(hn::IfThenElse(up, hi, lo), o), inv)), one));
+      const auto ok1 =
+          hn::And(entered(g1), hn::Or(hn::Eq(g1, zero), hn::Not(entered(hn::Sub(g1, one)))));
+      const auto ok2 =
+          hn::And(exited(g2), hn::Or(hn::Eq(g2, zero), hn::Not(exited(hn::Sub(g2, one)))));
+      fail = hn::Or(fail, hn::AndNot(hn::And(ok1, ok2), moving));
+      first = hn::IfThenElse(moving, hn::Max(first, g1), first);
+      last = hn::IfThenElse(moving, hn::Min(last, hn::Sub(g2, one)), last);
+    }
+    HWY_ALIGN double f[kHalf], l8[kHalf];
+    hn::Store(first, dd, f);
+    hn::Store(last, dd, l8);
+    const unsigned failed = Bits(dd, fail), none = Bits(dd, empty);
+    for (int j = 0; j < kHalf; ++j) {
+      const int l = h * kHalf + j;
+      if (!(has >> l & 1))
+        range[l] = {};
+      else if (failed >> j & 1)
+        range[l] = SampleIndexRange(rays[l], m.box_min, m.box_max, m.delta);
+      else if ((none >> j & 1) || f[j] > l8[j])
+        range[l] = {};
+      else
+        range[l] = {static_cast<int64_t>(f[j]), static_cast<int64_t>(l8[j])};
+    }
+  }
+}
+
+// Whether the base voxels of samples kk (lanes h·kHalf ..) lie in the lazy lanes' regions:
+// kernels::Split3's coordinates per lane.
+HWY_INLINE auto InsideRegions(const MarchContext& m, const PacketLanes<kL>& p, int h, VD kk) {
+  const DD dd;
+  const DHI dhi;
+  auto in = hn::Eq(kk, kk);
+  for (int a = 0; a < 3; ++a) {
+    VD q =
+        hn::Add(hn::Load(dd, p.q0[a] + h * kHalf), hn::Mul(kk, hn::Load(dd, p.dq[a] + h * kHalf)));
+    q = hn::Min(hn::Set(dd, m.top[a]), hn::Max(hn::Zero(dd), q));
+    const VD b = hn::PromoteTo(dd, hn::DemoteTo(dhi, q));
+    in = hn::And(in, hn::Ge(b, hn::PromoteTo(dd, hn::Load(dhi, p.skip_lo[a] + h * kHalf))));
+    in = hn::And(in, hn::Lt(b, hn::PromoteTo(dd, hn::Load(dhi, p.skip_hi[a] + h * kHalf))));
+  }
+  return in;
+}
+
+// Where the lazy lanes' skips end (RegionEnd's guess from the region's faces and its check:
+// the guess's sample inside, the next outside or past the ray's last), for all lanes at once;
+// a lane whose guess fails the check takes RegionEnd itself (EndLazySkips).
+HWY_INLINE void EndSkips(MarchContext& m, PacketLanes<kL>* p) {
+  const DD dd;
+  const DHI dhi;
+  const VD k = hn::Set(dd, static_cast<double>(p->Absolute(p->k)));
+  const VD k0 = hn::Set(dd, static_cast<double>(p->k0)), zero = hn::Zero(dd);
+  const VD one = hn::Set(dd, 1.0);
+  HWY_ALIGN double ends[kL];
+  unsigned exact = 0;
+  for (int h = 0; h < 2; ++h) {
+    const VD last = hn::Add(k0, hn::PromoteTo(dd, hn::Load(dhi, p->last + h * kHalf)));
+    VD cross = last;
+    for (int a = 0; a < 3; ++a) {
+      const VD d = hn::Load(dd, p->dq[a] + h * kHalf), q0 = hn::Load(dd, p->q0[a] + h * kHalf);
+      const VD inv = hn::Load(dd, p->idq[a] + h * kHalf);
+      const VD lo = hn::PromoteTo(dd, hn::Load(dhi, p->skip_lo[a] + h * kHalf));
+      const VD hi = hn::PromoteTo(dd, hn::Load(dhi, p->skip_hi[a] + h * kHalf));
+      const auto up = hn::And(hn::Gt(d, zero), hn::Le(hi, hn::Set(dd, m.top[a])));
+      const auto down = hn::And(hn::Lt(d, zero), hn::Gt(lo, zero));
+      cross = hn::IfThenElse(up, hn::Min(cross, hn::Mul(hn::Sub(hi, q0), inv)), cross);
+      cross = hn::IfThenElse(down, hn::Min(cross, hn::Mul(hn::Sub(lo, q0), inv)), cross);
+    }
+    cross = hn::Floor(cross);
+    const VD g = hn::IfThenElse(hn::Ge(cross, k), cross, k);
+    const auto ok =
+        hn::And(InsideRegions(m, *p, h, g),
+                hn::Or(hn::Eq(g, last), hn::Not(InsideRegions(m, *p, h, hn::Add(g, one)))));
+    hn::Store(g, dd, ends + h * kHalf);
+    exact |= Bits(dd, ok) << (h * kHalf);
+  }
+  EndLazySkips(m, p, ends, exact);
+}
+
 // One packet of kL rays: the one-ray march's operations on every lane (ray_march.cpp).
 template <int kVpv, bool kShade>
 void RenderPacket(MarchContext& m, const PacketRect& r) {
@@ -212,7 +326,12 @@ void RenderPacket(MarchContext& m, const PacketRect& r) {
   const DHF dhf;
   const DU8 du8;
   PacketLanes<kL> p;
-  if (!StartLanes(m, &p, r)) return MarchRaysOfPacket<kL>(m, r);
+  {
+    Ray rays[kL];
+    SampleRange range[kL];
+    SampleRanges(m, p, PrepareLanes(m, &p, r, rays), rays, range);
+    if (!StartLanes(&p, range)) return MarchRaysOfPacket<kL>(m, r);
+  }
   const float* values = m.bricks.values();
   const BakedTransferFunction::View& table = m.table;
   const bool track = !m.visible.empty();
@@ -236,13 +355,17 @@ void RenderPacket(MarchContext& m, const PacketRect& r) {
   for (int a = 0; a < 3; ++a) dir[a] = hn::Load(df, p.dir[a]);
   VI parts_v = hn::Load(di, p.parts), brick_v = hn::Load(di, p.brick);
   VI next_v = hn::Load(di, p.next), last_v = hn::Load(di, p.last);
+  VI skip_lo[3], skip_hi[3];  // the lazy lanes' regions
+  for (int a = 0; a < 3; ++a) skip_lo[a] = skip_hi[a] = hn::Zero(di);
   HWY_ALIGN int32_t base[3][kL];
   HWY_ALIGN int32_t at[kL];
   for (;;) {
     // Lanes with next ≤ k ≤ last take sample k.
     const VI k_v = hn::Set(di, p.k);
-    p.act = Bits(di, hn::Not(hn::Or(hn::Gt(k_v, last_v), hn::Gt(next_v, k_v))));
+    const auto in_range = hn::Not(hn::Or(hn::Gt(k_v, last_v), hn::Gt(next_v, k_v)));
+    p.act = Bits(di, in_range);
     if (!p.act) {
+      p.lazy = 0;
       if (!ResumeLanes(&p)) break;
       continue;
     }
@@ -260,6 +383,14 @@ void RenderPacket(MarchContext& m, const PacketRect& r) {
       frac_v[a] = hn::Combine(df, hn::DemoteTo(dhf, hn::Sub(hi, hn::PromoteTo(dd, ihi))),
                               hn::DemoteTo(dhf, hn::Sub(lo, hn::PromoteTo(dd, ilo))));
     }
+    if (p.lazy) {  // the lazy lanes still inside their regions skip on
+      auto inside = hn::And(MaskOf(di, p.lazy), in_range);
+      for (int a = 0; a < 3; ++a)
+        inside = hn::And(
+            inside, hn::And(hn::Not(hn::Lt(base_v[a], skip_lo[a])), hn::Lt(base_v[a], skip_hi[a])));
+      p.lazy = Bits(di, inside);
+      p.act &= ~p.lazy;
+    }
     const auto same = hn::And(hn::And(hn::Eq(hn::ShiftRight<2>(base_v[0]), cur[0]),
                                       hn::Eq(hn::ShiftRight<2>(base_v[1]), cur[1])),
                               hn::Eq(hn::ShiftRight<2>(base_v[2]), cur[2]));
@@ -272,9 +403,19 @@ void RenderPacket(MarchContext& m, const PacketRect& r) {
       for (int a = 0; a < 3; ++a) cur[a] = hn::IfThenElse(em, hn::ShiftRight<2>(base_v[a]), cur[a]);
       brick_v = hn::Load(di, p.brick);
       parts_v = hn::Load(di, p.parts);
-      if (changed & ~entered) next_v = hn::Load(di, p.next);  // skips moved their next
-      if (!p.act) continue;
+      if (changed & ~entered)  // lazy from here
+        for (int a = 0; a < 3; ++a) {
+          skip_lo[a] = hn::Load(di, p.skip_lo[a]);
+          skip_hi[a] = hn::Load(di, p.skip_hi[a]);
+        }
     }
+    if (!p.act) {  // every lane in range skips: their skips end, on to the next sample taken
+      EndSkips(m, &p);
+      next_v = hn::Load(di, p.next);
+      if (!ResumeLanes(&p)) break;
+      continue;
+    }
+    p.skipped += static_cast<uint64_t>(std::popcount(p.lazy));  // they skip sample k
     p.samples += static_cast<uint64_t>(std::popcount(p.act));
     const auto taking_i = MaskOf(di, p.act);
     const VI ox = hn::And(base_v[0], three), oy = hn::And(base_v[1], three),
@@ -306,7 +447,7 @@ void RenderPacket(MarchContext& m, const PacketRect& r) {
       ScalarCorners(df, values, at, c);
       value = Trilinear(c, frac_v[0], frac_v[1], frac_v[2]);
     } else {
-      QuadCorners<4>(df, values, at, quad);
+      QuadCorners<4, 4>(df, values, at, quad);
       value = Trilinear(quad[3], frac_v[0], frac_v[1], frac_v[2]);
     }
     // The table's Position and entry (BakedTransferFunction::View), lane by lane the same.
@@ -345,10 +486,10 @@ void RenderPacket(MarchContext& m, const PacketRect& r) {
           if (const unsigned missing = seen & ~p.gradients) FillLaneGradients(m, &p, missing, base);
           const auto need = MaskOf(di, seen);
           const VI off = hn::Sub(voxel, brick_v);
-          hn::Store(hn::ShiftLeft<2>(hn::IfThenElse(need, voxel, hn::Add(zero_voxel, off))), di,
-                    at);
+          const VI g_voxel = hn::IfThenElse(need, voxel, hn::Add(zero_voxel, off));
+          hn::Store(hn::Add(hn::ShiftLeft<1>(g_voxel), g_voxel), di, at);  // 3 floats each
           VF g[3][8];
-          QuadCorners<3>(df, m.bricks.gradients(), at, g);
+          QuadCorners<kGradientStride, 3>(df, m.bricks.gradients(), at, g);
           VF gq[3];
           for (int c = 0; c < 3; ++c) gq[c] = Trilinear(g[c], frac_v[0], frac_v[1], frac_v[2]);
           VF rgb[3] = {cr, cg, cb};

@@ -28,44 +28,60 @@ struct PacketLanes {
   // values are finite, and even a NaN or infinity would give a finite table position).
   alignas(64) int32_t brick[L];
   alignas(64) int32_t parts[L];  // the parts of the lane's brick holding values
-  alignas(64) float dir[3][L];   // the rays' directions in float (shading)
-  size_t slot[L];                // the brick slot each lane reads
-  unsigned act = 0;              // lanes taking sample k
-  unsigned whole = 0;            // lanes whose brick holds every part: nothing to check
-  unsigned gradients = 0;        // lanes whose brick's central differences are computed
+  alignas(64) double idq[3][L];  // rc's inv_dq by axis (where a skip ends, as a guess)
+  alignas(64) double origin[3][L], dir_d[3][L];  // the rays by axis (their sample ranges)
+  alignas(64) float dir[3][L];                   // the rays' directions in float (shading)
+  // Lazy skips: lanes `lazy` skip while their base voxel stays in the invisible region
+  // [skip_lo, skip_hi) they entered, which each step's own coordinates tell, instead of
+  // searching for its end at once; the search runs when no lane takes a sample (the packet
+  // then jumps ahead), for all lanes together. The same samples, skips and counts.
+  alignas(64) int32_t skip_lo[3][L], skip_hi[3][L];
+  unsigned lazy = 0;
+  size_t slot[L];          // the brick slot each lane reads
+  unsigned act = 0;        // lanes taking sample k
+  unsigned whole = 0;      // lanes whose brick holds every part: nothing to check
+  unsigned gradients = 0;  // lanes whose brick's central differences are computed
   int64_t k0 = 0;
   int32_t k = 0;  // relative to k0
   uint64_t samples = 0, skipped = 0;
   int64_t Absolute(int32_t rel) const { return k0 + rel; }
 };
 
-// The lanes' rays and ranges. False when a lane's range does not fit the 32-bit relative
-// indices (2^31 samples on one ray): the caller then traces the rays one by one.
+// The lanes' rays: lane l is the packet's pixel l, an unused lane lane 0's ray (a packet's
+// first pixel is always in the tile: finite coordinates, never taken). Returns the lanes with
+// a pixel.
 template <int L>
-bool StartLanes(MarchContext& m, PacketLanes<L>* p, const PacketRect& r) {
-  SampleRange range[L];
-  // An unused lane gets lane 0's ray (a packet's first pixel is always in the tile): finite
-  // coordinates, never taken.
-  Ray rays[L];
-  for (int l = 0; l < L; ++l) {
-    const int src = r.Has(l) ? l : 0;
-    rays[l] = m.camera.PixelRay(r.X(src), r.Y(src));
-    range[l] = r.Has(l) ? SampleIndexRange(rays[l], m.box_min, m.box_max, m.delta) : SampleRange{};
-  }
-  int64_t k0 = INT64_MAX;
+unsigned PrepareLanes(MarchContext& m, PacketLanes<L>* p, const PacketRect& r, Ray* rays) {
+  unsigned has = 0;
   const int32_t zero_brick = static_cast<int32_t>(Bricks::ZeroSlot() * kBrickVoxels);
   for (int l = 0; l < L; ++l) {
+    if (r.Has(l)) has |= 1u << l;
+    const int src = r.Has(l) ? l : 0;
+    rays[l] = m.camera.PixelRay(r.X(src), r.Y(src));
     p->rc[l] = m.frame.CoordsOf(rays[l]);
-    if (range[l].first <= range[l].last) k0 = std::min(k0, range[l].first);
     for (int a = 0; a < 3; ++a) {
       p->q0[a][l] = p->rc[l].q0[a];
       p->dq[a][l] = p->rc[l].dq[a];
+      p->idq[a][l] = p->rc[l].inv_dq[a];
+      p->origin[a][l] = rays[l].origin[a];
+      p->dir_d[a][l] = rays[l].dir[a];
       p->dir[a][l] = static_cast<float>(rays[l].dir[a]);
     }
     p->brick[l] = zero_brick;
     p->parts[l] = kAllParts;
     p->slot[l] = SIZE_MAX;
   }
+  return has;
+}
+
+// The lanes' sample ranges (SampleIndexRange of their rays; empty for unused lanes). False
+// when a lane's range does not fit the 32-bit relative indices (2^31 samples on one ray): the
+// caller then traces the rays one by one.
+template <int L>
+bool StartLanes(PacketLanes<L>* p, const SampleRange* range) {
+  int64_t k0 = INT64_MAX;
+  for (int l = 0; l < L; ++l)
+    if (range[l].first <= range[l].last) k0 = std::min(k0, range[l].first);
   if (k0 == INT64_MAX) k0 = 0;
   p->k0 = k0;
   const int64_t span = PacketIndexSpan();
@@ -79,6 +95,7 @@ bool StartLanes(MarchContext& m, PacketLanes<L>* p, const PacketRect& r) {
   }
   p->k = 0;
   p->whole = p->gradients = (1u << L) - 1;
+  p->lazy = 0;
   return true;
 }
 
@@ -108,9 +125,8 @@ size_t LaneBrick(MarchContext& m, PacketLanes<L>* p, int l, int64_t key, int64_t
 }
 
 // Lanes `changed` took sample k in another cell than their current one (base: voxel
-// coordinates by axis). An invisible cell starts a skip (its end searched at once, exactly as
-// the one-ray march does); a visible one becomes current. Returns the lanes whose new cell is
-// visible.
+// coordinates by axis). An invisible cell starts a lazy skip of the invisible region holding
+// it; a visible one becomes current. Returns the lanes whose new cell is visible.
 template <int L>
 unsigned EnterCells(MarchContext& m, PacketLanes<L>* p, unsigned changed,
                     const int32_t (*base)[L]) {
@@ -121,11 +137,11 @@ unsigned EnterCells(MarchContext& m, PacketLanes<L>* p, unsigned changed,
     const int64_t cx = base[0][l] >> 2, cy = base[1][l] >> 2, cz = base[2][l] >> 2;
     const int64_t key = m.bricks.CellKey(cx, cy, cz);
     if (const int shift = m.scene.InvisibleShift(key)) {
-      const int64_t b64[3] = {base[0][l], base[1][l], base[2][l]};
-      const int64_t k = p->Absolute(p->k);
-      const int64_t end = SkipEnd(m, p->rc[l], k, p->Absolute(p->last[l]), b64, shift);
-      p->skipped += static_cast<uint64_t>(end - k + 1);
-      p->next[l] = static_cast<int32_t>(end + 1 - p->k0);  // ≤ last + 1
+      for (int a = 0; a < 3; ++a) {
+        p->skip_lo[a][l] = (base[a][l] >> shift) << shift;
+        p->skip_hi[a][l] = p->skip_lo[a][l] + (1 << shift);
+      }
+      p->lazy |= bit;
       p->act &= ~bit;
       continue;
     }
@@ -138,6 +154,25 @@ unsigned EnterCells(MarchContext& m, PacketLanes<L>* p, unsigned changed,
         !m.shade || m.bricks.HasGradients(slot) ? p->gradients | bit : p->gradients & ~bit;
   }
   return entered;
+}
+
+// The lazy lanes' skips end: `ends[l]` is lane l's last sample in its region when bit l of
+// `exact` says the guess checked out, else RegionEnd finds it. Their next sample follows.
+template <int L>
+void EndLazySkips(MarchContext& m, PacketLanes<L>* p, const double* ends, unsigned exact) {
+  const int64_t k = p->Absolute(p->k);
+  for (unsigned z = p->lazy; z; z &= z - 1) {
+    const int l = std::countr_zero(z);
+    int64_t end = static_cast<int64_t>(ends[l]);
+    if (!(exact >> l & 1)) {
+      const int64_t lo[3] = {p->skip_lo[0][l], p->skip_lo[1][l], p->skip_lo[2][l]};
+      const int64_t hi[3] = {p->skip_hi[0][l], p->skip_hi[1][l], p->skip_hi[2][l]};
+      end = RegionEnd(m, p->rc[l], k, p->Absolute(p->last[l]), lo, hi);
+    }
+    p->skipped += static_cast<uint64_t>(end - k + 1);
+    p->next[l] = static_cast<int32_t>(end + 1 - p->k0);  // ≤ last + 1
+  }
+  p->lazy = 0;
 }
 
 // Lanes `lanes` (base voxels `base`) read parts of their brick that miss values: fill them.
