@@ -114,6 +114,7 @@ HWY_INLINE void Transpose4(DF d, VF* v) {
 // c[dx + 2·dy + 4·dz].
 HWY_INLINE void ScalarCorners(DF d, const float* values, const int32_t* at, VF* c) {
   constexpr int sy = kBrickEdge, sz = kBrickEdge * kBrickEdge;
+  HWY_UNROLL(4)
   for (int i = 0; i < 4; ++i) {
     c[i] = GatherPairs(d, values, at, i, 0, sy);
     c[4 + i] = GatherPairs(d, values, at, i, sz, sz + sy);
@@ -125,10 +126,12 @@ HWY_INLINE void ScalarCorners(DF d, const float* values, const int32_t* at, VF* 
 // loaded four at a time: c[ch][dx + 2·dy + 4·dz] for the channels ch < kChannels.
 template <int kStride, int kChannels>
 HWY_INLINE void QuadCorners(DF d, const float* values, const int32_t* at, VF (*c)[8]) {
+  HWY_UNROLL(8)
   for (int corner = 0; corner < 8; ++corner) {
     const int o =
         kStride * ((corner & 1) + kBrickEdge * ((corner >> 1 & 1) + kBrickEdge * (corner >> 2)));
     VF v[4];
+    HWY_UNROLL(4)
     for (int i = 0; i < 4; ++i) v[i] = GatherQuads(d, values, at, i, o);
     Transpose4(d, v);
     for (int ch = 0; ch < kChannels; ++ch) c[ch][corner] = v[ch];
@@ -181,23 +184,32 @@ HWY_INLINE VF Power(DF d, VF x, const kernels::ShadingTerms& s) {
   return result;
 }
 
+// The shading's constants in vectors, set once per packet.
+struct ShadeConstants {
+  ShadeConstants(DF d, const MarchContext& m) : terms(m.shading) {
+    for (int i = 0; i < 9; ++i) matrix[i] = hn::Set(d, m.gradient_matrix[static_cast<size_t>(i)]);
+    ambient = hn::Set(d, terms.ambient);
+    diffuse = hn::Set(d, terms.diffuse);
+    specular = hn::Set(d, terms.specular);
+  }
+  const kernels::ShadingTerms& terms;
+  VF matrix[9], ambient, diffuse, specular;
+};
+
 // kernels::GradientToWorld and kernels::Shade on the lanes of `shade`; the others keep rgb.
-HWY_INLINE void Shade(DF d, const MarchContext& m, const VF* g, const VF* dir, hn::Mask<DF> shade,
+HWY_INLINE void Shade(DF d, const ShadeConstants& k, const VF* g, const VF* dir, hn::Mask<DF> shade,
                       VF* rgb) {
-  const auto& mat = m.gradient_matrix;
   VF w[3];
   for (int i = 0; i < 3; ++i)
-    w[i] = hn::Add(
-        hn::Add(hn::Mul(hn::Set(d, mat[3 * i]), g[0]), hn::Mul(hn::Set(d, mat[3 * i + 1]), g[1])),
-        hn::Mul(hn::Set(d, mat[3 * i + 2]), g[2]));
+    w[i] = hn::Add(hn::Add(hn::Mul(k.matrix[3 * i], g[0]), hn::Mul(k.matrix[3 * i + 1], g[1])),
+                   hn::Mul(k.matrix[3 * i + 2], g[2]));
   const VF len =
       hn::Sqrt(hn::Add(hn::Add(hn::Mul(w[0], w[0]), hn::Mul(w[1], w[1])), hn::Mul(w[2], w[2])));
   shade = hn::And(shade, hn::And(hn::Gt(len, hn::Zero(d)), hn::Le(len, hn::Set(d, FLT_MAX))));
   const VF ndotl = hn::Abs(hn::Div(
       hn::Add(hn::Add(hn::Mul(w[0], dir[0]), hn::Mul(w[1], dir[1])), hn::Mul(w[2], dir[2])), len));
-  const kernels::ShadingTerms& s = m.shading;
-  const VF diffuse = hn::Add(hn::Set(d, s.ambient), hn::Mul(hn::Set(d, s.diffuse), ndotl));
-  const VF spec = hn::Mul(hn::Set(d, s.specular), Power(d, ndotl, s));
+  const VF diffuse = hn::Add(k.ambient, hn::Mul(k.diffuse, ndotl));
+  const VF spec = hn::Mul(k.specular, Power(d, ndotl, k.terms));
   for (int c = 0; c < 3; ++c)
     rgb[c] = hn::IfThenElse(shade, Clamp01(d, hn::Add(hn::Mul(rgb[c], diffuse), spec)), rgb[c]);
 }
@@ -353,6 +365,7 @@ void RenderPacket(MarchContext& m, const PacketRect& r) {
   const VI zero_voxel = hn::Set(di, static_cast<int32_t>(Bricks::ZeroSlot() * kBrickVoxels));
   VF dir[3];
   for (int a = 0; a < 3; ++a) dir[a] = hn::Load(df, p.dir[a]);
+  const ShadeConstants shade_constants(df, m);
   VI parts_v = hn::Load(di, p.parts), brick_v = hn::Load(di, p.brick);
   VI next_v = hn::Load(di, p.next), last_v = hn::Load(di, p.last);
   VI skip_lo[3], skip_hi[3];  // the lazy lanes' regions
@@ -493,7 +506,7 @@ void RenderPacket(MarchContext& m, const PacketRect& r) {
           VF gq[3];
           for (int c = 0; c < 3; ++c) gq[c] = Trilinear(g[c], frac_v[0], frac_v[1], frac_v[2]);
           VF rgb[3] = {cr, cg, cb};
-          Shade(df, m, gq, dir, hn::RebindMask(df, need), rgb);
+          Shade(df, shade_constants, gq, dir, hn::RebindMask(df, need), rgb);
           cr = rgb[0];
           cg = rgb[1];
           cb = rgb[2];
