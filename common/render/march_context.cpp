@@ -18,7 +18,8 @@ MarchContext::MarchContext(const Scene& sc, SourceThread& thread)
       shade(sc.shaded()),
       shading(sc.request().tf.shading()),
       gradient_matrix(sc.voxel_frame().gradient_matrix()),
-      bricks(sc.source(), thread, sc.shaded()) {
+      bricks(sc.source(), thread, sc.shaded()),
+      invisible_shift(sc.invisible_shifts()) {
   for (int a = 0; a < 3; ++a) top[a] = static_cast<double>(n[a] - 1);
   narrow = n[0] <= INT32_MAX && n[1] <= INT32_MAX && n[2] <= INT32_MAX;
   ert = sc.request().ert < 1.0 ? static_cast<float>(sc.request().ert) : INFINITY;

@@ -44,8 +44,9 @@ struct MarchContext {
   // or a packet's lanes, may have replaced its brick).
   void ForgetCurrentBrick() { cur_cell[0] = cur_cell[1] = cur_cell[2] = -1; }
 
+  const uint8_t* const invisible_shift;  // Visibility::InvisibleShift by cell key
   int InvisibleShift(int64_t cx, int64_t cy, int64_t cz) const {
-    return scene.InvisibleShift(bricks.CellKey(cx, cy, cz));
+    return invisible_shift[bricks.CellKey(cx, cy, cz)];
   }
   // Records that cell (cx, cy, cz) holds the base voxel of a sample with α′ > 0.
   void MarkVisible(int64_t cx, int64_t cy, int64_t cz) {

@@ -396,13 +396,15 @@ void RenderPacket(MarchContext& m, const PacketRect& r) {
       frac_v[a] = hn::Combine(df, hn::DemoteTo(dhf, hn::Sub(hi, hn::PromoteTo(dd, ihi))),
                               hn::DemoteTo(dhf, hn::Sub(lo, hn::PromoteTo(dd, ilo))));
     }
-    if (p.lazy) {  // the lazy lanes still inside their regions skip on
+    auto act_mask = in_range;  // p.act as a mask
+    if (p.lazy) {              // the lazy lanes still inside their regions skip on
       auto inside = hn::And(MaskOf(di, p.lazy), in_range);
       for (int a = 0; a < 3; ++a)
         inside = hn::And(
             inside, hn::And(hn::Not(hn::Lt(base_v[a], skip_lo[a])), hn::Lt(base_v[a], skip_hi[a])));
       p.lazy = Bits(di, inside);
       p.act &= ~p.lazy;
+      act_mask = hn::AndNot(inside, act_mask);
     }
     const auto same = hn::And(hn::And(hn::Eq(hn::ShiftRight<2>(base_v[0]), cur[0]),
                                       hn::Eq(hn::ShiftRight<2>(base_v[1]), cur[1])),
@@ -411,7 +413,8 @@ void RenderPacket(MarchContext& m, const PacketRect& r) {
     if (const unsigned changed = ~Bits(di, same) & p.act) {
       for (int a = 0; a < 3; ++a) hn::Store(base_v[a], di, base[a]);
       stored_base = true;
-      const unsigned entered = EnterCells(m, &p, changed, base);
+      const unsigned entered = EnterCells<kL, kShade>(m, &p, changed, base);
+      if (entered != changed) act_mask = MaskOf(di, p.act);  // lanes that started a skip
       const auto em = MaskOf(di, entered);
       for (int a = 0; a < 3; ++a) cur[a] = hn::IfThenElse(em, hn::ShiftRight<2>(base_v[a]), cur[a]);
       brick_v = hn::Load(di, p.brick);
@@ -430,7 +433,7 @@ void RenderPacket(MarchContext& m, const PacketRect& r) {
     }
     p.skipped += static_cast<uint64_t>(std::popcount(p.lazy));  // they skip sample k
     p.samples += static_cast<uint64_t>(std::popcount(p.act));
-    const auto taking_i = MaskOf(di, p.act);
+    const auto taking_i = act_mask;
     const VI ox = hn::And(base_v[0], three), oy = hn::And(base_v[1], three),
              oz = hn::And(base_v[2], three);
     if (kVpv == 1 && (p.act & ~p.whole)) {

@@ -127,7 +127,7 @@ size_t LaneBrick(MarchContext& m, PacketLanes<L>* p, int l, int64_t key, int64_t
 // Lanes `changed` took sample k in another cell than their current one (base: voxel
 // coordinates by axis). An invisible cell starts a lazy skip of the invisible region holding
 // it; a visible one becomes current. Returns the lanes whose new cell is visible.
-template <int L>
+template <int L, bool kShade>
 unsigned EnterCells(MarchContext& m, PacketLanes<L>* p, unsigned changed,
                     const int32_t (*base)[L]) {
   unsigned entered = 0;
@@ -136,7 +136,7 @@ unsigned EnterCells(MarchContext& m, PacketLanes<L>* p, unsigned changed,
     const unsigned bit = 1u << l;
     const int64_t cx = base[0][l] >> 2, cy = base[1][l] >> 2, cz = base[2][l] >> 2;
     const int64_t key = m.bricks.CellKey(cx, cy, cz);
-    if (const int shift = m.scene.InvisibleShift(key)) {
+    if (const int shift = m.invisible_shift[key]) {
       for (int a = 0; a < 3; ++a) {
         p->skip_lo[a][l] = (base[a][l] >> shift) << shift;
         p->skip_hi[a][l] = p->skip_lo[a][l] + (1 << shift);

@@ -56,6 +56,7 @@ class Scene {
   bool SupercellVisible(int64_t block, int s) const { return vis_->SupercellVisible(block, s); }
   bool CellVisible(int64_t block, int c) const { return vis_->CellVisible(block, c); }
   int InvisibleShift(int64_t cell_key) const { return vis_->InvisibleShift(cell_key); }
+  const uint8_t* invisible_shifts() const { return vis_->invisible_shifts(); }
   const std::shared_ptr<const Visibility>& visibility() const { return visibility_; }
   // Unique in the process, never reused: what per-thread state keys its tile workers by.
   uint64_t id() const { return id_; }

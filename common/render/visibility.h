@@ -30,6 +30,8 @@ class Visibility {
   // 0 when the cell is visible, else the log2 edge of the invisible region holding it (4 for
   // its block, 3 for its supercell, 2 for the cell alone). One load where a ray enters a cell.
   int InvisibleShift(int64_t cell_key) const { return cell_shift_[cell_key]; }
+  // InvisibleShift of every cell, by key: for a caller's inner loop.
+  const uint8_t* invisible_shifts() const { return cell_shift_.data(); }
 
  private:
   static std::vector<uint8_t> VisibleEntries(const BakedTransferFunction& table);
