@@ -132,13 +132,9 @@ TEST(PacketKernel, EveryTargetGivesTheOneRayMarchsBits) {
 
 // The benchmarks' count of cells holding a visible sample is the same from packets.
 TEST(PacketKernel, PacketsTrackTheOneRayMarchsVisibleCells) {
-  const auto v = zc::test::Phantom({37, 30, 26}, VoxelType::kU16, 4000);
-  const auto file = Compress(v, 0.07);
-  const CompressedSource src(file->volume());
-  auto req = Request(
-      48, 40,
-      TransferFunction({{0, 0, 0, 0, 0}, {1500, 1, 0.5, 0.2, 0}, {4000, 1, 1, 1, 0.4}}, {}));
-  req.camera = {30, 20, 1, 0};
+  const test::ObliqueView view;
+  const VolumeSource& src = view.source;
+  auto req = view.request;
   req.track_visible_cells = true;
   for (const bool shade : {false, true}) {
     req.tf.set_shading({shade, 0.3, 0.7, 0.2, 20});

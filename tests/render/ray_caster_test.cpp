@@ -668,13 +668,9 @@ TEST(RayCaster, ExtremesRenderFinitePixels) {
 // ray: not a size a test can render) is traced ray by ray, with the one-ray march's bits. The
 // span is lowered here so that some packets of an ordinary frame take that path and others not.
 TEST(RayCaster, PacketsTooLongForTheirLanesAreTracedRayByRay) {
-  const auto v = Phantom({37, 30, 26}, VoxelType::kU16, 4000);
-  const auto file = Compress(v, 0.07);
-  const CompressedSource src(file->volume());
-  auto req = Request(
-      48, 40,
-      TransferFunction({{0, 0, 0, 0, 0}, {1500, 1, 0.5, 0.2, 0}, {4000, 1, 1, 1, 0.4}}, {}));
-  req.camera = {30, 20, 1, 0};
+  const test::ObliqueView view;
+  const VolumeSource& src = view.source;
+  auto req = view.request;
   for (const bool shade : {false, true}) {
     SCOPED_TRACE(shade ? "shaded" : "unshaded");
     req.tf.set_shading({shade, 0.3, 0.7, 0.2, 20});

@@ -9,6 +9,7 @@
 #include "common/codec/zcv_file.h"
 #include "common/render/frame_renderer.h"
 #include "common/render/ray_caster.h"
+#include "tests/codec/test_volumes.h"
 
 namespace zc::render::test {
 
@@ -39,6 +40,20 @@ inline std::unique_ptr<codec::ZcvFile> Compress(const volume::Volume& v, double 
   o.target = target;
   return codec::ZcvFile::FromBytes(codec::SerializeZcv(codec::Encode(v, o)), "t.zcv");
 }
+
+// A lossy phantom and an oblique view of it: rays of many lengths, skips and stops.
+struct ObliqueView {
+  volume::Volume volume = zc::test::Phantom({37, 30, 26}, volume::VoxelType::kU16, 4000);
+  std::unique_ptr<codec::ZcvFile> file = Compress(volume, 0.07);
+  CompressedSource source{file->volume()};
+  RenderRequest request = [] {
+    RenderRequest r = Request(
+        48, 40,
+        TransferFunction({{0, 0, 0, 0, 0}, {1500, 1, 0.5, 0.2, 0}, {4000, 1, 1, 1, 0.4}}, {}));
+    r.camera = {30, 20, 1, 0};
+    return r;
+  }();
+};
 
 inline bool SamePixels(const Frame& a, const Frame& b) {
   return a.pixels.size() == b.pixels.size() &&
