@@ -368,8 +368,6 @@ void RenderPacket(MarchContext& m, const PacketRect& r) {
   const ShadeConstants shade_constants(df, m);
   VI parts_v = hn::Load(di, p.parts), brick_v = hn::Load(di, p.brick);
   VI next_v = hn::Load(di, p.next), last_v = hn::Load(di, p.last);
-  VI skip_lo[3], skip_hi[3];  // the lazy lanes' regions
-  for (int a = 0; a < 3; ++a) skip_lo[a] = skip_hi[a] = hn::Zero(di);
   HWY_ALIGN int32_t base[3][kL];
   HWY_ALIGN int32_t at[kL];
   for (;;) {
@@ -399,9 +397,9 @@ void RenderPacket(MarchContext& m, const PacketRect& r) {
     auto act_mask = in_range;  // p.act as a mask
     if (p.lazy) {              // the lazy lanes still inside their regions skip on
       auto inside = hn::And(MaskOf(di, p.lazy), in_range);
-      for (int a = 0; a < 3; ++a)
-        inside = hn::And(
-            inside, hn::And(hn::Not(hn::Lt(base_v[a], skip_lo[a])), hn::Lt(base_v[a], skip_hi[a])));
+      for (int a = 0; a < 3; ++a)  // the regions from memory: registers are scarce here
+        inside = hn::And(inside, hn::And(hn::Not(hn::Lt(base_v[a], hn::Load(di, p.skip_lo[a]))),
+                                         hn::Lt(base_v[a], hn::Load(di, p.skip_hi[a]))));
       p.lazy = Bits(di, inside);
       p.act &= ~p.lazy;
       act_mask = hn::AndNot(inside, act_mask);
@@ -419,11 +417,6 @@ void RenderPacket(MarchContext& m, const PacketRect& r) {
       for (int a = 0; a < 3; ++a) cur[a] = hn::IfThenElse(em, hn::ShiftRight<2>(base_v[a]), cur[a]);
       brick_v = hn::Load(di, p.brick);
       parts_v = hn::Load(di, p.parts);
-      if (changed & ~entered)  // lazy from here
-        for (int a = 0; a < 3; ++a) {
-          skip_lo[a] = hn::Load(di, p.skip_lo[a]);
-          skip_hi[a] = hn::Load(di, p.skip_hi[a]);
-        }
     }
     if (!p.act) {  // every lane in range skips: their skips end, on to the next sample taken
       EndSkips(m, &p);
