@@ -5,7 +5,9 @@
 # speed drifts within minutes: compare pairs, never a time with another round's.
 #   bench/views_vs_vtk.sh BUILD VOLUME TF.json [ROUNDS] [-- extra zerocast-bench views flags]
 # Defaults as in the issue: 512x512, perspective 30, zoom 1.3, step 1, 2 threads, eight
-# azimuths, 5 renders per view. Needs python3-vtk9 and xvfb (apt-get install).
+# azimuths, 5 renders per view. Needs python3-vtk9 and xvfb (apt-get install). VTK reads
+# NIfTI or raw: for another VOLUME set VTK_INPUT, e.g. for make-ct's volume behind a NRRD
+# header VTK_INPUT="vm.raw --raw-dims 512,512,1440 --raw-type u16".
 set -euo pipefail
 if [ $# -lt 3 ]; then
   echo "usage: $0 BUILD VOLUME TF.json [ROUNDS] [-- zerocast-bench views flags]" >&2
@@ -26,7 +28,8 @@ trap 'rm -rf "$tmp"' EXIT
 printf '%-6s %-10s %-10s %-10s %-12s %-12s %-12s\n' round vtk_s shaded_s unshaded_s \
   shaded/vtk unshaded/vtk shaded/unsh
 for r in $(seq 1 "$rounds"); do
-  xvfb-run -a python3 "$here/vtk_compare.py" "$volume" --tf "$tf" --size 512x512 --step 1 \
+  # shellcheck disable=SC2086  # VTK_INPUT is the volume and its raw flags, split on purpose
+  xvfb-run -a python3 "$here/vtk_compare.py" ${VTK_INPUT:-"$volume"} --tf "$tf" --size 512x512 --step 1 \
     --perspective 30 --zoom 1.3 --azimuths "$azimuths" --threads 2 --repeats 5 --shade \
     --json > "$tmp/vtk.json"
   "$bench" views "$volume" --tf "$tf" --size 512x512 --step 1 --perspective 30 --zoom 1.3 \
