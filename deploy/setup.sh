@@ -12,8 +12,10 @@ packages=(
   libopenimageio-dev openimageio-tools
   libgtest-dev libgmock-dev libbenchmark-dev
   zlib1g-dev libgdcm-dev libzstd-dev libcli11-dev nlohmann-json3-dev libssl-dev
-  libzfp-dev libhwy-dev
-  mricron-data python3-pydicom gnuplot-nox
+  libzfp-dev libnifti2-dev libhwy-dev
+  libpng-dev
+  mricron-data python3-pydicom python3-skimage gnuplot-nox
+  slurm-wlm munge hyperfine
 )
 
 missing=()

@@ -1,7 +1,8 @@
 // The .zcv container (DESIGN §5), little-endian:
 //
 //   header    magic "ZCVOL\r\n\x1a", u32 version, u32 header length, the VolumeInfo fields
-//             (dims, spacing, type, channels, rescale, value ranges, orientation, codec
+//             (dims, spacing, type, channels, rescale, value ranges, orientation source and
+//             affine, codec
 //             parameters, measured error, 256-bin histogram) and the section directory
 //             (offset and length of the block table, octree and payload)
 //   block table  16 bytes per block (format.h BlockEntry)
@@ -26,7 +27,13 @@
 
 namespace zc::codec {
 
-inline constexpr uint32_t kZcvVersion = 3;  // 2: supercell segments; 3: 48-byte octree entries
+// 2: supercell segments; 3: 48-byte octree entries; 4: the orientation is applied (patient
+// space, DESIGN §3) and its byte names its source; 5: lossy details are residuals of the smooth
+// prediction (lifting.h), positions are ranks (positions.h), the quality asked for and the
+// deblocking filter are recorded; 6: the prediction runs z, then y, then x (the decoder's
+// vector order), so a version-5 file's residuals mean other values. Older files decode
+// differently: they are refused with a message to compress the original again.
+inline constexpr uint32_t kZcvVersion = 6;
 inline constexpr size_t kZcvTrailerBytes = 36;
 
 std::vector<uint8_t> SerializeZcv(const EncodedVolume& encoded);

@@ -22,8 +22,7 @@ struct MarchContext {
   const Camera& camera;
   const VoxelFrame& frame;
   const BakedTransferFunction::View table;
-  const Vec3d box_min, box_max;
-  const double delta;
+  const Vec3d box_min, box_max;  // the volume's box in voxel coordinates
   const int vpv;
   const std::array<int64_t, 3> n, block_counts;
   double top[3];              // n − 1 per axis: the clamp of voxel coordinates

@@ -216,14 +216,15 @@ HWY_INLINE void Shade(DF d, const ShadeConstants& k, const VF* g, const VF* dir,
 
 constexpr int kHalf = kL / 2;  // lanes per vector of doubles
 
-// SampleIndexRange of the lanes' rays: per axis the slab guesses and FirstTrue's first check
+// SampleIndexRange of the lanes' voxel rays (RayCoords::AsVoxelRay, one unit per sample) in
+// the voxel box: per axis the slab guesses and FirstTrue's first check
 // (the guess's predicate true, the one before false) in vectors, half the lanes per vector of
 // doubles (indices below 2^52 are exact in them); a ray whose guess fails a check takes
 // SampleIndexRange itself. The same ranges (SampleIndexRange's for every ray).
 HWY_INLINE void SampleRanges(const MarchContext& m, const PacketLanes<kL>& p, unsigned has,
-                             const Ray* rays, SampleRange* range) {
+                             SampleRange* range) {
   const DD dd;
-  const VD delta = hn::Set(dd, m.delta), zero = hn::Zero(dd), one = hn::Set(dd, 1.0);
+  const VD delta = hn::Set(dd, 1.0), zero = hn::Zero(dd), one = hn::Set(dd, 1.0);
   const VD kmax = hn::Set(dd, static_cast<double>(int64_t{1} << 52));
   // ClampIndexGuess of integral guesses: !(g > 0) → 0 (NaN too), g ≥ 2^52 → 2^52.
   const auto clamp = [&](VD g) { return hn::IfThenElseZero(hn::Gt(g, zero), hn::Min(g, kmax)); };
@@ -231,7 +232,7 @@ HWY_INLINE void SampleRanges(const MarchContext& m, const PacketLanes<kL>& p, un
     VD first = zero, last = kmax;
     auto fail = hn::Lt(one, zero), empty = fail;
     for (int i = 0; i < 3; ++i) {
-      const VD o = hn::Load(dd, p.origin[i] + h * kHalf), w = hn::Load(dd, p.dir_d[i] + h * kHalf);
+      const VD o = hn::Load(dd, p.q0[i] + h * kHalf), w = hn::Load(dd, p.dq[i] + h * kHalf);
       const VD lo = hn::Set(dd, m.box_min[i]), hi = hn::Set(dd, m.box_max[i]);
       const auto up = hn::Gt(w, zero), still = hn::Eq(w, zero), moving = hn::Not(still);
       const auto down = hn::Not(up);
@@ -267,7 +268,7 @@ HWY_INLINE void SampleRanges(const MarchContext& m, const PacketLanes<kL>& p, un
       if (!(has >> l & 1))
         range[l] = {};
       else if (failed >> j & 1)
-        range[l] = SampleIndexRange(rays[l], m.box_min, m.box_max, m.delta);
+        range[l] = SampleIndexRange(p.rc[l].AsVoxelRay(), m.box_min, m.box_max, 1.0);
       else if ((none >> j & 1) || f[j] > l8[j])
         range[l] = {};
       else
@@ -339,9 +340,8 @@ void RenderPacket(MarchContext& m, const PacketRect& r) {
   const DU8 du8;
   PacketLanes<kL> p;
   {
-    Ray rays[kL];
     SampleRange range[kL];
-    SampleRanges(m, p, PrepareLanes(m, &p, r, rays), rays, range);
+    SampleRanges(m, p, PrepareLanes(m, &p, r), range);
     if (!StartLanes(&p, range)) return MarchRaysOfPacket<kL>(m, r);
   }
   const float* values = m.bricks.values();

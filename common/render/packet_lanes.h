@@ -29,8 +29,7 @@ struct PacketLanes {
   alignas(64) int32_t brick[L];
   alignas(64) int32_t parts[L];  // the parts of the lane's brick holding values
   alignas(64) double idq[3][L];  // rc's inv_dq by axis (where a skip ends, as a guess)
-  alignas(64) double origin[3][L], dir_d[3][L];  // the rays by axis (their sample ranges)
-  alignas(64) float dir[3][L];                   // the rays' directions in float (shading)
+  alignas(64) float dir[3][L];   // the rays' world directions in float (shading)
   // Lazy skips: lanes `lazy` skip while their base voxel stays in the invisible region
   // [skip_lo, skip_hi) they entered, which each step's own coordinates tell, instead of
   // searching for its end at once; the search runs when no lane takes a sample (the packet
@@ -51,21 +50,19 @@ struct PacketLanes {
 // first pixel is always in the tile: finite coordinates, never taken). Returns the lanes with
 // a pixel.
 template <int L>
-unsigned PrepareLanes(MarchContext& m, PacketLanes<L>* p, const PacketRect& r, Ray* rays) {
+unsigned PrepareLanes(MarchContext& m, PacketLanes<L>* p, const PacketRect& r) {
   unsigned has = 0;
   const int32_t zero_brick = static_cast<int32_t>(Bricks::ZeroSlot() * kBrickVoxels);
   for (int l = 0; l < L; ++l) {
     if (r.Has(l)) has |= 1u << l;
     const int src = r.Has(l) ? l : 0;
-    rays[l] = m.camera.PixelRay(r.X(src), r.Y(src));
-    p->rc[l] = m.frame.CoordsOf(rays[l]);
+    const Ray ray = m.camera.PixelRay(r.X(src), r.Y(src));
+    p->rc[l] = m.frame.CoordsOf(ray);
     for (int a = 0; a < 3; ++a) {
       p->q0[a][l] = p->rc[l].q0[a];
       p->dq[a][l] = p->rc[l].dq[a];
       p->idq[a][l] = p->rc[l].inv_dq[a];
-      p->origin[a][l] = rays[l].origin[a];
-      p->dir_d[a][l] = rays[l].dir[a];
-      p->dir[a][l] = static_cast<float>(rays[l].dir[a]);
+      p->dir[a][l] = static_cast<float>(ray.dir[a]);
     }
     p->brick[l] = zero_brick;
     p->parts[l] = kAllParts;
@@ -74,7 +71,7 @@ unsigned PrepareLanes(MarchContext& m, PacketLanes<L>* p, const PacketRect& r, R
   return has;
 }
 
-// The lanes' sample ranges (SampleIndexRange of their rays; empty for unused lanes). False
+// The lanes' sample ranges (SampleIndexRange of their voxel rays; empty for unused lanes). False
 // when a lane's range does not fit the 32-bit relative indices (2^31 samples on one ray): the
 // caller then traces the rays one by one.
 template <int L>

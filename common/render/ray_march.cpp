@@ -75,8 +75,8 @@ namespace {
 template <int kVpv>
 void March(MarchContext& m, int x, int y, float* out) {
   const Ray ray = m.camera.PixelRay(x, y);
-  const SampleRange range = SampleIndexRange(ray, m.box_min, m.box_max, m.delta);
   const RayCoords rc = m.frame.CoordsOf(ray);
+  const SampleRange range = SampleIndexRange(rc.AsVoxelRay(), m.box_min, m.box_max, 1.0);
   const float dir[3] = {static_cast<float>(ray.dir.x), static_cast<float>(ray.dir.y),
                         static_cast<float>(ray.dir.z)};
   uint64_t samples = 0, skipped = 0;

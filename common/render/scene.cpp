@@ -30,10 +30,10 @@ Scene::Scene(const VolumeSource& source, const RenderRequest& request,
              std::shared_ptr<const Visibility> reuse)
     : source_(source),
       request_((ValidateRequest(request), request)),
-      camera_(request.camera, source.dims(), source.spacing(), request.width, request.height),
+      camera_(request.camera, source.frame(), request.width, request.height),
       table_(request.tf, source.value_range().min, source.value_range().max, request.step),
       delta_(SampleDelta(request.step, source.spacing())),
-      voxel_frame_(source.spacing(), delta_),
+      voxel_frame_(source.frame(), delta_),
       id_(g_next_scene_id.fetch_add(1, std::memory_order_relaxed)) {
   if (reuse && reuse->Matches(source, table_, request_.skipping))
     visibility_ = std::move(reuse);

@@ -2,17 +2,27 @@
 
 namespace zc::render {
 
-VoxelFrame::VoxelFrame(const std::array<double, 3>& spacing, double delta)
-    : spacing_(spacing), delta_(delta) {
-  for (int a = 0; a < 3; ++a)
-    gradient_matrix_[static_cast<size_t>(4 * a)] = static_cast<float>(1.0 / (2.0 * spacing[a]));
+VoxelFrame::VoxelFrame(const WorldFrame& frame, double delta)
+    : frame_(frame),
+      delta_(delta),
+      box_min_(frame.voxel_box_min()),
+      box_max_(frame.voxel_box_max()) {
+  // Row r of A⁻ᵀ is column r of A⁻¹: the voxel-space direction of the world's axis r.
+  for (int r = 0; r < 3; ++r) {
+    Vec3d axis{0, 0, 0};
+    axis[r] = 1.0;
+    const Vec3d column = frame.VoxelDirection(axis);
+    for (int c = 0; c < 3; ++c)
+      gradient_matrix_[static_cast<size_t>(3 * r + c)] = static_cast<float>(column[c] * 0.5);
+  }
 }
 
 RayCoords VoxelFrame::CoordsOf(const Ray& ray) const {
+  const VoxelRay vr = ToVoxelRay(frame_, ray, delta_);
   RayCoords rc;
   for (int a = 0; a < 3; ++a) {
-    rc.q0[a] = ray.origin[a] / spacing_[a] - 0.5;
-    rc.dq[a] = ray.dir[a] * delta_ / spacing_[a];
+    rc.q0[a] = vr.q0[a];
+    rc.dq[a] = vr.dq[a];
     rc.inv_dq[a] = 1.0 / rc.dq[a];
   }
   return rc;

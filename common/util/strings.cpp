@@ -21,6 +21,21 @@ std::vector<std::string> Split(std::string_view s, char sep) {
   return out;
 }
 
+std::vector<std::string> SplitWords(std::string_view s) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char ch : s) {
+    if (std::isspace(static_cast<unsigned char>(ch))) {
+      if (!cur.empty()) out.push_back(cur);
+      cur.clear();
+    } else {
+      cur.push_back(ch);
+    }
+  }
+  if (!cur.empty()) out.push_back(cur);
+  return out;
+}
+
 std::string Trim(std::string_view s) {
   size_t b = 0, e = s.size();
   while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
@@ -104,6 +119,16 @@ std::array<long long, 2> ParseSize(std::string_view text, std::string_view what)
     throw Error(std::string(what) + ": width and height must be positive, got '" +
                 std::string(text) + "'");
   return out;
+}
+
+std::string FormatNumber(double v, int significant) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*g", significant, v);
+  return buf;
+}
+
+std::string FormatPercent(double fraction, int significant) {
+  return FormatNumber(fraction * 100.0, significant) + "%";
 }
 
 bool NaturalLess(std::string_view a, std::string_view b) {

@@ -50,6 +50,33 @@ std::string FormatDims(const std::array<int64_t, 3>& dims) {
   return std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" + std::to_string(dims[2]);
 }
 
+Affine WorldAffine(const Volume& v) {
+  return v.has_orientation ? v.orientation : IndexAffine(v.spacing);
+}
+
+void SetOrientation(Volume& v, const Affine& m, OrientationSource source) {
+  CheckAffine(m, "'" + v.source + "'");
+  v.orientation = m;
+  v.has_orientation = source != OrientationSource::kNone;
+  v.orientation_source = source;
+  v.spacing = ColumnLengths(m);
+}
+
+uint64_t PickVolume(Volume& v, int64_t index, int64_t volumes, uint64_t volume_bytes,
+                    const std::string& where, const std::string& axis) {
+  if (index < 0 || index >= volumes)
+    throw Error("--volume-index " + std::to_string(index) + ": " + where + " holds " +
+                std::to_string(volumes) + " volume" + (volumes == 1 ? "" : "s") + " (" + axis +
+                "); choose 0 to " + std::to_string(volumes - 1));
+  if (volumes > 1 && volume_bytes > (uint64_t{1} << 62) / static_cast<uint64_t>(volumes))
+    throw Error(where + ": " + axis + " overflows (more than 2^62 bytes)");
+  if (volumes > 1)
+    v.notices.push_back("'" + v.source + "' holds " + std::to_string(volumes) + " volumes (" +
+                        axis + "); reading volume " + std::to_string(index) +
+                        " (--volume-index N picks another)");
+  return static_cast<uint64_t>(index) * volume_bytes;
+}
+
 void CheckDims(const std::array<int64_t, 3>& dims, size_t bytes_per_voxel,
                const std::string& source) {
   const std::string shown = FormatDims(dims);
@@ -82,6 +109,14 @@ void CheckConsistent(const Volume& v) {
     if (!(std::isfinite(v.spacing[a]) && v.spacing[a] > 0.0))
       throw Error(src + ": spacing " + std::to_string(v.spacing[a]) + " along axis " +
                   std::to_string(a) + " must be positive and finite");
+  }
+  if (v.has_orientation) {
+    CheckAffine(v.orientation, src);
+    const std::array<double, 3> s = ColumnLengths(v.orientation);
+    for (int a = 0; a < 3; ++a)
+      if (std::fabs(s[a] - v.spacing[a]) > 1e-6 * s[a])
+        throw Error(src + ": spacing " + std::to_string(v.spacing[a]) + " along axis " +
+                    std::to_string(a) + " differs from the orientation's " + std::to_string(s[a]));
   }
   if (!std::isfinite(v.rescale_slope) || v.rescale_slope == 0.0 ||
       !std::isfinite(v.rescale_intercept))

@@ -89,10 +89,10 @@ std::string GoldenPath(const std::string& name) {
 
 TEST(GoldenImage, FramesMatchTheirGoldenImages) {
   const GoldenCase cases[] = {
-      {"shaded_perspective_compressed", true, false, true, {30, 20, 1.2, 40}},
-      {"shaded_orthographic_uncompressed", false, false, true, {200, -15, 1, 0}},
-      {"unshaded_orthographic_compressed", true, false, false, {120, 35, 1.1, 0}},
-      {"rgb_shaded_perspective", false, true, true, {300, 10, 1.3, 35}},
+      {"shaded_perspective_compressed", true, false, true, {150, 20, 1.2, 40}},
+      {"shaded_orthographic_uncompressed", false, false, true, {340, -15, 1, 0}},
+      {"unshaded_orthographic_compressed", true, false, false, {60, 35, 1.1, 0}},
+      {"rgb_shaded_perspective", false, true, true, {240, 10, 1.3, 35}},
   };
   const bool write = std::getenv("ZC_WRITE_GOLDEN") != nullptr;
   for (const auto& g : cases) {

@@ -43,8 +43,9 @@ TEST(RayCaster, UniformSlabTransmittanceMatchesCorrectedOpacity) {
     const Scene scene(src, req);
     // Centre pixel: count its samples exactly, then A = 1 - (1 - α')^N with α' for the step.
     const Ray ray = scene.camera().PixelRay(4, 4);
-    const auto range =
-        SampleIndexRange(ray, scene.camera().box_min(), scene.camera().box_max(), scene.delta());
+    const WorldFrame& frame = scene.camera().frame();
+    const auto range = SampleIndexRange(ToVoxelRay(frame, ray, scene.delta()).AsRay(),
+                                        frame.voxel_box_min(), frame.voxel_box_max(), 1.0);
     const double corrected = 1.0 - std::pow(1.0 - 0.05, step);
     const double expect = 1.0 - std::pow(1.0 - corrected, static_cast<double>(range.count()));
     const float a = f.pixels[(4 * 9 + 4) * 4 + 3];
@@ -81,8 +82,9 @@ TEST(RayCaster, SphereSilhouette) {
     }
 }
 
-// Azimuth 0, elevation 0 looks along +y with +x to the right and +z up; elevation 90 looks
-// down −z with +x right and +y up (DESIGN §3).
+// An unoriented volume's index axes are R, A, S. Azimuth 0, elevation 0 is the anterior view:
+// it looks along −y with +x (the patient's right) on the image's left and +z up; elevation 90
+// at azimuth 0 looks down −z with +x on the left and −y up (DESIGN §3).
 TEST(RayCaster, OrientationConventions) {
   const int n = 24;
   auto marker = [&](int axis) {
@@ -110,9 +112,9 @@ TEST(RayCaster, OrientationConventions) {
   };
   auto req = Request(48, 48, tf);
   {
-    const DenseSource src(marker(0));  // +x marker, front view: right of centre
+    const DenseSource src(marker(0));  // +x marker, anterior view: left of centre
     auto [cx, cy] = centroid(Render(src, req));
-    EXPECT_GT(cx, 5);
+    EXPECT_LT(cx, -5);
     EXPECT_NEAR(cy, 0, 1.5);
   }
   {
@@ -122,11 +124,11 @@ TEST(RayCaster, OrientationConventions) {
     EXPECT_LT(cy, -5);
   }
   {
-    const DenseSource src(marker(1));  // +y marker seen from above: above centre
+    const DenseSource src(marker(1));  // +y marker seen from above at azimuth 0: below centre
     req.camera.elevation_deg = 90;
     auto [cx, cy] = centroid(Render(src, req));
     EXPECT_NEAR(cx, 0, 1.5);
-    EXPECT_LT(cy, -5);
+    EXPECT_GT(cy, 5);
     req.camera.elevation_deg = 0;
     req.camera.azimuth_deg = 90;  // looking along +x: +y is to the left (r = d × z = (0,-1,0))
     const DenseSource src0(marker(1));
@@ -323,7 +325,7 @@ TEST(RayCaster, BackgroundTilesEqualThePerPixelTestForRandomCameras) {
     const CameraParams params{uniform(0, 360), elevations[pick(0, 3)], uniform(0.2, 6),
                               fovs[pick(0, 5)]};
     const int width = pick(1, 48), height = pick(1, 48);
-    const Camera camera(params, dims, spacing, width, height);
+    const Camera camera(params, WorldFrame(dims, volume::IndexAffine(spacing)), width, height);
     const double delta = uniform(0.05, 4);
     const auto tiles = SplitIntoTiles(width, height, pick(1, 16), pick(1, 16));
     const auto fast = BackgroundTiles(camera, delta, tiles);
@@ -427,38 +429,49 @@ TEST(RayCaster, SkippingIsExactAtStepsOnCellBoundaries) {
     }
 }
 
-// A null cell's range is the hull of its value and what its rim reads: it holds every value its
-// samples read (the exact ranges of the decoded voxels), it is never wider than the coded one,
-// and it is narrower for many cells.
-TEST(RayCaster, NullCellRangesHoldWhatTheirSamplesRead) {
-  const auto v = Phantom({45, 38, 41}, VoxelType::kU16, 4000);
-  const auto file = Compress(v, 0.07);
-  const codec::CompressedVolume& cv = file->volume();
-  const CompressedSource cs(cv);
-  const DenseSource exact(codec::DecodeToVolume(cv));
-  const double scale = cv.info().SampleScale(), offset = cv.info().SampleOffset();
-  int null_cells = 0, narrower = 0;
-  for (int64_t b = 0; b < cv.block_count(); ++b)
-    for (int c = 0; c < codec::kCellsPerBlock; ++c) {
-      const auto bc = cv.block_counts();
-      const auto cc = codec::CellCoords(c);
-      if ((b % bc[0] * 4 + cc[0]) * 4 >= v.dims[0] ||
-          (b / bc[0] % bc[1] * 4 + cc[1]) * 4 >= v.dims[1] ||
-          (b / bc[0] / bc[1] * 4 + cc[2]) * 4 >= v.dims[2])
-        continue;  // a padding-only cell: never sampled
-      const ValueRange r = cs.CellRange(b, c), e = exact.CellRange(b, c);
-      ASSERT_LE(r.min, e.min) << "block " << b << " cell " << c;
-      ASSERT_GE(r.max, e.max) << "block " << b << " cell " << c;
-      const codec::SampleRange coded = cv.CellRange(b, c);
-      const double lo = std::min(coded.min * scale + offset, coded.max * scale + offset),
-                   hi = std::max(coded.min * scale + offset, coded.max * scale + offset);
-      EXPECT_GE(r.min, lo);
-      EXPECT_LE(r.max, hi);
-      null_cells += cv.CellIsNull(b, c);
-      narrower += r.min > lo || r.max < hi;
-    }
-  EXPECT_GT(null_cells, 100);
-  EXPECT_GT(narrower, null_cells / 10);
+// Every cell's range holds every value its samples read (the exact ranges of the decoded
+// voxels) and is never wider than the coded one. In a lossy file null cells are their smooth
+// prediction (the coded range bounds them); in a lossless one a null cell is constant, and its
+// range, the hull of its value and what its rim reads, is narrower for many cells.
+TEST(RayCaster, CellRangesHoldWhatTheirSamplesRead) {
+  const auto phantom = Phantom({45, 38, 41}, VoxelType::kU16, 4000);
+  const auto blocks =
+      MakeVolume({45, 38, 41}, VoxelType::kU16, [](int64_t i, int64_t j, int64_t k, int) {
+        return 20.0 + 1490.0 * double((i / 12 + j / 12 + k / 12) % 3);
+      });
+  for (const auto& [v, target] : {std::pair{&phantom, 0.07}, std::pair{&blocks, 1.0}}) {
+    SCOPED_TRACE(target);
+    const auto file = Compress(*v, target);
+    const codec::CompressedVolume& cv = file->volume();
+    const CompressedSource cs(cv);
+    const DenseSource exact(codec::DecodeToVolume(cv));
+    const double scale = cv.info().SampleScale(), offset = cv.info().SampleOffset();
+    int null_cells = 0, narrower = 0;
+    for (int64_t b = 0; b < cv.block_count(); ++b)
+      for (int c = 0; c < codec::kCellsPerBlock; ++c) {
+        const auto bc = cv.block_counts();
+        const auto cc = codec::CellCoords(c);
+        if ((b % bc[0] * 4 + cc[0]) * 4 >= v->dims[0] ||
+            (b / bc[0] % bc[1] * 4 + cc[1]) * 4 >= v->dims[1] ||
+            (b / bc[0] / bc[1] * 4 + cc[2]) * 4 >= v->dims[2])
+          continue;  // a padding-only cell: never sampled
+        const ValueRange r = cs.CellRange(b, c), e = exact.CellRange(b, c);
+        ASSERT_LE(r.min, e.min) << "block " << b << " cell " << c;
+        ASSERT_GE(r.max, e.max) << "block " << b << " cell " << c;
+        const codec::SampleRange coded = cv.CellRange(b, c);
+        const double lo = std::min(coded.min * scale + offset, coded.max * scale + offset),
+                     hi = std::max(coded.min * scale + offset, coded.max * scale + offset);
+        EXPECT_GE(r.min, lo);
+        EXPECT_LE(r.max, hi);
+        null_cells += cv.CellIsNull(b, c);
+        narrower += r.min > lo || r.max < hi;
+      }
+    EXPECT_GT(null_cells, 100);
+    if (cv.predicted())
+      EXPECT_EQ(narrower, 0);
+    else
+      EXPECT_GT(narrower, null_cells / 10);
+  }
 }
 
 // The uncompressed source's cells hold the volume's voxels (clamped past its far faces) and

@@ -26,8 +26,8 @@ TEST(RayMarch, ShadesWithTheInterpolatedCentralDifferencesInWorldUnits) {
     double azimuth, elevation;
   };
   // Views looking up the field (ω·g > 0): rays enter where it is below the threshold.
-  for (const Case& k : {Case{3, 1, 2, {1, 1, 1}, 20, 10}, Case{-2, 4, 1, {0.5, 1, 2}, 20, 30},
-                        Case{0, 0, 5, {1, 1, 1}, 0, -60}}) {
+  for (const Case& k : {Case{3, 1, 2, {1, 1, 1}, 160, 10}, Case{-2, 4, 1, {0.5, 1, 2}, 160, 30},
+                        Case{0, 0, 5, {1, 1, 1}, 180, -60}}) {
     auto v = zc::test::MakeVolume(
         {40, 40, 40}, VoxelType::kF32, [&](int64_t i, int64_t j, int64_t l, int) {
           return 1000 + k.a * double(i) + k.b * double(j) + k.c * double(l);
