@@ -37,6 +37,7 @@ struct RenderBenchArgs {
   volume::RawOptions raw;
   double target = 0.07, step = 0.5, azimuth = 0, elevation = 0;
   int width = 512, height = 512, threads = 2, repeats = 3, tile = 16;
+  size_t cell_cache_mib = 16;  // each render thread's decoded-cell cache
   std::string tf = "auto";
   bool shade = false, json = false;
 };

@@ -55,6 +55,9 @@ int main(int argc, char** argv) {
   r->add_option("--threads", rb.threads, "threads")->capture_default_str();
   r->add_option("--repeats", rb.repeats, "timed repeats per side (median)")->capture_default_str();
   r->add_option("--tile", rb.tile, "tile edge")->capture_default_str();
+  r->add_option("--cell-cache-mib", rb.cell_cache_mib, "each render thread's cell cache (MiB)")
+      ->check(CLI::Range(size_t{1}, size_t{1} << 20))
+      ->capture_default_str();
   r->add_flag("--shade", rb.shade, "shading on");
   r->add_flag("--json", rb.json, "print one JSON object");
 

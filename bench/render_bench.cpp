@@ -69,6 +69,8 @@ int RunRenderBench(const RenderBenchArgs& a) {
   req.step = a.step;
   req.camera = {a.azimuth, a.elevation, 1, 0};
   req.tf = ResolveTf(a.tf, compressed, a.shade);
+  req.cell_cache_bytes = a.cell_cache_mib << 20;
+  out["cell_cache_mib"] = a.cell_cache_mib;
   out["width"] = a.width;
   out["height"] = a.height;
   out["step"] = a.step;
