@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <random>
 #include <set>
@@ -46,12 +47,31 @@ TEST(PacketKernel, RunsTheInstructionSetTestsAskFor) {
 // Every instruction set the CPU runs gives the one-ray march's bits and counters for every kind
 // of frame the renderer makes: shaded and unshaded, orthographic and perspective (the eye
 // inside the volume too), scalar and RGB, compressed and uncompressed, with partial packets,
-// without early termination, tiny and huge steps, straight down and along an axis.
+// without early termination, tiny and huge steps, straight down and along an axis, and a
+// volume stored obliquely.
 TEST(PacketKernel, EveryTargetGivesTheOneRayMarchsBits) {
   const auto v = zc::test::Phantom({37, 30, 26}, VoxelType::kU16, 4000);
   const auto file = Compress(v, 0.07);
   const CompressedSource compressed(file->volume());
   const DenseSource dense(v);
+  // The same voxels stored obliquely: rotated 25° about z and 15° about x, anisotropic, off
+  // the origin (rays reach voxel space through the general affine, normals through A⁻ᵀ).
+  auto tilted = v;
+  {
+    const double cz = std::cos(0.436), sz = std::sin(0.436), cx = std::cos(0.262),
+                 sx = std::sin(0.262), s[3] = {0.9, 1.2, 0.7};
+    const double r[3][3] = {{cz, -sz, 0}, {cx * sz, cx * cz, -sx}, {sx * sz, sx * cz, cx}};
+    volume::Affine m{};
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) m[i * 4 + j] = r[i][j] * s[j];
+      m[i * 4 + 3] = 7.0 * (i + 1) - 12.0;
+    }
+    m[15] = 1;
+    volume::SetOrientation(tilted, m, volume::OrientationSource::kFlag);
+  }
+  const auto tilted_file = Compress(tilted, 0.07);
+  const CompressedSource tilted_compressed(tilted_file->volume());
+  const DenseSource tilted_dense(tilted);
   std::mt19937 rng(3);
   const auto rgb = zc::test::MakeVolume(
       {21, 17, 19}, VoxelType::kU8,
@@ -94,6 +114,9 @@ TEST(PacketKernel, EveryTargetGivesTheOneRayMarchsBits) {
       {"rgb, uncompressed", &rgb_dense, 30, 24, 16, 0.5, 70, 20, 1, 0, 0.99, false},
       {"rgb, compressed, perspective", &rgb_compressed, 26, 26, 8, 0.4, 300, -20, 1.2, 45, 0.99,
        true},
+      {"oblique, compressed", &tilted_compressed, 41, 35, 16, 0.5, 140, 25, 1.1, 0, 0.99, false},
+      {"oblique, uncompressed, perspective", &tilted_dense, 36, 30, 16, 0.6, 260, -30, 1.4, 40,
+       0.99, true},
   };
   const auto targets = PacketKernelTargets();
   int compared = 0;
