@@ -414,9 +414,10 @@ TEST_F(Farm, ClientReceivingProgressLongerThanThePeerTimeoutGetsItsFrame) {
   StartMaster("", {"--peer-timeout", "3"});
   StartWorker("w");
   WaitForWorkers(1);
-  // Shaded, tiny steps, no early termination: a frame that outlasts the timeout.
+  // Shaded, tiny steps, no early termination: a frame that outlasts the timeout with room to
+  // spare.
   const auto r =
-      FarmRender("long.png", "--size 256x256 --tile 4x4 --step 0.002 --ert 1 --shade --json");
+      FarmRender("long.png", "--size 256x256 --tile 4x4 --step 0.001 --ert 1 --shade --json");
   ASSERT_EQ(r.status, 0) << r.out << ReadText(P("master.log"));
   // The job streamed progress for longer than the timeout (else this test proves nothing).
   EXPECT_GT(nlohmann::json::parse(r.out)["master_seconds"].get<double>(), 3.0) << r.out;
