@@ -159,11 +159,35 @@ void CheckAffine(const Affine& m, const std::string& where) {
                   ")");
   if (m[12] != 0 || m[13] != 0 || m[14] != 0 || m[15] != 1)
     throw Error(where + ": the index-to-world affine's last row must be 0 0 0 1");
+  for (int col = 0; col < 3; ++col)
+    for (int row = 0; row < 3; ++row)
+      if (std::fabs(At(m, row, col)) > kMaxSpacing)  // before its length could overflow
+        throw Error(where + ": spacing " + Num(std::fabs(At(m, row, col))) +
+                    " or more along index axis " + std::to_string(col) + " is outside " +
+                    Num(kMinSpacing) + ".." + Num(kMaxSpacing) + " mm");
   const std::array<double, 3> s = ColumnLengths(m);
+  for (int col = 0; col < 3; ++col)
+    if (!(s[col] > 0) && (At(m, 0, col) != 0 || At(m, 1, col) != 0 || At(m, 2, col) != 0))
+      throw Error(where + ": spacing along index axis " + std::to_string(col) + " is below " +
+                  Num(kMinSpacing) + " mm");
   for (int col = 0; col < 3; ++col)
     if (!(s[col] > 0))
       throw Error(where + ": the index-to-world affine's column " + std::to_string(col) +
                   " is zero (no spacing along index axis " + std::to_string(col) + ")");
+  // Bounds far beyond any scanner or simulation grid, so that every position, extent and ray
+  // length the renderer derives stays finite and every ray's sample count stays countable.
+  for (int col = 0; col < 3; ++col)
+    if (s[col] < kMinSpacing || s[col] > kMaxSpacing)
+      throw Error(where + ": spacing " + Num(s[col]) + " along index axis " + std::to_string(col) +
+                  " is outside " + Num(kMinSpacing) + ".." + Num(kMaxSpacing) + " mm");
+  const double smallest = std::min({s[0], s[1], s[2]}), largest = std::max({s[0], s[1], s[2]});
+  if (largest > kMaxAnisotropy * smallest)
+    throw Error(where + ": spacings " + Num(s[0]) + ", " + Num(s[1]) + ", " + Num(s[2]) +
+                " differ by more than a factor of " + Num(kMaxAnisotropy));
+  for (int row = 0; row < 3; ++row)
+    if (std::fabs(At(m, row, 3)) > kMaxOrigin)
+      throw Error(where + ": the origin " + Num(At(m, row, 3)) + " mm along world axis " +
+                  std::to_string(row) + " is beyond ±" + Num(kMaxOrigin) + " mm");
   for (int a = 0; a < 3; ++a)
     for (int b = a + 1; b < 3; ++b) {
       double dot = 0;

@@ -51,9 +51,15 @@ std::string OrientationLetters(const Affine& m);
 // Column lengths of A (the spacing the affine implies).
 std::array<double, 3> ColumnLengths(const Affine& m);
 
+// What a usable affine's spacings and origin lie within (mm): nanometres to kilometres, no
+// axis a million times coarser than another, the origin within a thousand kilometres.
+inline constexpr double kMinSpacing = 1e-6, kMaxSpacing = 1e6, kMaxAnisotropy = 1e6,
+                        kMaxOrigin = 1e9;
+
 // Throws zc::Error naming `where` when the affine is unusable: a non-finite entry, a zero
-// column, a last row other than 0 0 0 1, or columns that are not orthogonal (|cos| > 1e-3
-// between two of them: a sheared grid, such as a CT with gantry tilt).
+// column, a last row other than 0 0 0 1, spacings or an origin outside the bounds above, or
+// columns that are not orthogonal (|cos| > 1e-3 between two of them: a sheared grid, such as
+// a CT with gantry tilt).
 void CheckAffine(const Affine& m, const std::string& where);
 
 // Converts an affine in LPS world coordinates (DICOM, NRRD's left-posterior-superior, ITK /

@@ -110,6 +110,7 @@ void CheckConsistent(const Volume& v) {
       throw Error(src + ": spacing " + std::to_string(v.spacing[a]) + " along axis " +
                   std::to_string(a) + " must be positive and finite");
   }
+  if (!v.has_orientation) CheckAffine(IndexAffine(v.spacing), src);  // what a render will use
   if (v.has_orientation) {
     CheckAffine(v.orientation, src);
     const std::array<double, 3> s = ColumnLengths(v.orientation);

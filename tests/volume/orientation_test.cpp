@@ -63,5 +63,22 @@ TEST(Orientation, BadAffinesAreRefusedWithTheReason) {
   EXPECT_THAT(ErrorOf(m), HasSubstr("last row"));
 }
 
+// Numbers a header can hold but no grid has (a spacing of 1e300 once aborted the master and
+// the renderer): refused at reading, naming the spacing or the origin.
+TEST(Orientation, SpacingsAndOriginsBeyondAnyGridAreRefused) {
+  EXPECT_THAT(ErrorOf(IndexAffine({1e300, 1, 1})),
+              HasSubstr("spacing 1e+300 or more along index axis 0"));
+  EXPECT_THAT(ErrorOf(IndexAffine({1, 1e308, 1e308})), HasSubstr("along index axis 1"));
+  EXPECT_THAT(ErrorOf(IndexAffine({1, 1, 1e-300})),
+              HasSubstr("spacing along index axis 2 is below 1e-06 mm"));
+  EXPECT_THAT(ErrorOf(IndexAffine({1, 1, 1e-8})), HasSubstr("along index axis 2 is outside"));
+  EXPECT_THAT(ErrorOf(IndexAffine({1e-5, 1, 100})), HasSubstr("differ by more than a factor"));
+  Affine m = IndexAffine({1, 1, 1});
+  m[7] = -2e9;
+  EXPECT_THAT(ErrorOf(m), HasSubstr("the origin -2e+09 mm along world axis 1"));
+  EXPECT_NO_THROW(CheckAffine(IndexAffine({1e-3, 0.5, 900}), "fine"));  // electron to coarse CT
+  EXPECT_NO_THROW(CheckAffine(IndexAffine({1e5, 1e5, 2e5}), "fine"));   // a planet's grid, in mm
+}
+
 }  // namespace
 }  // namespace zc::volume
