@@ -100,7 +100,9 @@ void MeasureReconstruction(const Volume& vol, const EncodedVolume& out, int thre
     double sq = 0.0, max_abs = 0.0;
     uint64_t n = 0;
   };
-  std::vector<ErrorSums> errors(threads);
+  // Per block, added in block order below: the sum of a float volume's squared errors then
+  // does not depend on which thread took which block (the header is the same on every run).
+  std::vector<ErrorSums> errors(static_cast<size_t>(decoded.block_count()));
   std::vector<std::unique_ptr<CellDecoder>> decoders(threads);
   const double sample_scale = info->SampleScale(), sample_offset = info->SampleOffset();
   ParallelForWithThread(decoded.block_count(), threads, [&](int64_t b, int thread) {
@@ -108,7 +110,7 @@ void MeasureReconstruction(const Volume& vol, const EncodedVolume& out, int thre
     const int64_t bx = b % blocks[0], by = (b / blocks[0]) % blocks[1],
                   bz = b / (blocks[0] * blocks[1]);
     int32_t cell[3 * 64];
-    ErrorSums& es = errors[thread];
+    ErrorSums& es = errors[static_cast<size_t>(b)];
     for (int c = 0; c < kCellsPerBlock; ++c) {
       const auto cc = CellCoords(c);
       const int64_t x0 = bx * 16 + cc[0] * 4, y0 = by * 16 + cc[1] * 4, z0 = bz * 16 + cc[2] * 4;

@@ -143,6 +143,21 @@ TEST(Lossy, SmoothVolumeKeepsNoStepsOnCellFaces) {
   EXPECT_NEAR(FaceRatio(v, v, 0.0)[0], 1.0, 0.05);
 }
 
+// A file's bytes do not depend on the encoder's thread count: a float volume's measured error
+// (a sum of non-integer squares) once changed in its last bit from run to run.
+TEST(Lossy, ThreadCountDoesNotChangeTheFile) {
+  const auto v = Phantom({40, 36, 34}, VoxelType::kF32, 1000);
+  std::vector<uint8_t> first;
+  for (int threads : {1, 2, 3, 2}) {
+    EncodeOptions o;
+    o.target = 0.07;
+    o.threads = threads;
+    const auto bytes = SerializeZcv(Encode(v, o));
+    if (first.empty()) first = bytes;
+    EXPECT_TRUE(bytes == first) << threads << " threads";
+  }
+}
+
 TEST(Lossy, KeptFractionMatchesTarget) {
   const auto v = Phantom({64, 48, 40}, VoxelType::kU16, 4095);
   for (bool predict : {true, false})
