@@ -247,6 +247,16 @@ void EncodeLossless(const SampleSource& source, const BlockGrid& grid, int threa
   Assemble(encoded, out);
 }
 
+// What the header says of a lossy file's quantization and predictor.
+void RecordQuantizer(const Quantizer& q, Predictor predictor, VolumeInfo* info) {
+  info->threshold = q.threshold_bits >= kInfinityBits ? std::numeric_limits<double>::infinity()
+                                                      : std::bit_cast<float>(q.threshold_bits);
+  info->step_level1 = q.step1;
+  info->step_level2 = q.step2;
+  info->average_shift = q.shift;
+  info->predictor = predictor;
+}
+
 // Lossy without the prediction (--predictor none): plain Haar details of the samples, one global
 // threshold. A cell then decodes from its own record alone, at the cost of the steps that
 // dropped details leave on cell faces (docs/codec.md).
@@ -286,12 +296,7 @@ void EncodePlain(const SampleSource& source, const BlockGrid& grid, double targe
     encoded[b] = WriteBlock(*s.codes, channels);
     tick();
   });
-  info.threshold = q.threshold_bits >= kInfinityBits ? std::numeric_limits<double>::infinity()
-                                                     : std::bit_cast<float>(q.threshold_bits);
-  info.step_level1 = q.step1;
-  info.step_level2 = q.step2;
-  info.average_shift = q.shift;
-  info.predictor = Predictor::kNone;
+  RecordQuantizer(q, Predictor::kNone, &info);
   Assemble(encoded, out);
 }
 
@@ -400,12 +405,7 @@ void EncodePredicted(const SampleSource& source, const BlockGrid& grid, double t
     encoded[b] = WriteBlock(*s.codes, channels);
     tick();
   });
-  info.threshold = q.threshold_bits >= kInfinityBits ? std::numeric_limits<double>::infinity()
-                                                     : std::bit_cast<float>(q.threshold_bits);
-  info.step_level1 = q.step1;
-  info.step_level2 = q.step2;
-  info.average_shift = q.shift;
-  info.predictor = Predictor::kLifting;
+  RecordQuantizer(q, Predictor::kLifting, &info);
   if (std::isfinite(info.threshold) && info.threshold > 0) {
     // Artifact-sized steps are about the quantization's scale (docs/codec.md, "Deblocking").
     const auto t = static_cast<float>(info.threshold);
