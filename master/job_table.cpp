@@ -134,10 +134,9 @@ Job& JobTable::Add(Peer* client, const proto::JobSubmit& request, const VolumeEn
       static_cast<int>(request.tile_width()), static_cast<int>(request.tile_height()));
   const render::Camera camera(
       {request.azimuth(), request.elevation(), request.zoom(), request.perspective_fov()},
-      volume.frame, static_cast<int>(request.width()),
-      static_cast<int>(request.height()));
-  background = render::BackgroundTiles(camera, render::SampleDelta(request.step(), volume.frame.spacing()),
-                                       job->tiles);
+      volume.frame, static_cast<int>(request.width()), static_cast<int>(request.height()));
+  background = render::BackgroundTiles(
+      camera, render::SampleDelta(request.step(), volume.frame.spacing()), job->tiles);
   job->channels = request.alpha() ? 4 : 3;
   job->pixel_bytes = static_cast<size_t>(job->channels) * farm::SampleBytes(request.pixel_format());
   // Every pixel belongs to one tile and the frame goes out only when all are done, so a

@@ -125,7 +125,8 @@ TEST(ZcvFile, OrientationAndOlderVersions) {
     return b;
   };
   for (const int old : {3, 4, 5})
-    EXPECT_NE(ErrorOf(with_version(static_cast<uint8_t>(old))).find("compress the original again"), std::string::npos)
+    EXPECT_NE(ErrorOf(with_version(static_cast<uint8_t>(old))).find("compress the original again"),
+              std::string::npos)
         << int(old);
   EXPECT_NE(ErrorOf(with_version(7)).find("unsupported .zcv version 7"), std::string::npos);
 }

@@ -6,8 +6,8 @@
 #include <random>
 
 #include "common/render/volume_source.h"
-#include "tests/support/test_volumes.h"
 #include "tests/render/render_test_util.h"
+#include "tests/support/test_volumes.h"
 
 namespace zc::render {
 namespace {

@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "tests/support/test_volumes.h"
 #include "tests/render/render_test_util.h"
+#include "tests/support/test_volumes.h"
 
 namespace zc::render {
 namespace {

@@ -8,8 +8,8 @@
 #include <set>
 #include <string>
 
-#include "tests/support/test_volumes.h"
 #include "tests/render/render_test_util.h"
+#include "tests/support/test_volumes.h"
 
 namespace zc::render {
 namespace {

@@ -15,8 +15,8 @@
 #include "common/render/frame_renderer.h"
 #include "common/render/ray_caster.h"
 #include "common/util/check.h"
-#include "tests/support/test_volumes.h"
 #include "tests/render/render_test_util.h"
+#include "tests/support/test_volumes.h"
 
 namespace zc::render {
 namespace {

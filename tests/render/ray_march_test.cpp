@@ -5,8 +5,8 @@
 #include <cmath>
 #include <memory>
 
-#include "tests/support/test_volumes.h"
 #include "tests/render/render_test_util.h"
+#include "tests/support/test_volumes.h"
 
 namespace zc::render {
 namespace {
