@@ -63,7 +63,7 @@ void FarmConnection::Send(const proto::Envelope& m) {
   }
 }
 
-proto::Envelope FarmConnection::Receive() {
+proto::Envelope FarmConnection::Receive(Deadline deadline) {
   Impl& impl = *impl_;
   // A frame can take longer than the master's dead-peer timeout (10 s): while it waits, the
   // client says it is alive every 2 s, as workers do.
@@ -86,32 +86,48 @@ proto::Envelope FarmConnection::Receive() {
       }
     }
   };
+  // A deadline cancels the read (the connection is not used again).
+  net::asio::steady_timer limit(impl.io);
+  bool timed_out = false;
+  auto give_up = [&]() -> net::asio::awaitable<void> {
+    limit.expires_at(deadline);
+    net::error_code ec;
+    co_await limit.async_wait(net::asio::redirect_error(net::asio::use_awaitable, ec));
+    if (ec || received) co_return;
+    timed_out = true;
+    impl.socket.cancel(ec);
+  };
   auto read = [&]() -> net::asio::awaitable<proto::Envelope> {
     try {
       proto::Envelope m = co_await net::ReadFrame(impl.socket, net::kMaxFrameLimit);
       received = true;
       beat.cancel();
+      limit.cancel();
       co_return m;
     } catch (...) {
       received = true;
       beat.cancel();
+      limit.cancel();
       throw;
     }
   };
   try {
     net::asio::co_spawn(impl.io, heartbeats(), net::asio::detached);
+    if (deadline != Deadline::max()) net::asio::co_spawn(impl.io, give_up(), net::asio::detached);
     return net::RunBlocking(impl.io, read());
   } catch (const net::ProtocolError& e) {
+    if (timed_out) throw TimedOut("timed out waiting for the master at " + impl_->master);
     if (e.kind() == net::ProtocolError::Kind::kEof)
       throw Error("the master at " + impl_->master + " closed the connection");
     throw Error("bad message from the master at " + impl_->master + ": " + e.what());
   } catch (const std::exception& e) {
+    if (timed_out) throw TimedOut("timed out waiting for the master at " + impl_->master);
     throw Error("lost the connection to the master at " + impl_->master + ": " + e.what());
   }
 }
 
-proto::Envelope FarmConnection::ReceiveOrThrow() {
-  proto::Envelope m = Receive();
+proto::Envelope FarmConnection::ReceiveOrThrow(Deadline deadline) {
+  proto::Envelope m = Receive(deadline);
   if (m.has_error()) throw Error("the master says: " + m.error().message());
   return m;
 }

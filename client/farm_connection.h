@@ -2,9 +2,11 @@
 // as a client. Every failure is a zc::Error that says what failed.
 #pragma once
 
+#include <chrono>
 #include <memory>
 #include <string>
 
+#include "common/util/check.h"
 #include "proto/zerocast.pb.h"
 
 namespace zc::client {
@@ -16,10 +18,16 @@ class FarmConnection {
   FarmConnection(const std::string& master, const std::string& token_file);
   ~FarmConnection();
   void Send(const proto::Envelope& message);
-  // Blocks for the next message; throws zc::Error if the master closes the connection.
-  proto::Envelope Receive();
+  using Deadline = std::chrono::steady_clock::time_point;
+  // Blocks for the next message; throws zc::Error if the master closes the connection, and
+  // TimedOut once `deadline` passes (the connection is then unusable).
+  proto::Envelope Receive(Deadline deadline = Deadline::max());
   // Receive(), but an Error message becomes a thrown zc::Error with the master's words.
-  proto::Envelope ReceiveOrThrow();
+  proto::Envelope ReceiveOrThrow(Deadline deadline = Deadline::max());
+
+  struct TimedOut : Error {
+    using Error::Error;
+  };
 
  private:
   struct Impl;

@@ -1,6 +1,7 @@
 #include "client/farm_render.h"
 
 #include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <memory>
 
@@ -8,6 +9,7 @@
 #include "common/farm/job_spec.h"
 #include "common/util/check.h"
 #include "common/util/progress.h"
+#include "common/util/strings.h"
 
 namespace zc::client {
 namespace {
@@ -15,13 +17,28 @@ namespace {
 // Receives the frame's bands (rows top to bottom, each band after the previous); returns the
 // last band's summary (no pixels) and the frame's samples as floats.
 proto::FrameResult ReceiveFrame(FarmConnection& connection, const proto::JobSubmit& job,
-                                bool show_progress, FloatBuffer& pixels) {
+                                bool show_progress, FarmConnection::Deadline deadline,
+                                double timeout_seconds, FloatBuffer& pixels) {
   std::unique_ptr<ProgressBar> bar;
   const size_t sample_bytes = farm::SampleBytes(job.pixel_format());
   uint32_t rows_received = 0;
+  proto::Progress last;
+  bool said_waiting = false;
   while (true) {
-    proto::Envelope m = connection.ReceiveOrThrow();
+    proto::Envelope m;
+    try {
+      m = connection.ReceiveOrThrow(deadline);
+    } catch (const FarmConnection::TimedOut&) {
+      throw Error("--timeout: no frame after " + FormatNumber(timeout_seconds) + " s (" +
+                  std::to_string(last.tiles_done()) + " of " + std::to_string(last.tiles_total()) +
+                  " tiles done, " + std::to_string(last.workers()) + " workers connected)");
+    }
     if (m.has_progress()) {
+      last = m.progress();
+      if (show_progress && m.progress().workers() == 0 && !said_waiting) {
+        std::fprintf(stderr, "queued: waiting for workers (0 connected)\n");
+        said_waiting = true;
+      }
       if (!bar)
         bar =
             std::make_unique<ProgressBar>("farm render", m.progress().tiles_total(), show_progress);
@@ -56,13 +73,23 @@ proto::FrameResult ReceiveFrame(FarmConnection& connection, const proto::JobSubm
 }  // namespace
 
 Rendered RenderOnFarm(const proto::JobSubmit& job, const std::string& master,
-                      const std::string& token_file, bool show_progress) {
+                      const std::string& token_file, bool show_progress, double timeout_seconds) {
   FarmConnection connection(master, token_file);
   const auto start = std::chrono::steady_clock::now();
+  const FarmConnection::Deadline deadline =
+      timeout_seconds > 0 ? start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                        std::chrono::duration<double>(timeout_seconds))
+                          : FarmConnection::Deadline::max();
   proto::Envelope submit;
   *submit.mutable_job_submit() = job;
   connection.Send(submit);
-  const proto::Envelope accepted = connection.ReceiveOrThrow();
+  proto::Envelope accepted;
+  try {
+    accepted = connection.ReceiveOrThrow(deadline);
+  } catch (const FarmConnection::TimedOut&) {
+    throw Error("--timeout: the master did not accept the job within " +
+                FormatNumber(timeout_seconds) + " s");
+  }
   if (!accepted.has_job_accepted()) throw Error("the master did not accept the job");
   Rendered out;
   out.volume_sha256 = accepted.job_accepted().volume_sha256();
@@ -75,7 +102,8 @@ Rendered RenderOnFarm(const proto::JobSubmit& job, const std::string& master,
     out.orientation_source = accepted.job_accepted().orientation_source();
   }
   FloatBuffer pixels;
-  const proto::FrameResult f = ReceiveFrame(connection, job, show_progress, pixels);
+  const proto::FrameResult f =
+      ReceiveFrame(connection, job, show_progress, deadline, timeout_seconds, pixels);
   out.frame.width = static_cast<int>(f.width());
   out.frame.height = static_cast<int>(f.height());
   out.frame.channels = static_cast<int>(f.channels());

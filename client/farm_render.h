@@ -9,8 +9,11 @@
 
 namespace zc::client {
 
-// Throws zc::Error with the master's words when it refuses or fails the job.
+// Throws zc::Error with the master's words when it refuses or fails the job, and when no frame
+// has come `timeout_seconds` after the submission (0: wait as long as it takes). With
+// `show_progress`, a farm without workers is said on stderr, once.
 Rendered RenderOnFarm(const proto::JobSubmit& job, const std::string& master,
-                      const std::string& token_file, bool show_progress);
+                      const std::string& token_file, bool show_progress,
+                      double timeout_seconds = 0);
 
 }  // namespace zc::client

@@ -159,12 +159,13 @@ void RegisterRender(CLI::App& app) {
     const proto::JobSubmit job = flags->ToJob();
     Rendered out;
     if (flags->farm()) {
-      out = RenderOnFarm(job, flags->master, flags->token_file, !flags->json);
+      out = RenderOnFarm(job, flags->master, flags->token_file, !flags->json, flags->timeout);
       out.tf_json = flags->tf;
     } else {
       out = RenderHere(*flags, job);
     }
     WriteImage(*flags, job, out);
+    if (!flags->json) std::fprintf(stderr, "wrote %s\n", flags->output.c_str());
     Report(*flags, job, out);
   });
 }

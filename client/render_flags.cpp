@@ -42,6 +42,9 @@ void RenderFlags::Add(CLI::App* cmd) {
   cmd->add_flag("--alpha", alpha, "write RGBA with associated alpha, no background");
   cmd->add_option("--tile", tile, "tile size WxH")->capture_default_str();
   cmd->add_option("--threads", threads, "render threads (default: hardware threads)");
+  cmd->add_option("--timeout", timeout,
+                  "farm only: give up (exit 1) when no frame has come after this many seconds "
+                  "(default: wait as long as it takes)");
   cmd->add_flag("--no-skip", no_skip, "disable empty-space skipping (same image, slower)");
   cmd->add_flag("--stats", stats, "print render counters to stderr");
   cmd->add_flag("--json", json, "print one JSON object on stdout");
@@ -66,6 +69,8 @@ void RenderFlags::CheckCombination() const {
   } catch (const Error& e) {
     throw Error(std::string("--output: ") + e.what());
   }
+  if (!(timeout >= 0)) throw Error("--timeout must be a number of seconds ≥ 0");
+  if (timeout > 0 && !farm()) throw Error("--timeout applies to farm renders (--master)");
   if (redistribute && !farm())
     throw Error("--redistribute needs --master: it splits the volume over a farm's workers");
   if (!farm()) return;

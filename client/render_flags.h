@@ -18,6 +18,7 @@ struct RenderFlags {
   bool shade = false, no_shade = false, alpha = false, stats = false, json = false, no_skip = false,
        redistribute = false;
   int threads = 0;
+  double timeout = 0;              // farm only: seconds to wait for the frame (0: no limit)
   std::string view;                // a named view, instead of azimuth and elevation
   std::string master, token_file;  // a farm render when `master` is set
   VolumeFlags raw;                 // a local raw file's description

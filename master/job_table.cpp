@@ -71,7 +71,7 @@ bool Job::Place(const std::string& worker, const proto::TileResult& r) {
   return finished();
 }
 
-std::optional<proto::Envelope> Job::ProgressDue(Clock::time_point now) {
+std::optional<proto::Envelope> Job::ProgressDue(Clock::time_point now, uint32_t workers) {
   if (!client || (!finished() && now - last_progress <= std::chrono::milliseconds(100)))
     return std::nullopt;
   last_progress = now;
@@ -81,7 +81,9 @@ std::optional<proto::Envelope> Job::ProgressDue(Clock::time_point now) {
   progress->set_job_id(id);
   progress->set_tiles_done(tiles_done);
   progress->set_tiles_total(static_cast<uint32_t>(tiles.size()));
-  progress->set_eta_seconds(elapsed * (static_cast<double>(tiles.size()) / tiles_done - 1.0));
+  progress->set_eta_seconds(
+      tiles_done > 0 ? elapsed * (static_cast<double>(tiles.size()) / tiles_done - 1.0) : -1.0);
+  progress->set_workers(workers);
   return e;
 }
 

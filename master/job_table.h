@@ -57,7 +57,7 @@ struct Job {
   // finished().
   bool Place(const std::string& worker, const proto::TileResult& result);
   // The client's Progress message when one is due: at most every 100 ms, and at the end.
-  std::optional<proto::Envelope> ProgressDue(Clock::time_point now);
+  std::optional<proto::Envelope> ProgressDue(Clock::time_point now, uint32_t workers);
   // Everything about the finished frame but its pixels.
   proto::FrameResult Summary(Clock::time_point now) const;
   // A worker's part of a redistribute job: its index among the members, or none (= count).

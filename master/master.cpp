@@ -322,7 +322,9 @@ Master::ResultEffect Master::OnTileResult(Peer& worker, const proto::TileResult&
                                            r.attempt(), r.busy_seconds());
   if (!job || outcome != farm::TileScheduler::Outcome::kAccepted) return ResultEffect::kNone;
   const bool finished = job->Place(worker.name, r);
-  if (auto progress = job->ProgressDue(Clock::now())) job->client->session->Deliver(*progress);
+  if (auto progress =
+          job->ProgressDue(Clock::now(), static_cast<uint32_t>(peers_.workers().size())))
+    job->client->session->Deliver(*progress);
   if (!finished) return ResultEffect::kNone;
   Finish(*job);
   return ResultEffect::kFinishedJob;
@@ -387,6 +389,11 @@ void Master::CheckHeartbeats() {
     // A tile lease lasts max(10 s, 20× the worker's mean tile time); an expired tile goes
     // back to the pool (the late result, if it comes first, still counts).
     if (scheduler_.ExpireLeases(now) > 0) Dispatch();
+    // Without workers no result comes to trigger progress: clients hear every second that
+    // their job waits, and for how many workers.
+    if (peers_.workers().empty())
+      for (const auto& job : jobs_.jobs())
+        if (auto progress = job->ProgressDue(now, 0)) job->client->session->Deliver(*progress);
     CheckHeartbeats();
   });
 }

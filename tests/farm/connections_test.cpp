@@ -86,6 +86,27 @@ TEST_F(FarmConnections, ClientReceivingProgressLongerThanThePeerTimeoutGetsItsFr
       << ReadText(P("master.log"));
 }
 
+// A farm without workers: the client says it waits, and --timeout gives up with the state of
+// the job; once a worker joins, a render ends with the file it wrote.
+TEST_F(FarmConnections, WithoutWorkersTheClientSaysItWaitsAndTimesOut) {
+  StartMaster();
+  auto r = FarmRender("none.png", "--size 32x32 --timeout 2");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("queued: waiting for workers (0 connected)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("--timeout: no frame after 2 s ("), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("0 workers connected)"), std::string::npos) << r.out;
+  EXPECT_EQ(RunCmd(std::string(ZC_CLI_PATH) + " render " + P("vols/phantom.zcv") + " -o " +
+                   P("x.png") + " --timeout 2")
+                .status,
+            1);  // a local render has nothing to time out on
+  StartWorker("w");
+  WaitForWorkers(1);
+  r = FarmRender("some.png", "--size 32x32 --timeout 60");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("wrote " + P("some.png")), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("waiting for workers"), std::string::npos) << r.out;
+}
+
 TEST_F(FarmConnections, UnreachableMasterIsAClearError) {
   const auto r =
       RunCmd(std::string(ZC_CLI_PATH) + " render phantom --master 127.0.0.1:1 -o " + P("x.png"));

@@ -151,15 +151,19 @@ TEST(JobTable, ProgressGoesToTheClientAtMostEvery100MsAndAtTheEnd) {
   Peer client;
   Job& job = table.Add(&client, Request(16, 16, 8), Entry(), {}, {}, background);
   const auto t0 = Clock::now();
-  EXPECT_TRUE(job.ProgressDue(t0));
-  EXPECT_FALSE(job.ProgressDue(t0 + std::chrono::milliseconds(50)));
-  const auto progress = job.ProgressDue(t0 + std::chrono::milliseconds(150));
+  const auto waiting = job.ProgressDue(t0, 0);
+  ASSERT_TRUE(waiting);
+  EXPECT_EQ(waiting->progress().workers(), 0u);
+  EXPECT_LT(waiting->progress().eta_seconds(), 0);  // no tile done: unknown, not infinite
+  EXPECT_FALSE(job.ProgressDue(t0 + std::chrono::milliseconds(50), 2));
+  const auto progress = job.ProgressDue(t0 + std::chrono::milliseconds(150), 2);
   ASSERT_TRUE(progress);
   EXPECT_EQ(progress->progress().tiles_total(), job.tiles.size());
+  EXPECT_EQ(progress->progress().workers(), 2u);
   job.tiles_done = static_cast<uint32_t>(job.tiles.size());
-  EXPECT_TRUE(job.ProgressDue(t0 + std::chrono::milliseconds(160)));  // finished
+  EXPECT_TRUE(job.ProgressDue(t0 + std::chrono::milliseconds(160), 2));  // finished
   job.client = nullptr;
-  EXPECT_FALSE(job.ProgressDue(t0 + std::chrono::seconds(1)));  // nobody to tell
+  EXPECT_FALSE(job.ProgressDue(t0 + std::chrono::seconds(1), 2));  // nobody to tell
 }
 
 }  // namespace
