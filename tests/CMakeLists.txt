@@ -58,7 +58,10 @@ zc_add_script_test(Bench.FarmSweepRunsAndSplitsTheTime farm_sweep_test.sh ${src}
 zc_add_script_test(Bench.CellsFetchedEqualLocalDecode cells_test.sh ${build})
 zc_add_script_test(Bench.SimulateReplaysSavedCosts simulate_test.sh ${build})
 zc_add_script_test(Bench.MasterLoadMeasuresARealMaster master_load_test.sh ${build})
-add_test(NAME Bench.StartupBenchScriptSyntax COMMAND bash -n ${PROJECT_SOURCE_DIR}/bench/startup_bench.sh)
-add_test(NAME Bench.OrientationBenchScriptSyntax COMMAND bash -n ${PROJECT_SOURCE_DIR}/bench/orientation_bench.sh)
+zc_add_script_test(Bench.StartupBenchComparesTwoBuildsOnATinyFrame startup_bench_test.sh ${src}
+  ${build})
+set_tests_properties(Bench.StartupBenchComparesTwoBuildsOnATinyFrame PROPERTIES SKIP_RETURN_CODE 77)
+zc_add_script_test(Bench.OrientationBenchMeasuresTheObliqueHead orientation_bench_test.sh ${src}
+  ${build})
 add_test(NAME Bench.NetToolsRelayDelaysAndKeepsBytes
   COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/bench/net_tools_test.py ${PROJECT_SOURCE_DIR}/bench/net_tools.py)
