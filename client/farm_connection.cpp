@@ -1,5 +1,6 @@
 #include "client/farm_connection.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 
@@ -86,42 +87,38 @@ proto::Envelope FarmConnection::Receive(Deadline deadline) {
       }
     }
   };
-  // A deadline cancels the read (the connection is not used again).
-  net::asio::steady_timer limit(impl.io);
-  bool timed_out = false;
-  auto give_up = [&]() -> net::asio::awaitable<void> {
-    limit.expires_at(deadline);
-    net::error_code ec;
-    co_await limit.async_wait(net::asio::redirect_error(net::asio::use_awaitable, ec));
-    if (ec || received) co_return;
-    timed_out = true;
-    impl.socket.cancel(ec);
-  };
   auto read = [&]() -> net::asio::awaitable<proto::Envelope> {
     try {
       proto::Envelope m = co_await net::ReadFrame(impl.socket, net::kMaxFrameLimit);
       received = true;
       beat.cancel();
-      limit.cancel();
       co_return m;
     } catch (...) {
       received = true;
       beat.cancel();
-      limit.cancel();
       throw;
     }
   };
+  // A deadline is RunBlocking's timeout: it closes the socket (not used again) and throws.
+  std::chrono::milliseconds timeout{0};
+  if (deadline != Deadline::max()) {
+    const auto left = deadline - std::chrono::steady_clock::now();
+    timeout = std::max(std::chrono::milliseconds(1),
+                       std::chrono::duration_cast<std::chrono::milliseconds>(left));
+  }
+  const auto timed_out = [&] {
+    return deadline != Deadline::max() && std::chrono::steady_clock::now() >= deadline;
+  };
   try {
     net::asio::co_spawn(impl.io, heartbeats(), net::asio::detached);
-    if (deadline != Deadline::max()) net::asio::co_spawn(impl.io, give_up(), net::asio::detached);
-    return net::RunBlocking(impl.io, read());
+    return net::RunBlocking(impl.io, read(), timeout, &impl.socket);
   } catch (const net::ProtocolError& e) {
-    if (timed_out) throw TimedOut("timed out waiting for the master at " + impl_->master);
+    if (timed_out()) throw TimedOut("timed out waiting for the master at " + impl_->master);
     if (e.kind() == net::ProtocolError::Kind::kEof)
       throw Error("the master at " + impl_->master + " closed the connection");
     throw Error("bad message from the master at " + impl_->master + ": " + e.what());
   } catch (const std::exception& e) {
-    if (timed_out) throw TimedOut("timed out waiting for the master at " + impl_->master);
+    if (timed_out()) throw TimedOut("timed out waiting for the master at " + impl_->master);
     throw Error("lost the connection to the master at " + impl_->master + ": " + e.what());
   }
 }
