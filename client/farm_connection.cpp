@@ -106,19 +106,16 @@ proto::Envelope FarmConnection::Receive(Deadline deadline) {
     timeout = std::max(std::chrono::milliseconds(1),
                        std::chrono::duration_cast<std::chrono::milliseconds>(left));
   }
-  const auto timed_out = [&] {
-    return deadline != Deadline::max() && std::chrono::steady_clock::now() >= deadline;
-  };
   try {
     net::asio::co_spawn(impl.io, heartbeats(), net::asio::detached);
     return net::RunBlocking(impl.io, read(), timeout, &impl.socket);
+  } catch (const net::Timeout&) {
+    throw TimedOut("timed out waiting for the master at " + impl_->master);
   } catch (const net::ProtocolError& e) {
-    if (timed_out()) throw TimedOut("timed out waiting for the master at " + impl_->master);
     if (e.kind() == net::ProtocolError::Kind::kEof)
       throw Error("the master at " + impl_->master + " closed the connection");
     throw Error("bad message from the master at " + impl_->master + ": " + e.what());
   } catch (const std::exception& e) {
-    if (timed_out()) throw TimedOut("timed out waiting for the master at " + impl_->master);
     throw Error("lost the connection to the master at " + impl_->master + ": " + e.what());
   }
 }

@@ -27,7 +27,7 @@ void RunBlocking(asio::io_context& io, asio::awaitable<void> task,
     }
   }
   io.run();  // the task, and after a timeout its failing operation, to the end
-  if (timed_out) throw Error("timed out after " + std::to_string(timeout.count()) + " ms");
+  if (timed_out) throw Timeout("timed out after " + std::to_string(timeout.count()) + " ms");
   if (error) std::rethrow_exception(error);
 }
 

@@ -11,12 +11,16 @@
 #include <optional>
 
 #include "common/net/asio.h"
+#include "common/util/check.h"
 
 namespace zc::net {
 
 // Runs `task` on `io` (which nobody else runs) until it completes, and rethrows what it threw.
 // With a timeout, `socket` is closed once it passes (so the task's pending read or write fails)
-// and zc::Error "timed out after N ms" is thrown.
+// and Timeout ("timed out after N ms") is thrown.
+struct Timeout : Error {
+  using Error::Error;
+};
 void RunBlocking(asio::io_context& io, asio::awaitable<void> task,
                  std::chrono::milliseconds timeout = std::chrono::milliseconds(0),
                  tcp::socket* socket = nullptr);

@@ -30,7 +30,7 @@ TEST(RunBlocking, ATimeoutClosesTheSocketAndSaysSo) {
   try {
     RunBlocking(io, ReadFrame(b), std::chrono::milliseconds(50), &b);  // a never writes
     FAIL() << "a read that cannot complete completed";
-  } catch (const Error& e) {
+  } catch (const Timeout& e) {
     EXPECT_NE(std::string(e.what()).find("timed out after 50 ms"), std::string::npos) << e.what();
   }
   EXPECT_FALSE(b.is_open());
