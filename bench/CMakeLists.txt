@@ -1,5 +1,5 @@
 find_package(zfp REQUIRED CONFIG)
-add_executable(zerocast-bench main.cpp codec_bench.cpp make_ct.cpp render_bench.cpp views_bench.cpp farm_sim.cpp
+add_executable(zerocast-bench main.cpp codec_bench.cpp make_ct.cpp render_bench.cpp views_bench.cpp farm_sim.cpp farm_sim_costs.cpp
   cell_transfer.cpp master_load.cpp)
 target_compile_definitions(zerocast-bench PRIVATE ZC_VERSION="${PROJECT_VERSION}")
 target_link_libraries(zerocast-bench PRIVATE zc::render zc::codec zc::volume zc::image zc::util zc::farm

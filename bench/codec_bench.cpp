@@ -128,23 +128,14 @@ double PsnrOf(const Volume& v, const std::vector<float>& decoded, double peak) {
   return rmse > 0 ? 20 * std::log10(peak / rmse) : INFINITY;
 }
 
-}  // namespace
-
-int RunCodecBench(const CodecBenchArgs& args) {
-  const Volume vol = volume::ReadVolume(args.input, args.raw);
-  if (vol.channels != 1) throw Error("zerocast-bench codec: scalar volumes only");
+// Ratio, PSNR, face ratios and speeds per target, with zfp fixed-rate at the same whole-file
+// size; `main_file` receives the file of args.target.
+nlohmann::json MeasureTargets(const Volume& vol, const CodecBenchArgs& args,
+                              std::unique_ptr<codec::ZcvFile>& main_file) {
   const double mb = static_cast<double>(vol.ByteSize()) / 1e6;
-  nlohmann::json out;
-  out["volume"] = args.input;
-  out["dims"] = {vol.dims[0], vol.dims[1], vol.dims[2]};
-  out["voxel_type"] = volume::VoxelTypeName(vol.type);
-  out["uncompressed_bytes"] = vol.ByteSize();
-
-  // Ratio, PSNR and speeds per target, with zfp fixed-rate at the same whole-file size.
   std::vector<double> targets = {0.03, 0.05, 0.07, 0.10};
   if (std::find(targets.begin(), targets.end(), args.target) == targets.end())
     targets.push_back(args.target);
-  std::unique_ptr<codec::ZcvFile> main_file;
   nlohmann::json per_target = nlohmann::json::array();
   const double peak = [&] {
     double lo = INFINITY, hi = -INFINITY;
@@ -210,11 +201,14 @@ int RunCodecBench(const CodecBenchArgs& args) {
     per_target.push_back(row);
     if (t == args.target) main_file = std::move(file);
   }
-  out["targets"] = per_target;
-  const CompressedVolume& cv = main_file->volume();
-  const RawArray raw{vol};
+  return per_target;
+}
 
-  // Pure random access: the same 10^6 voxels for both.
+// Pure random access, independent and as a dependent chain: the paper's Figure 1.
+void MeasureRandomAccess(const Volume& vol, const CompressedVolume& cv, const CodecBenchArgs& args,
+                         nlohmann::json& out) {
+  const RawArray raw{vol};
+  // The same 10^6 voxels for both.
   const int64_t n = args.random_fetches;
   std::vector<int64_t> xs(n), ys(n), zs(n), lin(n);
   std::mt19937_64 rng(20261213);
@@ -259,7 +253,18 @@ int RunCodecBench(const CodecBenchArgs& args) {
   DoNotOptimize(sum_c);
   DoNotOptimize(sum_r);
 
-  // Cell-wise: every cell in block order, then only cells a transfer function makes visible.
+  out["random_fetches"] = n;
+  out["random_access_ns_compressed"] = rand_c / static_cast<double>(n) * 1e9;
+  out["random_access_ns_uncompressed"] = rand_r / static_cast<double>(n) * 1e9;
+  out["random_access_ratio"] = rand_c / rand_r;
+  out["random_access_dependent_ns_compressed"] = chain_c / static_cast<double>(n) * 1e9;
+  out["random_access_dependent_ns_uncompressed"] = chain_r / static_cast<double>(n) * 1e9;
+  out["random_access_dependent_ratio"] = chain_c / chain_r;
+}
+
+// Cell-wise: every cell in block order, then only cells a transfer function makes visible.
+void MeasureCellwise(const Volume& vol, const CompressedVolume& cv, const CodecBenchArgs& args,
+                     nlohmann::json& out) {
   std::vector<std::pair<int64_t, int>> all, visible;
   const double cut = args.visible_min.value_or(OtsuThreshold(cv.info()));
   const double a = cv.info().SampleScale(), b0 = cv.info().SampleOffset();
@@ -277,14 +282,6 @@ int RunCodecBench(const CodecBenchArgs& args) {
       CompareInterleaved([&] { DoNotOptimize(DecodeCells(cv, visible)); },
                          [&] { DoNotOptimize(GatherRaw(vol, visible, bc)); }, args.repeats);
 
-  out["target"] = args.target;
-  out["random_fetches"] = n;
-  out["random_access_ns_compressed"] = rand_c / static_cast<double>(n) * 1e9;
-  out["random_access_ns_uncompressed"] = rand_r / static_cast<double>(n) * 1e9;
-  out["random_access_ratio"] = rand_c / rand_r;
-  out["random_access_dependent_ns_compressed"] = chain_c / static_cast<double>(n) * 1e9;
-  out["random_access_dependent_ns_uncompressed"] = chain_r / static_cast<double>(n) * 1e9;
-  out["random_access_dependent_ratio"] = chain_c / chain_r;
   out["cells_all"] = all.size();
   out["cellwise_all_ns_per_cell_compressed"] = all_c / static_cast<double>(all.size()) * 1e9;
   out["cellwise_all_ns_per_cell_uncompressed"] = all_r / static_cast<double>(all.size()) * 1e9;
@@ -294,6 +291,10 @@ int RunCodecBench(const CodecBenchArgs& args) {
   out["cellwise_visible_ratio"] = visible.empty() ? 0.0 : vis_c / vis_r;
   out["cellwise_visible_seconds_compressed"] = vis_c;
   out["cellwise_visible_seconds_uncompressed"] = vis_r;
+}
+
+// The file's bytes by part and the share of cells with no details.
+void AddParts(const CompressedVolume& cv, nlohmann::json& out) {
   const auto parts = cv.MeasureParts();
   out["parts_bytes"] = {{"block_table", parts.block_table},
                         {"octree", parts.octree},
@@ -305,21 +306,48 @@ int RunCodecBench(const CodecBenchArgs& args) {
                         {"payload_codes", parts.codes_bits / 8}};
   out["null_cell_fraction"] =
       static_cast<double>(parts.null_cells) / static_cast<double>(parts.cells);
-  if (args.json) {
+}
+
+void PrintSummary(const nlohmann::json& out) {
+  const double all = out["cells_all"].get<double>();
+  std::printf("random access   %.1f ns vs %.1f ns raw: ratio %.3f\n",
+              out["random_access_ns_compressed"].get<double>(),
+              out["random_access_ns_uncompressed"].get<double>(),
+              out["random_access_ratio"].get<double>());
+  std::printf("random, dependent chain  %.1f ns vs %.1f ns raw: ratio %.3f\n",
+              out["random_access_dependent_ns_compressed"].get<double>(),
+              out["random_access_dependent_ns_uncompressed"].get<double>(),
+              out["random_access_dependent_ratio"].get<double>());
+  std::printf("cell-wise all   %.1f ns vs %.1f ns raw per cell: ratio %.3f\n",
+              out["cellwise_all_ns_per_cell_compressed"].get<double>(),
+              out["cellwise_all_ns_per_cell_uncompressed"].get<double>(),
+              out["cellwise_all_ratio"].get<double>());
+  std::printf("cell-wise visible (%.0f of %.0f cells, value >= %g): ratio %.3f\n",
+              out["cells_visible"].get<double>(), all, out["visible_min"].get<double>(),
+              out["cellwise_visible_ratio"].get<double>());
+}
+
+}  // namespace
+
+int RunCodecBench(const CodecBenchArgs& args) {
+  const Volume vol = volume::ReadVolume(args.input, args.raw);
+  if (vol.channels != 1) throw Error("zerocast-bench codec: scalar volumes only");
+  nlohmann::json out;
+  out["volume"] = args.input;
+  out["dims"] = {vol.dims[0], vol.dims[1], vol.dims[2]};
+  out["voxel_type"] = volume::VoxelTypeName(vol.type);
+  out["uncompressed_bytes"] = vol.ByteSize();
+  std::unique_ptr<codec::ZcvFile> main_file;
+  out["targets"] = MeasureTargets(vol, args, main_file);
+  const CompressedVolume& cv = main_file->volume();
+  out["target"] = args.target;
+  MeasureRandomAccess(vol, cv, args, out);
+  MeasureCellwise(vol, cv, args, out);
+  AddParts(cv, out);
+  if (args.json)
     std::printf("%s\n", out.dump(2).c_str());
-  } else {
-    std::printf("random access   %.1f ns vs %.1f ns raw: ratio %.3f\n",
-                out["random_access_ns_compressed"].get<double>(),
-                out["random_access_ns_uncompressed"].get<double>(), rand_c / rand_r);
-    std::printf("random, dependent chain  %.1f ns vs %.1f ns raw: ratio %.3f\n",
-                out["random_access_dependent_ns_compressed"].get<double>(),
-                out["random_access_dependent_ns_uncompressed"].get<double>(), chain_c / chain_r);
-    std::printf("cell-wise all   %.1f ns vs %.1f ns raw per cell: ratio %.3f\n",
-                out["cellwise_all_ns_per_cell_compressed"].get<double>(),
-                out["cellwise_all_ns_per_cell_uncompressed"].get<double>(), all_c / all_r);
-    std::printf("cell-wise visible (%zu of %zu cells, value >= %g): ratio %.3f\n", visible.size(),
-                all.size(), cut, out["cellwise_visible_ratio"].get<double>());
-  }
+  else
+    PrintSummary(out);
   return 0;
 }
 

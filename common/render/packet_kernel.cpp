@@ -329,14 +329,58 @@ HWY_INLINE void EndSkips(MarchContext& m, PacketLanes<kL>* p) {
   EndLazySkips(m, p, ends, exact);
 }
 
-// One packet of kL rays: the one-ray march's operations on every lane (ray_march.cpp).
-template <int kVpv, bool kShade>
-void RenderPacket(MarchContext& m, const PacketRect& r) {
+// Coordinates of sample p.k on every lane (kernels::Split3): each axis's base voxel and
+// fraction, half the lanes per vector of doubles.
+template <int kL>
+HWY_INLINE void SampleCoordinates(const PacketLanes<kL>& p, const VD* top_d, VI* base_v,
+                                  VF* frac_v) {
   const DF df;
   const DI di;
   const DD dd;
   const DHI dhi;
   const DHF dhf;
+  const VD zero_d = hn::Zero(dd);
+  const VD kd = hn::Set(dd, static_cast<double>(p.Absolute(p.k)));
+  for (int a = 0; a < 3; ++a) {
+    VD lo = hn::Add(hn::Load(dd, p.q0[a]), hn::Mul(kd, hn::Load(dd, p.dq[a])));
+    VD hi = hn::Add(hn::Load(dd, p.q0[a] + kL / 2), hn::Mul(kd, hn::Load(dd, p.dq[a] + kL / 2)));
+    lo = hn::Min(top_d[a], hn::Max(zero_d, lo));
+    hi = hn::Min(top_d[a], hn::Max(zero_d, hi));
+    const auto ilo = hn::DemoteTo(dhi, lo), ihi = hn::DemoteTo(dhi, hi);
+    base_v[a] = hn::Combine(di, ihi, ilo);
+    frac_v[a] = hn::Combine(df, hn::DemoteTo(dhf, hn::Sub(hi, hn::PromoteTo(dd, ihi))),
+                            hn::DemoteTo(dhf, hn::Sub(lo, hn::PromoteTo(dd, ilo))));
+  }
+}
+
+// Shades the colours of the `seen` lanes: their bricks' central differences interpolated with
+// the sample's own weights; lanes needing none read the zero brick's (and keep their colour).
+HWY_INLINE void ShadeLanes(const MarchContext& m, const ShadeConstants& shade_constants,
+                           const VF* dir, unsigned seen, VI voxel, VI brick_v, const VF* frac_v,
+                           int32_t* at, VF* rgb) {
+  const DF df;
+  const DI di;
+  const VI zero_voxel = hn::Set(di, static_cast<int32_t>(Bricks::ZeroSlot() * kBrickVoxels));
+  const auto need = MaskOf(di, seen);
+  const VI off = hn::Sub(voxel, brick_v);
+  const VI g_voxel = hn::IfThenElse(need, voxel, hn::Add(zero_voxel, off));
+  hn::Store(hn::Add(hn::ShiftLeft<1>(g_voxel), g_voxel), di, at);  // 3 floats each
+  VF g[3][8];
+  QuadCorners<kGradientStride, 3>(df, m.bricks.gradients(), at, g);
+  VF gq[3];
+  for (int c = 0; c < 3; ++c) gq[c] = Trilinear(g[c], frac_v[0], frac_v[1], frac_v[2]);
+  Shade(df, shade_constants, gq, dir, hn::RebindMask(df, need), rgb);
+}
+
+// One packet of kL rays: the one-ray march's operations on every lane (ray_march.cpp).
+// The march stays one loop on purpose: the lanes' accumulators, current cells and bricks live
+// in vector registers from sample to sample; its steps that need no such state are the
+// HWY_INLINE helpers above.
+template <int kVpv, bool kShade>
+void RenderPacket(MarchContext& m, const PacketRect& r) {
+  const DF df;
+  const DI di;
+  const DD dd;
   const DU8 du8;
   PacketLanes<kL> p;
   {
@@ -347,7 +391,6 @@ void RenderPacket(MarchContext& m, const PacketRect& r) {
   const float* values = m.bricks.values();
   const BakedTransferFunction::View& table = m.table;
   const bool track = !m.visible.empty();
-  const VD zero_d = hn::Zero(dd);
   VD top_d[3];
   VI cur[3];  // per axis, the lanes' current cells (−1: none)
   for (int a = 0; a < 3; ++a) {
@@ -362,7 +405,6 @@ void RenderPacket(MarchContext& m, const PacketRect& r) {
            below_clear = hn::Set(di, m.clear_entries - 1);
   const VI three = hn::Set(di, 3), low_byte = hn::Set(di, 0xFF);
   const auto parts_read = hn::LoadDup128(du8, kPartsReadTable);
-  const VI zero_voxel = hn::Set(di, static_cast<int32_t>(Bricks::ZeroSlot() * kBrickVoxels));
   VF dir[3];
   for (int a = 0; a < 3; ++a) dir[a] = hn::Load(df, p.dir[a]);
   const ShadeConstants shade_constants(df, m);
@@ -380,20 +422,9 @@ void RenderPacket(MarchContext& m, const PacketRect& r) {
       if (!ResumeLanes(&p)) break;
       continue;
     }
-    // Coordinates of sample k (kernels::Split3), half the lanes per vector of doubles.
-    const VD kd = hn::Set(dd, static_cast<double>(p.Absolute(p.k)));
     VI base_v[3];
     VF frac_v[3];
-    for (int a = 0; a < 3; ++a) {
-      VD lo = hn::Add(hn::Load(dd, p.q0[a]), hn::Mul(kd, hn::Load(dd, p.dq[a])));
-      VD hi = hn::Add(hn::Load(dd, p.q0[a] + kL / 2), hn::Mul(kd, hn::Load(dd, p.dq[a] + kL / 2)));
-      lo = hn::Min(top_d[a], hn::Max(zero_d, lo));
-      hi = hn::Min(top_d[a], hn::Max(zero_d, hi));
-      const auto ilo = hn::DemoteTo(dhi, lo), ihi = hn::DemoteTo(dhi, hi);
-      base_v[a] = hn::Combine(di, ihi, ilo);
-      frac_v[a] = hn::Combine(df, hn::DemoteTo(dhf, hn::Sub(hi, hn::PromoteTo(dd, ihi))),
-                              hn::DemoteTo(dhf, hn::Sub(lo, hn::PromoteTo(dd, ilo))));
-    }
+    SampleCoordinates(p, top_d, base_v, frac_v);
     auto act_mask = in_range;  // p.act as a mask
     if (p.lazy) {              // the lazy lanes still inside their regions skip on
       auto inside = hn::And(MaskOf(di, p.lazy), in_range);
@@ -490,19 +521,9 @@ void RenderPacket(MarchContext& m, const PacketRect& r) {
           for (int a = 0; a < 3; ++a) hn::Store(base_v[a], di, base[a]);
         if (track) MarkLanesVisible(m, seen, base);
         if constexpr (kShade) {
-          // The lanes' gradients: their bricks' central differences, interpolated with the
-          // sample's own weights; lanes needing none read the zero brick's.
           if (const unsigned missing = seen & ~p.gradients) FillLaneGradients(m, &p, missing, base);
-          const auto need = MaskOf(di, seen);
-          const VI off = hn::Sub(voxel, brick_v);
-          const VI g_voxel = hn::IfThenElse(need, voxel, hn::Add(zero_voxel, off));
-          hn::Store(hn::Add(hn::ShiftLeft<1>(g_voxel), g_voxel), di, at);  // 3 floats each
-          VF g[3][8];
-          QuadCorners<kGradientStride, 3>(df, m.bricks.gradients(), at, g);
-          VF gq[3];
-          for (int c = 0; c < 3; ++c) gq[c] = Trilinear(g[c], frac_v[0], frac_v[1], frac_v[2]);
           VF rgb[3] = {cr, cg, cb};
-          Shade(df, shade_constants, gq, dir, hn::RebindMask(df, need), rgb);
+          ShadeLanes(m, shade_constants, dir, seen, voxel, brick_v, frac_v, at, rgb);
           cr = rgb[0];
           cg = rgb[1];
           cb = rgb[2];
