@@ -300,6 +300,57 @@ void EncodePlain(const SampleSource& source, const BlockGrid& grid, double targe
   Assemble(encoded, out);
 }
 
+// Every cell's level-2 codes against the stored averages (which survive the threshold), and
+// its decoded groups in `pg`, exactly as CompressedVolume::CellGroups makes them: the level-1
+// residuals are taken against those.
+void DecideLevelTwo(const CellSums& sums, const BlockGrid& grid, const Quantizer& q, int channels,
+                    int threads, PredictionGrid& pg, std::vector<int32_t>& level2,
+                    std::vector<uint8_t>& level2_mask) {
+  level2.assign(static_cast<size_t>(grid.CellCount() * channels * kLevel2Details), 0);
+  level2_mask.assign(static_cast<size_t>(grid.CellCount()), 0);
+  ParallelFor(grid.BlockCount(), threads, [&](int64_t b) {
+    double details[3][kDetailsPerCell];
+    for (int c = 0; c < kCellsPerBlock; ++c) {
+      const auto cell = grid.CellOf(b, c);
+      const int64_t key = grid.Key(cell);
+      for (int ch = 0; ch < channels; ++ch) LevelTwoResidual(pg, sums, grid, cell, ch, details[ch]);
+      uint8_t mask = 0;
+      int32_t* codes = &level2[static_cast<size_t>(key * channels * kLevel2Details)];
+      for (int p = 0; p < kLevel2Details; ++p) {
+        double sq = 0;
+        for (int ch = 0; ch < channels; ++ch) sq += details[ch][p] * details[ch][p];
+        const uint32_t bits = std::bit_cast<uint32_t>(static_cast<float>(std::sqrt(sq) / 8.0));
+        const bool keep = bits > q.threshold_bits;
+        if (keep) mask = static_cast<uint8_t>(mask | (1u << p));
+        for (int ch = 0; ch < channels; ++ch)
+          codes[kLevel2Details * ch + p] = keep ? Quantize(details[ch][p], q.step2) : 0;
+      }
+      level2_mask[static_cast<size_t>(key)] = mask;
+      // Decoded groups.
+      for (int ch = 0; ch < channels; ++ch) {
+        float a27[27];
+        pg.Averages27(cell, ch, a27);
+        int32_t t[8] = {0};
+        for (int p = 0; p < kLevel2Details; ++p)
+          t[p + 1] = codes[kLevel2Details * ch + p] * q.step2;
+        Hadamard8(t);
+        DecodedGroups(a27, mask ? t : nullptr, pg.groups_of(key) + 8 * ch);
+      }
+    }
+  });
+}
+
+// The face filter's parameters: artifact-sized steps are about the quantization's scale
+// (docs/codec.md, "Deblocking").
+void RecordDeblocking(VolumeInfo* info) {
+  if (!std::isfinite(info->threshold) || info->threshold <= 0) return;
+  const auto t = static_cast<float>(info->threshold);
+  info->deblock_alpha = 2.0f * t;
+  info->deblock_beta = t;
+  info->deblock_clip = 0.4f * t;
+  info->deblock_weight = 0.6f;
+}
+
 // Lossy: residuals against the smooth prediction (lifting.h), one global threshold.
 void EncodePredicted(const SampleSource& source, const BlockGrid& grid, double target,
                      double quant_factor, int threads, EncodedVolume* out,
@@ -349,38 +400,9 @@ void EncodePredicted(const SampleSource& source, const BlockGrid& grid, double t
   pg.SetAverages(sums, q);
   pg.AllocateGroups();
   // Per grid cell, channel-major: its 7 level-2 codes, and which survive.
-  std::vector<int32_t> level2(static_cast<size_t>(grid.CellCount() * channels * kLevel2Details));
-  std::vector<uint8_t> level2_mask(static_cast<size_t>(grid.CellCount()));
-  ParallelFor(grid.BlockCount(), threads, [&](int64_t b) {
-    double details[3][kDetailsPerCell];
-    for (int c = 0; c < kCellsPerBlock; ++c) {
-      const auto cell = grid.CellOf(b, c);
-      const int64_t key = grid.Key(cell);
-      for (int ch = 0; ch < channels; ++ch) LevelTwoResidual(pg, sums, grid, cell, ch, details[ch]);
-      uint8_t mask = 0;
-      int32_t* codes = &level2[static_cast<size_t>(key * channels * kLevel2Details)];
-      for (int p = 0; p < kLevel2Details; ++p) {
-        double sq = 0;
-        for (int ch = 0; ch < channels; ++ch) sq += details[ch][p] * details[ch][p];
-        const uint32_t bits = std::bit_cast<uint32_t>(static_cast<float>(std::sqrt(sq) / 8.0));
-        const bool keep = bits > q.threshold_bits;
-        if (keep) mask = static_cast<uint8_t>(mask | (1u << p));
-        for (int ch = 0; ch < channels; ++ch)
-          codes[kLevel2Details * ch + p] = keep ? Quantize(details[ch][p], q.step2) : 0;
-      }
-      level2_mask[static_cast<size_t>(key)] = mask;
-      // Decoded groups, exactly as CompressedVolume::CellGroups makes them.
-      for (int ch = 0; ch < channels; ++ch) {
-        float a27[27];
-        pg.Averages27(cell, ch, a27);
-        int32_t t[8] = {0};
-        for (int p = 0; p < kLevel2Details; ++p)
-          t[p + 1] = codes[kLevel2Details * ch + p] * q.step2;
-        Hadamard8(t);
-        DecodedGroups(a27, mask ? t : nullptr, pg.groups_of(key) + 8 * ch);
-      }
-    }
-  });
+  std::vector<int32_t> level2;
+  std::vector<uint8_t> level2_mask;
+  DecideLevelTwo(sums, grid, q, channels, threads, pg, level2, level2_mask);
   tick();
 
   std::vector<EncodedBlock> encoded(grid.BlockCount());
@@ -406,14 +428,7 @@ void EncodePredicted(const SampleSource& source, const BlockGrid& grid, double t
     tick();
   });
   RecordQuantizer(q, Predictor::kLifting, &info);
-  if (std::isfinite(info.threshold) && info.threshold > 0) {
-    // Artifact-sized steps are about the quantization's scale (docs/codec.md, "Deblocking").
-    const auto t = static_cast<float>(info.threshold);
-    info.deblock_alpha = 2.0f * t;
-    info.deblock_beta = t;
-    info.deblock_clip = 0.4f * t;
-    info.deblock_weight = 0.6f;
-  }
+  RecordDeblocking(&info);
   Assemble(encoded, out);
 }
 
