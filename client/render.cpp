@@ -9,6 +9,7 @@
 #include "client/farm_render.h"
 #include "client/render_flags.h"
 #include "client/rendered.h"
+#include "client/sequence.h"
 #include "common/codec/zcv_file.h"
 #include "common/farm/job_spec.h"
 #include "common/image/image_io.h"
@@ -21,53 +22,61 @@
 namespace zc::client {
 namespace {
 
-// The job in this process, through the worker's own conversion of a job to a request.
-Rendered RenderHere(const RenderFlags& flags, const proto::JobSubmit& job) {
-  // Open the volume; `seconds` counts everything after this point.
-  std::unique_ptr<codec::ZcvFile> zcv;
-  std::unique_ptr<volume::Volume> dense_volume;
-  const bool is_zcv = EndsWith(ToLower(flags.volume), ".zcv");
-  if (is_zcv)
-    zcv = codec::ZcvFile::Open(flags.volume);
-  else
-    dense_volume = std::make_unique<volume::Volume>(flags.raw.Read(flags.volume));
-  const auto start = std::chrono::steady_clock::now();
-  std::unique_ptr<render::VolumeSource> source;
-  if (is_zcv)
-    source = std::make_unique<render::CompressedSource>(zcv->volume());
-  else
-    source = std::make_unique<render::DenseSource>(*dense_volume);
-  render::RenderRequest request = farm::ToRenderRequest(job, *source);
-  request.skipping = !flags.no_skip;
-  const render::Scene scene(*source, request);
-  render::FrameOptions options;
-  options.tile_width = static_cast<int>(job.tile_width());
-  options.tile_height = static_cast<int>(job.tile_height());
-  options.threads = flags.threads;
-  const int64_t tiles = static_cast<int64_t>(
-      render::SplitIntoTiles(request.width, request.height, options.tile_width, options.tile_height)
-          .size());
-  ProgressBar bar("render", tiles, !flags.json);
-  options.progress = [&bar](int64_t, int64_t) { bar.Advance(); };
-  Rendered out;
-  out.frame = render::RenderFrame(scene, options);
-  bar.Finish();
-  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (zcv) out.volume_sha256 = zcv->Sha256();
-  out.tf_json = request.tf.ToJson();
-  out.affine = source->frame().affine();
-  const auto orientation = zcv ? (zcv->info().has_orientation ? zcv->info().orientation_source
-                                                              : volume::OrientationSource::kNone)
-                               : (dense_volume->has_orientation ? dense_volume->orientation_source
-                                                                : volume::OrientationSource::kNone);
-  out.orientation_source = volume::OrientationSourceName(orientation);
-  return out;
-}
+// Jobs rendered in this process, through the worker's own conversion of a job to a request;
+// the volume is opened once for every frame of a sequence.
+class LocalRenderer {
+ public:
+  explicit LocalRenderer(const RenderFlags& flags) : flags_(flags) {
+    if (EndsWith(ToLower(flags.volume), ".zcv")) {
+      zcv_ = codec::ZcvFile::Open(flags.volume);
+      source_ = std::make_unique<render::CompressedSource>(zcv_->volume());
+    } else {
+      dense_volume_ = std::make_unique<volume::Volume>(flags.raw.Read(flags.volume));
+      source_ = std::make_unique<render::DenseSource>(*dense_volume_);
+    }
+  }
 
-// The image with its provenance (zerocast:* metadata).
-void WriteImage(const RenderFlags& flags, const proto::JobSubmit& job, Rendered& out) {
-  const render::Frame& frame = out.frame;
-  image::FloatImage img{frame.width, frame.height, frame.channels, std::move(out.frame.pixels)};
+  // `seconds` counts from here: the volume is open.
+  Rendered Render(const proto::JobSubmit& job, bool show_progress) const {
+    const auto start = std::chrono::steady_clock::now();
+    render::RenderRequest request = farm::ToRenderRequest(job, *source_);
+    request.skipping = !flags_.no_skip;
+    const render::Scene scene(*source_, request);
+    render::FrameOptions options;
+    options.tile_width = static_cast<int>(job.tile_width());
+    options.tile_height = static_cast<int>(job.tile_height());
+    options.threads = flags_.threads;
+    const int64_t tiles =
+        static_cast<int64_t>(render::SplitIntoTiles(request.width, request.height,
+                                                    options.tile_width, options.tile_height)
+                                 .size());
+    ProgressBar bar("render", tiles, show_progress);
+    options.progress = [&bar](int64_t, int64_t) { bar.Advance(); };
+    Rendered out;
+    out.frame = render::RenderFrame(scene, options);
+    bar.Finish();
+    out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (zcv_) out.volume_sha256 = zcv_->Sha256();
+    out.tf_json = request.tf.ToJson();
+    out.affine = source_->frame().affine();
+    const bool oriented = zcv_ ? zcv_->info().has_orientation : dense_volume_->has_orientation;
+    out.orientation_source = volume::OrientationSourceName(
+        !oriented ? volume::OrientationSource::kNone
+                  : (zcv_ ? zcv_->info().orientation_source : dense_volume_->orientation_source));
+    return out;
+  }
+
+ private:
+  const RenderFlags& flags_;
+  std::unique_ptr<codec::ZcvFile> zcv_;
+  std::unique_ptr<volume::Volume> dense_volume_;
+  std::unique_ptr<render::VolumeSource> source_;
+};
+
+// The image's provenance (zerocast:* metadata).
+std::vector<std::pair<std::string, std::string>> Provenance(const RenderFlags& flags,
+                                                            const proto::JobSubmit& job,
+                                                            const Rendered& out) {
   const nlohmann::json camera = {{"azimuth", job.azimuth()},
                                  {"elevation", job.elevation()},
                                  {"zoom", job.zoom()},
@@ -95,11 +104,18 @@ void WriteImage(const RenderFlags& flags, const proto::JobSubmit& job, Rendered&
     meta.emplace_back("zerocast:affine", volume::FormatAffine(*out.affine));
   }
   if (flags.farm()) meta.emplace_back("zerocast:master", flags.master);
-  image::WriteImage(flags.output, img, meta);
+  return meta;
 }
 
-// --stats on stderr and --json on stdout (docs/design.md §8: the keys are relied on outside).
-void Report(const RenderFlags& flags, const proto::JobSubmit& job, const Rendered& out) {
+// Hands the frame's pixels over to the image: `out.frame.pixels` is empty afterwards.
+image::FloatImage TakeImage(Rendered& out) {
+  const render::Frame& frame = out.frame;
+  return {frame.width, frame.height, frame.channels, std::move(out.frame.pixels)};
+}
+
+// --stats on stderr, and the --json object (docs/design.md §8: the keys are relied on outside).
+nlohmann::json Report(const RenderFlags& flags, const proto::JobSubmit& job, const Rendered& out,
+                      const std::string& image_file) {
   const render::Frame& frame = out.frame;
   const auto& c = frame.counters;
   if (flags.stats)
@@ -113,7 +129,7 @@ void Report(const RenderFlags& flags, const proto::JobSubmit& job, const Rendere
                  static_cast<unsigned long long>(c.cells_decoded),
                  static_cast<unsigned long long>(c.cache_hits),
                  static_cast<unsigned long long>(c.rays_terminated));
-  if (!flags.json) return;
+  if (!flags.json) return {};
   nlohmann::json j = {{"seconds", out.seconds},
                       {"samples", c.samples},
                       {"samples_skipped", c.samples_skipped},
@@ -121,7 +137,7 @@ void Report(const RenderFlags& flags, const proto::JobSubmit& job, const Rendere
                       {"cache_hits", c.cache_hits},
                       {"rays_terminated", c.rays_terminated},
                       {"bricks_assembled", c.bricks_assembled},
-                      {"image", flags.output},
+                      {"image", image_file},
                       {"width", job.width()},
                       {"height", job.height()},
                       {"tiles", frame.tiles},
@@ -144,6 +160,60 @@ void Report(const RenderFlags& flags, const proto::JobSubmit& job, const Rendere
                               {"send_seconds", w.send_seconds()},
                               {"setup_seconds", w.setup_seconds()}});
   }
+  return j;
+}
+
+// Every frame of a sequence, each written as it completes (numbered files) or all at the end
+// (an animated .gif); --json gives one object with a "frames" array of the frames' objects.
+void RenderSequence(const RenderFlags& flags, const std::vector<proto::JobSubmit>& jobs) {
+  const SequenceOutput output = SequenceOutputFor(flags.output, static_cast<int>(jobs.size()));
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<image::FloatImage> animation(output.animation ? jobs.size() : 0);
+  std::vector<nlohmann::json> reports(jobs.size());
+  std::vector<std::pair<std::string, std::string>> first_provenance;
+  auto finished = [&](size_t i, Rendered&& out) {
+    if (i == 0) first_provenance = Provenance(flags, jobs[i], out);
+    if (output.animation) {
+      reports[i] = Report(flags, jobs[i], out, flags.output);
+      animation[i] = TakeImage(out);
+      return;
+    }
+    const std::string file = output.FrameFile(static_cast<int>(i));
+    image::WriteImage(file, TakeImage(out), Provenance(flags, jobs[i], out));
+    reports[i] = Report(flags, jobs[i], out, file);
+  };
+  if (flags.farm()) {
+    RenderSequenceOnFarm(jobs, flags.master, flags.token_file, !flags.json, flags.timeout,
+                         [&](size_t i, Rendered&& out) {
+                           out.tf_json = flags.tf;
+                           finished(i, std::move(out));
+                         });
+  } else {
+    const LocalRenderer renderer(flags);
+    ProgressBar bar("sequence", static_cast<int64_t>(jobs.size()), !flags.json);
+    for (size_t i = 0; i < jobs.size(); ++i) {
+      finished(i, renderer.Render(jobs[i], false));
+      bar.Advance();
+    }
+    bar.Finish();
+  }
+  if (output.animation) {
+    auto meta = first_provenance;  // the first frame's camera; the others turn from it
+    meta.emplace_back("zerocast:frames", std::to_string(jobs.size()));
+    image::WriteAnimation(flags.output, animation, flags.fps, meta);
+  }
+  if (!flags.json) {
+    std::fprintf(stderr, "wrote %zu frames: %s\n", jobs.size(),
+                 output.animation ? flags.output.c_str()
+                                  : (output.FrameFile(0) + " ... " +
+                                     output.FrameFile(static_cast<int>(jobs.size()) - 1))
+                                        .c_str());
+    return;
+  }
+  const nlohmann::json j = {
+      {"frames", reports},
+      {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()},
+      {"image", flags.output}};
   std::printf("%s\n", j.dump(2).c_str());
 }
 
@@ -156,17 +226,20 @@ void RegisterRender(CLI::App& app) {
   flags->Add(cmd);
   cmd->callback([flags] {
     flags->CheckCombination();
+    if (flags->sequence()) return RenderSequence(*flags, flags->ToJobs());
     const proto::JobSubmit job = flags->ToJob();
     Rendered out;
     if (flags->farm()) {
       out = RenderOnFarm(job, flags->master, flags->token_file, !flags->json, flags->timeout);
       out.tf_json = flags->tf;
     } else {
-      out = RenderHere(*flags, job);
+      out = LocalRenderer(*flags).Render(job, !flags->json);
     }
-    WriteImage(*flags, job, out);
+    const auto provenance = Provenance(*flags, job, out);
+    image::WriteImage(flags->output, TakeImage(out), provenance);
     if (!flags->json) std::fprintf(stderr, "wrote %s\n", flags->output.c_str());
-    Report(*flags, job, out);
+    const nlohmann::json report = Report(*flags, job, out, flags->output);
+    if (flags->json) std::printf("%s\n", report.dump(2).c_str());
   });
 }
 

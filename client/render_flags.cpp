@@ -1,5 +1,7 @@
 #include "client/render_flags.h"
 
+#include "client/sequence.h"
+
 #include "common/farm/job_spec.h"
 #include "common/image/image_io.h"
 #include "common/render/camera.h"
@@ -18,8 +20,12 @@ void RenderFlags::Add(CLI::App* cmd) {
   CLI::Option* azimuth_option =
       cmd->add_option("--azimuth", azimuth,
                       "degrees about the patient's superior axis; 0 is the anterior view, 90 the "
-                      "patient's left side")
+                      "patient's left side; A0:A1:STEP renders a sequence from A0 to A1")
           ->capture_default_str();
+  cmd->add_option("--orbit", orbit,
+                  "render a sequence of N frames turning 360/N degrees each from the given view "
+                  "(-o frames/f_%04d.png or -o orbit.gif)");
+  cmd->add_option("--fps", fps, "frames per second of an animated .gif")->capture_default_str();
   CLI::Option* elevation_option =
       cmd->add_option("--elevation", elevation, "degrees in [-90, 90]; positive looks down")
           ->capture_default_str();
@@ -70,6 +76,17 @@ void RenderFlags::CheckCombination() const {
     throw Error(std::string("--output: ") + e.what());
   }
   if (!(timeout >= 0)) throw Error("--timeout must be a number of seconds ≥ 0");
+  const std::vector<double> azimuths = SequenceAzimuths(azimuth, orbit);
+  if (sequence()) {
+    (void)SequenceOutputFor(output, static_cast<int>(azimuths.size()));
+    if (EndsWith(ToLower(output), ".gif") && alpha)
+      throw Error("--alpha: a .gif has no alpha channel (write f_%04d.png frames instead)");
+  } else if (EndsWith(ToLower(output), ".gif")) {
+    throw Error("-o '" + output +
+                "': a .gif holds a frame sequence (--orbit N or --azimuth "
+                "A0:A1:STEP); write one frame as .png");
+  }
+  if (fps < 1 || fps > 100) throw Error("--fps: 1 to 100 frames per second");
   if (timeout > 0 && !farm()) throw Error("--timeout applies to farm renders (--master)");
   if (redistribute && !farm())
     throw Error("--redistribute needs --master: it splits the volume over a farm's workers");
@@ -91,7 +108,7 @@ proto::JobSubmit RenderFlags::ToJob() const {
   if (frame[0] > 65536 || frame[1] > 65536) throw Error("--size: at most 65536x65536");
   job.set_width(static_cast<uint32_t>(frame[0]));
   job.set_height(static_cast<uint32_t>(frame[1]));
-  render::CameraParams camera{azimuth, elevation, zoom, fov};
+  render::CameraParams camera{SequenceAzimuths(azimuth, orbit).front(), elevation, zoom, fov};
   if (!view.empty())
     render::ApplyView(view, &camera);  // a view is a pair of angles, here and on a farm
   job.set_azimuth(camera.azimuth_deg);
@@ -118,6 +135,16 @@ proto::JobSubmit RenderFlags::ToJob() const {
   job.set_transfer_function_json(farm::JobTransferFunction(tf));
   if (farm()) farm::ValidateJob(job);
   return job;
+}
+
+std::vector<proto::JobSubmit> RenderFlags::ToJobs() const {
+  const proto::JobSubmit first = ToJob();
+  const std::vector<double> azimuths = SequenceAzimuths(azimuth, orbit);
+  std::vector<proto::JobSubmit> jobs(azimuths.size(), first);
+  // With --view the sequence turns from the view's azimuth; else each frame's is its own value.
+  for (size_t i = 1; i < jobs.size(); ++i)
+    jobs[i].set_azimuth(view.empty() ? azimuths[i] : first.azimuth() + (azimuths[i] - azimuths[0]));
+  return jobs;
 }
 
 }  // namespace zc::client

@@ -23,10 +23,10 @@ inline std::string Extension(const std::string& path) {
 // What WriteImage stores for `path`; throws zc::Error naming the extensions it knows.
 inline OutputKind KindForExtension(const std::string& path) {
   const std::string ext = Extension(path);
-  if (ext == ".png" || ext == ".tif" || ext == ".tiff") return OutputKind::kByte;
+  if (ext == ".png" || ext == ".tif" || ext == ".tiff" || ext == ".gif") return OutputKind::kByte;
   if (ext == ".exr") return OutputKind::kFloat;
   throw Error("cannot write image '" + path + "': unknown extension '" + ext +
-              "' (use .png, .tif, .tiff or .exr)");
+              "' (use .png, .tif, .tiff, .exr, or .gif for a frame sequence)");
 }
 
 // Throws zc::Error naming `path` unless `image` has a positive size, 1 to 4 channels and as

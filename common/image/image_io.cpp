@@ -85,6 +85,12 @@ void WriteImage(const std::string& path, const FloatImage& image,
   Check(Plugin().write_image(path, image, metadata));
 }
 
+void WriteAnimation(const std::string& path, const std::vector<FloatImage>& frames,
+                    int frames_per_second,
+                    const std::vector<std::pair<std::string, std::string>>& metadata) {
+  Check(Plugin().write_animation(path, frames, frames_per_second, metadata));
+}
+
 void WriteImage2D(const std::string& path, const Image2D& image) {
   Check(Plugin().write_image_2d(path, image));
 }

@@ -41,6 +41,15 @@ struct FloatImage {
 void WriteImage(const std::string& path, const FloatImage& image,
                 const std::vector<std::pair<std::string, std::string>>& metadata = {});
 
+// Writes `frames` (RGB, one size) as an animated .gif looping forever at `frames_per_second`,
+// `metadata` as in TIFF (JSON in the comment). GIF stores at most 256 colours a frame, so its
+// pixels are not the frames' bytes: for exact frames write a numbered sequence of PNGs.
+// Throws zc::Error on another extension, inconsistent frames, an OpenImageIO without GIF
+// animation, or a failed write.
+void WriteAnimation(const std::string& path, const std::vector<FloatImage>& frames,
+                    int frames_per_second,
+                    const std::vector<std::pair<std::string, std::string>>& metadata = {});
+
 // Writes an 8- or 16-bit integer image losslessly: .png, .tif or .tiff (for slice stacks and
 // tests). Throws zc::Error on another extension, an inconsistent image or a failed write.
 void WriteImage2D(const std::string& path, const Image2D& image);

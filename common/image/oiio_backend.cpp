@@ -151,6 +151,49 @@ void WriteImage2D(const std::string& path, const Image2D& image) {
   WritePixels(path, spec, image.data.data());
 }
 
+void WriteAnimation(const std::string& path, const std::vector<FloatImage>& frames,
+                    int frames_per_second,
+                    const std::vector<std::pair<std::string, std::string>>& metadata) {
+  if (Extension(path) != ".gif")
+    throw Error("cannot write animation '" + path + "': only .gif holds a frame sequence");
+  if (frames.empty()) throw Error("cannot write animation '" + path + "': no frames");
+  for (const FloatImage& f : frames) {
+    CheckWritable(path, f);
+    if (f.width != frames[0].width || f.height != frames[0].height || f.channels != 3)
+      throw Error("cannot write animation '" + path + "': frames must be RGB and of one size");
+  }
+  CheckParentDirectory(path);
+  const std::string tmp = TempPathBeside(path);
+  auto out = OIIO::ImageOutput::create(tmp);
+  if (!out) throw Error("cannot write animation '" + path + "': " + LastOiioError(""));
+  if (!out->supports("multiimage") || !out->supports("appendsubimage"))
+    throw Error("cannot write animation '" + path + "': this OpenImageIO's " + out->format_name() +
+                " writer cannot append frames");
+  OIIO::ImageSpec spec(frames[0].width, frames[0].height, 3, OIIO::TypeDesc::UINT8);
+  const int rate[2] = {frames_per_second, 1};
+  spec.attribute("FramesPerSecond", OIIO::TypeRational, rate);
+  spec.attribute("oiio:Movie", 1);
+  spec.attribute("oiio:LoopCount", 0);  // loop forever, as an orbit should
+  if (!metadata.empty()) {              // GIF keeps one comment: the pairs as JSON, as in TIFF
+    nlohmann::json packed = nlohmann::json::array();
+    for (const auto& [key, value] : metadata) packed.push_back({key, value});
+    spec.attribute("ImageDescription", nlohmann::json{{kPackedKey, packed}}.dump());
+  }
+  bool ok = true;
+  for (size_t i = 0; ok && i < frames.size(); ++i)
+    ok = out->open(tmp, spec,
+                   i == 0 ? OIIO::ImageOutput::Create : OIIO::ImageOutput::AppendSubimage) &&
+         out->write_image(OIIO::TypeDesc::UINT8, QuantizedSamples(frames[i]).data());
+  std::string why = ok ? "" : LastOiioError(out->geterror());
+  ok = out->close() && ok;
+  if (!ok) {
+    if (why.empty()) why = LastOiioError(out->geterror());
+    std::remove(tmp.c_str());
+    throw Error("cannot write animation '" + path + "': " + why);
+  }
+  RenameIntoPlace(tmp, path);
+}
+
 std::vector<std::pair<std::string, std::string>> ReadImageMetadata(const std::string& path) {
   auto in = OpenInput(path);
   std::vector<std::pair<std::string, std::string>> out;
@@ -205,6 +248,10 @@ const plugin::Api kApi = {
     },
     [](const std::string& path, Metadata& out) {
       return Catching([&] { out = oiio::ReadImageMetadata(path); });
+    },
+    [](const std::string& path, const std::vector<FloatImage>& frames, int frames_per_second,
+       const Metadata& metadata) {
+      return Catching([&] { oiio::WriteAnimation(path, frames, frames_per_second, metadata); });
     },
 };
 

@@ -12,7 +12,7 @@
 
 namespace zc::image::plugin {
 
-inline constexpr int kVersion = 1;  // bumped with any change to Api
+inline constexpr int kVersion = 2;  // bumped with any change to Api
 
 using Metadata = std::vector<std::pair<std::string, std::string>>;
 
@@ -23,6 +23,8 @@ struct Api {
                              const Metadata& metadata);
   std::string (*write_image_2d)(const std::string& path, const Image2D& image);
   std::string (*read_metadata)(const std::string& path, Metadata& out);
+  std::string (*write_animation)(const std::string& path, const std::vector<FloatImage>& frames,
+                                 int frames_per_second, const Metadata& metadata);
 };
 
 }  // namespace zc::image::plugin

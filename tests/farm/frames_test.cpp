@@ -200,3 +200,37 @@ TEST_F(FarmFrames, NetworkOnSeveralThreadsKeepsEveryFrameExact) {
 
 }  // namespace
 }  // namespace zc::test
+
+namespace zc::test {
+namespace {
+
+std::string Bytes(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+
+// A sequence on the farm is its frames' jobs on one connection, queued ahead of the workers:
+// every frame is the farm's single-frame file of its camera, byte for byte, and the local
+// render's pixels.
+TEST_F(FarmFrames, OrbitFramesAreTheSingleFrameRendersOfTheirCameras) {
+  StartMaster();
+  StartWorker("a");
+  StartWorker("b");
+  WaitForWorkers(2);
+  const std::string view = "--size 48x40 --elevation 20 --tile 8x8 --shade";
+  const auto r = FarmRender("orbit_%02d.png", "--orbit 6 --azimuth 10 " + view);
+  ASSERT_EQ(r.status, 0) << r.out << ReadText(P("master.log"));
+  for (int i = 0; i < 6; ++i) {
+    SCOPED_TRACE(i);
+    const std::string azimuth = " --azimuth " + std::to_string(10 + 60 * i) + " ";
+    ASSERT_EQ(FarmRender("single.png", view + azimuth).status, 0);
+    ASSERT_EQ(LocalRender("local.png", view + azimuth).status, 0);
+    char frame[32];
+    std::snprintf(frame, sizeof frame, "orbit_%02d.png", i);
+    EXPECT_EQ(Bytes(P(frame)), Bytes(P("single.png")));
+    EXPECT_TRUE(zc::image::ReadImage(P(frame)).data == zc::image::ReadImage(P("local.png")).data);
+  }
+}
+
+}  // namespace
+}  // namespace zc::test
