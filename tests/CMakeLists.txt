@@ -11,7 +11,7 @@ function(zc_add_test_suite name)
   target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main zc::warnings)
   target_compile_definitions(${name} PRIVATE
     ZC_SHARED_DATA_DIR="${ZC_SHARED_DATA_DIR}" ZC_MRICRON_DIR="${ZC_MRICRON_DIR}"
-    ZC_BINARY_DIR="${PROJECT_BINARY_DIR}")
+    ZC_BINARY_DIR="${PROJECT_BINARY_DIR}" ZC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 

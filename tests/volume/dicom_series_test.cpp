@@ -3,9 +3,11 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <numeric>
 
 #include "common/volume/io.h"
+#include "tests/support/run_command.h"
 #include "tests/support/test_volumes.h"
 
 namespace zc::volume {
@@ -32,6 +34,22 @@ std::string SeriesFile(int n) {
   if (!fs::exists(kPydicomDir + "/" + file))                                                \
   GTEST_SKIP() << "python3-pydicom test data not installed (" << kPydicomDir << "/" << file \
                << " missing)"
+
+// A generated CT series (tests/support/make_dicom_series.py, from pydicom's real CT slice) in
+// `dir`; false (after a skip message) without python3-pydicom.
+#define MAKE_SERIES(dir, flags)                                                               \
+  REQUIRE_PYDICOM("CT_small.dcm");                                                            \
+  {                                                                                           \
+    const auto made =                                                                         \
+        zc::test::RunCommand(std::string("/usr/bin/python3 ") + ZC_SOURCE_DIR +               \
+                             "/tests/support/make_dicom_series.py " + (dir) + " " + (flags)); \
+    ASSERT_EQ(made.status, 0) << made.out;                                                    \
+  }
+
+// The generated series' stored value at (i, j, k): see make_dicom_series.py.
+int StoredValueAt(int64_t i, int64_t j, int64_t k) {
+  return static_cast<int>((7 * i + 13 * j + 29 * k) % 500) - 200;
+}
 
 double Sum(const Volume& v) {
   double s = 0.0;
@@ -60,6 +78,60 @@ TEST(DicomSeries, RealMrSeries) {
   EXPECT_NEAR(v.orientation[3], 110.5, 1e-3);
   EXPECT_NEAR(v.orientation[7], 78.3063, 1e-3);
   EXPECT_NEAR(v.orientation[11], -72.7575, 1e-3);
+}
+
+// Pixels, geometry and rescale of a CT series whose files are named against the order of their
+// positions, with a SliceThickness that is not the spacing.
+TEST(DicomSeries, GeneratedCtSeriesReadsPixelsGeometryAndRescale) {
+  ScratchDir dir;
+  MAKE_SERIES(dir.path().string(), "");
+  ASSERT_TRUE(IsDicomDirectory(dir.path().string()));
+  const Volume v = ReadVolume(dir.path().string());
+  ASSERT_EQ(v.dims, (std::array<int64_t, 3>{40, 32, 12}));
+  EXPECT_EQ(v.type, VoxelType::kI16);
+  EXPECT_NEAR(v.spacing[0], 0.9, 1e-9);  // column spacing: along a row
+  EXPECT_NEAR(v.spacing[1], 0.7, 1e-9);
+  EXPECT_NEAR(v.spacing[2], 2.5, 1e-6);  // from positions, not SliceThickness (1)
+  EXPECT_EQ(v.rescale_slope, 1.0);
+  EXPECT_EQ(v.rescale_intercept, -1024.0);
+  int wrong = 0;
+  for (int64_t k = 0; k < 12; ++k)
+    for (int64_t j = 0; j < 32; ++j)
+      for (int64_t i = 0; i < 40; ++i)
+        wrong += v.StoredValue(v.Index(i, j, k)) != StoredValueAt(i, j, k);
+  EXPECT_EQ(wrong, 0);
+  ASSERT_TRUE(v.has_orientation);
+  EXPECT_EQ(v.orientation_source, OrientationSource::kDicom);
+  // LPS (row +x, column +y, normal +z) → RAS: x and y flip; the first slice at (-20, -30, -40).
+  const double expected[12] = {-0.9, 0, 0, 20, 0, -0.7, 0, 30, 0, 0, 2.5, -40};
+  for (int e = 0; e < 12; ++e) EXPECT_NEAR(v.orientation[e], expected[e], 1e-6) << e;
+}
+
+// An oblique acquisition (rows turned 30° about the superior axis) keeps its rotation.
+TEST(DicomSeries, ObliqueSeriesKeepsItsRotation) {
+  ScratchDir dir;
+  MAKE_SERIES(dir.path().string(), "--oblique");
+  const Volume v = ReadVolume(dir.path().string());
+  ASSERT_TRUE(v.has_orientation);
+  const double c = std::cos(M_PI / 6), s = std::sin(M_PI / 6);
+  // Column a of the affine: spacing × the LPS direction with x and y negated.
+  const double expected[12] = {-0.9 * c, 0.7 * s, 0, 20, -0.9 * s, -0.7 * c, 0, 30, 0, 0, 2.5, -40};
+  for (int e = 0; e < 12; ++e) EXPECT_NEAR(v.orientation[e], expected[e], 1e-6) << e;
+  EXPECT_EQ(v.StoredValue(v.Index(39, 31, 11)), StoredValueAt(39, 31, 11));
+}
+
+TEST(DicomSeries, GeneratedSeriesWithAGapOrTwoSlicesAtOnePositionIsRefused) {
+  {
+    ScratchDir dir;
+    MAKE_SERIES(dir.path().string(), "--skip 5");
+    const std::string msg = ErrorOf([&] { ReadVolume(dir.path().string()); });
+    EXPECT_THAT(msg, HasSubstr("evenly spaced"));
+  }
+  ScratchDir dir;
+  MAKE_SERIES(dir.path().string(), "--duplicate 3");
+  const std::string msg = ErrorOf([&] { ReadVolume(dir.path().string()); });
+  EXPECT_THAT(msg, HasSubstr("same slice position"));
+  EXPECT_THAT(msg, HasSubstr("IM0009"));
 }
 
 TEST(DicomSeries, SortsByPositionNotFileName) {
