@@ -8,7 +8,8 @@
 #   bench/sequence_bench.sh build head.zcv 36 512x512 3 -- --shade
 #
 # Prints one line per round and the medians: seconds of each side, their ratio, and the share
-# of the two workers' wall time (first submit to last frame) not spent rendering.
+# of the two workers' wall time (first submit to last frame) not spent rendering. SEQ_JSON=FILE
+# keeps the last sequence's --json (per frame and worker: busy, idle, send and set-up seconds).
 set -euo pipefail
 build=$1 volume=$(realpath "$2")
 frames=${3:-36} size=${4:-512x512} rounds=${5:-1}
@@ -29,6 +30,7 @@ for round in $(seq "$rounds"); do
   t0=$(now)
   "${render[@]}" -o "$work/seq_%04d.png" --orbit "$frames" --json > "$work/seq.json"
   t1=$(now)
+  [ -n "${SEQ_JSON:-}" ] && cp "$work/seq.json" "$SEQ_JSON"  # the frames' --json, to look into
   for i in $(seq 0 $((frames - 1))); do
     azimuth=$(awk -v i="$i" -v n="$frames" 'BEGIN { printf "%.17g", 360 * i / n }')
     "${render[@]}" -o "$(printf "$work/one_%04d.png" "$i")" --azimuth "$azimuth" 2> /dev/null
