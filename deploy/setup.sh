@@ -14,7 +14,7 @@ packages=(
   zlib1g-dev libgdcm-dev libzstd-dev libcli11-dev nlohmann-json3-dev libssl-dev
   libzfp-dev libnifti2-dev libhwy-dev
   libpng-dev
-  mricron-data python3-pydicom python3-skimage gnuplot-nox
+  mricron-data python3-pydicom python3-skimage python3-pil gnuplot-nox
   slurm-wlm munge hyperfine
 )
 

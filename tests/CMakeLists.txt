@@ -63,6 +63,7 @@ zc_add_script_test(Bench.StartupBenchComparesTwoBuildsOnATinyFrame startup_bench
 set_tests_properties(Bench.StartupBenchComparesTwoBuildsOnATinyFrame PROPERTIES SKIP_RETURN_CODE 77)
 zc_add_script_test(Bench.SequenceBenchComparesAnOrbitWithSeparateCalls sequence_bench_test.sh
   ${src} ${build})
+zc_add_script_test(Bench.SoakKeepsEveryFrameExactWhileWorkersDie soak_test.sh ${src} ${build})
 zc_add_script_test(Bench.OrientationBenchMeasuresTheObliqueHead orientation_bench_test.sh ${src}
   ${build})
 add_test(NAME Bench.NetToolsRelayDelaysAndKeepsBytes
