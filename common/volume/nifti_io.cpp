@@ -1,5 +1,6 @@
 #include "common/volume/nifti_io.h"
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -87,6 +88,7 @@ struct RawHeader {
   int version = 1;  // 0 Analyze 7.5, 1 NIfTI-1, 2 NIfTI-2
   std::array<int64_t, 8> dim{};
   int datatype = 0;
+  int bitpix = 0;
   std::array<double, 8> pixdim{};
   double vox_offset = 0;
   bool pair = false;  // header and image in two files (.hdr/.img)
@@ -105,8 +107,41 @@ RawHeader FieldsOf(const H& h, int version) {
     r.pixdim[i] = h.pixdim[i];
   }
   r.datatype = h.datatype;
+  r.bitpix = h.bitpix;
   r.vox_offset = static_cast<double>(h.vox_offset);
   return r;
+}
+
+int32_t Int32At(const uint8_t* bytes, bool swapped) {
+  int32_t v;
+  std::memcpy(&v, bytes, 4);
+  if (swapped) SwapBytesInPlace({reinterpret_cast<uint8_t*>(&v), 4}, 4);
+  return v;
+}
+
+// A single file's header extensions (nifti1.h: the flag byte after the header is 1, then
+// extensions of `esize` bytes each, a multiple of 16) lie between the header and vox_offset:
+// walks them from `in`, placed just after the flag, and refuses a vox_offset inside them, whose
+// voxels would be extension bytes.
+void CheckExtensionsEndBeforeVoxels(GzipInput& in, uint64_t first, double vox_offset, bool swapped,
+                                    const std::string& where) {
+  uint64_t at = first;
+  while (static_cast<double>(at) < vox_offset) {
+    uint8_t field[8];
+    if (in.Read(field, sizeof field) != sizeof field)
+      throw Error(where + ": header extension at byte " + std::to_string(at) +
+                  " truncated (vox_offset = " + Num(vox_offset) + ")");
+    const int32_t esize = Int32At(field, swapped);
+    if (esize < 16 || esize % 16 != 0)
+      throw Error(where + ": header extension at byte " + std::to_string(at) + " has esize " +
+                  std::to_string(esize) + " (expected a positive multiple of 16)");
+    in.Skip(static_cast<uint64_t>(esize) - sizeof field, "header extension");
+    at += static_cast<uint64_t>(esize);
+  }
+  if (static_cast<double>(at) > vox_offset)
+    throw Error(where + ": vox_offset = " + Num(vox_offset) +
+                " lies inside the header extensions, which end at byte " + std::to_string(at) +
+                " (the extension flag after the header is set)");
 }
 
 // Reads and checks the header: every field this reader relies on, named when it is bad.
@@ -142,10 +177,16 @@ RawHeader ReadRawHeader(const std::string& path, const std::string& where) {
   } else {
     in.ReadExactly(kNifti2HeaderBytes - kHeaderBytes, "NIfTI-2 header");
   }
+  const bool swapped_header =
+      sizeof_hdr != static_cast<int32_t>(n1 ? kHeaderBytes : kNifti2HeaderBytes);
+  // The 4 bytes after the header: their first is 1 when extensions follow. A file whose voxels
+  // start right after the header may hold fewer.
+  std::array<uint8_t, 4> extender{};
+  const bool has_extender = in.Read(extender.data(), extender.size()) == extender.size();
   int version = -1;
   void* raw = nifti_read_header(path.c_str(), &version, 0);
   if (!raw) throw Error(where + ": nifti_clib cannot read the header (corrupt or truncated)");
-  if (n1 ? sizeof_hdr != static_cast<int32_t>(kHeaderBytes) : sizeof_hdr != kNifti2HeaderBytes)
+  if (swapped_header)
     swap_nifti_header(raw, version);  // nifti_read_header leaves the file's byte order
   RawHeader r;
   if (version == 2) {
@@ -170,6 +211,12 @@ RawHeader ReadRawHeader(const std::string& path, const std::string& where) {
     throw Error(where + ": unsupported datatype " + std::to_string(r.datatype) +
                 " (supported: 2 uint8, 4 int16, 512 uint16, 16 float32, 128 RGB24; converted: "
                 "256 int8, 8 int32, 768 uint32, 64 float64, 2304 RGBA32)");
+  const auto format = *FormatOf(r.datatype);
+  const int expected_bitpix =
+      static_cast<int>(8 * SampleBytes(format.sample)) * format.file_channels;
+  if (r.bitpix != expected_bitpix)
+    throw Error(where + ": bitpix = " + std::to_string(r.bitpix) + " does not match datatype " +
+                std::to_string(r.datatype) + " (expected " + std::to_string(expected_bitpix) + ")");
   for (int a = 1; a <= 3 && a <= ndim; ++a) {
     const double p = r.pixdim[a];
     if (!std::isfinite(p) || p == 0.0)
@@ -181,6 +228,9 @@ RawHeader ReadRawHeader(const std::string& path, const std::string& where) {
       r.vox_offset != std::floor(r.vox_offset) || r.vox_offset > 1e12)
     throw Error(where + ": vox_offset = " + Num(r.vox_offset) +
                 " (expected a whole number >= " + Num(min_offset) + ")");
+  if (!r.pair && has_extender && extender[0] == 1)
+    CheckExtensionsEndBeforeVoxels(in, static_cast<uint64_t>(min_offset) + extender.size(),
+                                   r.vox_offset, swapped_header, where);
   return r;
 }
 

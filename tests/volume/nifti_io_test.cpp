@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -12,6 +13,7 @@
 namespace zc::volume {
 namespace {
 
+using ::testing::AllOf;
 using ::testing::HasSubstr;
 using namespace zc::volume::testing;
 
@@ -355,6 +357,74 @@ TEST(NiftiIo, BadHeaderFieldsAreNamed) {
     EXPECT_THAT(msg, HasSubstr(path));
     EXPECT_THAT(msg, HasSubstr(c.expect));
   }
+}
+
+// Issue 23, item 10: bitpix must agree with the datatype (0 and -8 were accepted).
+TEST(NiftiIo, BitpixThatDisagreesWithTheDatatypeIsRefused) {
+  ScratchDir dir;
+  const Volume v = MakeVolume(VoxelType::kU8);
+  for (int16_t bitpix : {int16_t{0}, int16_t{-8}, int16_t{16}}) {
+    SCOPED_TRACE(bitpix);
+    NiftiHeader h;
+    h.bitpix = bitpix;
+    const std::string path = dir.File("bitpix.nii");
+    WriteBytes(path, Join(Encode(h, false), v.data));
+    EXPECT_THAT(ErrorOf([&] { ReadVolume(path); }),
+                HasSubstr("bitpix = " + std::to_string(bitpix) +
+                          " does not match datatype 2 (expected 8)"));
+  }
+}
+
+// Issue 23, item 10: with vox_offset 348 the voxels were read from the extension bytes. The
+// extensions between the header and vox_offset are skipped; a vox_offset inside them, or an
+// extension whose size is not a multiple of 16, is refused.
+TEST(NiftiIo, HeaderExtensionsAreSkippedAndNeverReadAsVoxels) {
+  ScratchDir dir;
+  const Volume v = MakeVolume(VoxelType::kU8);
+  std::vector<uint8_t> extension(32, 'x');
+  const int32_t esize = 32, ecode = 6;  // NIFTI_ECODE_COMMENT
+  std::memcpy(&extension[0], &esize, 4);
+  std::memcpy(&extension[4], &ecode, 4);
+  const std::vector<uint8_t> flag = {1, 0, 0, 0};
+  auto file = [&](float vox_offset, const std::vector<uint8_t>& ext, bool big_endian) {
+    NiftiHeader h;
+    h.vox_offset = vox_offset;
+    std::vector<uint8_t> header = Encode(h, big_endian);
+    header.resize(348);
+    return Join(Join(Join(header, flag), ext), v.data);
+  };
+  WriteBytes(dir.File("ext.nii"), file(352 + 32, extension, false));
+  ExpectSameVoxels(v, ReadVolume(dir.File("ext.nii")));
+  WriteBytes(dir.File("ext.nii.gz"), Gzip(file(352 + 32, extension, false)));
+  ExpectSameVoxels(v, ReadVolume(dir.File("ext.nii.gz")));
+  std::vector<uint8_t> swapped = extension;
+  std::reverse(swapped.begin(), swapped.begin() + 4);
+  std::reverse(swapped.begin() + 4, swapped.begin() + 8);
+  WriteBytes(dir.File("big.nii"), file(352 + 32, swapped, true));
+  ExpectSameVoxels(v, ReadVolume(dir.File("big.nii")));
+
+  for (const auto& [vox_offset, end] : {std::pair{348.0f, 352}, std::pair{368.0f, 384}}) {
+    SCOPED_TRACE(vox_offset);
+    const std::string path = dir.File("inside.nii");
+    WriteBytes(path, file(vox_offset, extension, false));
+    EXPECT_THAT(ErrorOf([&] { ReadVolume(path); }),
+                AllOf(HasSubstr(path), HasSubstr("lies inside the header extensions, which end "
+                                                 "at byte " +
+                                                 std::to_string(end))));
+  }
+  std::vector<uint8_t> odd = extension;
+  odd[0] = 20;
+  WriteBytes(dir.File("odd.nii"), file(352 + 32, odd, false));
+  EXPECT_THAT(ErrorOf([&] { ReadVolume(dir.File("odd.nii")); }),
+              HasSubstr("header extension at byte 352 has esize 20"));
+  // Without the flag, a vox_offset of 348 is the start of the voxels (some writers do that).
+  NiftiHeader h;
+  h.vox_offset = 348;
+  std::vector<uint8_t> header = Encode(h, false);
+  Volume zero_first = v;
+  zero_first.data[0] = 0;
+  WriteBytes(dir.File("348.nii"), Join(header, zero_first.data));
+  ExpectSameVoxels(zero_first, ReadVolume(dir.File("348.nii")));
 }
 
 TEST(NiftiIo, TruncatedFilesSayTruncated) {
