@@ -299,152 +299,131 @@ bool IsDicomDirectory(const std::string& dir) {
   return false;
 }
 
-Volume ReadDicomSeries(const std::string& path) {
-  gdcm::Trace::WarningOff();
-  gdcm::Trace::DebugOff();
-  std::error_code ec;
-  const bool is_dir = fs::is_directory(path, ec);
-  if (!is_dir && !fs::is_regular_file(path, ec))
-    throw Error("cannot open '" + path + "': no such file or directory");
-  const std::vector<std::string> files =
-      is_dir ? ListDicomFiles(path) : std::vector<std::string>{path};
-  if (files.empty()) throw Error("directory '" + path + "' contains no DICOM files");
+namespace {
 
-  Volume v;
-  v.source = path;
-  std::vector<SliceInfo> infos;
-  PixelLayout first_layout;
-  size_t slice_bytes = 0;
-  std::array<double, 6> first_cosines{};
-  Vec3 first_origin{};
-  double first_spacing_z = 0.0;
+// The first file fixes the series' voxel type, dims and data size (its bytes per slice
+// returned); `file_count` > 1 means one slice per file.
+size_t StartSeries(const DecodedFile& d, size_t file_count, const std::string& path,
+                   const std::string& where, Volume& v) {
+  if (file_count > 1 && d.layout.frames > 1)
+    throw Error(where + " has " + std::to_string(d.layout.frames) +
+                " frames; a series directory must hold one slice per file");
+  v.channels = d.layout.samples == 3 ? 3 : 1;
+  if (v.channels == 3 || (d.layout.bits_allocated == 8 && !d.layout.signed_repr))
+    v.type = VoxelType::kU8;
+  else if (d.layout.signed_repr)
+    v.type = VoxelType::kI16;
+  else
+    v.type = VoxelType::kU16;
+  const int64_t depth =
+      file_count > 1 ? static_cast<int64_t>(file_count) : static_cast<int64_t>(d.layout.frames);
+  v.dims = {d.layout.cols, d.layout.rows, depth};
+  CheckDims(v.dims, v.BytesPerVoxel(), path);
+  v.data.resize(v.ByteSize());
+  return static_cast<size_t>(d.layout.cols) * d.layout.rows * d.layout.frames * v.BytesPerVoxel();
+}
 
-  for (size_t i = 0; i < files.size(); ++i) {
-    DecodedFile d = ReadOne(files[i]);
-    const std::string where = "DICOM '" + files[i] + "'";
-    if (i == 0) {
-      first_layout = d.layout;
-      if (files.size() > 1 && d.layout.frames > 1)
-        throw Error(where + " has " + std::to_string(d.layout.frames) +
-                    " frames; a series directory must hold one slice per file");
-      v.channels = d.layout.samples == 3 ? 3 : 1;
-      if (v.channels == 3 || (d.layout.bits_allocated == 8 && !d.layout.signed_repr))
-        v.type = VoxelType::kU8;
-      else if (d.layout.signed_repr)
-        v.type = VoxelType::kI16;
-      else
-        v.type = VoxelType::kU16;
-      const int64_t depth = files.size() > 1 ? static_cast<int64_t>(files.size())
-                                             : static_cast<int64_t>(d.layout.frames);
-      v.dims = {d.layout.cols, d.layout.rows, depth};
-      CheckDims(v.dims, v.BytesPerVoxel(), path);
-      slice_bytes =
-          static_cast<size_t>(d.layout.cols) * d.layout.rows * d.layout.frames * v.BytesPerVoxel();
-      v.data.resize(v.ByteSize());
-      first_cosines = d.cosines;
-      first_origin = d.origin;
-      first_spacing_z = d.spacing_z;
-    } else {
-      const SliceInfo& f0 = infos[0];
-      if (!(d.layout == first_layout))
-        throw Error(where + " is " + Describe(d.layout) + ", but '" + files[0] + "' is " +
-                    Describe(first_layout) + "; all slices must match");
-      if (!d.info.series_uid.empty() && !f0.series_uid.empty() &&
-          d.info.series_uid != f0.series_uid)
-        throw Error(where + " belongs to another series (SeriesInstanceUID " + d.info.series_uid +
-                    ", not " + f0.series_uid + "); put each series in its own directory");
-      if (!Near(d.info.sx, f0.sx, 1e-4) || !Near(d.info.sy, f0.sy, 1e-4))
-        throw Error(where + ": PixelSpacing differs from '" + files[0] + "'");
-      if (d.info.iop.has_value() != f0.iop.has_value() ||
-          (d.info.iop && !std::equal(d.info.iop->begin(), d.info.iop->end(), f0.iop->begin(),
-                                     [](double a, double b) { return std::fabs(a - b) < 1e-4; })))
-        throw Error(where + ": ImageOrientationPatient differs from '" + files[0] + "'");
-      if (!Near(d.info.slope, f0.slope, 1e-9) || !Near(d.info.intercept, f0.intercept, 1e-9))
-        throw Error(where + ": RescaleSlope/Intercept " + std::to_string(d.info.slope) + "/" +
-                    std::to_string(d.info.intercept) + " differ from '" + files[0] + "' (" +
-                    std::to_string(f0.slope) + "/" + std::to_string(f0.intercept) + ")");
-    }
-    ConvertPixels(d.raw, d.layout, v.type, v.data.data() + i * slice_bytes);
-    infos.push_back(std::move(d.info));
+// A later slice must match the first one's layout, series, spacing, orientation and rescale.
+void CheckSliceMatchesFirst(const DecodedFile& d, const DecodedFile& first,
+                            const std::string& where) {
+  const SliceInfo& f0 = first.info;
+  const std::string& name = f0.path;
+  if (!(d.layout == first.layout))
+    throw Error(where + " is " + Describe(d.layout) + ", but '" + name + "' is " +
+                Describe(first.layout) + "; all slices must match");
+  if (!d.info.series_uid.empty() && !f0.series_uid.empty() && d.info.series_uid != f0.series_uid)
+    throw Error(where + " belongs to another series (SeriesInstanceUID " + d.info.series_uid +
+                ", not " + f0.series_uid + "); put each series in its own directory");
+  if (!Near(d.info.sx, f0.sx, 1e-4) || !Near(d.info.sy, f0.sy, 1e-4))
+    throw Error(where + ": PixelSpacing differs from '" + name + "'");
+  if (d.info.iop.has_value() != f0.iop.has_value() ||
+      (d.info.iop && !std::equal(d.info.iop->begin(), d.info.iop->end(), f0.iop->begin(),
+                                 [](double a, double b) { return std::fabs(a - b) < 1e-4; })))
+    throw Error(where + ": ImageOrientationPatient differs from '" + name + "'");
+  if (!Near(d.info.slope, f0.slope, 1e-9) || !Near(d.info.intercept, f0.intercept, 1e-9))
+    throw Error(where + ": RescaleSlope/Intercept " + std::to_string(d.info.slope) + "/" +
+                std::to_string(d.info.intercept) + " differ from '" + name + "' (" +
+                std::to_string(f0.slope) + "/" + std::to_string(f0.intercept) + ")");
+}
+
+// One file (one slice, or several frames whose geometry GDCM resolved): the slice spacing and,
+// when the file says where it is, the orientation.
+void PlaceSingleFile(const DecodedFile& first, const std::array<double, 6>& iop, double fallback_z,
+                     Volume& v) {
+  const SliceInfo& f0 = first.info;
+  const bool frames = first.layout.frames > 1;
+  const double z = frames && first.spacing_z > 0.0 ? first.spacing_z : fallback_z;
+  v.spacing[2] = z > 0.0 ? z : 1.0;
+  const double z_step = v.spacing[2];
+  if (frames) {
+    const auto& c = first.cosines;
+    const Vec3 n = Cross({c[0], c[1], c[2]}, {c[3], c[4], c[5]});
+    SetOrientation(
+        v, Orientation(c, v.spacing, {n[0] * z_step, n[1] * z_step, n[2] * z_step}, first.origin),
+        OrientationSource::kDicom);
+  } else if (f0.position) {
+    const Vec3 n = Cross({iop[0], iop[1], iop[2]}, {iop[3], iop[4], iop[5]});
+    SetOrientation(
+        v, Orientation(iop, v.spacing, {n[0] * z_step, n[1] * z_step, n[2] * z_step}, *f0.position),
+        OrientationSource::kDicom);
   }
+}
 
+// Sorts slices by position along the normal (all have a position: evenly spaced, no two at
+// one place; the spacing and orientation follow) or else by instance number. Returns the file
+// index of each slot.
+std::vector<size_t> OrderSlices(std::vector<SliceInfo>& infos, const std::array<double, 6>& iop,
+                                double fallback_z, const std::string& path, Volume& v) {
   const SliceInfo& f0 = infos[0];
-  v.spacing = {f0.sx, f0.sy, 1.0};
-  v.rescale_slope = f0.slope;
-  v.rescale_intercept = f0.intercept;
-  const std::array<double, 6> iop = f0.iop.value_or(std::array<double, 6>{1, 0, 0, 0, 1, 0});
-  const Vec3 row{iop[0], iop[1], iop[2]}, col{iop[3], iop[4], iop[5]};
-  const Vec3 normal = Cross(row, col);
-  const double fallback_z = f0.between.value_or(f0.thickness.value_or(1.0));
-
-  if (files.size() == 1) {
-    const double z =
-        first_layout.frames > 1 && first_spacing_z > 0.0 ? first_spacing_z : fallback_z;
-    v.spacing[2] = z > 0.0 ? z : 1.0;
-    if (first_layout.frames > 1) {  // GDCM resolved the multi-frame geometry
-      const Vec3 n = Cross({first_cosines[0], first_cosines[1], first_cosines[2]},
-                           {first_cosines[3], first_cosines[4], first_cosines[5]});
-      const double z_step = v.spacing[2];
-      SetOrientation(v,
-                     Orientation(first_cosines, v.spacing,
-                                 {n[0] * z_step, n[1] * z_step, n[2] * z_step}, first_origin),
-                     OrientationSource::kDicom);
-    } else if (f0.position) {
-      SetOrientation(v,
-                     Orientation(iop, v.spacing,
-                                 {normal[0] * v.spacing[2], normal[1] * v.spacing[2],
-                                  normal[2] * v.spacing[2]},
-                                 *f0.position),
-                     OrientationSource::kDicom);
-    }
-    return v;
-  }
-
-  const bool all_positions =
-      std::all_of(infos.begin(), infos.end(), [](const SliceInfo& s) { return s.position; });
+  const Vec3 normal = Cross({iop[0], iop[1], iop[2]}, {iop[3], iop[4], iop[5]});
   std::vector<size_t> order(infos.size());
   std::iota(order.begin(), order.end(), size_t{0});
-  if (all_positions) {
-    for (SliceInfo& s : infos) s.key = Dot(*s.position, normal);
-    std::stable_sort(order.begin(), order.end(),
-                     [&](size_t a, size_t b) { return infos[a].key < infos[b].key; });
-    for (size_t k = 1; k < order.size(); ++k) {
-      const SliceInfo& a = infos[order[k - 1]];
-      const SliceInfo& b = infos[order[k]];
-      if (b.key - a.key < 1e-3)
-        throw Error("DICOM series '" + path + "': '" + a.path + "' and '" + b.path +
-                    "' have the same slice position (" + std::to_string(a.key) +
-                    " mm along the normal); is more than one series in the directory?");
-    }
-    const double first_key = infos[order.front()].key, last_key = infos[order.back()].key;
-    const double mean = (last_key - first_key) / static_cast<double>(order.size() - 1);
-    for (size_t k = 1; k < order.size(); ++k) {
-      const double gap = infos[order[k]].key - infos[order[k - 1]].key;
-      if (std::fabs(gap - mean) > 0.25 * mean)
-        throw Error("DICOM series '" + path +
-                    "': slices are not evenly spaced: " + std::to_string(gap) + " mm between '" +
-                    infos[order[k - 1]].path + "' and '" + infos[order[k]].path + "', mean " +
-                    std::to_string(mean) + " mm (missing slice?)");
-    }
-    v.spacing[2] = mean;
-    const Vec3& p0 = *infos[order.front()].position;
-    const Vec3& pn = *infos[order.back()].position;
-    const double steps = static_cast<double>(order.size() - 1);
-    const Affine m = Orientation(
-        iop, v.spacing, {(pn[0] - p0[0]) / steps, (pn[1] - p0[1]) / steps, (pn[2] - p0[2]) / steps},
-        p0);
-    if (f0.iop) {
-      SetOrientation(v, m, OrientationSource::kDicom);
-    } else {
-      v.spacing[2] = ColumnLengths(m)[2];
-    }
-  } else {
+  const bool all_positions =
+      std::all_of(infos.begin(), infos.end(), [](const SliceInfo& s) { return s.position; });
+  if (!all_positions) {
     std::stable_sort(order.begin(), order.end(),
                      [&](size_t a, size_t b) { return infos[a].instance < infos[b].instance; });
     v.spacing[2] = fallback_z > 0.0 ? fallback_z : 1.0;
+    return order;
   }
+  for (SliceInfo& s : infos) s.key = Dot(*s.position, normal);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return infos[a].key < infos[b].key; });
+  for (size_t k = 1; k < order.size(); ++k) {
+    const SliceInfo& a = infos[order[k - 1]];
+    const SliceInfo& b = infos[order[k]];
+    if (b.key - a.key < 1e-3)
+      throw Error("DICOM series '" + path + "': '" + a.path + "' and '" + b.path +
+                  "' have the same slice position (" + std::to_string(a.key) +
+                  " mm along the normal); is more than one series in the directory?");
+  }
+  const double first_key = infos[order.front()].key, last_key = infos[order.back()].key;
+  const double mean = (last_key - first_key) / static_cast<double>(order.size() - 1);
+  for (size_t k = 1; k < order.size(); ++k) {
+    const double gap = infos[order[k]].key - infos[order[k - 1]].key;
+    if (std::fabs(gap - mean) > 0.25 * mean)
+      throw Error("DICOM series '" + path +
+                  "': slices are not evenly spaced: " + std::to_string(gap) + " mm between '" +
+                  infos[order[k - 1]].path + "' and '" + infos[order[k]].path + "', mean " +
+                  std::to_string(mean) + " mm (missing slice?)");
+  }
+  v.spacing[2] = mean;
+  const Vec3& p0 = *infos[order.front()].position;
+  const Vec3& pn = *infos[order.back()].position;
+  const double steps = static_cast<double>(order.size() - 1);
+  const Affine m =
+      Orientation(iop, v.spacing,
+                  {(pn[0] - p0[0]) / steps, (pn[1] - p0[1]) / steps, (pn[2] - p0[2]) / steps}, p0);
+  if (f0.iop) {
+    SetOrientation(v, m, OrientationSource::kDicom);
+  } else {
+    v.spacing[2] = ColumnLengths(m)[2];
+  }
+  return order;
+}
 
-  // Put slot order[k] at slot k, following permutation cycles with one slice of scratch.
+// Puts slot order[k] at slot k, following permutation cycles with one slice of scratch.
+void PermuteSlices(const std::vector<size_t>& order, size_t slice_bytes, Volume& v) {
   std::vector<uint8_t> scratch(slice_bytes);
   std::vector<bool> placed(order.size(), false);
   for (size_t start = 0; start < order.size(); ++start) {
@@ -463,6 +442,56 @@ Volume ReadDicomSeries(const std::string& path) {
     std::memcpy(v.data.data() + k * slice_bytes, scratch.data(), slice_bytes);
     placed[k] = true;
   }
+}
+
+}  // namespace
+
+Volume ReadDicomSeries(const std::string& path) {
+  gdcm::Trace::WarningOff();
+  gdcm::Trace::DebugOff();
+  std::error_code ec;
+  const bool is_dir = fs::is_directory(path, ec);
+  if (!is_dir && !fs::is_regular_file(path, ec))
+    throw Error("cannot open '" + path + "': no such file or directory");
+  const std::vector<std::string> files =
+      is_dir ? ListDicomFiles(path) : std::vector<std::string>{path};
+  if (files.empty()) throw Error("directory '" + path + "' contains no DICOM files");
+
+  Volume v;
+  v.source = path;
+  std::vector<SliceInfo> infos;
+  DecodedFile first;  // its layout, geometry and slice info; its pixels are not kept
+  size_t slice_bytes = 0;
+  for (size_t i = 0; i < files.size(); ++i) {
+    DecodedFile d = ReadOne(files[i]);
+    const std::string where = "DICOM '" + files[i] + "'";
+    if (i == 0) {
+      slice_bytes = StartSeries(d, files.size(), path, where, v);
+    } else {
+      CheckSliceMatchesFirst(d, first, where);
+    }
+    ConvertPixels(d.raw, d.layout, v.type, v.data.data() + i * slice_bytes);
+    if (i == 0) {
+      first.info = d.info;
+      first.layout = d.layout;
+      first.spacing_z = d.spacing_z;
+      first.origin = d.origin;
+      first.cosines = d.cosines;
+    }
+    infos.push_back(std::move(d.info));
+  }
+
+  const SliceInfo& f0 = infos[0];
+  v.spacing = {f0.sx, f0.sy, 1.0};
+  v.rescale_slope = f0.slope;
+  v.rescale_intercept = f0.intercept;
+  const std::array<double, 6> iop = f0.iop.value_or(std::array<double, 6>{1, 0, 0, 0, 1, 0});
+  const double fallback_z = f0.between.value_or(f0.thickness.value_or(1.0));
+  if (files.size() == 1) {
+    PlaceSingleFile(first, iop, fallback_z, v);
+    return v;
+  }
+  PermuteSlices(OrderSlices(infos, iop, fallback_z, path, v), slice_bytes, v);
   return v;
 }
 

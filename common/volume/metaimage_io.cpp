@@ -2,6 +2,8 @@
 
 #include <zlib.h>
 
+#include <algorithm>
+#include <array>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -191,26 +193,29 @@ std::vector<uint8_t> Inflate(const std::string& path, uint64_t offset, uint64_t 
   return out;
 }
 
-}  // namespace
+// What NDims, DimSize, ElementType and ElementNumberOfChannels say.
+struct MetaLayout {
+  SampleType sample = SampleType::kU8;
+  long long ndims = 3;
+  int64_t volumes = 1;  // the fourth DimSize
+};
 
-Volume ReadMetaImage(const std::string& path, int64_t volume_index) {
-  const std::string where = "MetaImage '" + path + "'";
-  FileSize(path);
-  const Header h = ReadHeader(path, where);
-
+// Reads the grid into `v` (dims, channels) and returns the layout.
+MetaLayout ReadMetaGrid(const Header& h, const std::string& where, Volume& v) {
+  MetaLayout l;
   if (const std::string* ot = Find(h, "objecttype"); ot && ToLower(*ot) != "image")
     throw Error(where + ": ObjectType '" + *ot + "' is not an Image");
   const std::string* nd = Find(h, "ndims");
   if (!nd) throw Error(where + ": missing NDims");
-  const long long ndims = ParseInt(*nd, where + ": 'NDims'");
-  if (ndims < 2 || ndims > 4)
-    throw Error(where + ": NDims " + std::to_string(ndims) + " is not supported (2, 3 or 4)");
+  l.ndims = ParseInt(*nd, where + ": 'NDims'");
+  if (l.ndims < 2 || l.ndims > 4)
+    throw Error(where + ": NDims " + std::to_string(l.ndims) + " is not supported (2, 3 or 4)");
   const std::string* ds = Find(h, "dimsize");
   if (!ds) throw Error(where + ": missing DimSize");
   const std::vector<std::string> size_words = SplitWords(*ds);
-  if (static_cast<long long>(size_words.size()) != ndims)
+  if (static_cast<long long>(size_words.size()) != l.ndims)
     throw Error(where + ": DimSize has " + std::to_string(size_words.size()) +
-                " values for NDims " + std::to_string(ndims));
+                " values for NDims " + std::to_string(l.ndims));
   std::array<int64_t, 4> sizes{1, 1, 1, 1};
   for (size_t a = 0; a < size_words.size(); ++a) {
     const long long n = ParseInt(size_words[a], where + ": 'DimSize'");
@@ -225,26 +230,21 @@ Volume ReadMetaImage(const std::string& path, int64_t volume_index) {
     throw Error(where + ": unsupported ElementType '" + *et +
                 "' (MET_UCHAR, MET_CHAR, MET_USHORT, MET_SHORT, MET_UINT, MET_INT, MET_FLOAT, "
                 "MET_DOUBLE)");
-  int channels = 1;
+  l.sample = *sample;
   if (const std::string* nc = Find(h, "elementnumberofchannels")) {
     const long long c = ParseInt(*nc, where + ": 'ElementNumberOfChannels'");
-    if (c != 1 && !(c == 3 && *sample == SampleType::kU8))
+    if (c != 1 && !(c == 3 && l.sample == SampleType::kU8))
       throw Error(where + ": ElementNumberOfChannels " + *nc +
                   " is not supported (1, or 3 with MET_UCHAR for RGB)");
-    channels = static_cast<int>(c);
+    v.channels = static_cast<int>(c);
   }
-
-  Volume v;
-  v.source = path;
-  v.channels = channels;
   v.dims = {sizes[0], sizes[1], sizes[2]};
-  const int64_t volumes = sizes[3];
-  const size_t voxel_bytes = SampleBytes(*sample) * static_cast<size_t>(channels);
-  CheckDims(v.dims, voxel_bytes, path);
-  const uint64_t bytes = static_cast<uint64_t>(v.VoxelCount()) * voxel_bytes;
-  const uint64_t skip_volumes =
-      PickVolume(v, volume_index, volumes, bytes, where, "its fourth DimSize");
+  l.volumes = sizes[3];
+  return l;
+}
 
+std::array<double, 3> ReadElementSpacing(const Header& h, long long ndims,
+                                         const std::string& where) {
   std::array<double, 3> spacing{1.0, 1.0, 1.0};
   if (const std::string* es = Find(h, "elementspacing")) {
     const auto s =
@@ -255,8 +255,15 @@ Volume ReadMetaImage(const std::string& path, int64_t volume_index) {
       spacing[a] = std::fabs(s[a]);
     }
   }
+  return spacing;
+}
 
-  const bool big_endian = Flag(h, {"elementbyteordermsb", "binarydatabyteordermsb"}, where);
+// The `bytes` of the volume that starts `skip_volumes` bytes into the data of ElementDataFile
+// (LOCAL: after the header), raw or zlib (CompressedData), after HeaderSize (−1 for raw data:
+// the data ends the file).
+std::vector<uint8_t> ReadMetaVoxels(const Header& h, const MetaLayout& l, const std::string& path,
+                                    const std::string& where, uint64_t bytes,
+                                    uint64_t skip_volumes) {
   const bool compressed = Flag(h, {"compresseddata"}, where);
   if (const std::string* bd = Find(h, "binarydata"); bd && ToLower(*bd) == "false")
     throw Error(where + ": BinaryData = False (ASCII voxels) is not supported");
@@ -271,7 +278,6 @@ Volume ReadMetaImage(const std::string& path, int64_t volume_index) {
     header_size = ParseInt(*hs, where + ": 'HeaderSize'");
     if (header_size < -1) throw Error(where + ": HeaderSize must be >= -1, got " + *hs);
   }
-
   const std::string& data_file = *Find(h, "elementdatafile");
   std::string data_path = path;
   uint64_t offset = h.data_offset;
@@ -285,87 +291,115 @@ Volume ReadMetaImage(const std::string& path, int64_t volume_index) {
     offset = 0;
     FileSize(data_path);
   }
-  std::vector<uint8_t> data;
   if (compressed) {
     if (header_size == -1)
       throw Error(where + ": HeaderSize = -1 is only valid for uncompressed data");
-    data = Inflate(data_path, offset + static_cast<uint64_t>(header_size), compressed_size,
+    return Inflate(data_path, offset + static_cast<uint64_t>(header_size), compressed_size,
                    skip_volumes, bytes, where);
-  } else {
-    if (header_size == -1) {
-      const uint64_t size = FileSize(data_path);
-      const uint64_t all = bytes * static_cast<uint64_t>(volumes);
-      if (size < offset + all)
-        throw Error("'" + data_path + "' is truncated: expected " + std::to_string(all) +
-                    " bytes of voxel data, the file has " +
-                    std::to_string(size > offset ? size - offset : 0));
-      offset = size - all;
-    } else {
-      offset += static_cast<uint64_t>(header_size);
-    }
-    data = ReadFileRange(data_path, offset + skip_volumes, bytes, "voxel data");
   }
-  StoreSamples(std::move(data), *sample, big_endian, v);
-  v.spacing = spacing;
+  if (header_size == -1) {
+    const uint64_t size = FileSize(data_path);
+    const uint64_t all = bytes * static_cast<uint64_t>(l.volumes);
+    if (size < offset + all)
+      throw Error("'" + data_path + "' is truncated: expected " + std::to_string(all) +
+                  " bytes of voxel data, the file has " +
+                  std::to_string(size > offset ? size - offset : 0));
+    offset = size - all;
+  } else {
+    offset += static_cast<uint64_t>(header_size);
+  }
+  return ReadFileRange(data_path, offset + skip_volumes, bytes, "voxel data");
+}
 
-  // Orientation, in LPS until converted.
+// ITK's AnatomicalOrientation letters name where each axis comes from: the opposite of where
+// it points. Letters other than R, L, A, P, S, I become '?'.
+std::string OppositeLetters(std::string letters) {
+  static const std::map<char, char> kOpposite = {{'R', 'L'}, {'L', 'R'}, {'A', 'P'},
+                                                 {'P', 'A'}, {'S', 'I'}, {'I', 'S'}};
+  for (char& ch : letters) {
+    const char up = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+    const auto it = kOpposite.find(up);
+    ch = it == kOpposite.end() ? '?' : it->second;
+  }
+  return letters;
+}
+
+// The index → LPS affine from TransformMatrix, else AnatomicalOrientation, else the spacing,
+// with the origin from Offset.
+Affine LpsAffine(const std::string* tm, const std::string* anatomical,
+                 const std::string* origin_text, const std::array<double, 3>& spacing,
+                 const std::string& where) {
+  Affine lps{};
+  lps[15] = 1.0;
+  if (tm) {
+    const auto m = Numbers(*tm, 9, where, "TransformMatrix");
+    for (int col = 0; col < 3; ++col)
+      for (int row = 0; row < 3; ++row)
+        lps[static_cast<size_t>(row * 4 + col)] =
+            m[static_cast<size_t>(3 * col + row)] * spacing[col];
+  } else if (anatomical) {
+    // AffineFromLetters gives RAS directions; express them in LPS like the matrix case.
+    lps = LpsToRas(AffineFromLetters(OppositeLetters(*anatomical), spacing,
+                                     where + ": AnatomicalOrientation '" + *anatomical + "'"));
+    for (int row = 0; row < 3; ++row) lps[static_cast<size_t>(row * 4 + 3)] = 0.0;
+  } else {
+    for (int a = 0; a < 3; ++a) lps[static_cast<size_t>(a * 4 + a)] = spacing[a];
+  }
+  if (origin_text) {
+    const auto o = Numbers(*origin_text, 3, where, "Offset");
+    for (int row = 0; row < 3; ++row)
+      lps[static_cast<size_t>(row * 4 + 3)] = o[static_cast<size_t>(row)];
+  }
+  return lps;
+}
+
+// Gives `v` the orientation the header claims, if it claims one (converted to RAS).
+void ReadMetaOrientation(const Header& h, const std::array<double, 3>& spacing,
+                         const std::string& where, Volume& v) {
   std::string which;
   const std::string* tm = FindAny(h, {"transformmatrix", "rotation", "orientation"}, &which);
   const std::string* origin_text = FindAny(h, {"offset", "origin", "position"}, &which);
   const std::string* anatomical = Find(h, "anatomicalorientation");
-  if (tm || origin_text || anatomical) {
-    Affine lps{};
-    lps[15] = 1.0;
-    if (tm) {
-      const auto m = Numbers(*tm, 9, where, "TransformMatrix");
-      for (int col = 0; col < 3; ++col)
-        for (int row = 0; row < 3; ++row)
-          lps[static_cast<size_t>(row * 4 + col)] =
-              m[static_cast<size_t>(3 * col + row)] * spacing[col];
-    } else if (anatomical) {
-      // ITK's letters name where each axis comes from: the opposite of where it points.
-      std::string to = *anatomical;
-      for (char& ch : to) {
-        const char up = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
-        static const std::map<char, char> kOpposite = {{'R', 'L'}, {'L', 'R'}, {'A', 'P'},
-                                                       {'P', 'A'}, {'S', 'I'}, {'I', 'S'}};
-        const auto it = kOpposite.find(up);
-        ch = it == kOpposite.end() ? '?' : it->second;
-      }
-      // AffineFromLetters gives RAS directions; express them in LPS like the matrix case.
-      lps = LpsToRas(
-          AffineFromLetters(to, spacing, where + ": AnatomicalOrientation '" + *anatomical + "'"));
-      for (int row = 0; row < 3; ++row) lps[static_cast<size_t>(row * 4 + 3)] = 0.0;
-    } else {
-      for (int a = 0; a < 3; ++a) lps[static_cast<size_t>(a * 4 + a)] = spacing[a];
-    }
-    if (origin_text) {
-      const auto o = Numbers(*origin_text, 3, where, "Offset");
-      for (int row = 0; row < 3; ++row)
-        lps[static_cast<size_t>(row * 4 + 3)] = o[static_cast<size_t>(row)];
-    }
-    try {
-      CheckAffine(lps, where);
-    } catch (const Error& e) {
-      throw Error(std::string(e.what()) + " (from TransformMatrix)");
-    }
-    const Affine ras = LpsToRas(lps);
-    if (tm && anatomical) {
-      std::string from = OrientationLetters(ras);
-      for (char& ch : from) {
-        static const std::map<char, char> kOpposite = {{'R', 'L'}, {'L', 'R'}, {'A', 'P'},
-                                                       {'P', 'A'}, {'S', 'I'}, {'I', 'S'}};
-        ch = kOpposite.at(ch);
-      }
-      std::string given = *anatomical;
-      for (char& ch : given) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
-      if (given != from)
-        v.notices.push_back("'" + path + "': AnatomicalOrientation '" + *anatomical +
-                            "' disagrees with the TransformMatrix (which says '" + from +
-                            "'); the TransformMatrix is used");
-    }
-    SetOrientation(v, ras, OrientationSource::kMetaImage);
+  if (!tm && !origin_text && !anatomical) return;
+  const Affine lps = LpsAffine(tm, anatomical, origin_text, spacing, where);
+  try {
+    CheckAffine(lps, where);
+  } catch (const Error& e) {
+    throw Error(std::string(e.what()) + " (from TransformMatrix)");
   }
+  const Affine ras = LpsToRas(lps);
+  if (tm && anatomical) {
+    const std::string from = OppositeLetters(OrientationLetters(ras));
+    std::string given = *anatomical;
+    for (char& ch : given) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+    if (given != from)
+      v.notices.push_back("'" + v.source + "': AnatomicalOrientation '" + *anatomical +
+                          "' disagrees with the TransformMatrix (which says '" + from +
+                          "'); the TransformMatrix is used");
+  }
+  SetOrientation(v, ras, OrientationSource::kMetaImage);
+}
+
+}  // namespace
+
+Volume ReadMetaImage(const std::string& path, int64_t volume_index) {
+  const std::string where = "MetaImage '" + path + "'";
+  FileSize(path);
+  const Header h = ReadHeader(path, where);
+  Volume v;
+  v.source = path;
+  const MetaLayout l = ReadMetaGrid(h, where, v);
+  const size_t voxel_bytes = SampleBytes(l.sample) * static_cast<size_t>(v.channels);
+  CheckDims(v.dims, voxel_bytes, path);
+  const uint64_t bytes = static_cast<uint64_t>(v.VoxelCount()) * voxel_bytes;
+  const uint64_t skip_volumes =
+      PickVolume(v, volume_index, l.volumes, bytes, where, "its fourth DimSize");
+  const std::array<double, 3> spacing = ReadElementSpacing(h, l.ndims, where);
+  const bool big_endian = Flag(h, {"elementbyteordermsb", "binarydatabyteordermsb"}, where);
+  std::vector<uint8_t> data = ReadMetaVoxels(h, l, path, where, bytes, skip_volumes);
+  StoreSamples(std::move(data), l.sample, big_endian, v);
+  v.spacing = spacing;
+  ReadMetaOrientation(h, spacing, where, v);
   CheckFinite(v);
   return v;
 }

@@ -1,5 +1,7 @@
 #include "common/volume/nrrd_io.h"
 
+#include <algorithm>
+#include <array>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -8,6 +10,7 @@
 #include <filesystem>
 #include <map>
 #include <optional>
+#include <utility>
 
 #include "common/util/check.h"
 #include "common/util/strings.h"
@@ -180,134 +183,159 @@ uint64_t SkipLines(const std::string& path, uint64_t offset, long long lines) {
   return offset;
 }
 
+// For messages: "1e+308", not all 17 digits.
+std::string Short(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", x);
+  return buf;
+}
+
 std::string Fmt(double x) {
   char buf[40];
   std::snprintf(buf, sizeof buf, "%.17g", x);
   return buf;
 }
 
-}  // namespace
+// What the type, dimension and sizes fields say: the sample type, the grid, and where the
+// spatial axes and the volumes are.
+struct NrrdLayout {
+  SampleType sample = SampleType::kU8;
+  std::string type_text;
+  long long dimension = 3;
+  bool rgb = false;       // 4-D with a first axis of 3 uchar
+  int first_spatial = 0;  // the first spatial axis (1 after an RGB axis)
+  int spatial = 3;        // spatial axes (2 for one slice)
+  int64_t volumes = 1;    // the last axis of any other 4-D file
+};
 
-Volume ReadNrrd(const std::string& path, int64_t volume_index) {
-  const std::string where = "NRRD '" + path + "'";
-  FileSize(path);
-  const Header h = ReadHeader(path, where);
-
-  const std::string& type_text = Require(h, "type", where);
-  const auto sample = ParseNrrdType(type_text);
+// Reads the type, dimension and sizes into `v` (dims, channels) and returns the layout.
+NrrdLayout ReadNrrdGrid(const Header& h, const std::string& where, Volume& v) {
+  NrrdLayout l;
+  l.type_text = Require(h, "type", where);
+  const auto sample = ParseNrrdType(l.type_text);
   if (!sample)
-    throw Error(where + ": unsupported 'type' field '" + type_text +
+    throw Error(where + ": unsupported 'type' field '" + l.type_text +
                 "' (expected uchar, ushort, short, float or an alias; also signed char, int, "
                 "uint, double)");
-
-  const long long dimension = ParseInt(Require(h, "dimension", where), where + ": 'dimension'");
-  if (dimension < 2 || dimension > 4)
-    throw Error(where + ": 'dimension' " + std::to_string(dimension) +
+  l.sample = *sample;
+  l.dimension = ParseInt(Require(h, "dimension", where), where + ": 'dimension'");
+  if (l.dimension < 2 || l.dimension > 4)
+    throw Error(where + ": 'dimension' " + std::to_string(l.dimension) +
                 " is not supported (3; 2 for one slice; 4 for RGB or several volumes)");
   const std::vector<std::string> size_words = SplitWords(Require(h, "sizes", where));
-  if (static_cast<long long>(size_words.size()) != dimension)
+  if (static_cast<long long>(size_words.size()) != l.dimension)
     throw Error(where + ": 'sizes' has " + std::to_string(size_words.size()) +
-                " values for dimension " + std::to_string(dimension));
+                " values for dimension " + std::to_string(l.dimension));
   std::vector<int64_t> sizes;
   for (const std::string& w : size_words) {
     const long long n = ParseInt(w, where + ": 'sizes'");
     if (n <= 0) throw Error(where + ": 'sizes' values must be positive, got '" + w + "'");
     sizes.push_back(n);
   }
-  // 4-D: a first axis of 3 uchar is RGB; otherwise the last axis counts volumes.
-  const bool rgb = dimension == 4 && sizes[0] == 3;
-  if (rgb && *sample != SampleType::kU8)
+  l.rgb = l.dimension == 4 && sizes[0] == 3;
+  if (l.rgb && l.sample != SampleType::kU8)
     throw Error(where +
                 ": a 4-D NRRD with a first axis of size 3 is RGB, which must be uchar (got '" +
-                type_text + "')");
-  const int first_spatial = rgb ? 1 : 0;
-  const int64_t volumes = dimension == 4 && !rgb ? sizes[3] : 1;
-  Volume v;
-  v.source = path;
-  if (rgb) v.channels = 3;
+                l.type_text + "')");
+  l.first_spatial = l.rgb ? 1 : 0;
+  l.volumes = l.dimension == 4 && !l.rgb ? sizes[3] : 1;
+  l.spatial = std::min(3, static_cast<int>(l.dimension) - l.first_spatial);
+  if (l.rgb) v.channels = 3;
   for (int a = 0; a < 3; ++a) {
-    const size_t axis = static_cast<size_t>(first_spatial + a);
+    const size_t axis = static_cast<size_t>(l.first_spatial + a);
     v.dims[a] = axis < sizes.size() ? sizes[axis] : 1;
   }
-  const size_t voxel_bytes = SampleBytes(*sample) * static_cast<size_t>(v.channels);
-  CheckDims(v.dims, voxel_bytes, path);
-  const uint64_t bytes = static_cast<uint64_t>(v.VoxelCount()) * voxel_bytes;
-  const uint64_t skip_volumes =
-      PickVolume(v, volume_index, volumes, bytes, where, "its fourth axis");
+  return l;
+}
 
-  const int spatial = std::min(3, static_cast<int>(dimension) - first_spatial);
+// "space directions" (with "space" and "space origin"): the spacing from each vector's length
+// and, for three 3-vectors, the orientation in RAS.
+void ReadSpaceDirections(const Header& h, const std::string& dirs, const NrrdLayout& l,
+                         const std::string& where, Volume& v) {
+  const auto vecs = ParseVectors(dirs, where, "space directions");
+  if (static_cast<long long>(vecs.size()) != l.dimension)
+    throw Error(where + ": 'space directions' has " + std::to_string(vecs.size()) +
+                " entries for dimension " + std::to_string(l.dimension));
+  bool all3 = true;
+  for (int a = 0; a < l.spatial; ++a) {
+    const auto& vec = vecs[static_cast<size_t>(l.first_spatial + a)];
+    double norm2 = 0.0, largest = 0.0;
+    for (double x : vec) {
+      norm2 += x * x;
+      largest = std::max(largest, std::fabs(x));
+    }
+    if (std::isinf(norm2) && std::isfinite(largest))  // its length would overflow
+      throw Error(where + ": 'space directions' vector of axis " +
+                  std::to_string(l.first_spatial + a) + " gives a spacing " + Short(largest) +
+                  " or more, outside " + Short(kMinSpacing) + ".." + Short(kMaxSpacing) + " mm");
+    if (vec.empty() || !(norm2 > 0.0) || !std::isfinite(norm2))
+      throw Error(where + ": 'space directions' vector of axis " +
+                  std::to_string(l.first_spatial + a) + " must be non-zero");
+    v.spacing[a] = std::sqrt(norm2);
+    all3 = all3 && vec.size() == 3;
+  }
+  if (!all3 || l.spatial != 3) return;
+  std::array<double, 3> origin{0.0, 0.0, 0.0};
+  if (const std::string* o = Find(h, "space origin")) {
+    const auto ov = ParseVectors(*o, where, "space origin");
+    if (ov.size() != 1 || ov[0].size() != 3)
+      throw Error(where + ": 'space origin' must be one (x,y,z) vector, got '" + *o + "'");
+    for (int r = 0; r < 3; ++r) origin[r] = ov[0][r];
+  }
+  const std::string space_text = Find(h, "space") ? *Find(h, "space") : "";
+  const std::string space = ToLower(space_text);
+  Affine m{};
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c)
+      m[static_cast<size_t>(r * 4 + c)] = vecs[static_cast<size_t>(l.first_spatial + c)][r];
+    m[static_cast<size_t>(r * 4 + 3)] = origin[r];
+  }
+  m[15] = 1.0;
+  if (space == "left-posterior-superior" || space == "lps" || space == "scanner-xyz") {
+    m = LpsToRas(m);
+  } else if (space == "left-anterior-superior" || space == "las") {
+    for (int c = 0; c < 4; ++c) m[static_cast<size_t>(c)] = -m[static_cast<size_t>(c)];
+  } else if (space != "right-anterior-superior" && space != "ras") {
+    v.notices.push_back("'" + v.source + "': space '" + space_text +
+                        "' is not a patient space; its x, y, z are taken as R, A, S");
+  }
+  SetOrientation(v, m, OrientationSource::kNrrdSpace);
+}
+
+// The spacing (and orientation) from "space directions", else "spacings" (nan = unknown = 1).
+void ReadNrrdGeometry(const Header& h, const NrrdLayout& l, const std::string& where, Volume& v) {
   if (const std::string* dirs = Find(h, "space directions")) {
-    const auto vecs = ParseVectors(*dirs, where, "space directions");
-    if (static_cast<long long>(vecs.size()) != dimension)
-      throw Error(where + ": 'space directions' has " + std::to_string(vecs.size()) +
-                  " entries for dimension " + std::to_string(dimension));
-    bool all3 = true;
-    for (int a = 0; a < spatial; ++a) {
-      const auto& vec = vecs[static_cast<size_t>(first_spatial + a)];
-      double norm2 = 0.0;
-      for (double x : vec) norm2 += x * x;
-      if (vec.empty() || !(norm2 > 0.0) || !std::isfinite(norm2))
-        throw Error(where + ": 'space directions' vector of axis " +
-                    std::to_string(first_spatial + a) + " must be non-zero");
-      v.spacing[a] = std::sqrt(norm2);
-      all3 = all3 && vec.size() == 3;
-    }
-    if (all3 && spatial == 3) {
-      std::array<double, 3> origin{0.0, 0.0, 0.0};
-      if (const std::string* o = Find(h, "space origin")) {
-        const auto ov = ParseVectors(*o, where, "space origin");
-        if (ov.size() != 1 || ov[0].size() != 3)
-          throw Error(where + ": 'space origin' must be one (x,y,z) vector, got '" + *o + "'");
-        for (int r = 0; r < 3; ++r) origin[r] = ov[0][r];
-      }
-      const std::string space_text = Find(h, "space") ? *Find(h, "space") : "";
-      const std::string space = ToLower(space_text);
-      Affine m{};
-      for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 3; ++c)
-          m[static_cast<size_t>(r * 4 + c)] = vecs[static_cast<size_t>(first_spatial + c)][r];
-        m[static_cast<size_t>(r * 4 + 3)] = origin[r];
-      }
-      m[15] = 1.0;
-      if (space == "left-posterior-superior" || space == "lps" || space == "scanner-xyz") {
-        m = LpsToRas(m);
-      } else if (space == "left-anterior-superior" || space == "las") {
-        for (int c = 0; c < 4; ++c) m[static_cast<size_t>(c)] = -m[static_cast<size_t>(c)];
-      } else if (space != "right-anterior-superior" && space != "ras") {
-        v.notices.push_back("'" + path + "': space '" + space_text +
-                            "' is not a patient space; its x, y, z are taken as R, A, S");
-      }
-      SetOrientation(v, m, OrientationSource::kNrrdSpace);
-    }
-  } else if (const std::string* sp = Find(h, "spacings")) {
-    const std::vector<std::string> words = SplitWords(*sp);
-    if (static_cast<long long>(words.size()) != dimension)
-      throw Error(where + ": 'spacings' has " + std::to_string(words.size()) +
-                  " values for dimension " + std::to_string(dimension));
-    for (int a = 0; a < spatial; ++a) {
-      const std::string& w = words[static_cast<size_t>(first_spatial + a)];
-      if (ToLower(w) == "nan") continue;  // unknown: keep 1
-      const double s = std::fabs(ParseDouble(w, where + ": 'spacings'"));
-      if (s == 0.0) throw Error(where + ": 'spacings' value '" + w + "' must be non-zero");
-      v.spacing[a] = s;
-    }
+    ReadSpaceDirections(h, *dirs, l, where, v);
+    return;
   }
-
-  bool big_endian = false;
-  if (const std::string* e = Find(h, "endian")) {
-    const std::string el = ToLower(*e);
-    if (el == "big") {
-      big_endian = true;
-    } else if (el != "little") {
-      throw Error(where + ": 'endian' must be little or big, got '" + *e + "'");
-    }
+  const std::string* sp = Find(h, "spacings");
+  if (!sp) return;
+  const std::vector<std::string> words = SplitWords(*sp);
+  if (static_cast<long long>(words.size()) != l.dimension)
+    throw Error(where + ": 'spacings' has " + std::to_string(words.size()) +
+                " values for dimension " + std::to_string(l.dimension));
+  for (int a = 0; a < l.spatial; ++a) {
+    const std::string& w = words[static_cast<size_t>(l.first_spatial + a)];
+    if (ToLower(w) == "nan") continue;  // unknown: keep 1
+    const double s = std::fabs(ParseDouble(w, where + ": 'spacings'"));
+    if (s == 0.0) throw Error(where + ": 'spacings' value '" + w + "' must be non-zero");
+    v.spacing[a] = s;
   }
+}
 
-  const std::string encoding = ToLower(Require(h, "encoding", where));
-  const bool gzip = encoding == "gzip" || encoding == "gz";
-  if (!gzip && encoding != "raw")
-    throw Error(where + ": 'encoding' '" + encoding + "' is not supported (raw or gzip)");
+bool NrrdBigEndian(const Header& h, const std::string& where) {
+  const std::string* e = Find(h, "endian");
+  if (!e) return false;
+  const std::string el = ToLower(*e);
+  if (el != "big" && el != "little")
+    throw Error(where + ": 'endian' must be little or big, got '" + *e + "'");
+  return el == "big";
+}
 
+// The file holding the voxels ("data file", relative to the header's folder, or the header's
+// own) and the offset its "line skip" lines lead to.
+std::pair<std::string, uint64_t> LocateNrrdData(const Header& h, const std::string& path,
+                                                const std::string& where) {
   std::string data_path = path;
   uint64_t offset = h.data_offset;
   const std::string* data_file = Find(h, "data file");
@@ -324,43 +352,56 @@ Volume ReadNrrd(const std::string& path, int64_t volume_index) {
   } else if (!h.ended) {
     throw Error(where + ": no blank line ends the header and there is no 'data file' field");
   }
-
   if (const std::string* ls = Find(h, "line skip")) {
     const long long lines = ParseInt(*ls, where + ": 'line skip'");
     if (lines < 0) throw Error(where + ": 'line skip' must be >= 0, got " + *ls);
     offset = SkipLines(data_path, offset, lines);
   }
+  return {data_path, offset};
+}
+
+// The `bytes` of volume `volume_index` (which starts `skip_volumes` bytes into the data), raw
+// or gzip, after "byte skip" (-1 for raw: the data ends the file).
+std::vector<uint8_t> ReadNrrdVoxels(const Header& h, const NrrdLayout& l, const std::string& path,
+                                    const std::string& where, uint64_t bytes, uint64_t skip_volumes,
+                                    int64_t volume_index) {
+  const std::string encoding = ToLower(Require(h, "encoding", where));
+  const bool gzip = encoding == "gzip" || encoding == "gz";
+  if (!gzip && encoding != "raw")
+    throw Error(where + ": 'encoding' '" + encoding + "' is not supported (raw or gzip)");
+  auto [data_path, offset] = LocateNrrdData(h, path, where);
   long long byte_skip = 0;
   if (const std::string* bs = Find(h, "byte skip")) {
     byte_skip = ParseInt(*bs, where + ": 'byte skip'");
     if (byte_skip < -1) throw Error(where + ": 'byte skip' must be >= -1, got " + *bs);
   }
-
-  std::vector<uint8_t> data;
+  const uint64_t all_volumes = bytes * static_cast<uint64_t>(l.volumes);
   if (!gzip) {
     if (byte_skip == -1) {
       const uint64_t size = FileSize(data_path);
-      if (size < offset + bytes * static_cast<uint64_t>(volumes))
+      if (size < offset + all_volumes)
         throw Error("'" + data_path + "' is truncated: expected " + std::to_string(bytes) +
                     " bytes of voxel data, the file has " +
                     std::to_string(size > offset ? size - offset : 0) + " after the header");
-      offset = size - bytes * static_cast<uint64_t>(volumes);
+      offset = size - all_volumes;
     } else {
       offset += static_cast<uint64_t>(byte_skip);
     }
-    data = ReadFileRange(data_path, offset + skip_volumes, bytes, "voxel data");
-  } else {
-    if (byte_skip == -1) throw Error(where + ": 'byte skip: -1' is only valid with raw encoding");
-    GzipInput in(data_path, offset);
-    if (!in.compressed())
-      throw Error(where + ": encoding is gzip but the data in '" + data_path +
-                  "' is not gzip-compressed");
-    in.Skip(static_cast<uint64_t>(byte_skip) + skip_volumes, "'byte skip' bytes");
-    data = in.ReadExactly(bytes, "voxel data");
-    if (volume_index == volumes - 1) in.ExpectEnd();
+    return ReadFileRange(data_path, offset + skip_volumes, bytes, "voxel data");
   }
-  StoreSamples(std::move(data), *sample, big_endian, v);
+  if (byte_skip == -1) throw Error(where + ": 'byte skip: -1' is only valid with raw encoding");
+  GzipInput in(data_path, offset);
+  if (!in.compressed())
+    throw Error(where + ": encoding is gzip but the data in '" + data_path +
+                "' is not gzip-compressed");
+  in.Skip(static_cast<uint64_t>(byte_skip) + skip_volumes, "'byte skip' bytes");
+  std::vector<uint8_t> data = in.ReadExactly(bytes, "voxel data");
+  if (volume_index == l.volumes - 1) in.ExpectEnd();
+  return data;
+}
 
+// The rescale kept in the key/value pairs "rescale_slope:=" and "rescale_intercept:=".
+void ReadNrrdRescale(const Header& h, const std::string& where, Volume& v) {
   for (const char* key : {"rescale_slope", "rescale_intercept"}) {
     const auto it = h.key_values.find(key);
     if (it == h.key_values.end()) continue;
@@ -368,6 +409,27 @@ Volume ReadNrrd(const std::string& path, int64_t volume_index) {
     (std::strcmp(key, "rescale_slope") == 0 ? v.rescale_slope : v.rescale_intercept) = x;
   }
   if (v.rescale_slope == 0.0) throw Error(where + ": 'rescale_slope' must not be 0");
+}
+
+}  // namespace
+
+Volume ReadNrrd(const std::string& path, int64_t volume_index) {
+  const std::string where = "NRRD '" + path + "'";
+  FileSize(path);
+  const Header h = ReadHeader(path, where);
+  Volume v;
+  v.source = path;
+  const NrrdLayout l = ReadNrrdGrid(h, where, v);
+  const size_t voxel_bytes = SampleBytes(l.sample) * static_cast<size_t>(v.channels);
+  CheckDims(v.dims, voxel_bytes, path);
+  const uint64_t bytes = static_cast<uint64_t>(v.VoxelCount()) * voxel_bytes;
+  const uint64_t skip_volumes =
+      PickVolume(v, volume_index, l.volumes, bytes, where, "its fourth axis");
+  ReadNrrdGeometry(h, l, where, v);
+  const bool big_endian = NrrdBigEndian(h, where);
+  std::vector<uint8_t> data = ReadNrrdVoxels(h, l, path, where, bytes, skip_volumes, volume_index);
+  StoreSamples(std::move(data), l.sample, big_endian, v);
+  ReadNrrdRescale(h, where, v);
   CheckFinite(v);
   return v;
 }
