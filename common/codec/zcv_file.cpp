@@ -1,5 +1,6 @@
 #include "common/codec/zcv_file.h"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -135,6 +136,7 @@ VolumeInfo ReadHeaderFields(ByteReader& r, const std::string& name) {
   }
   info.data_min = r.F64();
   info.data_max = r.F64();
+  if (info.data_min > info.data_max) bad("value range min > max");
   const uint8_t orientation_source = r.U8();
   for (auto& v : info.orientation) v = r.F64();
   if (orientation_source != 0) {
@@ -153,6 +155,11 @@ VolumeInfo ReadHeaderFields(ByteReader& r, const std::string& name) {
         bad("spacing disagrees with the orientation");
   } else {
     info.orientation = {};  // no claim: index × spacing
+    try {
+      volume::CheckAffine(volume::IndexAffine(info.spacing), "spacing");  // what a render uses
+    } catch (const Error& e) {
+      bad(e.what());
+    }
   }
   info.target = r.F64();
   info.threshold = r.F64();
@@ -198,6 +205,17 @@ uint32_t Load32(std::span<const uint8_t> b, size_t at) {
   uint32_t v = 0;
   for (int i = 0; i < 4; ++i) v |= static_cast<uint32_t>(b[at + i]) << (8 * i);
   return v;
+}
+
+void Store32(std::vector<uint8_t>& b, size_t at, uint32_t v) {
+  for (int i = 0; i < 4; ++i) b[at + i] = static_cast<uint8_t>(v >> (8 * i));
+}
+
+// Where the section directory starts: right after the fixed-size header fields.
+size_t DirectoryOffset() {
+  ByteWriter w;
+  WriteHeaderFields(w, VolumeInfo{});
+  return 16 + w.out().size();
 }
 
 }  // namespace
@@ -285,16 +303,11 @@ void ZcvFile::Load() {
   ByteReader r(b.subspan(0, header_length_), n);
   r.Skip(16);
   // Locate the directory without trusting the fields: it follows a fixed-size field block.
-  VolumeInfo probe;
-  {
-    ByteWriter w;
-    WriteHeaderFields(w, probe);
-    const size_t dir_at = 16 + w.out().size();
-    if (dir_at + kDirectoryBytes > header_length_) throw Error(n + ": header section truncated");
-    for (int s = 0; s < 3; ++s) {
-      offsets_[s] = Load64(b, dir_at + 16 * s);
-      lengths_[s] = Load64(b, dir_at + 16 * s + 8);
-    }
+  const size_t dir_at = DirectoryOffset();
+  if (dir_at + kDirectoryBytes > header_length_) throw Error(n + ": header section truncated");
+  for (int s = 0; s < 3; ++s) {
+    offsets_[s] = Load64(b, dir_at + 16 * s);
+    lengths_[s] = Load64(b, dir_at + 16 * s + 8);
   }
   uint64_t expect = header_length_;
   for (int s = 0; s < 3; ++s) {
@@ -329,6 +342,23 @@ void ZcvFile::Load() {
   volume_ = std::make_unique<CompressedVolume>(info, b.subspan(offsets_[0], lengths_[0]),
                                                b.subspan(offsets_[1], lengths_[1]),
                                                b.subspan(offsets_[2], lengths_[2]), n);
+}
+
+void ResealZcv(std::vector<uint8_t>& bytes) {
+  if (bytes.size() < 16 + kZcvTrailerBytes) return;
+  const std::span<const uint8_t> b = bytes;
+  const size_t t = bytes.size() - kZcvTrailerBytes;
+  const uint64_t header_length = Load32(b, 12);
+  if (header_length <= t) Store32(bytes, t + 8, Crc32(b.subspan(0, header_length)));
+  const size_t dir_at = DirectoryOffset();
+  if (dir_at + kDirectoryBytes <= std::min<uint64_t>(header_length, t)) {
+    for (int s = 0; s < 3; ++s) {
+      const uint64_t offset = Load64(b, dir_at + 16 * s), length = Load64(b, dir_at + 16 * s + 8);
+      if (offset <= t && length <= t - offset)
+        Store32(bytes, t + 12 + 4 * s, Crc32(b.subspan(offset, length)));
+    }
+  }
+  Store32(bytes, t + 32, Crc32(b.subspan(t, 32)));
 }
 
 std::string ZcvFile::Sha256() const {

@@ -72,6 +72,12 @@ class ZcvFile {
   mutable std::string sha256_;
 };
 
+// Rewrites the four checksums in the trailer of a .zcv image (the last 36 bytes) to match its
+// bytes, wherever its header length and section directory point inside the file, and changes
+// nothing else. For tests and fuzzing: a deliberate mutant then reaches the validation behind
+// the checksums, as a file forged by someone who knows the format would.
+void ResealZcv(std::vector<uint8_t>& bytes);
+
 // Reads only the header fields (validated like Open, checksums included).
 VolumeInfo ReadZcvInfo(const std::string& path);
 

@@ -3,12 +3,16 @@
 #include <sys/wait.h>
 
 #include <array>
+#include <bit>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <random>
 
+#include "common/codec/zcv_file.h"
 #include "common/image/image_io.h"
 #include "common/volume/io.h"
 #include "tests/support/run_command.h"
@@ -452,6 +456,65 @@ TEST_F(CliRender, ColinHeadAnteriorViewIsThePreviousAzimuth180) {
   // The default (azimuth 0) is that view too: the face, not the back of the head.
   ASSERT_EQ(RunCli("render " + head + " -o " + P("b.png") + " --size 128x128").status, 0);
   EXPECT_TRUE(zc::image::ReadImage(P("b.png")).data == got.data);
+}
+
+// Issue 23, items 3 and 10, through the real program: a NRRD with spacing 1e300 is refused by
+// compress, a .zcv forged (checksums recomputed) with data_min > data_max by inspect, one with
+// spacing 1e300 by render, each with exit status 1 and the field named; and forged mutants of
+// the header and tables render or exit 1, never die on a signal.
+TEST_F(CliExitStatus, ForgedAndExtremeFilesExitOneNamingTheField) {
+  {
+    std::ofstream f(P("far.nrrd"), std::ios::binary);
+    f << "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 3 2\nencoding: raw\nspacings: 1e300 1 1"
+         "\n\n"
+      << std::string(24, '\x07');
+  }
+  auto r = RunCli("compress " + P("far.nrrd") + " -o " + P("far.zcv"));
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("spacing 1e+300"), std::string::npos) << r.out;
+
+  const auto v = zc::test::Phantom({20, 18, 17}, zc::volume::VoxelType::kU16, 4000);
+  zc::test::WriteBytes(P("vol.raw"), v.data);
+  ASSERT_EQ(
+      RunCli("compress " + P("vol.raw") + " --dims 20,18,17 --type u16 -o " + P("vol.zcv")).status,
+      0);
+  const std::vector<uint8_t> good = zc::test::ReadBytes(P("vol.zcv"));
+  auto forge = [&](const std::string& name, const std::function<void(std::vector<uint8_t>&)>& f) {
+    std::vector<uint8_t> bytes = good;
+    f(bytes);
+    zc::codec::ResealZcv(bytes);
+    zc::test::WriteBytes(P(name), bytes);
+    return P(name);
+  };
+  constexpr size_t kSpacingAt = 40, kDataMinAt = 124;  // tests/codec/zcv_mutant_test.cpp
+  const std::string swapped = forge("swapped.zcv", [&](std::vector<uint8_t>& b) {
+    std::swap_ranges(b.begin() + kDataMinAt, b.begin() + kDataMinAt + 8,
+                     b.begin() + kDataMinAt + 8);
+  });
+  r = RunCli("inspect " + swapped);
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("value range min > max"), std::string::npos) << r.out;
+  const std::string far = forge("far.zcv", [&](std::vector<uint8_t>& b) {
+    const auto bits = std::bit_cast<uint64_t>(1e300);
+    for (int i = 0; i < 8; ++i) b[kSpacingAt + i] = static_cast<uint8_t>(bits >> (8 * i));
+  });
+  r = RunCli("render " + far + " -o " + P("far.png") + " --size 16x16");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("spacing"), std::string::npos) << r.out;
+
+  const size_t tables_end = good.size() / 3;  // the header, block table and octree lie before
+  std::mt19937 rng(23);
+  int rendered = 0, refused = 0;
+  for (int i = 0; i < 40; ++i) {
+    const std::string mutant = forge("mutant.zcv", [&](std::vector<uint8_t>& b) {
+      for (int k = 0; k < 3; ++k) b[8 + rng() % (tables_end - 8)] = static_cast<uint8_t>(rng());
+    });
+    r = RunCli("render " + mutant + " -o " + P("m.png") + " --size 16x16");
+    ASSERT_TRUE(r.status == 0 || r.status == 1) << "mutant " << i << ": " << r.out;
+    (r.status == 0 ? rendered : refused)++;
+  }
+  EXPECT_GT(refused, 0);
+  std::printf("forged mutants: %d rendered, %d refused\n", rendered, refused);
 }
 
 }  // namespace
