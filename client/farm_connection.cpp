@@ -1,5 +1,8 @@
 #include "client/farm_connection.h"
 
+#include <pwd.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
@@ -14,6 +17,20 @@
 #include "common/util/check.h"
 
 namespace zc::client {
+namespace {
+
+// Who submits, as `zerocast jobs` names them: user@host.
+std::string SubmitterName() {
+  const char* user = std::getenv("USER");
+  std::string name = user && *user ? user : "";
+  if (name.empty())
+    if (const passwd* pw = ::getpwuid(::getuid())) name = pw->pw_name;
+  char host[256] = {};
+  ::gethostname(host, sizeof host - 1);
+  return (name.empty() ? "uid" + std::to_string(::getuid()) : name) + "@" + host;
+}
+
+}  // namespace
 
 struct FarmConnection::Impl {
   net::asio::io_context io;
@@ -33,7 +50,7 @@ FarmConnection::FarmConnection(const std::string& master, const std::string& tok
   net::JoinOptions join;
   join.secret = token_file.empty() ? std::string() : net::ReadTokenFile(token_file);
   join.role = proto::ROLE_CLIENT;
-  join.name = "zerocast";
+  join.name = SubmitterName();
   join.hello.emplace();
   try {
     impl_->socket = net::RunBlocking(impl_->io, net::Connect(address));

@@ -27,11 +27,19 @@ proto::FrameResult ReceiveFrame(FarmConnection& connection, const proto::JobSubm
   while (true) {
     proto::Envelope m;
     try {
-      m = connection.ReceiveOrThrow(deadline);
+      m = connection.Receive(deadline);
     } catch (const FarmConnection::TimedOut&) {
+      if (bar) bar->End("timed out");
       throw Error("--timeout: no frame after " + FormatNumber(timeout_seconds) + " s (" +
                   std::to_string(last.tiles_done()) + " of " + std::to_string(last.tiles_total()) +
                   " tiles done, " + std::to_string(last.workers()) + " workers connected)");
+    } catch (const Error&) {
+      if (bar) bar->End("failed");
+      throw;
+    }
+    if (m.has_error()) {  // the line says how it ended, not a jump to 100%
+      if (bar) bar->End(m.error().code() == proto::ERROR_CANCELLED ? "cancelled" : "failed");
+      throw Error("the master says: " + m.error().message());
     }
     if (m.has_progress()) {
       last = m.progress();
@@ -42,7 +50,7 @@ proto::FrameResult ReceiveFrame(FarmConnection& connection, const proto::JobSubm
       if (!bar)
         bar =
             std::make_unique<ProgressBar>("farm render", m.progress().tiles_total(), show_progress);
-      bar->Set(m.progress().tiles_done());
+      bar->Set(m.progress().tiles_done(), m.progress().eta_seconds());
       continue;
     }
     if (!m.has_frame_result()) continue;

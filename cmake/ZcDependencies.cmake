@@ -3,6 +3,9 @@ find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 find_package(nlohmann_json 3 REQUIRED)
+# Debian builds spdlog against its libfmt (SPDLOG_FMT_EXTERNAL): link the target, never the
+# header-only form, or the two fmt copies clash.
+find_package(spdlog REQUIRED CONFIG)
 find_package(CLI11 QUIET CONFIG)
 if(NOT CLI11_FOUND)
   find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp REQUIRED)

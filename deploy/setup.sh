@@ -13,7 +13,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   zlib1g-dev libgdcm-dev libzstd-dev libcli11-dev nlohmann-json3-dev libssl-dev
   libzfp-dev libnifti2-dev libhwy-dev
-  libpng-dev
+  libpng-dev libspdlog-dev
   mricron-data python3-pydicom python3-skimage gnuplot-nox
   slurm-wlm munge hyperfine
 )

@@ -19,8 +19,10 @@ void Dispatcher::Dispatch(Clock::time_point now, WorkerId only) {
     proto::Envelope e;
     auto* batch = e.mutable_tile_assignments();
     for (; i < assignments_.size() && assignments_[i].worker == id; ++i)
-      if (const Job* job = jobs_.Find(assignments_[i].job); job && worker)
+      if (Job* job = jobs_.Find(assignments_[i].job); job && worker) {
+        job->Dispatched(now);
         Assign(*worker, *job, assignments_[i], *batch->add_tiles());
+      }
     if (batch->tiles_size() > 0) {
       batch->set_result_batch(static_cast<uint32_t>(scheduler_.WorkerStatsOf(id).refill));
       for (const uint64_t job : worker->jobs_ended) batch->add_ended_jobs(job);

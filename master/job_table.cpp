@@ -7,6 +7,7 @@
 #include "common/farm/job_spec.h"
 #include "common/render/camera.h"
 #include "common/render/frame_renderer.h"
+#include "common/util/log.h"
 
 namespace zc::master {
 namespace {
@@ -35,7 +36,27 @@ void FillBackground(Job& job, const std::vector<uint8_t>& background) {
   }
 }
 
+double Seconds(Clock::duration d) {
+  return std::chrono::duration<double>(d).count();
+}
+
 }  // namespace
+
+const char* JobStateName(JobState state) {
+  switch (state) {
+    case JobState::kQueued:
+      return "queued";
+    case JobState::kRunning:
+      return "running";
+    case JobState::kDone:
+      return "done";
+    case JobState::kFailed:
+      return "failed";
+    case JobState::kCancelled:
+      return "cancelled";
+  }
+  return "unknown";
+}
 
 bool Job::Fits(const proto::TileResult& result) const {
   if (result.tile_index() >= tiles.size()) return true;  // the scheduler fences it
@@ -75,15 +96,23 @@ std::optional<proto::Envelope> Job::ProgressDue(Clock::time_point now, uint32_t 
   if (!client || (!finished() && now - last_progress <= std::chrono::milliseconds(100)))
     return std::nullopt;
   last_progress = now;
-  const double elapsed = std::chrono::duration<double>(now - started).count();
+  // Background tiles were done at submit in no time, and the wait for workers renders
+  // nothing: the rate is that of rendered tiles since the first went out.
+  const uint32_t to_render = static_cast<uint32_t>(tiles.size()) - background_tiles;
+  const uint32_t rendered = tiles_done - background_tiles;
+  double eta = -1.0;
+  if (finished())
+    eta = 0.0;
+  else if (rendered > 0 && first_dispatch)
+    eta = Seconds(now - *first_dispatch) * (static_cast<double>(to_render) / rendered - 1.0);
   proto::Envelope e;
   auto* progress = e.mutable_progress();
   progress->set_job_id(id);
   progress->set_tiles_done(tiles_done);
   progress->set_tiles_total(static_cast<uint32_t>(tiles.size()));
-  progress->set_eta_seconds(
-      tiles_done > 0 ? elapsed * (static_cast<double>(tiles.size()) / tiles_done - 1.0) : -1.0);
+  progress->set_eta_seconds(eta);
   progress->set_workers(workers);
+  progress->set_background_tiles(background_tiles);
   return e;
 }
 
@@ -121,12 +150,42 @@ proto::PartitionPlan Job::PlanFor(WorkerId worker) const {
   return plan;
 }
 
+void Job::Dispatched(Clock::time_point now) {
+  if (!first_dispatch) first_dispatch = now;
+}
+
+JobRecord Job::Record(Clock::time_point now) const {
+  JobRecord r;
+  r.id = id;
+  r.state = first_dispatch ? JobState::kRunning : JobState::kQueued;
+  r.submitter = submitter;
+  r.volume = volume.name;
+  r.width = request.width();
+  r.height = request.height();
+  r.tiles_done = tiles_done;
+  r.tiles_total = static_cast<uint32_t>(tiles.size());
+  r.background_tiles = background_tiles;
+  // Wall-clock instants from the steady clock's intervals, so they agree with the durations.
+  r.submitted = submitted;
+  const auto wall = [this](Clock::time_point t) {
+    return submitted + std::chrono::duration_cast<WallClock::duration>(t - started);
+  };
+  if (first_dispatch) r.started = wall(*first_dispatch);
+  r.seconds = Seconds(now - started);
+  r.frame_seconds = first_dispatch ? Seconds(now - *first_dispatch) : 0.0;
+  for (const auto& [name, spent] : per_worker) r.workers.push_back({name, spent.tiles});
+  return r;
+}
+
+JobTable::JobTable(size_t history) : history_limit_(std::max<size_t>(1, history)) {}
+
 Job& JobTable::Add(Peer* client, const proto::JobSubmit& request, const VolumeEntry& volume,
                    std::vector<WorkerId> members, std::vector<proto::PeerAddress> cell_servers,
                    std::vector<uint8_t>& background) {
   auto job = std::make_unique<Job>();
   job->id = next_id_++;
   job->client = client;
+  job->submitter = client ? client->name : "";
   job->request = request;
   job->volume = volume;
   job->members = std::move(members);
@@ -152,6 +211,9 @@ Job& JobTable::Add(Peer* client, const proto::JobSubmit& request, const VolumeEn
     }
   if (job->pixels.size() != bytes) job->pixels.assign(bytes, 0);
   FillBackground(*job, background);
+  log::Info("job {} submitted by {}: {} {}x{}, {} tiles ({} background)", job->id, job->submitter,
+            volume.name, request.width(), request.height(), job->tiles.size(),
+            job->background_tiles);
   jobs_.push_back(std::move(job));
   return *jobs_.back();
 }
@@ -162,10 +224,41 @@ Job* JobTable::Find(uint64_t id) {
   return nullptr;
 }
 
-void JobTable::Remove(uint64_t id) {
-  jobs_.erase(
-      std::remove_if(jobs_.begin(), jobs_.end(), [id](const auto& job) { return job->id == id; }),
-      jobs_.end());
+void JobTable::End(uint64_t id, JobState how, std::string message) {
+  const auto it =
+      std::find_if(jobs_.begin(), jobs_.end(), [id](const auto& job) { return job->id == id; });
+  if (it == jobs_.end()) return;
+  const Job& job = **it;
+  const auto now = Clock::now();
+  JobRecord r = job.Record(now);
+  r.state = how;
+  r.ended = r.submitted + std::chrono::duration_cast<WallClock::duration>(now - job.started);
+  if (!r.started) r.started = r.ended;  // it ended before any tile went out
+  r.message = std::move(message);
+  if (how == JobState::kDone)
+    log::Info("job {} done in {:.3f} s: {} tiles by {} workers", id, r.seconds, r.tiles_total,
+              r.workers.size());
+  else
+    log::Info("job {} {} after {:.3f} s ({} of {} tiles): {}", id, JobStateName(how), r.seconds,
+              r.tiles_done, r.tiles_total, r.message);
+  history_.push_front(std::move(r));
+  if (history_.size() > history_limit_) history_.pop_back();
+  jobs_.erase(it);
+}
+
+std::vector<JobRecord> JobTable::Records(bool ended, Clock::time_point now) const {
+  std::vector<JobRecord> records;
+  for (const auto& job : jobs_) records.push_back(job->Record(now));
+  if (ended) records.insert(records.end(), history_.begin(), history_.end());
+  return records;
+}
+
+std::optional<JobRecord> JobTable::RecordOf(uint64_t id, Clock::time_point now) const {
+  for (const auto& job : jobs_)
+    if (job->id == id) return job->Record(now);
+  for (const auto& r : history_)
+    if (r.id == id) return r;
+  return std::nullopt;
 }
 
 std::vector<uint64_t> JobTable::JobsOf(const Peer* client) const {

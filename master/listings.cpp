@@ -1,8 +1,23 @@
 #include "master/listings.h"
 
+#include <ctime>
+
 #include "common/net/address.h"
 
 namespace zc::master {
+
+std::string IsoTime(WallClock::time_point t) {
+  const auto ms =
+      std::chrono::duration_cast<std::chrono::milliseconds>(t.time_since_epoch()).count();
+  const std::time_t seconds = static_cast<std::time_t>(ms / 1000);
+  std::tm utc{};
+  gmtime_r(&seconds, &utc);
+  char text[80];  // room for any int the format could meet
+  std::snprintf(text, sizeof text, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", utc.tm_year + 1900,
+                utc.tm_mon + 1, utc.tm_mday, utc.tm_hour, utc.tm_min, utc.tm_sec,
+                static_cast<int>(ms % 1000));
+  return text;
+}
 
 nlohmann::json ListWorkers(const PeerRegistry& peers, const farm::TileScheduler& scheduler,
                            const MasterCounters& counters, Clock::time_point now) {
@@ -42,15 +57,34 @@ nlohmann::json ListWorkers(const PeerRegistry& peers, const farm::TileScheduler&
   return j;
 }
 
-nlohmann::json ListJobs(const JobTable& jobs) {
+nlohmann::json JobJson(const JobRecord& job) {
+  const auto when = [](const std::optional<WallClock::time_point>& t) {
+    return t ? nlohmann::json(IsoTime(*t)) : nlohmann::json(nullptr);
+  };
+  nlohmann::json workers = nlohmann::json::array();
+  for (const auto& w : job.workers) workers.push_back({{"name", w.name}, {"tiles", w.tiles}});
+  return {{"id", job.id},
+          {"state", JobStateName(job.state)},
+          {"client", job.submitter},
+          {"volume", job.volume},
+          {"width", job.width},
+          {"height", job.height},
+          {"tiles_done", job.tiles_done},
+          {"tiles_total", job.tiles_total},
+          {"background_tiles", job.background_tiles},
+          {"submitted_at", IsoTime(job.submitted)},
+          {"started_at", when(job.started)},
+          {"ended_at", when(job.ended)},
+          {"seconds", job.seconds},
+          {"frame_seconds", job.frame_seconds},
+          {"workers", std::move(workers)},
+          {"message", job.message}};
+}
+
+nlohmann::json ListJobs(const JobTable& jobs, bool ended, Clock::time_point now) {
   nlohmann::json j;
   j["jobs"] = nlohmann::json::array();
-  for (const auto& job : jobs.jobs())
-    j["jobs"].push_back({{"id", job->id},
-                         {"volume", job->volume.name},
-                         {"tiles_done", job->tiles_done},
-                         {"tiles_total", job->tiles.size()},
-                         {"client", job->client ? job->client->name : ""}});
+  for (const JobRecord& r : jobs.Records(ended, now)) j["jobs"].push_back(JobJson(r));
   return j;
 }
 

@@ -7,7 +7,9 @@
 
 #include "common/net/auth.h"
 #include "common/util/check.h"
+#include "common/util/log.h"
 #include "common/util/memory.h"
+#include "master/io_threads.h"
 #include "master/master.h"
 
 int main(int argc, char** argv) {
@@ -44,12 +46,15 @@ int main(int argc, char** argv) {
          "shallowest queues)")
       ->capture_default_str()
       ->check(CLI::Range(0, 1024));
-  int io_threads = 1;
-  app.add_option("--io-threads", io_threads,
-                 "threads for the network (reading, parsing, writing connections); the "
-                 "scheduling stays on one")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 64));
+  std::string io_threads_text = "auto";
+  app.add_option("--io-threads", io_threads_text,
+                 "threads for the network (reading, parsing, writing connections), 1..64 or "
+                 "auto (half the host's hardware threads, 1 to 4); the scheduling stays on one")
+      ->capture_default_str();
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level,
+                 std::string("what the log on stderr shows: ") + zc::log::kLevelNames)
+      ->capture_default_str();
   bool steal = false;
   app.add_flag("--steal", steal,
                "at the end of a frame a worker about to run dry takes queued tiles from deeper "
@@ -60,6 +65,13 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   try {
+    zc::log::Init("zerocast-master", log_level);
+    const unsigned hardware_threads = std::thread::hardware_concurrency();
+    const auto io_choice = zc::master::ParseIoThreads(io_threads_text, hardware_threads);
+    const int io_threads = io_choice.threads;
+    if (io_choice.automatic)
+      zc::log::Info("--io-threads auto: {} network thread{} for {} hardware threads", io_threads,
+                    io_threads == 1 ? "" : "s", hardware_threads);
     zc::master::MasterOptions o;
     o.listen = zc::net::ParseMasterAddress(listen, "--listen");
     o.volumes_dir = volumes;
@@ -77,9 +89,7 @@ int main(int argc, char** argv) {
       if (!addr.is_loopback())
         throw zc::Error("--listen " + listen +
                         ": without --token-file the master listens on loopback only");
-      std::fprintf(
-          stderr,
-          "zerocast-master: no --token-file: accepting unauthenticated peers on loopback only\n");
+      zc::log::Warn("no --token-file: accepting unauthenticated peers on loopback only");
     }
     zc::net::asio::io_context io;
     zc::master::Master master(io, o);
@@ -98,7 +108,7 @@ int main(int argc, char** argv) {
     io.run();
     for (auto& t : threads) t.join();
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "zerocast-master: error: %s\n", e.what());
+    zc::log::Error("{}", e.what());
     return 1;
   }
   return 0;

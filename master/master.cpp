@@ -7,6 +7,7 @@
 #include "common/farm/job_spec.h"
 #include "common/net/messages.h"
 #include "common/util/check.h"
+#include "common/util/log.h"
 #include "master/frame_bands.h"
 
 namespace zc::master {
@@ -114,8 +115,7 @@ asio::awaitable<void> Master::Admit(tcp::socket accepted) {
                                std::to_string(options_.dead_after.count() / 1000) + " s"
                          : e.what();
   }
-  std::fprintf(stderr, "zerocast-master: connection %s refused: %s\n", address.c_str(),
-               failure.c_str());
+  log::Warn("connection {} refused: {}", address, failure);
 }
 
 void Master::Register(std::shared_ptr<tcp::socket> socket, const net::PeerIdentity& identity,
@@ -138,8 +138,7 @@ void Master::Register(std::shared_ptr<tcp::socket> socket, const net::PeerIdenti
       });
   if (peer.role != proto::ROLE_WORKER) return;
   peers_.EnrolWorker(peer, scheduler_.AddWorker(peer.threads));
-  std::fprintf(stderr, "zerocast-master: worker %s (%d threads) joined from %s\n",
-               peer.name.c_str(), peer.threads, address.c_str());
+  log::Info("worker {} ({} threads) joined from {}", peer.name, peer.threads, address);
   TimedDispatch();
 }
 
@@ -177,7 +176,7 @@ void Master::OnWorkerMessage(Peer& worker, const proto::Envelope& m) {
 void Master::OnClientMessage(Peer& client, const proto::Envelope& m) {
   if (m.has_job_submit()) return OnSubmit(client, m.job_submit());
   if (m.has_cancel()) return OnCancel(client, m.cancel().job_id());
-  if (m.has_list_request()) return OnList(client, m.list_request().what());
+  if (m.has_list_request()) return OnList(client, m.list_request());
   if (m.has_heartbeat()) return;
   Refuse(client, proto::ERROR_BAD_REQUEST, "unexpected message");
 }
@@ -192,8 +191,7 @@ void Master::OnClose(net::Session& session) {
   if (!peer) return;
   if (peer->worker_id != 0) {
     const size_t returned = scheduler_.RemoveWorker(peer->worker_id);
-    std::fprintf(stderr, "zerocast-master: worker %s left; %zu tiles back to the pool\n",
-                 peer->name.c_str(), returned);
+    log::Info("worker {} left; {} tiles back to the pool", peer->name, returned);
     for (const uint64_t id : jobs_.JobsServedBy(peer->worker_id))
       FailJob(id, proto::ERROR_UNAVAILABLE,
               "worker " + peer->name +
@@ -202,7 +200,7 @@ void Master::OnClose(net::Session& session) {
   }
   for (const uint64_t id : jobs_.JobsOf(peer.get())) {  // its client is gone: nobody wants it
     EndJob(id);
-    jobs_.Remove(id);
+    jobs_.End(id, JobState::kCancelled, "its client " + peer->name + " left");
   }
   if (!stopping_) asio::post(strand_, [this] { TimedDispatch(); });
 }
@@ -265,19 +263,29 @@ void Master::OnCancel(Peer& client, uint64_t id) {
     job->client->session->Deliver(net::ErrorEnvelope(
         proto::ERROR_CANCELLED, "job " + std::to_string(id) + " was cancelled", id));
   EndJob(id);
-  jobs_.Remove(id);
+  jobs_.End(id, JobState::kCancelled, "cancelled by " + client.name);
   proto::Envelope ok;
   ok.mutable_list_reply()->set_json(nlohmann::json{{"cancelled", id}}.dump());
   client.session->Deliver(ok);
   Dispatch();
 }
 
-void Master::OnList(Peer& client, proto::ListWhat what) {
+void Master::OnList(Peer& client, const proto::ListRequest& request) {
   nlohmann::json listing;
+  const proto::ListWhat what = request.what();
   if (what == proto::LIST_WORKERS) {
     listing = ListWorkers(peers_, scheduler_, counters_, Clock::now());
+  } else if (what == proto::LIST_JOBS && request.job_id() != 0) {
+    const auto record = jobs_.RecordOf(request.job_id(), Clock::now());
+    if (!record)
+      return void(client.session->Deliver(net::ErrorEnvelope(
+          proto::ERROR_NOT_FOUND,
+          "no job " + std::to_string(request.job_id()) + " (the master keeps the last " +
+              std::to_string(jobs_.history_limit()) + " ended jobs)",
+          request.job_id())));
+    listing = {{"job", JobJson(*record)}};
   } else if (what == proto::LIST_JOBS) {
-    listing = ListJobs(jobs_);
+    listing = ListJobs(jobs_, request.all());
   } else {
     library_.Scan();
     listing = ListVolumes(library_);
@@ -331,8 +339,7 @@ Master::ResultEffect Master::OnTileResult(Peer& worker, const proto::TileResult&
 }
 
 void Master::OnWorkerError(Peer& worker, const proto::Error& e) {
-  std::fprintf(stderr, "zerocast-master: worker %s reports: %s\n", worker.name.c_str(),
-               e.message().c_str());
+  log::Warn("worker {} reports: {}", worker.name, e.message());
   if (e.job_id() != 0)
     FailJob(e.job_id(), e.code() == proto::ERROR_UNSPECIFIED ? proto::ERROR_INTERNAL : e.code(),
             "worker " + worker.name + ": " + e.message());
@@ -347,18 +354,16 @@ void Master::Finish(Job& job) {
         asio::detached);
   const uint64_t id = job.id;
   EndJob(id);
-  jobs_.Remove(id);
+  jobs_.End(id, JobState::kDone);
 }
 
 // Ends a job with an error to its client (a worker's failure that no other worker can mend).
 void Master::FailJob(uint64_t id, proto::ErrorCode code, const std::string& message) {
   Job* job = jobs_.Find(id);
   if (!job) return;
-  std::fprintf(stderr, "zerocast-master: job %llu failed: %s\n",
-               static_cast<unsigned long long>(id), message.c_str());
   if (job->client) job->client->session->Deliver(net::ErrorEnvelope(code, message, id));
   EndJob(id);
-  jobs_.Remove(id);
+  jobs_.End(id, JobState::kFailed, message);
   if (!stopping_) asio::post(strand_, [this] { TimedDispatch(); });
 }
 

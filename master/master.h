@@ -75,7 +75,7 @@ class Master {
 
   void OnSubmit(Peer& client, const proto::JobSubmit& request);
   void OnCancel(Peer& client, uint64_t id);
-  void OnList(Peer& client, proto::ListWhat what);
+  void OnList(Peer& client, const proto::ListRequest& request);
   void OnVolumeRequest(Peer& worker, const proto::VolumeRequest& request);
   void OnTileResults(Peer& worker, std::span<const proto::TileResult* const> results);
   enum class ResultEffect { kNone, kFinishedJob, kClosed };

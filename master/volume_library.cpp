@@ -10,6 +10,7 @@
 #include "common/render/volume_source.h"
 #include "common/util/check.h"
 #include "common/util/hash.h"
+#include "common/util/log.h"
 #include "common/volume/orientation.h"
 
 namespace zc::master {
@@ -43,7 +44,10 @@ void VolumeLibrary::Scan() {
         v.sha256 = Sha256FileHex(v.path);
       }
     } catch (const Error& err) {
-      std::fprintf(stderr, "zerocast-master: skipping %s: %s\n", v.path.c_str(), err.what());
+      // Every rescan meets it again: said once per file, and again when the file changes.
+      if (const auto said = skipped_.find(v.path); said == skipped_.end() || said->second != v.size)
+        log::Warn("skipping {}: {}", v.path, err.what());
+      skipped_[v.path] = v.size;
       continue;
     }
     found.push_back(v);

@@ -10,6 +10,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,7 @@ class VolumeLibrary {
  private:
   std::string directory_;
   std::vector<VolumeEntry> volumes_;
+  std::map<std::string, uintmax_t> skipped_;  // path → size of files already said to be unusable
 };
 
 }  // namespace zc::master

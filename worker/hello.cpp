@@ -2,7 +2,9 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <ctime>
 
 #include "common/render/ray_caster.h"
 #include "common/render/volume_source.h"
@@ -32,10 +34,28 @@ double MeasureRenderSpeed() {
   const render::Scene scene(source, req);
   render::TileWorker w(scene);
   std::vector<float> px(64 * 64 * 3);
-  const auto t0 = std::chrono::steady_clock::now();
+  // One render is a few milliseconds: a single wall-clock timing measures page faults, cold
+  // caches and whatever else the host runs at that moment. The thread's CPU time is what a
+  // render costs however the host shares its cores; after a warm-up, the fastest of repeated
+  // renders within a short budget is the speed.
+  const auto cpu_seconds = [] {
+    timespec t{};
+    ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+  };
   w.RenderTile({0, 0, 64, 64}, px.data());
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return s > 0 ? static_cast<double>(w.TakeCounters().samples) / s : 0.0;
+  const uint64_t samples = w.TakeCounters().samples;
+  const auto budget_end = std::chrono::steady_clock::now() + std::chrono::milliseconds(200);
+  double best = 0;
+  for (int run = 0; run < 5 || (std::chrono::steady_clock::now() < budget_end && run < 200);
+       ++run) {
+    const double t0 = cpu_seconds();
+    w.RenderTile({0, 0, 64, 64}, px.data());
+    const double s = cpu_seconds() - t0;
+    w.TakeCounters();
+    if (s > 0) best = std::max(best, static_cast<double>(samples) / s);
+  }
+  return best;
 }
 
 proto::Hello WorkerHello(int threads, double measured_speed, const net::HostPort& cell_server,

@@ -10,6 +10,7 @@
 #include "common/net/asio.h"
 #include "common/net/auth.h"
 #include "common/util/check.h"
+#include "common/util/log.h"
 #include "common/util/memory.h"
 #include "common/util/strings.h"
 #include "worker/worker.h"
@@ -57,12 +58,17 @@ int main(int argc, char** argv) {
                  "HOST:PORT where this worker serves its part of a volume to the other workers "
                  "in redistribute jobs (port 0: any free port; without --token-file a loopback "
                  "address only)");
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level,
+                 std::string("what the log on stderr shows: ") + zc::log::kLevelNames)
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   try {
+    zc::log::Init("zerocast-worker", log_level);
     zc::worker::WorkerOptions o;
     const char* env_master = std::getenv("ZEROCAST_MASTER");
     o.master = zc::net::ParseMasterAddress(
@@ -76,7 +82,7 @@ int main(int argc, char** argv) {
     zc::worker::Worker worker(o);  // stops on SIGINT / SIGTERM
     return worker.Run();
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "zerocast-worker: error: %s\n", e.what());
+    zc::log::Error("{}", e.what());
     return 1;
   }
 }

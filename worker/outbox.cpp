@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <exception>
 
+#include "common/util/log.h"
+
 namespace zc::worker {
 namespace {
 
@@ -62,8 +64,7 @@ void Outbox::Flush() {
       // A message the peer would refuse (the master validates tiles against this; a result
       // that still does not fit must not take the worker down): its tiles are re-issued
       // when their lease ends.
-      std::fprintf(stderr, "zerocast-worker: could not send %d tile results: %s\n",
-                   batch->tiles_size(), error.what());
+      log::Warn("could not send {} tile results: {}", batch->tiles_size(), error.what());
     }
     batch->clear_tiles();
     bytes = 0;

@@ -10,6 +10,7 @@
 #include "common/net/handshake.h"
 #include "common/net/messages.h"
 #include "common/util/check.h"
+#include "common/util/log.h"
 #include "common/util/parallel.h"
 #include "worker/hello.h"
 
@@ -90,7 +91,7 @@ void Worker::Stop() {
 }
 
 void Worker::Log(const std::string& line) const {
-  std::fprintf(stderr, "zerocast-worker %s: %s\n", options_.name.c_str(), line.c_str());
+  log::Info("{}: {}", options_.name, line);
 }
 
 asio::awaitable<void> Worker::ConnectLoop() {

@@ -5,6 +5,8 @@
 
 #include "common/net/address.h"
 #include "common/util/check.h"
+#include "common/util/log.h"
+#include "common/util/strings.h"
 
 namespace zc::net {
 
@@ -222,7 +224,9 @@ void Session::Stop(const std::string& reason, bool peer_failure) {
   read_deadline_.cancel();
   close_deadline_.cancel();
   if (peer_failure && options_.log_peer_failures) {
-    std::fprintf(stderr, "zerocast: connection %s closed: %s\n", peer_.c_str(), reason.c_str());
+    log::Logger().log(
+        EndsWith(reason, "by peer between frames") ? spdlog::level::debug : spdlog::level::warn,
+        "connection {} closed: {}", peer_, reason);
   }
   // Dropping the callbacks breaks any cycle through a shared_ptr they hold.
   MessageHandler on_message = std::move(on_message_);

@@ -111,7 +111,7 @@ TEST_F(DispatcherTest, AnEndedJobsTilesAreRevokedAndItsWorkersToldToForgetIt) {
   dispatcher_.Dispatch(Clock::now());
   sent_.clear();
   dispatcher_.EndJob(first);
-  jobs_.Remove(first);
+  jobs_.End(first, JobState::kDone);
   const uint64_t second = AddJob().id;
   dispatcher_.Dispatch(Clock::now());
   std::map<Peer*, int> revoked;

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <string>
 
 #include "common/farm/job_spec.h"
@@ -127,7 +128,7 @@ TEST(JobTable, JobsAreKeptInOrderAndFoundByIdClientOrMember) {
   EXPECT_EQ(plan.index(), 1u);
   EXPECT_EQ(plan.count(), 2u);
   EXPECT_EQ(table.Find(second)->PlanFor(9).index(), 2u);  // renders, serves nothing
-  table.Remove(first);
+  table.End(first, JobState::kDone);
   EXPECT_EQ(table.Find(first), nullptr);
   ASSERT_EQ(table.jobs().size(), 1u);
   EXPECT_EQ(table.jobs().front()->id, second);
@@ -164,6 +165,99 @@ TEST(JobTable, ProgressGoesToTheClientAtMostEvery100MsAndAtTheEnd) {
   EXPECT_TRUE(job.ProgressDue(t0 + std::chrono::milliseconds(160), 2));  // finished
   job.client = nullptr;
   EXPECT_FALSE(job.ProgressDue(t0 + std::chrono::seconds(1), 2));  // nobody to tell
+}
+
+// The ETA counts only the tiles that need rendering, at the rate they were rendered since the
+// first went out: background tiles are done at submit in no time and the wait for workers
+// renders nothing (a frame that showed "ETA 1s" took 21 s).
+TEST(JobTable, TheEtaCountsOnlyTilesThatNeedRendering) {
+  JobTable table;
+  std::vector<uint8_t> background;
+  Peer client;
+  Job& job = table.Add(&client, Request(96, 32, 8), Entry(), {}, {}, background);
+  const uint32_t to_render = static_cast<uint32_t>(job.tiles.size()) - job.background_tiles;
+  ASSERT_GT(job.background_tiles, 0u);
+  ASSERT_GE(to_render, 4u);
+  const auto t0 = job.started;
+  // Ten seconds waiting for a worker, then the first tile goes out.
+  job.Dispatched(t0 + std::chrono::seconds(10));
+  job.Dispatched(t0 + std::chrono::seconds(11));  // only the first counts
+  uint32_t rendered = 0;
+  for (uint32_t t = 0; t < job.tiles.size() && rendered < to_render / 2; ++t)
+    if (!background[t]) {
+      job.Place("w", Result(job, t, 1));
+      ++rendered;
+    }
+  // `rendered` tiles in 2 s since the first went out: the rest take as long again.
+  const auto progress = job.ProgressDue(t0 + std::chrono::seconds(12), 1);
+  ASSERT_TRUE(progress);
+  const double expected = 2.0 * (static_cast<double>(to_render) / rendered - 1.0);
+  EXPECT_NEAR(progress->progress().eta_seconds(), expected, 1e-9);
+  EXPECT_EQ(progress->progress().background_tiles(), job.background_tiles);
+  // Counting the background tiles and the wait, as before, would have said otherwise.
+  const double naive = 12.0 * (static_cast<double>(job.tiles.size()) / job.tiles_done - 1.0);
+  EXPECT_GT(std::abs(naive - expected), 0.5);
+}
+
+// A job is queued until a tile of it goes out, running until it ends; the ended ones are kept,
+// newest first, up to the limit, with how they ended.
+TEST(JobTable, AJobsLifeIsRecordedAndTheHistoryIsBounded) {
+  JobTable table(2);
+  std::vector<uint8_t> background;
+  Peer client;
+  client.name = "alice@lab1";
+  Job& a = table.Add(&client, Request(16, 16, 8), Entry(), {}, {}, background);
+  const uint64_t a_id = a.id;
+  const auto t0 = Clock::now();
+  JobRecord r = a.Record(t0);
+  EXPECT_EQ(r.state, JobState::kQueued);
+  EXPECT_EQ(r.submitter, "alice@lab1");
+  EXPECT_EQ(r.volume, "v.zcv");
+  EXPECT_EQ(r.width, 16u);
+  EXPECT_EQ(r.tiles_total, 4u);
+  EXPECT_FALSE(r.started);
+  EXPECT_FALSE(r.ended);
+  // Submitted 5 s ago (its instants on both clocks), the first tile out 0.5 s after.
+  a.started -= std::chrono::seconds(5);
+  a.submitted -= std::chrono::seconds(5);
+  a.Dispatched(a.started + std::chrono::milliseconds(500));
+  a.Place("w2", Result(a, 0, 1));
+  r = a.Record(a.started + std::chrono::seconds(2));
+  EXPECT_EQ(r.state, JobState::kRunning);
+  ASSERT_TRUE(r.started);
+  EXPECT_EQ(*r.started - r.submitted, std::chrono::milliseconds(500));
+  EXPECT_DOUBLE_EQ(r.seconds, 2.0);
+  EXPECT_DOUBLE_EQ(r.frame_seconds, 1.5);
+  ASSERT_EQ(r.workers.size(), 1u);
+  EXPECT_EQ(r.workers[0].name, "w2");
+  EXPECT_EQ(r.workers[0].tiles, 1u);
+
+  const uint64_t b_id = table.Add(&client, Request(16, 16, 8), Entry(), {}, {}, background).id;
+  const uint64_t c_id = table.Add(nullptr, Request(16, 16, 8), Entry(), {}, {}, background).id;
+  table.End(a_id, JobState::kCancelled, "cancelled by bob@lab2");
+  EXPECT_EQ(table.Find(a_id), nullptr);
+  const auto a_ended = table.RecordOf(a_id, Clock::now());
+  ASSERT_TRUE(a_ended);
+  EXPECT_EQ(a_ended->state, JobState::kCancelled);
+  EXPECT_EQ(a_ended->message, "cancelled by bob@lab2");
+  EXPECT_EQ(a_ended->tiles_done, 1u);
+  ASSERT_TRUE(a_ended->ended);
+  EXPECT_GE(*a_ended->ended, *a_ended->started);
+  table.End(b_id, JobState::kFailed, "worker w2: out of memory");
+  // Active first (FIFO), then the ended ones, newest first; without `ended`, the active only.
+  std::vector<uint64_t> ids;
+  for (const auto& rec : table.Records(true, Clock::now())) ids.push_back(rec.id);
+  EXPECT_EQ(ids, (std::vector<uint64_t>{c_id, b_id, a_id}));
+  EXPECT_EQ(table.Records(false, Clock::now()).size(), 1u);
+  EXPECT_EQ(table.RecordOf(b_id, Clock::now())->state, JobState::kFailed);
+  // A third ended job pushes the oldest out of a history of two.
+  table.End(c_id, JobState::kDone);
+  EXPECT_FALSE(table.RecordOf(a_id, Clock::now()));
+  EXPECT_EQ(table.RecordOf(c_id, Clock::now())->state, JobState::kDone);
+  EXPECT_EQ(table.Records(true, Clock::now()).size(), 2u);
+  EXPECT_FALSE(table.RecordOf(12345, Clock::now()));
+  EXPECT_STREQ(JobStateName(JobState::kQueued), "queued");
+  EXPECT_STREQ(JobStateName(JobState::kCancelled), "cancelled");
 }
 
 }  // namespace

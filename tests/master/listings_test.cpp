@@ -80,6 +80,53 @@ TEST(Listings, WorkersJobsAndVolumesCarryTheKeysClientsRead) {
   EXPECT_EQ(listed["jobs"][0].at("client"), "w1");
   EXPECT_TRUE(listed["jobs"][0].contains("id"));
   EXPECT_TRUE(listed["jobs"][0].contains("tiles_done"));
+  EXPECT_EQ(listed["jobs"][0].at("state"), "queued");
+  // The history shows only with `ended`.
+  jobs.End(listed["jobs"][0].at("id").get<uint64_t>(), JobState::kCancelled, "cancelled by w1");
+  EXPECT_EQ(ListJobs(jobs).at("jobs").size(), 0u);
+  const auto all = ListJobs(jobs, true);
+  ASSERT_EQ(all.at("jobs").size(), 1u);
+  EXPECT_EQ(all["jobs"][0].at("state"), "cancelled");
+}
+
+// One job's JSON, for `jobs --json`, `job ID --json` and the HTTP API alike: the keys of the
+// listing before the history (id, volume, tiles_done, tiles_total, client) and the record's.
+TEST(Listings, AJobsJsonCarriesItsRecord) {
+  JobRecord r;
+  r.id = 7;
+  r.state = JobState::kFailed;
+  r.submitter = "alice@lab1";
+  r.volume = "head.zcv";
+  r.width = 512;
+  r.height = 256;
+  r.tiles_done = 100;
+  r.tiles_total = 512;
+  r.background_tiles = 60;
+  r.submitted = WallClock::time_point(std::chrono::milliseconds(1766349667250));
+  r.started = r.submitted + std::chrono::milliseconds(1500);
+  r.seconds = 3.25;
+  r.frame_seconds = 1.75;
+  r.workers = {{"w1", 60}, {"w2", 40}};
+  r.message = "worker w2: out of memory";
+  const nlohmann::json j = JobJson(r);
+  EXPECT_EQ(j.at("id"), 7);
+  EXPECT_EQ(j.at("state"), "failed");
+  EXPECT_EQ(j.at("client"), "alice@lab1");
+  EXPECT_EQ(j.at("volume"), "head.zcv");
+  EXPECT_EQ(j.at("width"), 512);
+  EXPECT_EQ(j.at("height"), 256);
+  EXPECT_EQ(j.at("tiles_done"), 100);
+  EXPECT_EQ(j.at("tiles_total"), 512);
+  EXPECT_EQ(j.at("background_tiles"), 60);
+  EXPECT_EQ(j.at("submitted_at"), "2025-12-21T20:41:07.250Z");
+  EXPECT_EQ(j.at("started_at"), "2025-12-21T20:41:08.750Z");
+  EXPECT_TRUE(j.at("ended_at").is_null());
+  EXPECT_EQ(j.at("seconds"), 3.25);
+  EXPECT_EQ(j.at("frame_seconds"), 1.75);
+  ASSERT_EQ(j.at("workers").size(), 2u);
+  EXPECT_EQ(j["workers"][1].at("name"), "w2");
+  EXPECT_EQ(j["workers"][1].at("tiles"), 40);
+  EXPECT_EQ(j.at("message"), "worker w2: out of memory");
 }
 
 }  // namespace
