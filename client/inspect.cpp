@@ -201,20 +201,19 @@ void PrintZcv(const nlohmann::json& j, const codec::VolumeInfo& info, const std:
               Num(enc["psnr_db"]).c_str(), Num(enc["max_abs_error"]).c_str());
   const auto& p = j["parts_bytes"];
   const auto bytes = [&p](const char* key) { return FormatBytes(p[key].get<double>()); };
-  std::printf(
-      "parts             table %s, octree %s, payload %s (averages %s, cell headers %s, "
-      "positions %s, codes %s)\n",
-      bytes("block_table").c_str(), bytes("octree").c_str(), bytes("payload").c_str(),
-      bytes("payload_averages").c_str(), bytes("payload_cell_headers").c_str(),
-      bytes("payload_positions").c_str(), bytes("payload_codes").c_str());
+  std::printf("parts             table %s, octree %s, payload %s\n", bytes("block_table").c_str(),
+              bytes("octree").c_str(), bytes("payload").c_str());
+  std::printf("payload           averages %s, cell headers %s, positions %s, codes %s\n",
+              bytes("payload_averages").c_str(), bytes("payload_cell_headers").c_str(),
+              bytes("payload_positions").c_str(), bytes("payload_codes").c_str());
   if (!j.contains("rmse")) return;
   std::printf("against %s   rmse %s, psnr %s dB, peak %s, max abs error %s\n", against.c_str(),
               Num(j["rmse"]).c_str(), Num(j["psnr_db"]).c_str(), Num(j["peak"]).c_str(),
               Num(j["max_abs_error"]).c_str());
   const auto& f = j["face_ratio"];
   std::printf(
-      "face ratio        %s / %s / %s (x / y / z; steps across 4-voxel cell faces over steps "
-      "inside cells, foreground only; the original's ~1)\n",
+      "face ratio        %s / %s / %s (x / y / z: steps across cell faces over steps inside, "
+      "foreground; original ~1)\n",
       f[0].is_null() ? "n/a" : Num(f[0]).c_str(), f[1].is_null() ? "n/a" : Num(f[1]).c_str(),
       f[2].is_null() ? "n/a" : Num(f[2]).c_str());
 }

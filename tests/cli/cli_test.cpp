@@ -8,6 +8,8 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <regex>
+#include <sstream>
 
 #include "common/image/image_io.h"
 #include "common/volume/io.h"
@@ -320,6 +322,26 @@ TEST_F(CliCompress, ChoosesTheTargetByQuality) {
   EXPECT_EQ(r.status, 2) << r.out;
   r = RunCli("compress " + P("vol.raw") + flags + " -o " + P("x.zcv") + " --max-error -1");
   EXPECT_EQ(r.status, 1) << r.out;
+}
+
+// inspect's text is for people: sizes with units, numbers with at most 4 significant digits,
+// lines within 120 columns (the file's path aside).
+TEST_F(CliCompress, InspectTextUsesHumanUnits) {
+  const auto v = zc::test::Phantom({33, 20, 18}, zc::volume::VoxelType::kU16, 4000);
+  {
+    std::ofstream f(P("vol.raw"), std::ios::binary);
+    f.write(reinterpret_cast<const char*>(v.data.data()),
+            static_cast<std::streamsize>(v.data.size()));
+  }
+  const std::string flags = " --dims 33,20,18 --type u16";
+  ASSERT_EQ(RunCli("compress " + P("vol.raw") + flags + " -o " + P("h.zcv")).status, 0);
+  const auto r = RunCli("inspect " + P("h.zcv") + " --against " + P("vol.raw") + flags);
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find(" kB of 23.8 kB uncompressed: ratio "), std::string::npos) << r.out;
+  EXPECT_FALSE(std::regex_search(r.out, std::regex(R"(\d\.\d{4,}|\d{5,}\.\d)"))) << r.out;
+  std::istringstream lines(r.out);
+  for (std::string line; std::getline(lines, line);)
+    if (line.find(P("")) == std::string::npos) EXPECT_LE(line.size(), 120u) << line;
 }
 
 // --predictor none writes plain Haar (inspect says so, and its cell faces show steps the
