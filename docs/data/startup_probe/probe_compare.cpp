@@ -1,5 +1,5 @@
 // The start-up probe before (one wall-clock render, the first thing the process does) and after
-// (thread CPU time, fastest of repeats after a warm-up: a copy of worker/hello.cpp), side by side.
+// (worker::MeasureRenderSpeed: thread CPU time, fastest of repeats after a warm-up), side by side.
 // Built and run by run.sh.
 #include <time.h>
 #include <algorithm>
@@ -8,7 +8,7 @@
 #include "common/render/ray_caster.h"
 #include "common/render/volume_source.h"
 #include "common/volume/volume.h"
-#include "common/util/parallel.h"
+#include "worker/hello.h"
 using namespace zc;
 double OldProbe() {
   volume::Volume v;
@@ -29,50 +29,10 @@ double OldProbe() {
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return s > 0 ? static_cast<double>(w.TakeCounters().samples) / s : 0.0;
 }
-double NewProbe() {
-  volume::Volume v;
-  v.dims = {32, 32, 32};
-  v.type = volume::VoxelType::kU8;
-  v.data.resize(v.ByteSize());
-  for (int64_t i = 0; i < v.VoxelCount(); ++i)
-    v.data[static_cast<size_t>(i)] = static_cast<uint8_t>((i * 37) % 251);
-  const render::DenseSource source(v);
-  render::RenderRequest req;
-  req.width = req.height = 64;
-  req.ert = 1.0;
-  req.tf = render::TransferFunction({{0, 1, 1, 1, 0}, {250, 1, 1, 1, 0.01}}, {});
-  const render::Scene scene(source, req);
-  render::TileWorker w(scene);
-  std::vector<float> px(64 * 64 * 3);
-  // One render is a few milliseconds: a single wall-clock timing measures page faults, cold
-  // caches and whatever else the host runs at that moment. The thread's CPU time is what a
-  // render costs however the host shares its cores; after a warm-up, the fastest of repeated
-  // renders within a short budget is the speed.
-  const auto cpu_seconds = [] {
-    timespec t{};
-    ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-    return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-  };
-  w.RenderTile({0, 0, 64, 64}, px.data());
-  const uint64_t samples = w.TakeCounters().samples;
-  const auto budget_end = std::chrono::steady_clock::now() + std::chrono::milliseconds(200);
-  double best = 0;
-  for (int run = 0; run < 5 || (std::chrono::steady_clock::now() < budget_end && run < 200);
-       ++run) {
-    const double t0 = cpu_seconds();
-    w.RenderTile({0, 0, 64, 64}, px.data());
-    const double s = cpu_seconds() - t0;
-    w.TakeCounters();
-    if (s > 0) best = std::max(best, static_cast<double>(samples) / s);
-  }
-  return best;
-}
-
-
 int main(int argc, char** argv) {
   const bool old_first = argc > 1;
   double o = 0, n = 0;
-  if (old_first) { o = OldProbe(); n = NewProbe(); }
-  else { n = NewProbe(); o = OldProbe(); }
+  if (old_first) { o = OldProbe(); n = worker::MeasureRenderSpeed(); }
+  else { n = worker::MeasureRenderSpeed(); o = OldProbe(); }
   std::printf("%.1f %.1f\n", o / 1e6, n / 1e6);
 }

@@ -7,9 +7,10 @@ src=$(cd "$1" && pwd) build=$(cd "$2" && pwd)
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 g++ -std=c++20 -O2 -march=x86-64-v2 -ffp-contract=off -I"$src" "$src/docs/data/startup_probe/probe_compare.cpp" \
-  -o "$tmp/probe" "$build/common/render/libzc_render.a" "$build/common/codec/libzc_codec.a" \
+  -I"$build/proto/gen" -o "$tmp/probe" "$build/worker/libzc_worker.a" "$build/proto/libzc_proto.a" \
+  "$build/common/render/libzc_render.a" "$build/common/codec/libzc_codec.a" \
   "$build/common/volume/libzc_volume.a" "$build/common/util/libzc_util.a" \
-  -lhwy -lspdlog -lfmt -lz -lcrypto -lgdcmMSFF -lgdcmDSED -lgdcmCommon -lnifti2 -lznz -lpthread
+  -lhwy -lspdlog -lfmt -lz -lcrypto -lgdcmMSFF -lgdcmDSED -lgdcmCommon -lnifti2 -lznz -lprotobuf -lpthread
 for round in 1 2 3 4 5 6; do
   mode=new; [ $((round % 2)) = 1 ] && mode=old
   for i in 1 2 3; do
