@@ -1,3 +1,5 @@
+// Opening a .zcv's sections (block table, octree), locating and parsing cell records, and
+// decoding files without prediction; predicted_decode.cpp decodes lossy cells.
 #include "common/codec/compressed_volume.h"
 
 #include <algorithm>
@@ -8,6 +10,7 @@
 #include "common/codec/bits.h"
 #include "common/codec/block_record.h"
 #include "common/codec/haar.h"
+#include "common/codec/haar_inverse.h"
 #include "common/codec/lifting.h"
 #include "common/codec/positions.h"
 #include "common/util/check.h"
@@ -50,6 +53,7 @@ CompressedVolume::CompressedVolume(VolumeInfo info, std::span<const uint8_t> blo
   block_counts_ = info_.BlockCounts();
   ParseBlocks(block_table);
   if (!octree.empty()) ParseOctree(octree);
+  if (predicted()) BuildAverages();
 }
 
 void CompressedVolume::ParseBlocks(std::span<const uint8_t> table) {
@@ -148,113 +152,23 @@ constexpr auto kL1PositionBits = [] {
   for (int n = 0; n < 64; ++n) t[n] = static_cast<uint8_t>(Level1PositionBits(n));
   return t;
 }();
+// The level-2 position sets by count and rank, for every rank a field can hold (damaged ones
+// too: SetOfRank's answer): a lookup where the search is a chain of dependent loads.
+const auto kLevel2Sets = [] {
+  std::array<std::array<uint8_t, 64>, 8> t{};
+  for (int n = 0; n < 8; ++n)
+    for (uint64_t r = 0; r < 64; ++r)
+      t[n][r] = static_cast<uint8_t>(SetOfRank(r, kLevel2Details, n));
+  return t;
+}();
+static_assert(RankBits(kLevel2Details, 3) <= 6, "level-2 ranks index 64 entries");
 // Level-1 position q (0..55) of band k = q % 7 + 1 and group g = q / 7 → its slot 8k + g in a
 // cell's dense coefficients; 56..63 (corrupt) → the scratch slot 64.
-constexpr int kDenseSlots = 72;
 constexpr auto kL1Slot = [] {
   std::array<uint8_t, 64> t{};
   for (int q = 0; q < 64; ++q) t[q] = static_cast<uint8_t>(q < 56 ? 8 * (q % 7 + 1) + q / 7 : 64);
   return t;
 }();
-
-// Inverse transform of a cell from dense coefficients: t[0..7] the level-2 sums (t[0] = cell
-// sum), d[8k + g] (k = 1..7) the level-1 detail sums S_k of group g. Level 2 gives every group's
-// S0 = round(Σ_k sign(k, g) t[k] / 8); level 1 is then an 8-point butterfly across vectors whose
-// lanes are the 8 groups (c[k] lane g = S_k of g), giving c[e] lane g = voxel e of group g
-// times 8. Integer arithmetic that wraps alike everywhere, so every instruction set gives the
-// same voxels, and the sums are those of any order of adding the same terms.
-typedef int32_t Lanes8 __attribute__((vector_size(32)));
-typedef float Floats8 __attribute__((vector_size(32)));
-
-// The level-1 butterfly in place: c[k] lane g = S_k of group g → c[e] lane g = the synthesis
-// sum of voxel e of group g.
-__attribute__((always_inline)) inline void Level1Butterfly(Lanes8* c) {
-  for (int bit = 1; bit < 8; bit <<= 1)
-    for (int k = 0; k < 8; ++k) {
-      if (k & bit) continue;
-      const Lanes8 a = c[k], b = c[k | bit];
-      c[k] = a + b;
-      c[k | bit] = a - b;
-    }
-}
-
-// c[e] lane g (voxel e of group g) → out in voxel order, x fastest. Element e = ex + 2ey + 4ez
-// of group g = gx + 2gy + 4gz is voxel x = 2gx + ex, y = 2gy + ey, z = 2gz + ez. Interleaving
-// c[e] and c[e + 1] (ex = 0, 1) gives rows of 4 voxels (x = 0..3): the low interleave gy = 0,
-// the high one gy = 1, each 128-bit half one gz. Output rows of 8 (y = 2gy, 2gy + 1 at one z)
-// pair the halves of ey = 0 and ey = 1.
-template <typename Out>
-__attribute__((always_inline)) inline void StoreVoxelOrder(const Lanes8* c, Out* out) {
-  const Lanes8 lo_mix = {0, 8, 1, 9, 4, 12, 5, 13}, hi_mix = {2, 10, 3, 11, 6, 14, 7, 15};
-  const Lanes8 low_halves = {0, 1, 2, 3, 8, 9, 10, 11}, high_halves = {4, 5, 6, 7, 12, 13, 14, 15};
-  Lanes8 rows[2][2][2];  // [gy][ez][ey]
-  for (int ez = 0; ez < 2; ++ez)
-    for (int ey = 0; ey < 2; ++ey) {
-      const Lanes8 a = c[2 * ey + 4 * ez], b = c[1 + 2 * ey + 4 * ez];
-      rows[0][ez][ey] = __builtin_shuffle(a, b, lo_mix);
-      rows[1][ez][ey] = __builtin_shuffle(a, b, hi_mix);
-    }
-  for (int j = 0; j < 8; ++j) {
-    const int gy = j & 1, z = j >> 1, ez = z & 1, gz = z >> 1;
-    const Lanes8 v =
-        __builtin_shuffle(rows[gy][ez][0], rows[gy][ez][1], gz ? high_halves : low_halves);
-    if constexpr (std::is_same_v<Out, float>) {
-      const Floats8 f = __builtin_convertvector(v, Floats8);
-      std::memcpy(out + 8 * j, &f, sizeof f);
-    } else {
-      std::memcpy(out + 8 * j, &v, sizeof v);
-    }
-  }
-}
-
-template <typename Out>
-__attribute__((always_inline)) inline void InverseCellBody(const int32_t* t, const int32_t* d,
-                                                           int32_t lo, int32_t hi, Out* out) {
-  // Level 2 within one vector (lanes k → lanes g): per index bit, a lane adds its partner
-  // (lane ^ bit) or, with the bit set, subtracts itself from it.
-  Lanes8 c[8];
-  std::memcpy(&c[0], t, sizeof(Lanes8));
-  const Lanes8 lane = {0, 1, 2, 3, 4, 5, 6, 7};
-  for (int bit = 1; bit < 8; bit <<= 1) {
-    const Lanes8 partner = __builtin_shuffle(c[0], lane ^ bit);
-    c[0] = (lane & bit) ? partner - c[0] : c[0] + partner;
-  }
-  c[0] = (c[0] + 4) >> 3;
-  for (int k = 1; k < 8; ++k) std::memcpy(&c[k], d + 8 * k, sizeof(Lanes8));
-  Level1Butterfly(c);
-  const Lanes8 vlo = lo + Lanes8{}, vhi = hi + Lanes8{};
-  for (int e = 0; e < 8; ++e) {
-    Lanes8 q = (c[e] + 4) >> 3;
-    q = q < vlo ? vlo : q;
-    c[e] = q > vhi ? vhi : q;
-  }
-  StoreVoxelOrder(c, out);
-}
-
-// The thread sanitizer instruments the clones' resolver, which the loader runs before the
-// sanitizer's runtime exists: no clones in that build (ZC_TSAN).
-#if defined(__SANITIZE_THREAD__)
-#define ZC_AVX2_CLONES
-#else
-#define ZC_AVX2_CLONES __attribute__((target_clones("avx2", "default")))
-#endif
-ZC_AVX2_CLONES void InverseCell(const int32_t* t, const int32_t* d, int32_t lo, int32_t hi,
-                                int32_t* out) {
-  InverseCellBody(t, d, lo, hi, out);
-}
-ZC_AVX2_CLONES void InverseCellToFloat(const int32_t* t, const int32_t* d, int32_t lo, int32_t hi,
-                                       float* out) {
-  InverseCellBody(t, d, lo, hi, out);
-}
-// The level-1 synthesis sums of a cell's dense level-1 coefficients (d[8k + g] = S_k of group
-// g, k = 1..7), per voxel x fastest: Σₖ (−1)^popcount(k & e) S_k for voxel e of group g.
-ZC_AVX2_CLONES void Level1Sums(const int32_t* d, int32_t* out) {
-  Lanes8 c[8];
-  c[0] = Lanes8{};
-  for (int k = 1; k < 8; ++k) std::memcpy(&c[k], d + 8 * k, sizeof(Lanes8));
-  Level1Butterfly(c);
-  StoreVoxelOrder(c, out);
-}
 
 // Position-field bits of a record by its 9-bit cell header (n2 in bits 0..2, n1 above).
 constexpr auto kHeaderPositionBits = [] {
@@ -321,7 +235,7 @@ void CompressedVolume::ParseCell(const BlockLayout& b, int cell, int32_t (*t)[8]
   LocateRecord(b, cell, &pos, &n2, &n1);
   n1 = std::min(n1, kLevel1Details);  // validated on open
   // Positions are ranks (positions.h): any rank, even a damaged one, names n distinct positions.
-  const uint64_t m2 = SetOfRank(GetBits(p, pos, kL2PositionBits[n2]), kLevel2Details, n2);
+  const uint64_t m2 = kLevel2Sets[n2][GetBits(p, pos, kL2PositionBits[n2])];
   pos += kL2PositionBits[n2];
   const uint64_t l1_rank = GetBits(p, pos, kL1PositionBits[n1]);
   pos += kL1PositionBits[n1];
@@ -366,101 +280,10 @@ void CompressedVolume::DecodeUnpredicted(int64_t block, int cell, int32_t* out) 
     InverseCell(t[ch], d[ch], info_.sample_min[ch], info_.sample_max[ch], out + ch * 64);
 }
 
-void CompressedVolume::CellGroups(int64_t cx, int64_t cy, int64_t cz, float* out) const {
-  const auto grid = cell_grid();
-  const int channels = info_.channels;
-  float averages[3][27];
-  for (int dz = -1, n = 0; dz <= 1; ++dz)
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx, ++n) {
-        const int64_t x = std::clamp<int64_t>(cx + dx, 0, grid[0] - 1),
-                      y = std::clamp<int64_t>(cy + dy, 0, grid[1] - 1),
-                      z = std::clamp<int64_t>(cz + dz, 0, grid[2] - 1);
-        const BlockLayout& b = blocks_[BlockIndex(x >> 2, y >> 2, z >> 2)];
-        const int cell =
-            CellIndex(static_cast<int>(x & 3), static_cast<int>(y & 3), static_cast<int>(z & 3));
-        for (int ch = 0; ch < channels; ++ch) averages[ch][n] = CellAverageOf(Average(b, cell, ch));
-      }
-  const int64_t block = BlockIndex(cx >> 2, cy >> 2, cz >> 2);
-  const int cell =
-      CellIndex(static_cast<int>(cx & 3), static_cast<int>(cy & 3), static_cast<int>(cz & 3));
-  const BlockLayout& b = blocks_[block];
-  const bool residual = ((b.nonnull >> cell) & 1) && b.w2 > 0;
-  alignas(32) int32_t t[3][8] = {};
-  if (residual) {
-    int32_t unused[3][kDenseSlots];
-    if (channels == 1)
-      ParseCell<1>(b, cell, t, unused, /*level1=*/false);
-    else
-      ParseCell<3>(b, cell, t, unused, /*level1=*/false);
-    for (int ch = 0; ch < channels; ++ch) {
-      t[ch][0] = 0;
-      Hadamard8(t[ch]);
-    }
-  }
-  for (int ch = 0; ch < channels; ++ch)
-    DecodedGroups(averages[ch], residual ? t[ch] : nullptr, out + 8 * ch);
-}
-
-template <typename GroupsOf>
-void CompressedVolume::DecodePredicted(int64_t block, int cell, GroupsOf&& groups_of,
-                                       int32_t* out) const {
-  const int channels = info_.channels;
-  const auto grid = cell_grid();
-  const auto lc = CellCoords(cell);
-  const int64_t c[3] = {block % block_counts_[0] * 4 + lc[0],
-                        block / block_counts_[0] % block_counts_[1] * 4 + lc[1],
-                        block / block_counts_[0] / block_counts_[1] * 4 + lc[2]};
-  Neighbourhood around(c, grid.data());
-  for (int oz = 0, i = 0; oz < 3; ++oz)
-    for (int oy = 0; oy < 3; ++oy)
-      for (int ox = 0; ox < 3; ++ox, ++i)
-        if ((around.needed >> i) & 1)
-          around.groups[i] = groups_of(c[0] + ox - 1, c[1] + oy - 1, c[2] + oz - 1);
-  const BlockLayout& b = blocks_[block];
-  const bool residual = ((b.nonnull >> cell) & 1) && b.w1 > 0;
-  alignas(32) int32_t sums[3][64];
-  if (residual) {
-    alignas(32) int32_t t[3][8];
-    alignas(32) int32_t d[3][kDenseSlots];
-    for (int ch = 0; ch < channels; ++ch) {
-      std::fill_n(t[ch], 8, 0);
-      std::fill_n(d[ch], kDenseSlots, 0);
-    }
-    if (channels == 1)
-      ParseCell<1>(b, cell, t, d);
-    else
-      ParseCell<3>(b, cell, t, d);
-    for (int ch = 0; ch < channels; ++ch) Level1Sums(d[ch], sums[ch]);
-  }
-  const Deblocking filter{info_.deblock_alpha, info_.deblock_beta, info_.deblock_clip,
-                          info_.deblock_weight};
-  for (int ch = 0; ch < channels; ++ch)
-    ReconstructPredicted(around, ch, residual ? sums[ch] : nullptr, filter, info_.sample_min[ch],
-                         info_.sample_max[ch], out + 64 * ch);
-}
-
-void CompressedVolume::DecodeCell(int64_t block, int cell, int32_t* out) const {
-  if (!predicted()) return DecodeUnpredicted(block, cell, out);
-  // The groups of up to 27 cells, worked out as asked (each must stay valid for the gather).
-  struct Held {
-    int64_t x, y, z;
-    float groups[24];
-  };
-  Held held[27];
-  int count = 0;
-  DecodePredicted(
-      block, cell,
-      [&](int64_t x, int64_t y, int64_t z) -> const float* {
-        for (int i = 0; i < count; ++i)
-          if (held[i].x == x && held[i].y == y && held[i].z == z) return held[i].groups;
-        Held& h = held[count++];
-        h = {x, y, z, {}};
-        CellGroups(x, y, z, h.groups);
-        return h.groups;
-      },
-      out);
-}
+template void CompressedVolume::ParseCell<1>(const BlockLayout&, int, int32_t (*)[8],
+                                             int32_t (*)[kDenseSlots], bool) const;
+template void CompressedVolume::ParseCell<3>(const BlockLayout&, int, int32_t (*)[8],
+                                             int32_t (*)[kDenseSlots], bool) const;
 
 void CompressedVolume::ToValues(const int32_t* v, float* out) const {
   if (!info_.IsRgb()) {
@@ -521,7 +344,7 @@ int32_t CompressedVolume::DecodeVoxel(int64_t i, int64_t j, int64_t k, int chann
   int n2, n1;
   LocateRecord(b, cell, &pos, &n2, &n1);
   n1 = std::min(n1, kLevel1Details);
-  const uint64_t m2 = SetOfRank(GetBits(p, pos, kL2PositionBits[n2]), kLevel2Details, n2);
+  const uint64_t m2 = kLevel2Sets[n2][GetBits(p, pos, kL2PositionBits[n2])];
   pos += kL2PositionBits[n2];
   const uint64_t m1 = SetOfRank(GetBits(p, pos, kL1PositionBits[n1]), kLevel1Details, n1);
   pos += kL1PositionBits[n1];
@@ -545,58 +368,6 @@ int32_t CompressedVolume::DecodeVoxel(int64_t i, int64_t j, int64_t k, int chann
     sum += Sign(std::countr_zero(gm) + 1, e) * static_cast<int64_t>(ClampCoefficient(code * step1));
   }
   return std::clamp(RoundDiv8(static_cast<int32_t>(sum)), lo, hi);
-}
-
-CellDecoder::CellDecoder(const CompressedVolume& volume, int table_log2)
-    : volume_(volume),
-      grid_(volume.cell_grid()),
-      edge_log2_(std::max(2, table_log2 / 3)),  // ≥ 4: the 3×3×3 around a cell never collide
-      edge_mask_((int64_t{1} << edge_log2_) - 1),
-      slot_floats_(volume.info().channels == 1 ? 16 : 32) {
-  if (!volume.predicted()) return;
-  table_.resize((size_t{1} << (3 * edge_log2_)) * slot_floats_);
-  for (size_t at = 0; at < table_.size(); at += slot_floats_) {
-    const int64_t none = -1;
-    std::memcpy(&table_[at], &none, sizeof none);
-  }
-}
-
-const float* CellDecoder::Groups(int64_t cx, int64_t cy, int64_t cz) {
-  const int64_t key = cx + grid_[0] * (cy + grid_[1] * cz);
-  const size_t slot = static_cast<size_t>((cx & edge_mask_) | ((cy & edge_mask_) << edge_log2_) |
-                                          ((cz & edge_mask_) << (2 * edge_log2_)));
-  float* held = table_.data() + slot * slot_floats_;
-  int64_t held_key;
-  std::memcpy(&held_key, held, sizeof held_key);
-  if (held_key != key) {
-    ++groups_computed_;
-    volume_.CellGroups(cx, cy, cz, held + 2);
-    std::memcpy(held, &key, sizeof key);
-  }
-  return held + 2;
-}
-
-void CellDecoder::DecodeCell(int64_t block, int cell, int32_t* out) {
-  if (!volume_.predicted()) return volume_.DecodeUnpredicted(block, cell, out);
-  volume_.DecodePredicted(
-      block, cell, [this](int64_t x, int64_t y, int64_t z) { return Groups(x, y, z); }, out);
-}
-
-void CellDecoder::DecodeCellValues(int64_t block, int cell, float* out) {
-  if (!volume_.predicted()) return volume_.DecodeCellValues(block, cell, out);
-  int32_t v[3 * 64];
-  DecodeCell(block, cell, v);
-  volume_.ToValues(v, out);
-}
-
-int32_t CellDecoder::DecodeVoxel(int64_t i, int64_t j, int64_t k, int channel) {
-  if (!volume_.predicted()) return volume_.DecodeVoxel(i, j, k, channel);
-  const int li = static_cast<int>(i & 15), lj = static_cast<int>(j & 15),
-            lk = static_cast<int>(k & 15);
-  int32_t values[3 * 64];
-  DecodeCell(volume_.BlockIndex(i >> 4, j >> 4, k >> 4), CellIndex(li >> 2, lj >> 2, lk >> 2),
-             values);
-  return values[64 * channel + (li & 3) + 4 * (lj & 3) + 16 * (lk & 3)];
 }
 
 CompressedVolume::PartSizes CompressedVolume::MeasureParts() const {

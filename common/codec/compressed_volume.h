@@ -5,7 +5,8 @@
 // In a lossy file a cell's voxels depend on its own record and on the averages and level-2
 // details of the 3×3×3 cells around it (lifting.h). CellDecoder remembers those per thread, so
 // decoding many cells costs about one record each; this class's own Decode* methods work them
-// out every call (for a few cells, tests and tools).
+// out every call (for a few cells, tests and tools). Opening a lossy file keeps every cell's
+// average as a float (4 bytes a cell per channel: 1/16 of a 16-bit volume's bytes).
 #pragma once
 
 #include <cstdint>
@@ -121,6 +122,10 @@ class CompressedVolume {
   void DecodePredicted(int64_t block, int cell, GroupsOf&& groups_of, int32_t* out) const;
   void DecodeUnpredicted(int64_t block, int cell, int32_t* out) const;
   void ToValues(const int32_t* samples, float* out) const;
+  // Lossy files: every grid cell's average as the predictor reads it (CellAverageOf), in grid
+  // order with channels interleaved (GatherAverages27), so a cell's groups read their 27
+  // averages from a few neighbouring runs instead of parsing them out of up to 8 blocks.
+  void BuildAverages();
 
   VolumeInfo info_;
   std::string source_;
@@ -128,6 +133,7 @@ class CompressedVolume {
   std::array<int64_t, 3> block_counts_{};
   std::vector<BlockLayout> blocks_;
   std::vector<OctreeLevels> octree_;
+  std::vector<float> averages_;
 };
 
 // Decodes the cells of one CompressedVolume on one thread (not thread-safe), remembering the

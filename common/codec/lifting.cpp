@@ -110,6 +110,18 @@ inline F8 Correction(F8 p0, F8 p1, F8 q0, F8 q1, const Deblocking& f) {
 #endif
 
 Neighbourhood::Neighbourhood(const int64_t* c, const int64_t* grid) {
+  if (c[0] > 0 && c[1] > 0 && c[2] > 0 && c[0] + 1 < grid[0] && c[1] + 1 < grid[1] &&
+      c[2] + 1 < grid[2]) {
+    // Away from the grid's faces (most cells): no index clamps, every neighbour read.
+    for (int a = 0; a < 3; ++a)
+      for (int l = 0; l < 6; ++l) {
+        offset[a][l] = l / 2 - 1;
+        bit[a][l] = l & 1;
+      }
+    needed = (1u << 27) - 1;
+    standard = true;
+    return;
+  }
   for (int a = 0; a < 3; ++a)
     for (int l = 0; l < 6; ++l) {
       int64_t g = 2 * c[a] - 2 + l;
@@ -161,25 +173,33 @@ ZC_AVX2_CLONES void ReconstructPredicted(const Neighbourhood& around, int channe
   const auto& o = around.offset;
   const auto& b = around.bit;
   F8 rows[6][6];
-  for (int lz = 0; lz < 6; ++lz)
-    for (int ly = 0; ly < 6; ++ly) {
-      const int n = 3 * (o[1][ly] + 1) + 9 * (o[2][lz] + 1);
-      const int g = 8 * channel + 2 * b[1][ly] + 4 * b[2][lz];
-      if (around.standard) {
-        // Three pairs (group bits 0, 1 of the cells at x offsets −1, 0, 1), in registers.
-        F2 p0, p1, p2;
-        std::memcpy(&p0, around.groups[n] + g, sizeof p0);
-        std::memcpy(&p1, around.groups[n + 1] + g, sizeof p1);
-        std::memcpy(&p2, around.groups[n + 2] + g, sizeof p2);
-        const F4 a = __builtin_shufflevector(p0, p1, 0, 1, 2, 3);
-        const F4 c = __builtin_shufflevector(p2, F2{}, 0, 1, 2, 3);
-        rows[lz][ly] = __builtin_shufflevector(a, c, 0, 1, 2, 3, 4, 5, 6, 7);
-      } else {
+  if (around.standard) {
+    // Away from the grid's faces: lattice index l is offset l / 2 − 1, bit l & 1, so every
+    // row's cells and groups are known here (unrolled: no per-row table reads). Three pairs
+    // (group bits 0, 1 of the cells at x offsets −1, 0, 1), in registers.
+#pragma GCC unroll 36
+    for (int at = 0; at < 36; ++at) {
+      const int lz = at / 6, ly = at % 6;
+      const int n = 3 * (ly / 2) + 9 * (lz / 2);
+      const int g = 8 * channel + 2 * (ly & 1) + 4 * (lz & 1);
+      F2 p0, p1, p2;
+      std::memcpy(&p0, around.groups[n] + g, sizeof p0);
+      std::memcpy(&p1, around.groups[n + 1] + g, sizeof p1);
+      std::memcpy(&p2, around.groups[n + 2] + g, sizeof p2);
+      const F4 a = __builtin_shufflevector(p0, p1, 0, 1, 2, 3);
+      const F4 c = __builtin_shufflevector(p2, F2{}, 0, 1, 2, 3);
+      rows[lz][ly] = __builtin_shufflevector(a, c, 0, 1, 2, 3, 4, 5, 6, 7);
+    }
+  } else {
+    for (int lz = 0; lz < 6; ++lz)
+      for (int ly = 0; ly < 6; ++ly) {
+        const int n = 3 * (o[1][ly] + 1) + 9 * (o[2][lz] + 1);
+        const int g = 8 * channel + 2 * b[1][ly] + 4 * b[2][lz];
         F8 r = {};
         for (int lx = 0; lx < 6; ++lx) r[lx] = around.groups[n + o[0][lx] + 1][g + b[0][lx]];
         rows[lz][ly] = r;
       }
-    }
+  }
   // z, then y (rows of 8 lanes), then x (within the lanes): the field at voxels −2..5 (index
   // 0..7; the cell's own at 2..5), where it is read: rows with fz or fy in 2..5.
   F8 zs[8][6];  // [fz][ly]
@@ -203,7 +223,9 @@ ZC_AVX2_CLONES void ReconstructPredicted(const Neighbourhood& around, int channe
         const I8 s = __builtin_shufflevector(s4, I4{}, 4, 4, 0, 1, 2, 3, 4, 4);
         r[z + 2][y + 2] = r[z + 2][y + 2] + __builtin_convertvector(s, F8) * 0.125f;
       }
-  F8 delta[4][4] = {};  // [z][y], lanes as the rows'
+  F8 delta[4][4];  // [z][y], lanes as the rows'
+#pragma GCC unroll 16
+  for (int i = 0; i < 16; ++i) delta[i / 4][i % 4] = F8{};  // unrolled: not a `rep stos`
   if (f.weight > 0) {
     // x faces: the own rows as columns (lane = row), lane 2 against 1, 0 and lane 5 against 6, 7.
     for (int half = 0; half < 2; ++half) {

@@ -20,6 +20,7 @@
 // on every machine.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 
@@ -37,6 +38,36 @@ void PredictVoxels(const float* groups64, float* voxels64);
 // level-2 residual, given as the Haar synthesis sums Σₖ (−1)^popcount(k & g) Tₖ of its
 // dequantized level-2 codes (k = 1..7; null: no residual): groups[g] = prediction + sum / 64.
 void DecodedGroups(const float* cell_averages27, const int32_t* level2_sums8, float* groups8);
+
+// The averages of the 3×3×3 cells around grid cell c (x fastest, index 13: c itself),
+// coordinates clamped to the grid, of channel ch: from every cell's averages in grid order,
+// channels interleaved, averages[(x + grid[0]·(y + grid[1]·z))·channels + ch]. The encoder's
+// and the decoder's one gather.
+inline void GatherAverages27(const float* averages, const int64_t* grid, int channels, int ch,
+                             const int64_t* c, float* out) {
+  if (c[0] > 0 && c[1] > 0 && c[2] > 0 && c[0] + 1 < grid[0] && c[1] + 1 < grid[1] &&
+      c[2] + 1 < grid[2]) {
+    // Away from the grid's faces (most cells): nine runs of three.
+    const int64_t sy = grid[0] * channels, sz = grid[1] * sy;
+    const float* a = averages + (c[0] + grid[0] * (c[1] + grid[1] * c[2])) * channels + ch;
+    for (int dz = -1, n = 0; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy, n += 3) {
+        const float* row = a + dz * sz + dy * sy;
+        out[n] = row[-channels];
+        out[n + 1] = row[0];
+        out[n + 2] = row[channels];
+      }
+    return;
+  }
+  for (int dz = -1, n = 0; dz <= 1; ++dz)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx, ++n) {
+        const int64_t x = std::clamp<int64_t>(c[0] + dx, 0, grid[0] - 1),
+                      y = std::clamp<int64_t>(c[1] + dy, 0, grid[1] - 1),
+                      z = std::clamp<int64_t>(c[2] + dz, 0, grid[2] - 1);
+        out[n] = averages[(x + grid[0] * (y + grid[1] * z)) * channels + ch];
+      }
+}
 
 // Entry (ex, ey, ez) of an E×E×E group lattice away from the grid's faces: its cell among the
 // 3×3×3 around (x fastest) and its group there. Index e on an axis is global group

@@ -49,14 +49,7 @@ class PredictionGrid {
 
   // The 27 cell averages around grid cell c for channel ch.
   void Averages27(const std::array<int64_t, 3>& c, int ch, float* out) const {
-    for (int dz = -1, n = 0; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx, ++n) {
-          const int64_t x = std::clamp<int64_t>(c[0] + dx, 0, grid_.cells[0] - 1),
-                        y = std::clamp<int64_t>(c[1] + dy, 0, grid_.cells[1] - 1),
-                        z = std::clamp<int64_t>(c[2] + dz, 0, grid_.cells[2] - 1);
-          out[n] = averages_[static_cast<size_t>(grid_.Key(x, y, z) * channels_ + ch)];
-        }
+    GatherAverages27(averages_.data(), grid_.cells.data(), channels_, ch, c.data(), out);
   }
   // Predicted voxels of grid cell c (64 per channel) from the current groups.
   void PredictedVoxels(const std::array<int64_t, 3>& c, float* out) const {

@@ -421,5 +421,56 @@ TEST(Golden, EncoderOutputChecksum) {
   EXPECT_EQ(Sha256Hex(SerializeZcv(Encode(v, o))), Sha256Hex(bytes)) << "depends on thread count";
 }
 
+// The decoder's values, pinned: a lossy phantom's decoded voxels, and its cells decoded one by
+// one in a scattered order through a CellDecoder (other neighbours in its table) and alone,
+// hash to what the decoder of format 6 gave when it was written (main at 090a8be). A faster
+// decoder must give these very values; the encoder's checksum alone would not say which side
+// changed.
+TEST(Golden, DecodedValuesChecksum) {
+  for (const int channels : {1, 3}) {
+    const auto v = channels == 1
+                       ? Phantom({50, 40, 30}, VoxelType::kU16, 4095, 11)
+                       : MakeVolume(
+                             {37, 29, 21}, VoxelType::kU8,
+                             [](int64_t i, int64_t j, int64_t k, int c) {
+                               return std::clamp(std::round(127.5 +
+                                                            100 * std::sin(0.3 * i + c) *
+                                                                std::cos(0.2 * j - 0.5 * c) +
+                                                            20 * std::sin(1.7 * k)),
+                                                 0.0, 255.0);
+                             },
+                             3);
+    const auto f = RoundTrip(v, 0.07);
+    const CompressedVolume& cv = f->volume();
+    const volume::Volume d = DecodeToVolume(cv);
+    CellDecoder decoder(cv, /*table_log2=*/6);
+    std::vector<int32_t> cells(static_cast<size_t>(cv.block_count() * kCellsPerBlock * 64 * 3 * 2));
+    int32_t* out = cells.data();
+    const int64_t n = cv.block_count() * kCellsPerBlock;
+    for (int64_t i = 0; i < n; ++i, out += 2 * 3 * 64) {
+      const int64_t key = (i * 7919) % n;  // every cell once, scattered
+      decoder.DecodeCell(key / kCellsPerBlock, static_cast<int>(key % kCellsPerBlock), out);
+      cv.DecodeCell(key / kCellsPerBlock, static_cast<int>(key % kCellsPerBlock), out + 3 * 64);
+      for (int q = 0; q < 64 * channels; ++q) ASSERT_EQ(out[q], out[3 * 64 + q]) << key;
+      std::fill(out + 64 * channels, out + 3 * 64, 0);
+      std::fill(out + 3 * 64 + 64 * channels, out + 6 * 64, 0);
+    }
+    const auto* bytes = reinterpret_cast<const uint8_t*>(cells.data());
+    const std::string decoded = Sha256Hex(d.data);
+    const std::string by_cell = Sha256Hex({bytes, cells.size() * sizeof(int32_t)});
+    if (channels == 1) {
+      EXPECT_EQ(decoded, "7801a5a463a1c6b7516c297e3a1193e4bf02eb1128a099ee3e98285e26f76c30")
+          << "scalar voxels";
+      EXPECT_EQ(by_cell, "47ce23f0a0a2fd04809dbc14e76dafcd449007eb196626af941298a83666a75e")
+          << "scalar cells";
+    } else {
+      EXPECT_EQ(decoded, "636f6486464e098c19a39fb77eab20d0eac0873c3ee7b045015454e3aa096203")
+          << "RGB voxels";
+      EXPECT_EQ(by_cell, "00a8ebe792e8b9d3ef5e587d979fe2740bd21954c901957a6f3fcd7c7e632473")
+          << "RGB cells";
+    }
+  }
+}
+
 }  // namespace
 }  // namespace zc::codec
