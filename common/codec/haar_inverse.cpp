@@ -4,6 +4,8 @@
 #include <cstring>
 #include <type_traits>
 
+#include "common/codec/avx2_clones.h"
+
 namespace zc::codec {
 namespace {
 
@@ -83,13 +85,6 @@ __attribute__((always_inline)) inline void InverseCellBody(const int32_t* t, con
 
 }  // namespace
 
-// The thread sanitizer instruments the clones' resolver, which the loader runs before the
-// sanitizer's runtime exists: no clones in that build (ZC_TSAN).
-#if defined(__SANITIZE_THREAD__)
-#define ZC_AVX2_CLONES
-#else
-#define ZC_AVX2_CLONES __attribute__((target_clones("avx2", "default")))
-#endif
 ZC_AVX2_CLONES void InverseCell(const int32_t* t, const int32_t* d, int32_t lo, int32_t hi,
                                 int32_t* out) {
   InverseCellBody(t, d, lo, hi, out);

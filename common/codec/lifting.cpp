@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "common/codec/avx2_clones.h"
+
 namespace zc::codec {
 namespace {
 
@@ -100,14 +102,6 @@ inline F8 Correction(F8 p0, F8 p1, F8 q0, F8 q1, const Deblocking& f) {
 }
 
 }  // namespace
-
-// The thread sanitizer instruments the clones' resolver, which the loader runs before the
-// sanitizer's runtime exists: no clones in that build (ZC_TSAN).
-#if defined(__SANITIZE_THREAD__)
-#define ZC_AVX2_CLONES
-#else
-#define ZC_AVX2_CLONES __attribute__((target_clones("avx2", "default")))
-#endif
 
 Neighbourhood::Neighbourhood(const int64_t* c, const int64_t* grid) {
   if (c[0] > 0 && c[1] > 0 && c[2] > 0 && c[0] + 1 < grid[0] && c[1] + 1 < grid[1] &&
