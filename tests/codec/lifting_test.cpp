@@ -4,9 +4,11 @@
 // or a transpose that reads the wrong voxels on one axis only.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <random>
+#include <vector>
 
 #include "common/codec/lifting.h"
 
@@ -103,6 +105,54 @@ TEST(Lifting, TheFilterTouchesOnlyFaceVoxels) {
         changed += on[i] != off[i];
       }
   EXPECT_GT(changed, 0);
+}
+
+// Every cell of a small grid, interior and face alike: the neighbourhood's lattice follows the
+// clamped global group indices, and the 27 averages gathered are the clamped neighbours' (the
+// interior fast paths must agree with the definition).
+TEST(Lifting, NeighbourhoodAndAveragesFollowTheClampedGridEverywhere) {
+  const int64_t grid[3] = {4, 5, 6};
+  const int channels = 2;
+  std::vector<float> averages(static_cast<size_t>(grid[0] * grid[1] * grid[2] * channels));
+  for (size_t i = 0; i < averages.size(); ++i) averages[i] = static_cast<float>(i) * 0.5f;
+  int interior = 0;
+  for (int64_t z = 0; z < grid[2]; ++z)
+    for (int64_t y = 0; y < grid[1]; ++y)
+      for (int64_t x = 0; x < grid[0]; ++x) {
+        const int64_t c[3] = {x, y, z};
+        const Neighbourhood around(c, grid);
+        bool standard = true;
+        int used[3] = {};
+        for (int a = 0; a < 3; ++a)
+          for (int l = 0; l < 6; ++l) {
+            const int64_t g = std::clamp<int64_t>(2 * c[a] - 2 + l, 0, 2 * grid[a] - 1);
+            ASSERT_EQ(around.offset[a][l], (g >> 1) - c[a]) << x << "," << y << "," << z;
+            ASSERT_EQ(around.bit[a][l], g & 1) << x << "," << y << "," << z;
+            used[a] |= 1 << (around.offset[a][l] + 1);
+            standard &= around.offset[a][l] == l / 2 - 1 && around.bit[a][l] == (l & 1);
+          }
+        EXPECT_EQ(around.standard, standard);
+        interior += standard;
+        for (int i = 0; i < 27; ++i) {
+          const bool needed =
+              (used[0] >> (i % 3) & 1) && (used[1] >> (i / 3 % 3) & 1) && (used[2] >> (i / 9) & 1);
+          EXPECT_EQ((around.needed >> i) & 1, needed ? 1u : 0u) << i;
+        }
+        for (int ch = 0; ch < channels; ++ch) {
+          float got[27];
+          GatherAverages27(averages.data(), grid, channels, ch, c, got);
+          for (int i = 0; i < 27; ++i) {
+            const int64_t nx = std::clamp<int64_t>(x + i % 3 - 1, 0, grid[0] - 1),
+                          ny = std::clamp<int64_t>(y + i / 3 % 3 - 1, 0, grid[1] - 1),
+                          nz = std::clamp<int64_t>(z + i / 9 - 1, 0, grid[2] - 1);
+            ASSERT_EQ(
+                got[i],
+                averages[static_cast<size_t>((nx + grid[0] * (ny + grid[1] * nz)) * channels + ch)])
+                << x << "," << y << "," << z << " neighbour " << i;
+          }
+        }
+      }
+  EXPECT_EQ(interior, 2 * 3 * 4);  // the cells off every face take the fast paths
 }
 
 }  // namespace
