@@ -16,6 +16,7 @@ packages=(
   libpng-dev
   mricron-data python3-pydicom python3-skimage gnuplot-nox
   slurm-wlm munge hyperfine
+  prometheus  # promtool checks /metrics in the tests (the package also ships a Prometheus service)
 )
 
 missing=()

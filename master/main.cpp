@@ -1,14 +1,27 @@
-// zerocast-master --listen [zc://]HOST[:PORT] --volumes DIR [--token-file F]
+// zerocast-master --listen [zc://]HOST[:PORT] --volumes DIR [--token-file F] [--http HOST:PORT]
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
+#include <memory>
 #include <thread>
 #include <vector>
 
 #include "common/net/auth.h"
 #include "common/util/check.h"
 #include "common/util/memory.h"
+#include "master/http/http_server.h"
 #include "master/master.h"
+
+namespace {
+
+bool IsLoopback(const std::string& host) {
+  if (host == "localhost") return true;
+  zc::net::error_code ec;
+  const auto address = zc::net::asio::ip::make_address(host, ec);
+  return !ec && address.is_loopback();
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   zc::KeepLargeBlocksInHeap();
@@ -54,6 +67,10 @@ int main(int argc, char** argv) {
   app.add_flag("--steal", steal,
                "at the end of a frame a worker about to run dry takes queued tiles from deeper "
                "queues (their holders drop them) before it gets duplicates");
+  std::string http_listen;
+  app.add_option("--http", http_listen,
+                 "HOST:PORT of the web interface (docs/live.md; port 0 = any free port); off "
+                 "unless given, loopback only without --token-file");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -72,9 +89,7 @@ int main(int argc, char** argv) {
     if (!token_file.empty()) {
       o.token = zc::net::ReadTokenFile(token_file);
     } else {
-      const auto addr = zc::net::asio::ip::make_address(
-          o.listen.host == "localhost" ? "127.0.0.1" : o.listen.host);
-      if (!addr.is_loopback())
+      if (!IsLoopback(o.listen.host))
         throw zc::Error("--listen " + listen +
                         ": without --token-file the master listens on loopback only");
       std::fprintf(
@@ -86,11 +101,25 @@ int main(int argc, char** argv) {
     master.Start();
     const auto ep = master.endpoint();
     std::printf("Listening on zc://%s\n", zc::net::FormatEndpoint(ep).c_str());
+    std::unique_ptr<zc::master::http::HttpServer> web;
+    if (!http_listen.empty()) {
+      zc::master::http::HttpOptions h;
+      h.listen = zc::net::ParseHostPort(http_listen, "--http");
+      h.bearer_secret = o.token;
+      if (o.token.empty() && !IsLoopback(h.listen.host))
+        throw zc::Error("--http " + http_listen +
+                        ": without --token-file the web interface listens on loopback only");
+      web = std::make_unique<zc::master::http::HttpServer>(io, h, master.Access());
+      master.SetObserver(web.get());
+      web->Start();
+      std::printf("Web interface: %s\n", web->LoginUrl().c_str());
+    }
     std::fflush(stdout);
     zc::net::asio::signal_set signals(io, SIGINT, SIGTERM);
     signals.async_wait(
         zc::net::asio::bind_executor(master.executor(), [&](zc::net::error_code, int) {
           master.Stop();
+          if (web) zc::net::asio::post(web->executor(), [&web] { web->Stop(); });
           io.stop();
         }));
     std::vector<std::thread> threads;

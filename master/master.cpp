@@ -210,16 +210,34 @@ void Master::OnClose(net::Session& session) {
 // ---- jobs ----
 
 void Master::OnSubmit(Peer& client, const proto::JobSubmit& request) {
+  proto::Envelope refusal;
+  Job* job = Enqueue(&client, request, &refusal);
+  if (!job) return void(client.session->Deliver(refusal));
+  proto::Envelope accepted;
+  accepted.mutable_job_accepted()->set_job_id(job->id);
+  accepted.mutable_job_accepted()->set_volume_sha256(job->volume.sha256);
+  for (int i = 0; i < 12; ++i)
+    accepted.mutable_job_accepted()->add_index_to_world(
+        job->volume.frame.affine()[static_cast<size_t>(i)]);
+  accepted.mutable_job_accepted()->set_orientation_source(job->volume.orientation_source);
+  client.session->Deliver(accepted);
+  Launch(*job);
+}
+
+Job* Master::Enqueue(Peer* client, const proto::JobSubmit& request, proto::Envelope* refusal) {
   try {
     farm::ValidateJob(request);
   } catch (const Error& e) {
-    return void(client.session->Deliver(net::ErrorEnvelope(proto::ERROR_BAD_REQUEST, e.what())));
+    *refusal = net::ErrorEnvelope(proto::ERROR_BAD_REQUEST, e.what());
+    return nullptr;
   }
   const VolumeEntry* volume = library_.Find(request.volume());
-  if (!volume)
-    return void(client.session->Deliver(net::ErrorEnvelope(
-        proto::ERROR_NOT_FOUND,
-        "unknown volume '" + request.volume() + "': the master serves " + library_.Names())));
+  if (!volume) {
+    *refusal =
+        net::ErrorEnvelope(proto::ERROR_NOT_FOUND, "unknown volume '" + request.volume() +
+                                                       "': the master serves " + library_.Names());
+    return nullptr;
+  }
   std::vector<WorkerId> members;
   std::vector<proto::PeerAddress> cell_servers;
   if (request.redistribute()) {
@@ -228,24 +246,22 @@ void Master::OnSubmit(Peer& client, const proto::JobSubmit& request) {
         members.push_back(id);
         cell_servers.push_back(w->cell_server);
       }
-    if (members.empty())
-      return void(client.session->Deliver(net::ErrorEnvelope(
+    if (members.empty()) {
+      *refusal = net::ErrorEnvelope(
           proto::ERROR_UNAVAILABLE,
           "--redistribute needs workers that serve cells to each other (zerocast-worker "
-          "--peers HOST:PORT); none is connected")));
+          "--peers HOST:PORT); none is connected");
+      return nullptr;
+    }
   }
   std::vector<uint8_t> background;
   Job& job =
-      jobs_.Add(&client, request, *volume, std::move(members), std::move(cell_servers), background);
+      jobs_.Add(client, request, *volume, std::move(members), std::move(cell_servers), background);
   scheduler_.AddJob(job.id, static_cast<uint32_t>(job.tiles.size()), &background);
-  proto::Envelope accepted;
-  accepted.mutable_job_accepted()->set_job_id(job.id);
-  accepted.mutable_job_accepted()->set_volume_sha256(volume->sha256);
-  for (int i = 0; i < 12; ++i)
-    accepted.mutable_job_accepted()->add_index_to_world(
-        volume->frame.affine()[static_cast<size_t>(i)]);
-  accepted.mutable_job_accepted()->set_orientation_source(volume->orientation_source);
-  client.session->Deliver(accepted);
+  return &job;
+}
+
+void Master::Launch(Job& job) {
   // Members load their part at once (before any tile): their peers will ask for it.
   for (const WorkerId member : job.members) {
     proto::Envelope plan;
@@ -254,6 +270,28 @@ void Master::OnSubmit(Peer& client, const proto::JobSubmit& request) {
   }
   if (job.finished()) Finish(job);  // every tile is background
   Dispatch();
+}
+
+http::MasterAccess Master::Access() {
+  http::MasterAccess access;
+  access.executor = strand_;
+  access.listing = [this](proto::ListWhat what) { return Listing(what); };
+  access.submit = [this](const proto::JobSubmit& request, http::WebJobSink sink) {
+    proto::Envelope refusal;
+    Job* job = Enqueue(nullptr, request, &refusal);
+    if (!job) throw Error(refusal.error().message());
+    const uint64_t id = job->id;
+    web_jobs_[id] = std::move(sink);
+    Launch(*job);
+    return id;
+  };
+  access.cancel = [this](uint64_t id) {
+    if (!web_jobs_.count(id) || !jobs_.Find(id)) return;
+    EndJob(id);
+    jobs_.Remove(id);
+    Dispatch();
+  };
+  return access;
 }
 
 void Master::OnCancel(Peer& client, uint64_t id) {
@@ -273,18 +311,16 @@ void Master::OnCancel(Peer& client, uint64_t id) {
 }
 
 void Master::OnList(Peer& client, proto::ListWhat what) {
-  nlohmann::json listing;
-  if (what == proto::LIST_WORKERS) {
-    listing = ListWorkers(peers_, scheduler_, counters_, Clock::now());
-  } else if (what == proto::LIST_JOBS) {
-    listing = ListJobs(jobs_);
-  } else {
-    library_.Scan();
-    listing = ListVolumes(library_);
-  }
   proto::Envelope reply;
-  reply.mutable_list_reply()->set_json(listing.dump());
+  reply.mutable_list_reply()->set_json(Listing(what).dump());
   client.session->Deliver(reply);
+}
+
+nlohmann::json Master::Listing(proto::ListWhat what) {
+  if (what == proto::LIST_WORKERS) return ListWorkers(peers_, scheduler_, counters_, Clock::now());
+  if (what == proto::LIST_JOBS) return ListJobs(jobs_);
+  library_.Scan();
+  return ListVolumes(library_);
 }
 
 void Master::OnVolumeRequest(Peer& worker, const proto::VolumeRequest& request) {
@@ -322,6 +358,12 @@ Master::ResultEffect Master::OnTileResult(Peer& worker, const proto::TileResult&
                                            r.attempt(), r.busy_seconds());
   if (!job || outcome != farm::TileScheduler::Outcome::kAccepted) return ResultEffect::kNone;
   const bool finished = job->Place(worker.name, r);
+  if (const auto web = web_jobs_.find(job->id); web != web_jobs_.end()) {
+    const render::TileRect& t = job->tiles[r.tile_index()];
+    web->second.tile({job->id, static_cast<uint32_t>(t.x0), static_cast<uint32_t>(t.y0),
+                      static_cast<uint32_t>(t.width()), static_cast<uint32_t>(t.height()),
+                      worker.name, std::vector<uint8_t>(r.pixels().begin(), r.pixels().end())});
+  }
   if (auto progress =
           job->ProgressDue(Clock::now(), static_cast<uint32_t>(peers_.workers().size())))
     job->client->session->Deliver(*progress);
@@ -339,7 +381,18 @@ void Master::OnWorkerError(Peer& worker, const proto::Error& e) {
 }
 
 void Master::Finish(Job& job) {
-  if (job.client)
+  http::FrameFinished frame{job.id,
+                            job.request.width(),
+                            job.request.height(),
+                            SecondsSince(job.started),
+                            job.tiles_done - job.background_tiles,
+                            {}};
+  for (const auto& [name, w] : job.per_worker)
+    if (w.tiles > 0) frame.workers.push_back(name);
+  if (observer_) observer_->OnFrameFinished(frame);
+  if (const auto web = web_jobs_.find(job.id); web != web_jobs_.end())
+    web->second.finished(std::move(frame), std::move(job.pixels));
+  else if (job.client)
     asio::co_spawn(
         strand_,
         SendFrame(job.client->session, job.Summary(Clock::now()), std::move(job.pixels),
@@ -357,6 +410,7 @@ void Master::FailJob(uint64_t id, proto::ErrorCode code, const std::string& mess
   std::fprintf(stderr, "zerocast-master: job %llu failed: %s\n",
                static_cast<unsigned long long>(id), message.c_str());
   if (job->client) job->client->session->Deliver(net::ErrorEnvelope(code, message, id));
+  if (const auto web = web_jobs_.find(id); web != web_jobs_.end()) web->second.failed(message);
   EndJob(id);
   jobs_.Remove(id);
   if (!stopping_) asio::post(strand_, [this] { TimedDispatch(); });
@@ -365,6 +419,7 @@ void Master::FailJob(uint64_t id, proto::ErrorCode code, const std::string& mess
 // A job ends (finished, failed, cancelled, its client gone): the dispatcher revokes its
 // tiles and has the workers forget it (so a long-running worker keeps no old scenes).
 void Master::EndJob(uint64_t id) {
+  web_jobs_.erase(id);
   dispatcher_.EndJob(id);
 }
 

@@ -16,6 +16,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <span>
 #include <string>
@@ -26,6 +27,7 @@
 #include "common/net/handshake.h"
 #include "common/net/session.h"
 #include "master/dispatcher.h"
+#include "master/http/live_events.h"
 #include "master/job_table.h"
 #include "master/listings.h"
 #include "master/peer_registry.h"
@@ -62,7 +64,15 @@ class Master {
   asio::any_io_executor executor() const;
   void Stop();
 
+  // The web interface's view (master/http/live_events.h); call these on executor().
+  http::MasterAccess Access();
+  void SetObserver(http::LiveObserver* observer) { observer_ = observer; }
+
  private:
+  nlohmann::json Listing(proto::ListWhat what);
+  // Validates and queues a job (client null: the web interface's); null with the refusal.
+  Job* Enqueue(Peer* client, const proto::JobSubmit& request, proto::Envelope* refusal);
+  void Launch(Job& job);
   asio::awaitable<void> AcceptLoop();
   asio::awaitable<void> Admit(tcp::socket socket);  // handshake, then registration
   void Register(std::shared_ptr<tcp::socket> socket, const net::PeerIdentity& identity,
@@ -102,6 +112,8 @@ class Master {
   MasterCounters counters_;
   net::AcceptOptions accept_options_;
   bool stopping_ = false;
+  http::LiveObserver* observer_ = nullptr;
+  std::map<uint64_t, http::WebJobSink> web_jobs_;
 };
 
 }  // namespace zc::master
