@@ -153,17 +153,18 @@ asio::awaitable<void> LiveSocket::OnCamera(const nlohmann::json& message) {
   };
   // The previous camera's frame is obsolete: cancelled (its tiles revoked) in the same turn
   // of the master's strand that queues the new one.
-  const Submitted submitted =
-      co_await OnExecutor(master_.executor, [this, previous, &job, sink = std::move(sink)] {
-        Submitted s;
-        if (previous != 0) master_.cancel(previous);
-        try {
-          s.id = master_.submit(job, sink);
-        } catch (const std::exception& e) {
-          s.error = e.what();
-        }
-        return s;
-      });
+  // Named, not a temporary of the co_await expression: g++ 12 destroys such temporaries twice.
+  auto submit = [this, previous, &job, sink = std::move(sink)] {
+    Submitted s;
+    if (previous != 0) master_.cancel(previous);
+    try {
+      s.id = master_.submit(job, sink);
+    } catch (const std::exception& e) {
+      s.error = e.what();
+    }
+    return s;
+  };
+  const Submitted submitted = co_await OnExecutor(master_.executor, std::move(submit));
   if (!submitted.error.empty()) {
     SendJson({{"type", "error"}, {"seq", seq}, {"message", submitted.error}});
     co_return;

@@ -14,18 +14,18 @@ auto OnExecutor(net::asio::any_io_executor executor, Function function)
     -> net::asio::awaitable<decltype(function())> {
   namespace asio = net::asio;
   using Result = decltype(function());
+  // Named, not a temporary of the co_await expression: g++ 12 destroys such temporaries twice.
+  auto initiation = [executor, function = std::move(function)](auto handler) mutable {
+    asio::post(executor, [handler = std::move(handler), function = std::move(function)]() mutable {
+      Result result = function();
+      auto back = asio::get_associated_executor(handler);
+      asio::post(back, [handler = std::move(handler), result = std::move(result)]() mutable {
+        std::move(handler)(std::move(result));
+      });
+    });
+  };
   co_return co_await asio::async_initiate<const asio::use_awaitable_t<>&, void(Result)>(
-      [executor, function = std::move(function)](auto handler) mutable {
-        asio::post(executor, [handler = std::move(handler),
-                              function = std::move(function)]() mutable {
-          Result result = function();
-          auto back = asio::get_associated_executor(handler);
-          asio::post(back, [handler = std::move(handler), result = std::move(result)]() mutable {
-            std::move(handler)(std::move(result));
-          });
-        });
-      },
-      asio::use_awaitable);
+      std::move(initiation), asio::use_awaitable);
 }
 
 }  // namespace zc::master::http

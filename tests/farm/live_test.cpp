@@ -1,9 +1,12 @@
 // The master's web interface (docs/live.md) with the real programs: zerocast-master --http on
 // loopback, workers, and a Beast client speaking HTTP and WebSocket over TCP.
+#include <sys/socket.h>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
+
 #include <cstring>
+#include <set>
 
 #include "common/net/asio.h"
 #include "tests/farm/farm_processes.h"
@@ -19,6 +22,77 @@ struct HttpAnswer {
   int status = 0;
   std::string body, set_cookie, content_type;
 };
+
+// A page's WebSocket, from the client side: Beast over loopback, reads time out after 30 s.
+class LiveClient {
+ public:
+  LiveClient(uint16_t port, const std::string& cookie, const std::string& origin) : ws_(io_) {
+    auto& socket = beast::get_lowest_layer(ws_).socket();
+    socket.connect(tcp::endpoint(net::asio::ip::make_address("127.0.0.1"), port));
+    timeval timeout{30, 0};
+    ::setsockopt(socket.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+    ws_.set_option(beast::websocket::stream_base::decorator(
+        [cookie, origin](beast::websocket::request_type& r) {
+          if (!cookie.empty()) r.set(bhttp::field::cookie, cookie);
+          if (!origin.empty()) r.set(bhttp::field::origin, origin);
+        }));
+    net::error_code ec;
+    ws_.handshake(handshake_, "127.0.0.1:" + std::to_string(port), "/ws", ec);
+    open_ = !ec;
+  }
+  bool open() const { return open_; }
+  const std::string& error() const { return error_; }
+  void Send(const nlohmann::json& m) {
+    ws_.text(true);
+    ws_.write(net::asio::buffer(m.dump()));
+  }
+  struct Message {
+    bool binary = false;
+    nlohmann::json json;
+    uint32_t header[7] = {};
+    std::vector<uint8_t> rgba;
+  };
+  // The next message; binary = false and a null json when the socket failed.
+  Message Read() {
+    Message m;
+    beast::flat_buffer buffer;
+    net::error_code ec;
+    ws_.read(buffer, ec);
+    if (ec) {
+      m.json = nullptr;
+      error_ = ec.message();
+      return m;
+    }
+    const std::string bytes = beast::buffers_to_string(buffer.data());
+    if (!ws_.got_binary()) {
+      m.json = nlohmann::json::parse(bytes);
+      return m;
+    }
+    m.binary = true;
+    if (bytes.size() < sizeof m.header) return m;
+    std::memcpy(m.header, bytes.data(), sizeof m.header);
+    m.rgba.assign(bytes.begin() + sizeof m.header, bytes.end());
+    return m;
+  }
+
+ private:
+  net::asio::io_context io_;
+  beast::websocket::stream<beast::tcp_stream> ws_;
+  beast::websocket::response_type handshake_;
+  bool open_ = false;
+  std::string error_;
+};
+
+// An 8-bit image file's RGB bytes.
+std::vector<uint8_t> PngRgb(const std::string& path, int* width, int* height) {
+  auto in = OIIO::ImageInput::open(path);
+  if (!in) return {};
+  *width = in->spec().width;
+  *height = in->spec().height;
+  std::vector<uint8_t> px(static_cast<size_t>(*width) * *height * 3);
+  in->read_image(0, 0, 0, 3, OIIO::TypeDesc::UINT8, px.data());
+  return px;
+}
 
 class FarmLive : public FarmProcesses {
  protected:
@@ -186,6 +260,116 @@ TEST_F(FarmLive, BearerSecretAdmitsScriptsWhenTheFarmHasAToken) {
   StartLiveMaster(P("token"));
   EXPECT_EQ(Get("/metrics", "", {{"Authorization", "Bearer s3cret-farm-token"}}).status, 200);
   EXPECT_EQ(Get("/metrics", "", {{"Authorization", "Bearer wrong"}}).status, 401);
+}
+
+TEST_F(FarmLive, TheLiveSocketChecksTheCookieAndTheOrigin) {
+  StartLiveMaster();
+  const std::string cookie = LogIn();
+  const std::string origin = "http://" + Host();
+  EXPECT_FALSE(LiveClient(http_port_, "", origin).open());
+  EXPECT_FALSE(
+      LiveClient(http_port_, cookie, "http://evil.example:" + std::to_string(http_port_)).open());
+  const auto upgrade = [&](const std::string& with_origin) {
+    return Get("/ws", cookie,
+               {{"Upgrade", "websocket"},
+                {"Connection", "Upgrade"},
+                {"Sec-WebSocket-Key", "dGhlIHNhbXBsZSBub25jZQ=="},
+                {"Sec-WebSocket-Version", "13"},
+                {"Origin", with_origin}});
+  };
+  EXPECT_EQ(upgrade("http://evil.example").status, 401);
+  EXPECT_FALSE(LiveClient(http_port_, cookie, "").open());
+  LiveClient page(http_port_, cookie, origin);
+  ASSERT_TRUE(page.open());
+  const auto state = page.Read();  // the farm's state comes at once
+  ASSERT_FALSE(state.binary);
+  EXPECT_EQ(state.json.at("type"), "state");
+  EXPECT_TRUE(state.json.at("workers").contains("workers"));
+  EXPECT_TRUE(state.json.at("volumes").contains("volumes"));
+  page.Send({{"type", "camera"}, {"seq", 1}, {"camera", {{"volume", "phantom"}, {"zoom", -1}}}});
+  for (int i = 0; i < 10; ++i) {
+    const auto m = page.Read();
+    ASSERT_FALSE(m.json.is_null()) << "socket closed";
+    if (m.json.value("type", "") != "error") continue;
+    EXPECT_NE(m.json.at("message").get<std::string>().find("zoom"), std::string::npos) << m.json;
+    return;
+  }
+  ADD_FAILURE() << "no error for a bad camera";
+}
+
+// A camera from the page renders on the farm: its tiles stream in, the whole frame follows,
+// and the frame is `zerocast render` of that camera byte for byte. A newer camera makes an
+// unfinished frame obsolete: it never arrives, and its job is gone from the master.
+TEST_F(FarmLive, ACameraFromThePageRendersOnTheFarmAsZerocastRenderDoes) {
+  StartLiveMaster();
+  StartWorker("w1");
+  StartWorker("w2");
+  WaitForWorkers(2);
+  const std::string cookie = LogIn();
+  LiveClient page(http_port_, cookie, "http://" + Host());
+  ASSERT_TRUE(page.open());
+  const nlohmann::json camera = {{"volume", "phantom"}, {"azimuth", 30}, {"elevation", 10},
+                                 {"zoom", 1.2},         {"width", 64},   {"height", 48},
+                                 {"tf", "auto"}};
+  nlohmann::json slow = camera;
+  slow["width"] = slow["height"] = 2048;
+  page.Send({{"type", "camera"}, {"seq", 1}, {"camera", slow}});
+  page.Send({{"type", "camera"}, {"seq", 2}, {"camera", camera}});
+  std::vector<uint8_t> composited(64 * 48 * 4, 0), frame;
+  std::set<std::string> workers_named;
+  size_t tiles = 0;
+  bool done = false;
+  for (int i = 0; i < 10000 && !done; ++i) {
+    const auto m = page.Read();
+    ASSERT_TRUE(m.binary || !m.json.is_null()) << "socket closed: " << page.error() << "\n"
+                                               << ReadText(P("master.log"));
+    if (!m.binary) {
+      const std::string type = m.json.at("type");
+      EXPECT_NE(type, "error") << m.json;
+      if (type == "worker") workers_named.insert(m.json.at("name").get<std::string>());
+      if (type == "frame") {
+        EXPECT_EQ(m.json.at("seq"), 2) << m.json;
+        done = true;
+      }
+      continue;
+    }
+    const auto* h = m.header;
+    ASSERT_EQ(h[1], 2u) << "a tile of the obsolete camera's frame";
+    ASSERT_EQ(m.rgba.size(), size_t{h[4]} * h[5] * 4);
+    if (h[0] == 2) {
+      ASSERT_EQ(h[4], 64u);
+      ASSERT_EQ(h[5], 48u);
+      frame = m.rgba;
+      continue;
+    }
+    ++tiles;
+    for (uint32_t y = 0; y < h[5]; ++y)
+      std::memcpy(&composited[((h[3] + y) * 64 + h[2]) * 4], &m.rgba[y * h[4] * 4], h[4] * 4);
+  }
+  ASSERT_TRUE(done);
+  EXPECT_GT(tiles, 0u);
+  EXPECT_FALSE(workers_named.empty());
+  ASSERT_EQ(frame.size(), composited.size());
+  // The tiles composited on black are the frame (its background tiles are black).
+  for (size_t i = 0; i < frame.size(); i += 4) {
+    if (composited[i + 3] == 0) composited[i + 3] = 255;
+  }
+  EXPECT_EQ(composited, frame);
+  ASSERT_EQ(
+      LocalRender("local.png", "--azimuth 30 --elevation 10 --zoom 1.2 --size 64x48 --tf auto")
+          .status,
+      0);
+  int w = 0, h = 0;
+  const std::vector<uint8_t> local = PngRgb(P("local.png"), &w, &h);
+  ASSERT_EQ(w, 64);
+  ASSERT_EQ(h, 48);
+  size_t differing = 0;
+  for (size_t i = 0; i < local.size() / 3; ++i)
+    for (int c = 0; c < 3; ++c) differing += local[3 * i + c] != frame[4 * i + c];
+  EXPECT_EQ(differing, 0u);
+  // The obsolete 2048² job was cancelled, not left to render.
+  const auto jobs = nlohmann::json::parse(Get("/api/jobs", cookie).body);
+  EXPECT_TRUE(jobs.at("jobs").empty()) << jobs;
 }
 
 }  // namespace
