@@ -16,6 +16,7 @@ packages=(
   libpng-dev
   mricron-data python3-pydicom python3-skimage gnuplot-nox
   slurm-wlm munge hyperfine
+  chromium  # the web interface's page in the tests (headless, over the DevTools protocol)
   prometheus  # promtool checks /metrics in the tests (the package also ships a Prometheus service)
 )
 

@@ -13,3 +13,11 @@ target_link_libraries(zc_scheduler_tests PRIVATE zc::farm)
 
 zc_add_test_suite(zc_job_spec_tests job_spec_test.cpp)
 target_link_libraries(zc_job_spec_tests PRIVATE zc::farm)
+
+# The page in headless Chromium over the DevTools protocol (skips without chromium or the
+# head); its screenshot is kept in the build tree's Testing/artifacts.
+add_test(NAME Live.PageInChromiumShowsTheFramesOfZerocastRender
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/farm/live_page_test.py ${PROJECT_BINARY_DIR}
+    ${PROJECT_BINARY_DIR}/Testing/artifacts)
+set_tests_properties(Live.PageInChromiumShowsTheFramesOfZerocastRender PROPERTIES
+  SKIP_RETURN_CODE 77 TIMEOUT 300)
