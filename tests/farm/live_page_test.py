@@ -255,6 +255,25 @@ def main():
         hash_ = page.eval("location.hash")
         assert "azimuth=" in hash_ and "volume=head" in hash_, hash_
 
+        # Figures, printed (the tests check no time): the page's refined frames, camera sent to
+        # last tile drawn, against `zerocast render --master` of the same cameras, same run.
+        page_ms, cli_ms = [], []
+        for azimuth in (0, 45, 90, 135, 180):
+            done = page.eval("zerocast.refinedFrames")
+            page.eval(f"location.hash = '#volume=head&azimuth={azimuth}&elevation=10&zoom=1.2"
+                      "&tf=auto&size=256'")
+            page.wait(f"zerocast.refinedFrames > {done}")
+            page_ms.append(page.eval("zerocast.frames[zerocast.frames.length - 1].ms"))
+            begin = time.time()
+            subprocess.run([zerocast, "render", "head", "--master", farm, "--size", "256x256",
+                            "--azimuth", str(azimuth), "--elevation", "10", "--zoom", "1.2",
+                            "-o", os.path.join(work, "cli.png")], check=True, capture_output=True)
+            cli_ms.append(1000 * (time.time() - begin))
+        median = lambda v: sorted(v)[len(v) // 2]
+        print(f"refined 256x256 frames: page median {median(page_ms):.0f} ms, `zerocast render "
+              f"--master` median {median(cli_ms):.0f} ms (whole command), ratio "
+              f"{median(page_ms) / median(cli_ms):.2f}")
+
         # 3. A worker leaves while the page is open: the next frame renders on the other.
         workers[1].send_signal(signal.SIGTERM)
         workers[1].wait(10)
