@@ -356,6 +356,7 @@ Master::ResultEffect Master::OnTileResult(Peer& worker, const proto::TileResult&
   }
   const auto outcome = scheduler_.Complete(worker.worker_id, r.job_id(), r.tile_index(),
                                            r.attempt(), r.busy_seconds());
+  if (!job && observer_) observer_->OnTileAfterJobEnded(worker.name);
   if (!job || outcome != farm::TileScheduler::Outcome::kAccepted) return ResultEffect::kNone;
   const bool finished = job->Place(worker.name, r);
   if (const auto web = web_jobs_.find(job->id); web != web_jobs_.end()) {

@@ -98,6 +98,10 @@ void HttpServer::OnFrameFinished(const FrameFinished& frame) {
   asio::post(strand_, [this, frame] { frames_.Add(frame); });
 }
 
+void HttpServer::OnTileAfterJobEnded(const std::string& worker) {
+  asio::post(strand_, [this, worker] { frames_.AddTileAfterJobEnded(worker); });
+}
+
 asio::awaitable<void> HttpServer::AcceptLoop() {
   while (!stopping_) {
     error_code ec;

@@ -47,6 +47,7 @@ class HttpServer : public LiveObserver {
   void Stop();  // on executor()
 
   void OnFrameFinished(const FrameFinished& frame) override;
+  void OnTileAfterJobEnded(const std::string& worker) override;
 
  private:
   net::asio::awaitable<void> AcceptLoop();

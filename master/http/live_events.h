@@ -43,6 +43,9 @@ class LiveObserver {
  public:
   virtual ~LiveObserver() = default;
   virtual void OnFrameFinished(const FrameFinished& frame) = 0;
+  // A worker's result for a job that had already ended (cancelled, or finished by others'
+  // results): rendered for nothing.
+  virtual void OnTileAfterJobEnded(const std::string& worker) = 0;
 };
 
 // The master as the web interface sees it. Every function runs on `executor` (the master's

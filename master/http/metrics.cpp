@@ -67,6 +67,13 @@ std::string PrometheusText(const nlohmann::json& workers, const nlohmann::json& 
   for (const auto& [name, n] : frames.frames_by_worker())
     out << "zerocast_worker_frames_total{worker=\"" << LabelValue(name) << "\"} " << n << '\n';
 
+  Header(out, "zerocast_worker_tiles_after_job_end_total", "counter",
+         "Tile results for jobs that had already ended: cancelled (an obsolete camera) or "
+         "finished (by name).");
+  for (const auto& [name, n] : frames.tiles_after_job_ended())
+    out << "zerocast_worker_tiles_after_job_end_total{worker=\"" << LabelValue(name) << "\"} " << n
+        << '\n';
+
   Header(out, "zerocast_workers", "gauge", "Workers connected.");
   out << "zerocast_workers " << workers.value("workers", nlohmann::json::array()).size() << '\n';
   uint64_t pending_tiles = 0;

@@ -95,6 +95,12 @@ class Page:
             raise RuntimeError(f"{js}: {r['exceptionDetails']}")
         return r["result"].get("value")
 
+    def eval_async(self, js):
+        r = self.call("Runtime.evaluate", expression=js, returnByValue=True, awaitPromise=True)
+        if "exceptionDetails" in r:
+            raise RuntimeError(f"{js}: {r['exceptionDetails']}")
+        return r["result"].get("value")
+
     def wait(self, js, seconds=90):
         end = time.time() + seconds
         while time.time() < end:
@@ -203,6 +209,11 @@ def main():
                            check=True, capture_output=True)
             return png_rgb(out)
 
+        def tiles_after_job_end():
+            text = page.eval_async("fetch('/metrics').then(r => r.text())")
+            return sum(float(l.rsplit(" ", 1)[1]) for l in text.splitlines()
+                       if l.startswith("zerocast_worker_tiles_after_job_end_total{"))
+
         def check_latest_frame(name):
             seq = page.eval("zerocast.lastSeq")
             camera = page.eval(f"zerocast.sent[{seq}]")
@@ -242,6 +253,7 @@ def main():
             time.sleep(max(0, start + (i + 1) / 30 - time.time()))
         drag_seconds = time.time() - start
         coarse = page.eval("zerocast.coarseFrames") - coarse_before
+        wasted_before = tiles_after_job_end()
         page.call("Input.dispatchMouseEvent", type="mouseReleased", x=x, y=y, button="left",
                   clickCount=1)
         sent = page.eval("Object.keys(zerocast.sent).length")
@@ -252,6 +264,9 @@ def main():
                   "zerocast.frames[zerocast.frames.length - 1].seq === zerocast.lastSeq && "
                   "zerocast.frames[zerocast.frames.length - 1].refined")
         check_latest_frame("after_drag")
+        time.sleep(2.5)  # results already under way still arrive; revoked tiles are dropped
+        print(f"after the drag stopped the master counted {tiles_after_job_end() - wasted_before:.0f} "
+              "tile results for ended jobs (a coarse frame has 16 tiles)")
         hash_ = page.eval("location.hash")
         assert "azimuth=" in hash_ and "volume=head" in hash_, hash_
 

@@ -25,6 +25,8 @@ TEST(Metrics, WorkersAndQueueComeFromTheListings) {
       R"({"jobs": [{"tiles_done": 3, "tiles_total": 10}, {"tiles_done": 0, "tiles_total": 4}]})");
   FrameStats stats;
   stats.Add({1, 8, 8, 0.5, 4, {"w\"1"}});
+  stats.AddTileAfterJobEnded("w\"1");
+  stats.AddTileAfterJobEnded("w\"1");
   const std::string text = PrometheusText(workers, jobs, stats);
   EXPECT_NE(text.find("zerocast_worker_tiles_total{worker=\"w\\\"1\",address=\"127.0.0.1:5\"} 7\n"),
             std::string::npos)
@@ -33,6 +35,9 @@ TEST(Metrics, WorkersAndQueueComeFromTheListings) {
       text.find(
           "zerocast_worker_busy_seconds_total{worker=\"w\\\"1\",address=\"127.0.0.1:5\"} 1.5\n"),
       std::string::npos);
+  EXPECT_NE(text.find("zerocast_worker_tiles_after_job_end_total{worker=\"w\\\"1\"} 2\n"),
+            std::string::npos)
+      << text;
   EXPECT_NE(text.find("zerocast_queue_jobs 2\n"), std::string::npos);
   EXPECT_NE(text.find("zerocast_queue_tiles 11\n"), std::string::npos);
   EXPECT_NE(text.find("zerocast_frame_seconds_bucket{le=\"+Inf\"} 1\n"), std::string::npos);
