@@ -42,9 +42,11 @@ class LiveClient {
   }
   bool open() const { return open_; }
   const std::string& error() const { return error_; }
-  void Send(const nlohmann::json& m) {
+  void Send(const nlohmann::json& m) { SendText(m.dump()); }
+  void SendText(const std::string& text) {
     ws_.text(true);
-    ws_.write(net::asio::buffer(m.dump()));
+    net::error_code ec;
+    ws_.write(net::asio::buffer(text), ec);
   }
   struct Message {
     bool binary = false;
@@ -253,6 +255,10 @@ TEST_F(FarmLive, NonLoopbackWebInterfaceNeedsAToken) {
   EXPECT_EQ(r.status, 1) << r.out;
   EXPECT_NE(r.out.find("--http"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("loopback"), std::string::npos) << r.out;
+  const auto bad = RunCmd(std::string(ZC_MASTER_PATH) + " --volumes " + P("vols") +
+                          " --listen 127.0.0.1:0 --http 127.0.0.1:99999");
+  EXPECT_EQ(bad.status, 1) << bad.out;
+  EXPECT_NE(bad.out.find("--http"), std::string::npos) << bad.out;
 }
 
 TEST_F(FarmLive, BearerSecretAdmitsScriptsWhenTheFarmHasAToken) {
@@ -295,6 +301,31 @@ TEST_F(FarmLive, TheLiveSocketChecksTheCookieAndTheOrigin) {
     return;
   }
   ADD_FAILURE() << "no error for a bad camera";
+}
+
+TEST_F(FarmLive, BadMessagesOnTheLiveSocketAreAnsweredOrCloseIt) {
+  StartLiveMaster();
+  const std::string cookie = LogIn();
+  LiveClient page(http_port_, cookie, "http://" + Host());
+  ASSERT_TRUE(page.open());
+  const auto next_error = [&] {
+    for (int i = 0; i < 10; ++i) {
+      const auto m = page.Read();
+      if (m.json.is_null() && !m.binary) return std::string("closed");
+      if (!m.binary && m.json.value("type", "") == "error") return m.json.value("message", "");
+    }
+    return std::string("no error");
+  };
+  page.SendText("not json");
+  EXPECT_NE(next_error().find("JSON object"), std::string::npos);
+  page.SendText(R"({"type": "fly"})");
+  EXPECT_NE(next_error().find("unknown message type"), std::string::npos);
+  page.SendText(R"({"type": "camera", "camera": {"volume": "nothing-here"}})");
+  EXPECT_NE(next_error().find("unknown volume"), std::string::npos);
+  // A message over 64 KiB closes the socket; the master goes on serving.
+  page.SendText(std::string(70 * 1024, ' '));
+  EXPECT_EQ(next_error(), "closed");
+  EXPECT_EQ(Get("/api/jobs", cookie).status, 200);
 }
 
 // A camera from the page renders on the farm: its tiles stream in, the whole frame follows,
