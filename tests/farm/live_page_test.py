@@ -225,6 +225,44 @@ def main():
                   "`zerocast render`")
             assert differing == 0, name
 
+        def drag(divisor):
+            box = page.eval("(() => { const r = document.getElementById('view')"
+                            ".getBoundingClientRect(); return [r.x + r.width / 2, r.y + r.height / 2]; })()")
+            coarse_before = page.eval("zerocast.coarseFrames")
+            refined_before = page.eval("zerocast.refinedFrames")
+            sent_before = page.eval("Object.keys(zerocast.sent).length")
+            x, y = box
+            page.call("Input.dispatchMouseEvent", type="mousePressed", x=x, y=y, button="left",
+                      clickCount=1)
+            start = time.time()
+            for i in range(150):
+                x += 2
+                y += 0.5 if i < 75 else -0.5
+                page.fire("Input.dispatchMouseEvent", type="mouseMoved", x=x, y=y, button="left",
+                          buttons=1)
+                time.sleep(max(0, start + (i + 1) / 30 - time.time()))
+            drag_seconds = time.time() - start
+            coarse = page.eval("zerocast.coarseFrames") - coarse_before
+            sent = page.eval("Object.keys(zerocast.sent).length") - sent_before
+            wasted_before = tiles_after_job_end()
+            page.call("Input.dispatchMouseEvent", type="mouseReleased", x=x, y=y, button="left",
+                      clickCount=1)
+            side = 256 // divisor
+            print(f"drag, coarse {side}x{side}: {sent} cameras sent, {coarse} coarse frames drawn "
+                  f"in {drag_seconds:.2f} s ({coarse / drag_seconds:.1f} per second)")
+            assert coarse >= 1, "no coarse frame during the drag: " + page.eval(
+                "JSON.stringify([zerocast.frames.slice(-3), location.hash, zerocast.lastSeq])")
+            page.wait(f"zerocast.refinedFrames > {refined_before} && "
+                      "zerocast.frames[zerocast.frames.length - 1].seq === zerocast.lastSeq && "
+                      "zerocast.frames[zerocast.frames.length - 1].refined")
+            check_latest_frame(f"after_drag_{divisor}")
+            time.sleep(2.5)  # results already under way still arrive; revoked tiles are dropped
+            print(f"after the drag stopped the master counted "
+                  f"{tiles_after_job_end() - wasted_before:.0f} tile results for ended jobs "
+                  f"(a coarse frame has {((side + 15) // 16) ** 2} tiles)")
+            hash_ = page.eval("location.hash")
+            assert "azimuth=" in hash_ and "volume=head" in hash_, hash_
+
         # 1. The login URL with a camera in the fragment: the refined frame at once.
         page.call("Page.navigate", url=login + "#volume=head&azimuth=30&elevation=10&zoom=1.2"
                   "&tf=auto&size=256")
@@ -235,41 +273,13 @@ def main():
         check_latest_frame("fragment")
         assert page.eval("location.pathname") == "/", page.eval("location.href")
 
-        # 2. A 5-second drag at 30 moves per second: coarse frames while it moves, then the
-        # refined frame of the final camera.
-        box = page.eval("(() => { const r = document.getElementById('view')"
-                        ".getBoundingClientRect(); return [r.x + r.width / 2, r.y + r.height / 2]; })()")
-        coarse_before = page.eval("zerocast.coarseFrames")
-        refined_before = page.eval("zerocast.refinedFrames")
-        x, y = box
-        page.call("Input.dispatchMouseEvent", type="mousePressed", x=x, y=y, button="left",
-                  clickCount=1)
-        start = time.time()
-        for i in range(150):
-            x += 2
-            y += 0.5 if i < 75 else -0.5
-            page.fire("Input.dispatchMouseEvent", type="mouseMoved", x=x, y=y, button="left",
-                      buttons=1)
-            time.sleep(max(0, start + (i + 1) / 30 - time.time()))
-        drag_seconds = time.time() - start
-        coarse = page.eval("zerocast.coarseFrames") - coarse_before
-        wasted_before = tiles_after_job_end()
-        page.call("Input.dispatchMouseEvent", type="mouseReleased", x=x, y=y, button="left",
-                  clickCount=1)
-        sent = page.eval("Object.keys(zerocast.sent).length")
-        print(f"drag: {sent} cameras sent, {coarse} coarse frames drawn in {drag_seconds:.2f} s "
-              f"({coarse / drag_seconds:.1f} per second)")
-        assert coarse >= 1, "no coarse frame during the drag"
-        page.wait(f"zerocast.refinedFrames > {refined_before} && "
-                  "zerocast.frames[zerocast.frames.length - 1].seq === zerocast.lastSeq && "
-                  "zerocast.frames[zerocast.frames.length - 1].refined")
-        check_latest_frame("after_drag")
-        time.sleep(2.5)  # results already under way still arrive; revoked tiles are dropped
-        print(f"after the drag stopped the master counted {tiles_after_job_end() - wasted_before:.0f} "
-              "tile results for ended jobs (a coarse frame has 16 tiles)")
-        hash_ = page.eval("location.hash")
-        assert "azimuth=" in hash_ and "volume=head" in hash_, hash_
-
+        # 2. 5-second drags at 30 moves per second, coarse frames at a quarter and an eighth
+        # of the side: coarse frames while it moves, then the refined frame of the final camera.
+        for divisor in (4, 8):
+            page.eval(f"location.hash = location.hash.replace(/&coarse=\\d+/, '') + "
+                      f"'&coarse={divisor}'")
+            page.wait("zerocast.frames[zerocast.frames.length - 1].seq === zerocast.lastSeq")
+            drag(divisor)
         # Figures, printed (the tests check no time): the page's refined frames, camera sent to
         # last tile drawn, against `zerocast render --master` of the same cameras, same run.
         page_ms, cli_ms = [], []
