@@ -16,6 +16,8 @@ packages=(
   libpng-dev libspdlog-dev
   mricron-data python3-pydicom python3-skimage python3-pil gnuplot-nox
   slurm-wlm munge hyperfine
+  chromium  # the web interface's page in the tests (headless, over the DevTools protocol)
+  prometheus  # promtool checks /metrics in the tests (the package also ships a Prometheus service)
 )
 
 missing=()

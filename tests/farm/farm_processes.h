@@ -152,8 +152,11 @@ class FarmProcesses : public ::testing::Test {
   void WaitForWorkers(size_t n) {
     for (int i = 0; i < 200; ++i) {
       const auto r = RunCmd(std::string(ZC_CLI_PATH) + " workers --json --master " + address_);
-      if (r.status == 0 && std::count(r.out.begin(), r.out.end(), '{') >= static_cast<long>(n + 1))
-        return;
+      if (r.status == 0) {
+        const auto listing = nlohmann::json::parse(r.out, nullptr, false);
+        if (listing.is_object() && listing.contains("workers") && listing["workers"].size() >= n)
+          return;
+      }
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     ADD_FAILURE() << "workers did not join";
