@@ -37,7 +37,8 @@ std::vector<uint64_t> CellSet(const codec::CompressedVolume& volume, const Cells
   const render::CompressedSource source(volume);
   render::RenderRequest req;
   req.width = req.height = 1;
-  req.tf = farm::ResolveTransferFunction(args.tf, source, proto::SHADE_DEFAULT);
+  req.tf = farm::ResolveTransferFunction(farm::JobTransferFunction(args.tf), source,
+                                         proto::SHADE_DEFAULT);
   const render::Scene scene(source, req);
   const auto bc = volume.block_counts();
   const std::array<int64_t, 3> grid{bc[0] * 4, bc[1] * 4, bc[2] * 4};

@@ -45,6 +45,8 @@ FarmConnection::FarmConnection(const std::string& master, const std::string& tok
   } catch (const net::HandshakeRefused& e) {
     throw Error("the master at " + master + " refused the token" +
                 (std::string(e.what()).empty() ? std::string() : ": " + std::string(e.what())));
+  } catch (const net::ServerUnproven& e) {
+    throw Error("not trusting the master at " + master + ": " + e.what());
   } catch (const net::ProtocolError& e) {
     throw Error("lost the connection to the master at " + master + ": " + e.what());
   } catch (const Error& e) {

@@ -216,6 +216,8 @@ void Master::OnSubmit(Peer& client, const proto::JobSubmit& request) {
     return void(client.session->Deliver(net::ErrorEnvelope(proto::ERROR_BAD_REQUEST, e.what())));
   }
   const VolumeEntry* volume = library_.Find(request.volume());
+  // A file edited since it was hashed is hashed again, not served under its old SHA-256.
+  if (volume && library_.Changed(volume->sha256)) volume = library_.Find(request.volume());
   if (!volume)
     return void(client.session->Deliver(net::ErrorEnvelope(
         proto::ERROR_NOT_FOUND,
@@ -293,6 +295,16 @@ void Master::OnVolumeRequest(Peer& worker, const proto::VolumeRequest& request) 
                      [&worker](const proto::Envelope& e) { return worker.session->Deliver(e); });
   worker.volume_bytes_sent += served.bytes;
   if (served.sink_full) worker.session->Abort("volume request larger than the write queue");
+  if (served.changed) {
+    // Its jobs' frames would mix two files (or never finish): they fail, their clients told.
+    std::vector<uint64_t> affected;
+    for (const auto& job : jobs_.jobs())
+      if (job->volume.sha256 == request.sha256()) affected.push_back(job->id);
+    for (const uint64_t id : affected)
+      FailJob(id, proto::ERROR_UNAVAILABLE,
+              "volume " + jobs_.Find(id)->volume.name +
+                  " changed on the master's disk while the job rendered it; submit it again");
+  }
 }
 
 // Results arrive in batches; the worker is refilled once per batch.
@@ -331,11 +343,13 @@ Master::ResultEffect Master::OnTileResult(Peer& worker, const proto::TileResult&
 }
 
 void Master::OnWorkerError(Peer& worker, const proto::Error& e) {
-  std::fprintf(stderr, "zerocast-master: worker %s reports: %s\n", worker.name.c_str(),
-               e.message().c_str());
+  const std::string message = LogLimit::Clip(e.message());
+  if (const auto prefix = worker.log_limit.Admit(Clock::now()))
+    std::fprintf(stderr, "zerocast-master: %sworker %s reports: %s\n", prefix->c_str(),
+                 worker.name.c_str(), message.c_str());
   if (e.job_id() != 0)
     FailJob(e.job_id(), e.code() == proto::ERROR_UNSPECIFIED ? proto::ERROR_INTERNAL : e.code(),
-            "worker " + worker.name + ": " + e.message());
+            "worker " + worker.name + ": " + message);
 }
 
 void Master::Finish(Job& job) {

@@ -14,6 +14,7 @@
 #include "common/farm/tile_scheduler.h"
 #include "common/net/handshake.h"
 #include "common/net/session.h"
+#include "master/log_limit.h"
 #include "proto/zerocast.pb.h"
 
 namespace zc::master {
@@ -38,6 +39,7 @@ struct Peer {
   double idle_seconds = 0, send_seconds = 0, setup_seconds = 0;  // reported by the worker
   proto::PeerAddress cell_server;  // its --peers address (port 0: none)
   Clock::time_point last_heard = Clock::now(), connected = Clock::now();
+  LogLimit log_limit;  // the master's log lines this peer's messages cause
 };
 
 // The peer a handshake admitted, connecting from `address` ("ip:port"): named by its hello

@@ -1,5 +1,7 @@
 #include "master/volume_library.h"
 
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -15,6 +17,17 @@
 namespace zc::master {
 namespace fs = std::filesystem;
 
+std::optional<FileStamp> StampOf(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return std::nullopt;
+  FileStamp stamp;
+  stamp.size = static_cast<uint64_t>(st.st_size);
+  stamp.inode = static_cast<uint64_t>(st.st_ino);
+  stamp.device = static_cast<uint64_t>(st.st_dev);
+  stamp.mtime_ns = static_cast<int64_t>(st.st_mtim.tv_sec) * 1000000000 + st.st_mtim.tv_nsec;
+  return stamp;
+}
+
 VolumeLibrary::VolumeLibrary(std::string directory) : directory_(std::move(directory)) {}
 
 void VolumeLibrary::Scan() {
@@ -26,9 +39,12 @@ void VolumeLibrary::Scan() {
     v.path = e.path().string();
     v.name = e.path().filename().string();
     v.stem = e.path().stem().string();
-    v.size = e.file_size();
+    const std::optional<FileStamp> stamp = StampOf(v.path);
+    if (!stamp) continue;
+    v.stamp = *stamp;
+    v.size = stamp->size;
     const auto known = std::find_if(volumes_.begin(), volumes_.end(), [&](const VolumeEntry& x) {
-      return x.path == v.path && x.size == v.size;
+      return x.path == v.path && x.stamp == v.stamp;
     });
     try {
       if (known != volumes_.end()) {
@@ -41,6 +57,8 @@ void VolumeLibrary::Scan() {
         v.orientation_source = volume::OrientationSourceName(
             info.has_orientation ? info.orientation_source : volume::OrientationSource::kNone);
         v.sha256 = Sha256FileHex(v.path);
+        // Written to while it was hashed: the hash may be of neither version; next scan.
+        if (StampOf(v.path) != v.stamp) throw Error("it changed while it was hashed");
       }
     } catch (const Error& err) {
       std::fprintf(stderr, "zerocast-master: skipping %s: %s\n", v.path.c_str(), err.what());
@@ -70,10 +88,18 @@ VolumeLibrary::Served VolumeLibrary::Serve(
     const proto::VolumeRequest& request, uint32_t chunk_bytes,
     const std::function<bool(const proto::Envelope&)>& deliver) {
   Served served;
+  if (Changed(request.sha256())) {
+    served.changed = true;
+    deliver(net::ErrorEnvelope(proto::ERROR_NOT_FOUND,
+                               "volume " + request.sha256().substr(0, 12) +
+                                   " changed on the master's disk since it was hashed; it is "
+                                   "no longer served under that SHA-256"));
+    return served;
+  }
   const VolumeEntry* v = Find(request.sha256());
   if (!v || v->sha256 != request.sha256()) {
-    deliver(
-        net::ErrorEnvelope(proto::ERROR_NOT_FOUND, "no volume with SHA-256 " + request.sha256()));
+    deliver(net::ErrorEnvelope(proto::ERROR_NOT_FOUND,
+                               "no volume with SHA-256 " + request.sha256().substr(0, 64)));
     return served;
   }
   std::ifstream in(v->path, std::ios::binary);
@@ -107,6 +133,16 @@ VolumeLibrary::Served VolumeLibrary::Serve(
     at += n;
   }
   return served;
+}
+
+bool VolumeLibrary::Changed(const std::string& sha) {
+  const auto v = std::find_if(volumes_.begin(), volumes_.end(),
+                              [&](const VolumeEntry& x) { return x.sha256 == sha; });
+  if (v == volumes_.end() || StampOf(v->path) == v->stamp) return false;
+  std::fprintf(stderr, "zerocast-master: %s changed since it was hashed; hashing it again\n",
+               v->path.c_str());
+  Scan();
+  return true;
 }
 
 }  // namespace zc::master

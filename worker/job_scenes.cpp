@@ -18,6 +18,12 @@ JobScenes::JobScenes(VolumeCache& cache, Partitions& partitions, RenderPool& poo
       log_(std::move(log)) {}
 
 void JobScenes::OnTile(const proto::TileAssignment& a, uint64_t generation) {
+  if (!a.volume_sha256().empty() && !VolumeCache::IsVolumeId(a.volume_sha256())) {
+    report_(a.job_id(), proto::ERROR_BAD_REQUEST,
+            "tile " + std::to_string(a.tile_index()) + ": volume_sha256 '" +
+                a.volume_sha256().substr(0, 80) + "' is not a SHA-256 (64 lowercase hex digits)");
+    return;
+  }
   if (a.has_request()) requests_[a.job_id()] = a.request();
   if (a.has_plan() && !partitions_.PlanOf(a.job_id())) partitions_.OnPlan(a.plan());
   const render::TileRect rect{static_cast<int>(a.x0()), static_cast<int>(a.y0()),
@@ -94,6 +100,15 @@ void JobScenes::Release(const std::string& sha, uint64_t generation) {
   auto tiles = std::move(waiting_[sha]);
   waiting_.erase(sha);
   for (auto& t : tiles) Submit(std::move(t.job), t.tile, t.attempt, t.rect, sha, generation);
+}
+
+void JobScenes::Fail(const std::string& sha, const std::string& why) {
+  const auto tiles = std::move(waiting_[sha]);
+  waiting_.erase(sha);
+  std::set<uint64_t> jobs;
+  for (const auto& t : tiles) jobs.insert(t.job->id);
+  for (const uint64_t job : jobs)
+    report_(job, proto::ERROR_UNAVAILABLE, "cannot cache volume " + sha.substr(0, 12) + ": " + why);
 }
 
 size_t JobScenes::Revoke(const std::set<uint64_t>& attempts) {

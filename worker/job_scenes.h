@@ -30,6 +30,9 @@ class JobScenes {
   void OnTile(const proto::TileAssignment& tile, uint64_t generation);
   // The volume `sha` (or a part of it) is ready: the tiles that waited for it go on.
   void Release(const std::string& sha, uint64_t generation);
+  // The volume `sha` cannot be had: the tiles that waited for it are dropped and their jobs
+  // reported failed, with `why`.
+  void Fail(const std::string& sha, const std::string& why);
   // Drops waiting tiles of these attempts; returns how many.
   size_t Revoke(const std::set<uint64_t>& attempts);
   // The master says the job ended: its request and scene go (tiles of it still queued or

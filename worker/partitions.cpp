@@ -60,12 +60,23 @@ void Partitions::OnVolumeCached(const std::string& sha) {
   for (const auto& plan : plans) OnPlan(plan);
 }
 
+void Partitions::OnVolumeFailed(const std::string& sha, const std::string& why) {
+  const auto plans = std::move(plans_waiting_[sha]);
+  plans_waiting_.erase(sha);
+  for (const auto& plan : plans)
+    report_(plan.job_id(), proto::ERROR_UNAVAILABLE,
+            "cannot cache volume " + sha.substr(0, 12) + ": " + why);
+}
+
 std::shared_ptr<PartitionedVolume> Partitions::Prepare(const proto::PartitionPlan& plan) {
   const std::string key = PlanKey(plan);
   for (const auto& p : parts_)
     if (p->key == key) return p;
   if (decoding_.count(key)) return nullptr;
   const std::string& sha = plan.volume_sha256();
+  if (!VolumeCache::IsVolumeId(sha))
+    throw Error("partition plan: volume_sha256 '" + sha.substr(0, 80) +
+                "' is not a SHA-256 (64 lowercase hex digits)");
   auto volume = cache_.Load(sha);
   if (!volume) {
     plans_waiting_[sha].push_back(plan);

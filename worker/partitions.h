@@ -56,6 +56,8 @@ class Partitions {
   std::shared_ptr<PartitionedVolume> Prepare(const proto::PartitionPlan& plan);
   // The volume is cached: plans that waited for it go on.
   void OnVolumeCached(const std::string& sha);
+  // The volume cannot be cached: the plans that waited for it fail their jobs, with `why`.
+  void OnVolumeFailed(const std::string& sha, const std::string& why);
   void Forget(uint64_t job);
   void Clear();  // the connection is gone: its plans go
 

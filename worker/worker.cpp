@@ -38,7 +38,17 @@ Worker::Worker(WorkerOptions options)
             *e.mutable_volume_request() = r;
             Deliver(e);
           },
-          [this](const std::string& line) { Log(line); }),
+          [this](const std::string& line) { Log(line); },
+          [this](const std::string& sha, const std::string& why) {
+            partitions_.OnVolumeFailed(sha, why);
+            scenes_.Fail(sha, why);
+          },
+          [this](std::chrono::milliseconds delay, std::function<void()> then) {
+            auto timer = std::make_shared<asio::steady_timer>(io_, delay);
+            timer->async_wait([timer, then = std::move(then)](error_code ec) {
+              if (!ec) then();
+            });
+          }),
       outbox_(io_),
       pool_(options_.threads, outbox_,
             [this](uint64_t job, proto::ErrorCode code, const std::string& message) {
@@ -131,6 +141,10 @@ asio::awaitable<Worker::Connection> Worker::Serve(tcp::socket socket) {
     exit_status_ = 1;
     stopping_ = true;
     co_return Connection::kRefused;
+  } catch (const net::ServerUnproven& e) {
+    // Nothing it sent is acted on; the real master may yet come back at that address.
+    Log("not trusting " + options_.master.ToString() + ": " + e.what() + "; retrying");
+    co_return Connection::kUnreachable;
   }
   ++generation_;
   session_ = net::Session::Create(std::move(socket));

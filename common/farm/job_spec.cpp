@@ -37,6 +37,10 @@ void ValidateJob(const proto::JobSubmit& j) {
     throw Error("--tile: tile sides must be within 1..4096 pixels");
   render::ValidateRequest(UnresolvedRequest(j));
   if (j.transfer_function_json().empty()) throw Error("the job carries no transfer function");
+  if (j.transfer_function_json().rfind(kPresetPrefix, 0) != 0 &&
+      j.transfer_function_json().front() != '{')
+    throw Error(std::string("transfer_function_json: a job's transfer function is its JSON or ") +
+                kPresetPrefix + "NAME, not a file name or path");
   const uint64_t channels = j.alpha() ? 4 : 3;
   const uint64_t tile_bytes =
       uint64_t{j.tile_width()} * j.tile_height() * channels * SampleBytes(j.pixel_format());
@@ -80,11 +84,9 @@ render::TransferFunction ResolveTransferFunction(const std::string& spec,
                         {source.value_range().min, source.value_range().max, source.histogram()});
   } else if (!spec.empty() && spec.front() == '{') {
     tf = render::TransferFunction::FromJson(spec, "transfer function");
-  } else if (EndsWith(ToLower(spec), ".json")) {
-    tf = render::TransferFunction::Load(spec);
   } else {
-    tf = render::Preset(spec,
-                        {source.value_range().min, source.value_range().max, source.histogram()});
+    throw Error(std::string("transfer_function_json: a job's transfer function is its JSON or ") +
+                kPresetPrefix + "NAME, not a file name or path");
   }
   auto s = tf.shading();
   if (shade == proto::SHADE_ON) s.enabled = true;

@@ -37,8 +37,10 @@ render::RenderRequest UnresolvedRequest(const proto::JobSubmit& job);
 render::RenderRequest ToRenderRequest(const proto::JobSubmit& job,
                                       const render::VolumeSource& source);
 
-// Resolves a transfer-function spec (as JobTransferFunction makes it, or a --tf argument:
-// preset name or .json file) and the shading override into a TF.
+// Resolves a transfer-function spec as it travels (JobTransferFunction's: "preset:NAME" or the
+// JSON itself) and the shading override into a TF. Anything else — a file path above all — is
+// refused without touching the file system (a job's TF is data, never a path to open on a
+// worker); local callers turn a --tf argument into a spec with JobTransferFunction first.
 render::TransferFunction ResolveTransferFunction(const std::string& spec,
                                                  const render::VolumeSource& source,
                                                  proto::Shade shade);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cstring>
 
 #include "common/net/auth.h"
 #include "common/net/framing.h"
@@ -52,15 +53,11 @@ asio::awaitable<PeerIdentity> AcceptPeer(tcp::socket& socket, const AcceptOption
   peer.role = answer.auth_response().role();
   peer.name = answer.auth_response().name();
   // A server that asks for a hello checks the role there, against the hello's.
-  const bool ok = (options.secret.empty() ||
-                   VerifyAuthResponse(options.secret, nonce, answer.auth_response())) &&
-                  (options.expect_hello || Serves(options, peer.role));
   proto::Envelope result;
-  result.mutable_auth_result()->set_ok(ok);
-  if (!ok) {
-    result.mutable_auth_result()->set_message(options.refusal);
-    co_await Refuse(socket, result, options.refusal);
-  }
+  *result.mutable_auth_result() =
+      JudgeAuthResponse(options.secret, nonce, answer.auth_response(),
+                        options.expect_hello || Serves(options, peer.role), options.refusal);
+  if (!result.auth_result().ok()) co_await Refuse(socket, result, options.refusal);
   co_await WriteFrame(socket, result, kHandshakeMaxFrame);
   if (!options.expect_hello) co_return peer;
 
@@ -95,6 +92,15 @@ asio::awaitable<void> JoinServer(tcp::socket& socket, const JoinOptions& options
   if (result.has_error()) throw HandshakeRefused(result.error().message());
   if (!result.has_auth_result()) throw Error("it sent no authentication result");
   if (!result.auth_result().ok()) throw HandshakeRefused(result.auth_result().message());
+  // AnswerChallenge checked the challenge's nonce size.
+  Nonce server_nonce;
+  std::memcpy(server_nonce.data(), challenge.challenge().nonce().data(), server_nonce.size());
+  if (!options.secret.empty() && !VerifyServerProof(options.secret, server_nonce,
+                                                    answer.auth_response(), result.auth_result()))
+    throw ServerUnproven(
+        "it did not prove that it knows the shared secret: it is not the farm's, or its token "
+        "differs from this one, or it runs a ZeroCast older than protocol " +
+        std::to_string(kProtocolVersion));
   if (!options.hello) co_return;
 
   proto::Envelope hello;

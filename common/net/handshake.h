@@ -4,8 +4,9 @@
 //
 //   server                                  joining peer
 //   Challenge{fresh nonce}            ──▶
-//                                     ◀──   AuthResponse{HMAC(secret, nonce ‖ role ‖ name)}
-//   AuthResult{ok, why not}           ──▶
+//                                     ◀──   AuthResponse{HMAC(secret, nonce ‖ role ‖ name),
+//                                                        a fresh nonce of the peer's}
+//   AuthResult{ok, why not, proof}    ──▶   (the proof answers the peer's nonce: common/net/auth.h)
 //                                     ◀──   Hello{protocol version, role, name, ...}  (master)
 //
 //   PeerIdentity peer = co_await AcceptPeer(socket, {secret, {ROLE_WORKER, ROLE_CLIENT}});
@@ -31,6 +32,13 @@ inline constexpr uint32_t kHandshakeMaxFrame = 64 * 1024;
 
 // The other side said no; what() is its reason, in words a user can act on.
 class HandshakeRefused : public Error {
+ public:
+  using Error::Error;
+};
+
+// The server accepted us but could not prove that it knows the secret: it is not the one we
+// meant to join (or not of this release). what() says so; nothing it says may be obeyed.
+class ServerUnproven : public Error {
  public:
   using Error::Error;
 };
@@ -62,7 +70,8 @@ struct JoinOptions {
 // connection throws ProtocolError. Bound its time from outside (close the socket).
 asio::awaitable<PeerIdentity> AcceptPeer(tcp::socket& socket, const AcceptOptions& options);
 
-// Joining side. Throws HandshakeRefused with the server's reason, ProtocolError for a broken
+// Joining side. Throws HandshakeRefused with the server's reason, ServerUnproven when the
+// joining side has a secret and the server did not prove it, ProtocolError for a broken
 // connection and zc::Error for a server that does not speak the protocol.
 asio::awaitable<void> JoinServer(tcp::socket& socket, const JoinOptions& options);
 

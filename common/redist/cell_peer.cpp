@@ -69,28 +69,38 @@ bool Receive(int fd, uint32_t max_frame, proto::Envelope& e) {
 }
 
 // Runs the farm's handshake (net::AcceptPeer or JoinServer, in `steps`) on the connected fd
-// through an asio socket, then hands the fd back in blocking mode: a request then costs one
-// blocking system call per frame and side where the reactor costs three. The fd stays the
-// caller's, open, unless the handshake timed out: then it is closed and `fd` set to -1.
-void Handshake(int& fd, const std::function<net::asio::awaitable<void>(net::tcp::socket&)>& steps,
+// through an asio socket, then leaves the fd in blocking mode: a request then costs one
+// blocking system call per frame and side where the reactor costs three. The asio socket holds
+// a duplicate of the fd, so a timeout (which closes it) never closes the caller's fd: that stays
+// the caller's, open, whatever happens (a closed fd's number could be reused at once).
+void Handshake(int fd, const std::function<net::asio::awaitable<void>(net::tcp::socket&)>& steps,
                std::chrono::milliseconds timeout) {
   net::asio::io_context io;
   net::tcp::socket socket(io);
   sockaddr_storage local{};
   socklen_t length = sizeof local;
   ::getsockname(fd, reinterpret_cast<sockaddr*>(&local), &length);
-  socket.assign(local.ss_family == AF_INET6 ? net::tcp::v6() : net::tcp::v4(), fd);
+  const int copy = ::fcntl(fd, F_DUPFD_CLOEXEC, 0);
+  if (copy < 0) throw Error("cannot use the connection: " + Errno());
   try {
-    net::RunBlocking(io, steps(socket), timeout, timeout.count() > 0 ? &socket : nullptr);
+    socket.assign(local.ss_family == AF_INET6 ? net::tcp::v6() : net::tcp::v4(), copy);
   } catch (...) {
-    if (socket.is_open())
-      socket.release();
-    else
-      fd = -1;
+    ::close(copy);
     throw;
   }
-  socket.release();
+  net::RunBlocking(io, steps(socket), timeout, timeout.count() > 0 ? &socket : nullptr);
+  net::error_code ignored;
+  socket.close(ignored);
   ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
+}
+
+// A blocking read or write waiting longer than `timeout` fails (ReadExact: "timed out").
+void SetTimeouts(int fd, std::chrono::milliseconds timeout) {
+  timeval tv{};
+  tv.tv_sec = static_cast<time_t>(timeout.count() / 1000);
+  tv.tv_usec = static_cast<suseconds_t>((timeout.count() % 1000) * 1000);
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  ::setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof tv);
 }
 
 bool IsLoopback(const sockaddr* a) {
@@ -121,7 +131,9 @@ struct AddrInfo {
 
 // ---- server ----
 
-CellServer::CellServer(const net::HostPort& listen, std::string token) : token_(std::move(token)) {
+CellServer::CellServer(const net::HostPort& listen, std::string token, CellServerLimits limits)
+    : token_(std::move(token)), limits_(limits) {
+  ZC_CHECK(limits_.max_connections > 0);
   AddrInfo ai(listen, true);
   std::string why = "no usable address";
   for (addrinfo* a = ai.list; a; a = a->ai_next) {
@@ -164,15 +176,13 @@ void CellServer::Stop() {
     for (int fd : connections_) ::shutdown(fd, SHUT_RDWR);
   }
   published_.notify_all();
+  slot_freed_.notify_all();
   ::shutdown(listen_fd_, SHUT_RDWR);
   if (acceptor_.joinable()) acceptor_.join();
   ::close(listen_fd_);
-  std::vector<std::thread> threads;
-  {
-    std::lock_guard lock(mutex_);
-    threads.swap(threads_);
-  }
-  for (auto& t : threads) t.join();
+  // The connection threads are detached: each ends (its fd shut down) and leaves the list.
+  std::unique_lock lock(mutex_);
+  slot_freed_.wait(lock, [&] { return connections_.empty(); });
 }
 
 void CellServer::Publish(const std::string& sha, std::shared_ptr<const OwnedCells> cells) {
@@ -193,22 +203,43 @@ uint64_t CellServer::cells_served() const {
   return cells_served_;
 }
 
+size_t CellServer::connections() const {
+  std::lock_guard lock(mutex_);
+  return connections_.size();
+}
+
 void CellServer::AcceptLoop() {
   while (true) {
+    {
+      // At the limit, new peers wait in the backlog until a connection ends (or times out).
+      std::unique_lock lock(mutex_);
+      slot_freed_.wait(lock,
+                       [&] { return stopping_ || connections_.size() < limits_.max_connections; });
+      if (stopping_) return;
+    }
     const int fd = ::accept4(listen_fd_, nullptr, nullptr, SOCK_CLOEXEC);
-    std::lock_guard lock(mutex_);
+    std::unique_lock lock(mutex_);
     if (stopping_) {
       if (fd >= 0) ::close(fd);
       return;
     }
     if (fd < 0) {
-      if (errno == EINTR || errno == ECONNABORTED || errno == EMFILE || errno == ENFILE) continue;
+      if (errno == EINTR || errno == ECONNABORTED) continue;
+      if (errno == EMFILE || errno == ENFILE) {  // out of descriptors: wait, do not spin
+        slot_freed_.wait_for(lock, std::chrono::milliseconds(100));
+        continue;
+      }
       return;
     }
     const int one = 1;
     ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
     connections_.push_back(fd);
-    threads_.emplace_back([this, fd] { Serve(fd); });
+    try {
+      std::thread([this, fd] { Serve(fd); }).detach();
+    } catch (const std::system_error&) {  // no thread to be had: this peer is turned away
+      std::erase(connections_, fd);
+      ::close(fd);
+    }
   }
 }
 
@@ -262,7 +293,9 @@ void CellServer::Serve(int fd) {
         [&accept](net::tcp::socket& socket) -> net::asio::awaitable<void> {
           co_await net::AcceptPeer(socket, accept);
         },
-        std::chrono::milliseconds(0));
+        limits_.handshake_timeout);
+    // A peer silent between requests, or not reading a reply, for this long is dropped.
+    SetTimeouts(fd, limits_.idle_timeout);
     proto::Envelope request;
     while (Receive(fd, net::kDefaultMaxFrame, request)) {
       const proto::Envelope reply = Answer(request);
@@ -272,11 +305,12 @@ void CellServer::Serve(int fd) {
       cells_served_ += static_cast<uint64_t>(request.cell_request().cells_size());
     }
   } catch (const std::exception&) {
-    // A broken or refused peer connection ends that connection only.
+    // A broken, refused or timed-out peer connection ends that connection only.
   }
   std::lock_guard lock(mutex_);  // Stop() shuts the fds in this list down: not a reused one
   std::erase(connections_, fd);
   ::close(fd);
+  slot_freed_.notify_all();
 }
 
 // ---- client ----
@@ -299,11 +333,7 @@ CellClient::CellClient(const net::HostPort& server, const std::string& token,
   if (fd_ < 0) throw Error("cannot reach the peer at " + server.ToString() + ": " + why);
   const int one = 1;
   ::setsockopt(fd_, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
-  timeval tv{};
-  tv.tv_sec = static_cast<time_t>(timeout.count() / 1000);
-  tv.tv_usec = static_cast<suseconds_t>((timeout.count() % 1000) * 1000);
-  ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-  ::setsockopt(fd_, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof tv);
+  SetTimeouts(fd_, timeout);
   net::JoinOptions join;
   join.secret = token;
   join.role = proto::ROLE_PEER;
@@ -336,9 +366,20 @@ size_t CellClient::Fetch(const std::string& sha, Part part, std::span<const uint
     r->set_index(part.index);
     r->set_count(part.count);
     r->mutable_cells()->Add(keys.begin(), keys.end());
-    Send(fd_, request);
+    try {
+      Send(fd_, request);
+    } catch (const Error& e) {
+      throw CellConnectionClosed(e.what());
+    }
     proto::Envelope reply;
-    if (!Receive(fd_, net::kDefaultMaxFrame, reply)) throw Error("the connection closed");
+    bool received = false;
+    try {
+      received = Receive(fd_, net::kDefaultMaxFrame, reply);
+    } catch (const Error& e) {
+      if (errno == ECONNRESET || errno == EPIPE) throw CellConnectionClosed(e.what());
+      throw;
+    }
+    if (!received) throw CellConnectionClosed("the connection closed");
     if (reply.has_error()) throw Error(reply.error().message());
     if (!reply.has_cell_reply()) throw Error("expected a cell reply");
     const std::string& data = reply.cell_reply().data();
@@ -346,6 +387,9 @@ size_t CellClient::Fetch(const std::string& sha, Part part, std::span<const uint
     for (size_t i = 0; i < keys.size(); ++i)
       UnpackCell(data, at, out + i * static_cast<size_t>(values_per_cell), values_per_cell);
     return data.size();
+  } catch (const CellConnectionClosed& e) {
+    throw CellConnectionClosed("fetching cells from the peer at " + server_.ToString() + ": " +
+                               e.what());
   } catch (const Error& e) {
     throw Error("fetching cells from the peer at " + server_.ToString() + ": " + e.what());
   }

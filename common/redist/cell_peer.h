@@ -10,7 +10,10 @@
 // Both ends use blocking sockets: a render thread that lacks a cell can do nothing else until
 // it arrives, which is exactly the cost the baseline has. The handshake is the farm's own
 // coroutine, run on the connection before it turns blocking (net::RunBlocking). The server runs
-// one thread per connection (a farm has few peers: workers × render threads).
+// one thread per connection (a farm has few peers: workers × render threads), at most
+// CellServerLimits::max_connections of them (further connections wait in the listen backlog
+// until one ends), and every connection has a deadline: the handshake one, then an idle one
+// between requests, so a silent or stalled peer gives its thread back.
 #pragma once
 
 #include <chrono>
@@ -27,15 +30,22 @@
 
 #include "common/net/address.h"
 #include "common/redist/partition.h"
+#include "common/util/check.h"
 #include "proto/zerocast.pb.h"
 
 namespace zc::redist {
+
+struct CellServerLimits {
+  size_t max_connections = 256;  // connections served at once, one thread each
+  std::chrono::milliseconds handshake_timeout{10000};  // to prove the secret
+  std::chrono::milliseconds idle_timeout{60000};       // between requests, and for a reply's send
+};
 
 class CellServer {
  public:
   // Binds and starts accepting. An empty token accepts any peer: only allowed on a loopback
   // address (as the master does). Throws zc::Error naming the address.
-  CellServer(const net::HostPort& listen, std::string token);
+  CellServer(const net::HostPort& listen, std::string token, CellServerLimits limits = {});
   ~CellServer();  // Stop()
   CellServer(const CellServer&) = delete;
   CellServer& operator=(const CellServer&) = delete;
@@ -47,6 +57,7 @@ class CellServer {
   // How long a request for a part not (yet) published waits before it is refused.
   void set_publish_wait(std::chrono::milliseconds wait) { publish_wait_ = wait; }
   uint64_t cells_served() const;
+  size_t connections() const;  // being served now
   void Stop();
 
  private:
@@ -58,22 +69,30 @@ class CellServer {
 
   net::HostPort address_;
   std::string token_;
+  CellServerLimits limits_;
   int listen_fd_ = -1;
   std::thread acceptor_;
   mutable std::mutex mutex_;
   std::condition_variable published_;
+  std::condition_variable slot_freed_;  // a connection ended (its thread is about to return)
   std::map<Key, std::shared_ptr<const OwnedCells>> parts_;
-  std::vector<int> connections_;  // open fds, shut down by Stop()
-  std::vector<std::thread> threads_;
+  std::vector<int> connections_;  // open fds, one detached thread each; shut down by Stop()
   std::chrono::milliseconds publish_wait_{60000};
   uint64_t cells_served_ = 0;
   bool stopping_ = false;
 };
 
+// The server had closed the connection (e.g. as idle) before it answered: a fresh connection
+// may succeed where this one failed.
+class CellConnectionClosed : public Error {
+ public:
+  using Error::Error;
+};
+
 class CellClient {
  public:
-  // Connects and authenticates; throws zc::Error naming the peer on failure. A reply slower
-  // than `timeout` fails the fetch.
+  // Connects and authenticates (both ways); throws zc::Error naming the peer on failure. A reply
+  // slower than `timeout` fails the fetch.
   CellClient(const net::HostPort& server, const std::string& token, const std::string& name,
              std::chrono::milliseconds timeout = std::chrono::milliseconds(90000));
   ~CellClient();
@@ -81,7 +100,8 @@ class CellClient {
   CellClient& operator=(const CellClient&) = delete;
 
   // Fetches cells (key = block · 64 + cell) of part `part` into out[i · values_per_cell ...].
-  // Returns the reply's size in bytes. Throws zc::Error naming the peer.
+  // Returns the reply's size in bytes. Throws zc::Error naming the peer (CellConnectionClosed
+  // when the connection had been closed or reset before the reply began).
   size_t Fetch(const std::string& sha, Part part, std::span<const uint64_t> keys,
                int values_per_cell, float* out);
 

@@ -86,9 +86,22 @@ const float* PartitionedThread::Cell(int64_t block, int cell) {
   const auto t0 = std::chrono::steady_clock::now();
   try {
     auto& client = clients_[owner];
-    if (!client) client = std::make_unique<CellClient>(plan.peers[owner], plan.token, plan.name);
     const Part part{owner, plan.part.count};
-    fetched_.bytes += client->Fetch(plan.sha256, part, {&key, 1}, values_per_cell_, out);
+    bool fetched = false;
+    if (client) {
+      // A connection kept from an earlier fetch may have been closed by the owner as idle:
+      // one fresh connection is tried before the fetch counts as failed.
+      try {
+        fetched_.bytes += client->Fetch(plan.sha256, part, {&key, 1}, values_per_cell_, out);
+        fetched = true;
+      } catch (const CellConnectionClosed&) {
+        client.reset();
+      }
+    }
+    if (!fetched) {
+      client = std::make_unique<CellClient>(plan.peers[owner], plan.token, plan.name);
+      fetched_.bytes += client->Fetch(plan.sha256, part, {&key, 1}, values_per_cell_, out);
+    }
   } catch (const Error& e) {
     clients_[owner].reset();
     if (owner < plan.names.size() && !plan.names[owner].empty())

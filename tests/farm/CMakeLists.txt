@@ -1,7 +1,9 @@
 # The farm's processes on loopback, one file per part they exercise (fixture: farm_processes.h).
 zc_add_test_suite(zc_farm_tests frames_test.cpp dispatch_test.cpp jobs_test.cpp
-  connections_test.cpp worker_cache_test.cpp redistribute_test.cpp)
-target_link_libraries(zc_farm_tests PRIVATE zc::codec zc::image OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json)
+  connections_test.cpp worker_cache_test.cpp redistribute_test.cpp trust_test.cpp
+  cell_port_test.cpp)
+target_link_libraries(zc_farm_tests PRIVATE zc::codec zc::image zc::net zc::redist OpenImageIO::OpenImageIO
+  nlohmann_json::nlohmann_json)
 target_compile_definitions(zc_farm_tests PRIVATE
   ZC_CLI_PATH="$<TARGET_FILE:zerocast>"
   ZC_MASTER_PATH="$<TARGET_FILE:zerocast-master>"

@@ -8,6 +8,7 @@
 #include <limits>
 #include <vector>
 
+#include "common/render/volume_source.h"
 #include "common/util/check.h"
 #include "common/util/quantize.h"
 
@@ -27,6 +28,41 @@ proto::JobSubmit ValidJob() {
   j.set_tile_width(8);
   j.set_tile_height(8);
   return j;
+}
+
+// Issue 23, item 9: a transfer function travels as data. A job naming a file (which a worker
+// used to open, its error telling whether the file exists) is refused at submission, and a
+// worker refuses it too, with the same words whether the file exists or not.
+TEST(JobSpec, ATransferFunctionIsDataNeverAPath) {
+  proto::JobSubmit j = ValidJob();
+  const zc::volume::Volume tiny = [] {
+    zc::volume::Volume v;
+    v.dims = {4, 4, 4};
+    v.type = zc::volume::VoxelType::kU8;
+    v.data.assign(v.ByteSize(), 1);
+    return v;
+  }();
+  const render::DenseSource source(tiny);
+  std::string first_error;
+  for (const std::string& spec :
+       {std::string("/etc/passwd.json"), std::string("/no/such/file.json"), std::string("auto")}) {
+    j.set_transfer_function_json(spec);
+    try {
+      farm::ValidateJob(j);
+      ADD_FAILURE() << spec << " was accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("transfer_function_json"), std::string::npos);
+    }
+    try {
+      farm::ResolveTransferFunction(spec, source, proto::SHADE_DEFAULT);
+      ADD_FAILURE() << spec << " was resolved";
+    } catch (const Error& e) {
+      if (first_error.empty()) first_error = e.what();
+      EXPECT_EQ(e.what(), first_error);
+    }
+  }
+  j.set_transfer_function_json(R"({"points": [[0, 0, 0, 0, 0], [255, 1, 1, 1, 1]]})");
+  EXPECT_NO_THROW(farm::ValidateJob(j));
 }
 
 TEST(JobSpec, PixelFormatsAreKnownOrRefused) {

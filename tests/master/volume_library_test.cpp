@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -103,6 +104,51 @@ TEST(VolumeLibrary, ARequestItCannotServeGetsOneErrorAndAFullSinkStopsIt) {
   EXPECT_TRUE(served.sink_full);
   EXPECT_EQ(served.bytes, 3u * 1024);
   EXPECT_EQ(taken, 4);
+}
+
+// Issue 23, item 7: a served file edited in place after it was hashed (same path and inode, new
+// contents) is noticed at the next request for it: hashed again, its old SHA-256 refused with
+// a message, the new one served.
+TEST(VolumeLibrary, AFileChangedSinceItWasHashedIsHashedAgainNotServedUnderItsOldHash) {
+  ScratchDir dir;
+  const std::string path = test::WritePhantomZcv(dir.File("v.zcv"));
+  const std::string other = test::WritePhantomZcv(dir.File("other.tmp"), {40, 36, 32}, 0.07, 99);
+  VolumeLibrary library(dir.path().string());
+  library.Scan();
+  const std::string old_sha = Sha256FileHex(path);
+  const auto inode = StampOf(path)->inode;
+  {
+    std::ifstream in(other, std::ios::binary);
+    std::ofstream out(path, std::ios::binary | std::ios::in | std::ios::out);  // in place
+    out << in.rdbuf();
+  }
+  std::filesystem::resize_file(path, std::filesystem::file_size(other));
+  ASSERT_EQ(StampOf(path)->inode, inode);
+  const std::string new_sha = Sha256FileHex(path);
+  ASSERT_NE(new_sha, old_sha);
+  std::vector<proto::Envelope> sent;
+  const auto keep = [&](const proto::Envelope& e) {
+    sent.push_back(e);
+    return true;
+  };
+  proto::VolumeRequest request;
+  request.set_sha256(old_sha);
+  const auto served = library.Serve(request, 1 << 20, keep);
+  EXPECT_TRUE(served.changed);
+  EXPECT_EQ(served.bytes, 0u);
+  ASSERT_EQ(sent.size(), 1u);
+  EXPECT_NE(sent[0].error().message().find("changed on the master's disk"), std::string::npos)
+      << sent[0].error().message();
+  ASSERT_NE(library.Find("v"), nullptr);
+  EXPECT_EQ(library.Find("v")->sha256, new_sha);
+  EXPECT_FALSE(library.Changed(new_sha));
+  sent.clear();
+  EXPECT_FALSE(library.Serve(request, 1 << 20, keep).changed);  // simply unknown now
+  ASSERT_EQ(sent.size(), 1u);
+  EXPECT_NE(sent[0].error().message().find("no volume with SHA-256"), std::string::npos);
+  request.set_sha256(new_sha);
+  sent.clear();
+  EXPECT_EQ(library.Serve(request, 1 << 20, keep).bytes, StampOf(path)->size);
 }
 
 }  // namespace

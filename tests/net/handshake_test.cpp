@@ -2,10 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <exception>
 #include <optional>
 #include <string>
 
+#include "common/net/auth.h"
 #include "common/net/framing.h"
 #include "common/net/session.h"
 #include "tests/support/net_test_util.h"
@@ -102,8 +104,51 @@ TEST_F(Handshake, AWrongSecretIsRefusedOnBothSidesWithTheReason) {
 }
 
 TEST_F(Handshake, WithoutASecretAnyPeerIsAdmitted) {
-  EXPECT_EQ(Shake(Master(""), Worker("anything")), "");
+  EXPECT_EQ(Shake(Master(""), Worker("")), "");
   EXPECT_TRUE(peer_);
+}
+
+// Mutual authentication: the server's proof answers the peer's own nonce.
+TEST_F(Handshake, AServerThatKnowsTheSecretProvesIt) {
+  Serve(Master("s3cret"));
+  const proto::Envelope challenge = RunTask(io_, ReadFrame(joiner()));
+  proto::Envelope answer;
+  *answer.mutable_auth_response() =
+      AnswerChallenge("s3cret", challenge.challenge(), proto::ROLE_WORKER, "w1");
+  RunTask(io_, WriteFrame(joiner(), answer));
+  const proto::Envelope result = RunTask(io_, ReadFrame(joiner()));
+  HangUp();
+  ASSERT_TRUE(result.auth_result().ok());
+  Nonce server_nonce;
+  std::memcpy(server_nonce.data(), challenge.challenge().nonce().data(), server_nonce.size());
+  EXPECT_TRUE(
+      VerifyServerProof("s3cret", server_nonce, answer.auth_response(), result.auth_result()));
+  // The proof is bound to this connection and this peer, and to the secret.
+  EXPECT_FALSE(
+      VerifyServerProof("guess", server_nonce, answer.auth_response(), result.auth_result()));
+  proto::AuthResponse renamed = answer.auth_response();
+  renamed.set_name("w2");
+  EXPECT_FALSE(VerifyServerProof("s3cret", server_nonce, renamed, result.auth_result()));
+  proto::AuthResponse other_nonce = answer.auth_response();
+  const Nonce fresh = MakeNonce();
+  other_nonce.set_nonce(fresh.data(), fresh.size());
+  EXPECT_FALSE(VerifyServerProof("s3cret", server_nonce, other_nonce, result.auth_result()));
+}
+
+// A fake server that does not know the secret admits anyone and can prove nothing: a peer
+// that has a secret hangs up on it, saying why.
+TEST_F(Handshake, APeerWithASecretDoesNotTrustAServerThatCannotProveIt) {
+  const std::string join_error = Shake(Master(""), Worker("s3cret"));
+  EXPECT_NE(join_error.find("did not prove that it knows the shared secret"), std::string::npos)
+      << join_error;
+  // Nor one that answers with a proof made up without the secret.
+  proto::AuthResult forged;
+  forged.set_ok(true);
+  forged.set_proof(std::string(kAuthDigestBytes, 'x'));
+  const Nonce nonce = MakeNonce();
+  const proto::AuthResponse sent =
+      AnswerChallenge("s3cret", MakeChallenge(nonce), proto::ROLE_WORKER, "w1");
+  EXPECT_FALSE(VerifyServerProof("s3cret", nonce, sent, forged));
 }
 
 TEST_F(Handshake, ARoleTheServerDoesNotServeIsRefusedAtTheHello) {

@@ -3,7 +3,16 @@
 // rendered from the compressed volume itself.
 #include <gtest/gtest.h>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
 #include <cstring>
+#include <functional>
+#include <thread>
 
 #include "common/codec/encoder.h"
 #include "common/codec/zcv_file.h"
@@ -189,6 +198,91 @@ TEST(CellPeer, StopEndsConnectionsAndLaterFetchesFailClearly) {
     FAIL() << "a stopped server answered";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("peer at 127.0.0.1"), std::string::npos) << e.what();
+  }
+}
+
+// A raw TCP connection to a cell server: what a silent or hostile peer holds.
+int ConnectRaw(const net::HostPort& server) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(server.port);
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
+    ::close(fd);
+    return -1;
+  }
+  timeval tv{5, 0};  // bounds the test's own reads
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  return fd;
+}
+
+// Reads until the server closes the connection; false if it stays open for 5 s.
+bool ClosedByServer(int fd) {
+  char buffer[4096];
+  while (true) {
+    const ssize_t n = ::recv(fd, buffer, sizeof buffer, 0);
+    if (n == 0 || (n < 0 && errno == ECONNRESET)) return true;
+    if (n < 0) return false;  // timed out: still open
+  }
+}
+
+bool WaitFor(const std::function<bool()>& done, std::chrono::milliseconds limit) {
+  const auto deadline = std::chrono::steady_clock::now() + limit;
+  while (!done() && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  return done();
+}
+
+// Issue 23, item 2: a peer that connects and says nothing (or stops after authenticating) holds
+// its connection only until the server's deadline, and the server keeps serving meanwhile.
+TEST(CellPeer, SilentConnectionsAreClosedAtTheirDeadline) {
+  const auto file = Compressed(1.0);
+  CellServerLimits limits;
+  limits.handshake_timeout = std::chrono::milliseconds(300);
+  limits.idle_timeout = std::chrono::milliseconds(600);
+  CellServer server({"127.0.0.1", 0}, "right", limits);
+  server.Publish("v", std::make_shared<OwnedCells>(file->volume(), Part{0, 1}, 1));
+  const int silent = ConnectRaw(server.address());
+  ASSERT_GE(silent, 0);
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_TRUE(ClosedByServer(silent));  // the challenge arrives, then the close
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(4));
+  ::close(silent);
+
+  CellClient idle(server.address(), "right", "w");
+  const uint64_t key = 3;
+  std::vector<float> out(64);
+  EXPECT_GT(idle.Fetch("v", {0, 1}, {&key, 1}, 64, out.data()), 0u);
+  EXPECT_TRUE(WaitFor([&] { return server.connections() == 0; }, std::chrono::seconds(4)));
+  // The idle connection was closed by the server: the next fetch on it says so, in the way
+  // a renderer takes for "connect again".
+  EXPECT_THROW(idle.Fetch("v", {0, 1}, {&key, 1}, 64, out.data()), CellConnectionClosed);
+  CellClient fresh(server.address(), "right", "w");
+  EXPECT_GT(fresh.Fetch("v", {0, 1}, {&key, 1}, 64, out.data()), 0u);
+}
+
+// At most max_connections are served at once; the rest wait in the backlog for a slot, and are
+// served when one frees (here, when the silent ones time out).
+TEST(CellPeer, ConnectionsBeyondTheLimitWaitForASlot) {
+  const auto file = Compressed(1.0);
+  CellServerLimits limits;
+  limits.max_connections = 2;
+  limits.handshake_timeout = std::chrono::milliseconds(500);
+  CellServer server({"127.0.0.1", 0}, "", limits);
+  server.Publish("v", std::make_shared<OwnedCells>(file->volume(), Part{0, 1}, 1));
+  std::vector<int> silent;
+  for (int i = 0; i < 4; ++i) silent.push_back(ConnectRaw(server.address()));
+  EXPECT_TRUE(WaitFor([&] { return server.connections() == 2; }, std::chrono::seconds(2)));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_LE(server.connections(), 2u);
+  CellClient client(server.address(), "", "w");  // waits behind the silent ones
+  const uint64_t key = 5;
+  std::vector<float> out(64);
+  EXPECT_GT(client.Fetch("v", {0, 1}, {&key, 1}, 64, out.data()), 0u);
+  for (const int fd : silent) {
+    EXPECT_TRUE(ClosedByServer(fd));
+    ::close(fd);
   }
 }
 

@@ -2,9 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <deque>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -37,7 +39,20 @@ class VolumeCacheTest : public ::testing::Test {
     return VolumeCache(
         cache_.path().string(), limit, window,
         [this](const proto::VolumeRequest& r) { requests_.push_back(r); },
-        [this](const std::string& line) { log_ += line + "\n"; });
+        [this](const std::string& line) { log_ += line + "\n"; },
+        [this](const std::string& sha, const std::string& why) {
+          failures_.push_back(sha + ": " + why);
+        },
+        [this](std::chrono::milliseconds delay, std::function<void()> then) {
+          delays_.push_back(delay.count());
+          scheduled_.push_back(std::move(then));
+        });
+  }
+  // Runs the retries the cache scheduled (their time has come).
+  void RunScheduled() {
+    auto due = std::move(scheduled_);
+    scheduled_.clear();
+    for (auto& f : due) f();
   }
 
   // Answers requests until the cache says a volume is complete (or nothing is asked).
@@ -62,6 +77,9 @@ class VolumeCacheTest : public ::testing::Test {
   master::VolumeLibrary library_;
   std::deque<proto::VolumeRequest> requests_;
   std::string log_;
+  std::vector<std::string> failures_;
+  std::vector<long> delays_;
+  std::vector<std::function<void()>> scheduled_;
 };
 
 TEST_F(VolumeCacheTest, AFetchGoesWindowByWindowAndTheVerifiedFileOpens) {
@@ -106,17 +124,79 @@ TEST_F(VolumeCacheTest, AFetchedFileThatDoesNotMatchItsHashIsFetchedAgain) {
   int restarts = 0;
   bool damaged = false;
   // One bit flipped on the way: the whole file fails its hash and is asked for again from its
-  // first byte; the second time it arrives intact.
-  EXPECT_TRUE(Answer(cache, [&](proto::VolumeChunk& chunk) {
+  // first byte, after a backoff; the second time it arrives intact.
+  auto damage = [&](proto::VolumeChunk& chunk) {
     if (chunk.offset() == 0) ++restarts;
     if (!damaged && chunk.offset() == 2048) {
       (*chunk.mutable_data())[10] ^= 1;
       damaged = true;
     }
-  }));
+  };
+  EXPECT_FALSE(Answer(cache, damage));
+  EXPECT_TRUE(requests_.empty());  // waits for its backoff
+  ASSERT_EQ(delays_, std::vector<long>{500});
+  RunScheduled();
+  EXPECT_TRUE(Answer(cache, damage));
   EXPECT_EQ(restarts, 2);
-  EXPECT_NE(log_.find("does not match its SHA-256; fetching again"), std::string::npos) << log_;
+  EXPECT_NE(log_.find("does not match its SHA-256; fetching it again"), std::string::npos) << log_;
   EXPECT_NE(cache.Load(sha), nullptr);
+}
+
+// Issue 23, item 7: a master whose file keeps changing (every fetch fails its hash) costs a
+// bounded number of fetches, further and further apart, then the volume fails with a message;
+// tiles that arrive meanwhile start no new fetch.
+TEST_F(VolumeCacheTest, RefetchesBackOffAndGiveUpWithAMessage) {
+  const std::string sha = Serve("v.zcv");
+  VolumeCache cache = MakeCache();
+  cache.Prepare();
+  cache.Fetch(sha);
+  int fetches = 0;
+  for (int round = 0; round < 10 && (!requests_.empty() || !scheduled_.empty()); ++round) {
+    ++fetches;
+    EXPECT_FALSE(Answer(cache, [](proto::VolumeChunk& chunk) {
+      if (chunk.offset() == 0) (*chunk.mutable_data())[100] ^= 1;
+    }));
+    RunScheduled();
+  }
+  EXPECT_EQ(fetches, VolumeCache::kMaxFetchAttempts);
+  EXPECT_EQ(delays_, (std::vector<long>{500, 1000}));
+  ASSERT_EQ(failures_.size(), 1u);
+  EXPECT_NE(failures_[0].find("does not match its SHA-256 (3 fetches in a row); giving up"),
+            std::string::npos)
+      << failures_[0];
+  cache.Fetch(sha);  // another tile of the failed job
+  EXPECT_TRUE(requests_.empty());
+  EXPECT_EQ(failures_.size(), 2u);
+}
+
+// A full disk: the write fails, the fetch stops, the volume fails naming the file and the
+// error, and its partial file is gone (/dev/full fails every write with ENOSPC).
+TEST_F(VolumeCacheTest, AWriteThatFailsFailsTheVolumeInsteadOfFetchingAgain) {
+  const std::string sha = Serve("v.zcv");
+  VolumeCache cache = MakeCache();
+  cache.Prepare();
+  fs::create_symlink("/dev/full", cache.PathOf(sha) + ".part");
+  cache.Prepare();  // a .part that is not a file is left alone, not a crash
+  cache.Fetch(sha);
+  EXPECT_FALSE(Answer(cache));
+  EXPECT_TRUE(requests_.empty());
+  EXPECT_TRUE(scheduled_.empty());
+  ASSERT_EQ(failures_.size(), 1u);
+  EXPECT_NE(failures_[0].find("cannot write the cache file"), std::string::npos) << failures_[0];
+  EXPECT_NE(failures_[0].find("No space left on device"), std::string::npos) << failures_[0];
+  EXPECT_FALSE(fs::exists(fs::symlink_status(cache.PathOf(sha) + ".part")));
+  EXPECT_FALSE(cache.Has(sha));
+}
+
+// Issue 23, item 4: a name from the wire is a SHA-256 or nothing.
+TEST_F(VolumeCacheTest, OnlyASha256NamesACachedVolume) {
+  VolumeCache cache = MakeCache();
+  EXPECT_TRUE(VolumeCache::IsVolumeId(std::string(64, 'a')));
+  for (const std::string& bad :
+       {std::string("../victim"), std::string(64, 'A'), std::string(63, 'a'), std::string(65, 'a'),
+        std::string(62, 'a') + "/.", std::string(), std::string(63, 'a') + '\0'})
+    EXPECT_FALSE(VolumeCache::IsVolumeId(bad)) << bad;
+  EXPECT_THROW(cache.PathOf("../victim"), Error);
 }
 
 TEST_F(VolumeCacheTest, AChunkOutOfStepRestartsTheFetchCleanly) {
@@ -131,6 +211,8 @@ TEST_F(VolumeCacheTest, AChunkOutOfStepRestartsTheFetchCleanly) {
   stray.set_data("x");
   stray.set_total_size(100000);
   EXPECT_FALSE(cache.OnChunk(stray));
+  EXPECT_TRUE(requests_.empty());  // after its backoff
+  RunScheduled();
   ASSERT_EQ(requests_.size(), 1u);
   EXPECT_EQ(requests_.front().offset(), 0u);
   EXPECT_TRUE(Answer(cache));
@@ -183,11 +265,12 @@ TEST_F(VolumeCacheTest, TheLeastRecentlyUsedVolumeGoesFirstButNeverTheOneJustFet
 TEST_F(VolumeCacheTest, PreparingRemovesWhatACrashLeft) {
   VolumeCache cache = MakeCache();
   cache.Prepare();
-  { std::ofstream(cache.PathOf("dead") + ".part"); }
-  { std::ofstream(cache.PathOf("half") + ".part") << "some bytes"; }
+  const std::string dead(64, 'd'), half(64, 'a');
+  { std::ofstream(cache.PathOf(dead) + ".part"); }
+  { std::ofstream(cache.PathOf(half) + ".part") << "some bytes"; }
   cache.Prepare();
-  EXPECT_FALSE(fs::exists(cache.PathOf("dead") + ".part"));
-  EXPECT_TRUE(fs::exists(cache.PathOf("half") + ".part"));  // resumable
+  EXPECT_FALSE(fs::exists(cache.PathOf(dead) + ".part"));
+  EXPECT_TRUE(fs::exists(cache.PathOf(half) + ".part"));  // resumable
 }
 
 }  // namespace
