@@ -9,3 +9,7 @@ target_link_libraries(zerocast-bench PRIVATE zc::render zc::codec zc::volume zc:
 find_package(benchmark REQUIRED)
 add_executable(zerocast-microbench micro_codec.cpp)
 target_link_libraries(zerocast-microbench PRIVATE zc::codec benchmark::benchmark zc::warnings)
+
+# Opening a cached volume on a worker: private copy against mapping (docs/farm.md).
+add_executable(zerocast-cache-load-bench cache_load_bench.cpp)
+target_link_libraries(zerocast-cache-load-bench PRIVATE zc::worker benchmark::benchmark zc::warnings)
