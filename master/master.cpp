@@ -230,6 +230,8 @@ Job* Master::Enqueue(Peer* client, const proto::JobSubmit& request, proto::Envel
     return nullptr;
   }
   const VolumeEntry* volume = library_.Find(request.volume());
+  // A file edited since it was hashed is hashed again, not served under its old SHA-256.
+  if (volume && library_.Changed(volume->sha256)) volume = library_.Find(request.volume());
   if (!volume) {
     *refusal =
         net::ErrorEnvelope(proto::ERROR_NOT_FOUND, "unknown volume '" + request.volume() +
@@ -345,6 +347,16 @@ void Master::OnVolumeRequest(Peer& worker, const proto::VolumeRequest& request) 
                      [&worker](const proto::Envelope& e) { return worker.session->Deliver(e); });
   worker.volume_bytes_sent += served.bytes;
   if (served.sink_full) worker.session->Abort("volume request larger than the write queue");
+  if (served.changed) {
+    // Its jobs' frames would mix two files (or never finish): they fail, their clients told.
+    std::vector<uint64_t> affected;
+    for (const auto& job : jobs_.jobs())
+      if (job->volume.sha256 == request.sha256()) affected.push_back(job->id);
+    for (const uint64_t id : affected)
+      FailJob(id, proto::ERROR_UNAVAILABLE,
+              "volume " + jobs_.Find(id)->volume.name +
+                  " changed on the master's disk while the job rendered it; submit it again");
+  }
 }
 
 // Results arrive in batches; the worker is refilled once per batch.
@@ -390,10 +402,12 @@ Master::ResultEffect Master::OnTileResult(Peer& worker, const proto::TileResult&
 }
 
 void Master::OnWorkerError(Peer& worker, const proto::Error& e) {
-  log::Warn("worker {} reports: {}", worker.name, e.message());
+  const std::string message = LogLimit::Clip(e.message());
+  if (const auto prefix = worker.log_limit.Admit(Clock::now()))
+    log::Warn("{}worker {} reports: {}", *prefix, worker.name, message);
   if (e.job_id() != 0)
     FailJob(e.job_id(), e.code() == proto::ERROR_UNSPECIFIED ? proto::ERROR_INTERNAL : e.code(),
-            "worker " + worker.name + ": " + e.message());
+            "worker " + worker.name + ": " + message);
 }
 
 void Master::Finish(Job& job) {

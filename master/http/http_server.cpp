@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "common/util/check.h"
+#include "common/util/log.h"
 #include "master/http/live_socket.h"
 #include "master/http/on_executor.h"
 #include "master/http/page.h"
@@ -212,8 +213,7 @@ asio::awaitable<HttpReply> HttpServer::Respond(const std::string& target, const 
   const std::string token = QueryParameter(target, "token");
   if (path == "/" && !token.empty()) {
     if (auto session = gate_.Redeem(token)) {
-      std::fprintf(stderr, "zerocast-master: web login used; the next one: %s\n",
-                   LoginUrl().c_str());
+      log::Info("web login used; the next one: {}", LoginUrl());
       co_return HttpReply{bhttp::status::see_other, "text/plain; charset=utf-8", "logged in\n", "/",
                           *session};
     }
