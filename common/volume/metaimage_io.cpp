@@ -389,14 +389,11 @@ Volume ReadMetaImage(const std::string& path, int64_t volume_index) {
   Volume v;
   v.source = path;
   const MetaLayout l = ReadMetaGrid(h, where, v);
-  const size_t voxel_bytes = SampleBytes(l.sample) * static_cast<size_t>(v.channels);
-  CheckDims(v.dims, voxel_bytes, path);
-  const uint64_t bytes = static_cast<uint64_t>(v.VoxelCount()) * voxel_bytes;
-  const uint64_t skip_volumes =
-      PickVolume(v, volume_index, l.volumes, bytes, where, "its fourth DimSize");
+  const VolumeSlot slot =
+      LocateVolume(v, SampleBytes(l.sample), volume_index, l.volumes, where, "its fourth DimSize");
   const std::array<double, 3> spacing = ReadElementSpacing(h, l.ndims, where);
   const bool big_endian = Flag(h, {"elementbyteordermsb", "binarydatabyteordermsb"}, where);
-  std::vector<uint8_t> data = ReadMetaVoxels(h, l, path, where, bytes, skip_volumes);
+  std::vector<uint8_t> data = ReadMetaVoxels(h, l, path, where, slot.bytes, slot.offset);
   StoreSamples(std::move(data), l.sample, big_endian, v);
   v.spacing = spacing;
   ReadMetaOrientation(h, spacing, where, v);

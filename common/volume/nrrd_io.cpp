@@ -420,14 +420,12 @@ Volume ReadNrrd(const std::string& path, int64_t volume_index) {
   Volume v;
   v.source = path;
   const NrrdLayout l = ReadNrrdGrid(h, where, v);
-  const size_t voxel_bytes = SampleBytes(l.sample) * static_cast<size_t>(v.channels);
-  CheckDims(v.dims, voxel_bytes, path);
-  const uint64_t bytes = static_cast<uint64_t>(v.VoxelCount()) * voxel_bytes;
-  const uint64_t skip_volumes =
-      PickVolume(v, volume_index, l.volumes, bytes, where, "its fourth axis");
+  const VolumeSlot slot =
+      LocateVolume(v, SampleBytes(l.sample), volume_index, l.volumes, where, "its fourth axis");
   ReadNrrdGeometry(h, l, where, v);
   const bool big_endian = NrrdBigEndian(h, where);
-  std::vector<uint8_t> data = ReadNrrdVoxels(h, l, path, where, bytes, skip_volumes, volume_index);
+  std::vector<uint8_t> data =
+      ReadNrrdVoxels(h, l, path, where, slot.bytes, slot.offset, volume_index);
   StoreSamples(std::move(data), l.sample, big_endian, v);
   ReadNrrdRescale(h, where, v);
   CheckFinite(v);

@@ -77,6 +77,16 @@ uint64_t PickVolume(Volume& v, int64_t index, int64_t volumes, uint64_t volume_b
   return static_cast<uint64_t>(index) * volume_bytes;
 }
 
+VolumeSlot LocateVolume(Volume& v, size_t sample_bytes, int64_t index, int64_t volumes,
+                        const std::string& where, const std::string& axis) {
+  const size_t voxel_bytes = sample_bytes * static_cast<size_t>(v.channels);
+  CheckDims(v.dims, voxel_bytes, v.source);
+  VolumeSlot slot;
+  slot.bytes = static_cast<uint64_t>(v.VoxelCount()) * voxel_bytes;
+  slot.offset = PickVolume(v, index, volumes, slot.bytes, where, axis);
+  return slot;
+}
+
 void CheckDims(const std::array<int64_t, 3>& dims, size_t bytes_per_voxel,
                const std::string& source) {
   const std::string shown = FormatDims(dims);

@@ -88,6 +88,15 @@ void SetOrientation(Volume& v, const Affine& m, OrientationSource source);
 uint64_t PickVolume(Volume& v, int64_t index, int64_t volumes, uint64_t volume_bytes,
                     const std::string& where, const std::string& axis);
 
+// Where one volume of v's grid lies in a file's data: its byte size (v.dims × `sample_bytes` ×
+// v.channels, checked by CheckDims naming v.source) and the offset of volume `index` of
+// `volumes` from the first (PickVolume, with `where` and `axis`).
+struct VolumeSlot {
+  uint64_t bytes = 0, offset = 0;
+};
+VolumeSlot LocateVolume(Volume& v, size_t sample_bytes, int64_t index, int64_t volumes,
+                        const std::string& where, const std::string& axis);
+
 // Throws zc::Error naming `source` when dims are non-positive or the byte size of
 // dims × bytes_per_voxel overflows 2^62 (or size_t).
 void CheckDims(const std::array<int64_t, 3>& dims, size_t bytes_per_voxel,
