@@ -79,7 +79,10 @@ TransferFunction TransferFunction::FromJson(const std::string& text, const std::
   ShadingParams shading;
   std::vector<ControlPoint> points;
   bool have_points = false;
-  for (const auto& [key, val] : j.items()) {
+  for (const auto& item : j.items()) {
+    // Named, not a structured binding: clang before 16 cannot capture a binding in a lambda.
+    const std::string& key = item.key();
+    const json& val = item.value();
     auto number = [&](double* out) {
       if (!val.is_number())
         throw Error(source + ": \"" + key + "\" must be a number, got " + JsonTypeName(val));
