@@ -1,6 +1,7 @@
 // Transfer-function JSON (common/render/transfer_function.h): parse; a function that parses
 // must write JSON that parses back to the same points and shading, and must bake and evaluate
 // over any finite range without a fault.
+#include <cfloat>
 #include <cmath>
 #include <cstdlib>
 #include <string>
@@ -38,7 +39,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     for (double c : tf.Evaluate(v))
       if (!(c >= 0 && c <= 1)) std::abort();
   }
-  if (std::isfinite(hi - lo)) {
+  // Tables are baked over a volume's data range, which the readers and the .zcv loader keep
+  // within float's (|x| <= FLT_MAX): the same precondition here.
+  if (std::fabs(lo) <= FLT_MAX && std::fabs(hi) <= FLT_MAX) {
     const zc::render::BakedTransferFunction baked(tf, lo, hi, 0.5, 64);
     for (float v : {float(lo), float(hi), 0.0f, NAN, INFINITY, -INFINITY}) {
       const zc::render::Rgba c = baked.Lookup(v);

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <atomic>
 #include <bit>
+#include <cfloat>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -70,6 +71,11 @@ void DescribeOriginal(const Volume& vol, const SampleSource& source, VolumeInfo*
   const int32_t slo = channels == 3 ? luma_lo : lo[0], shi = channels == 3 ? luma_hi : hi[0];
   info->data_min = std::min(slo * a + b, shi * a + b);
   info->data_max = std::max(slo * a + b, shi * a + b);
+  // The renderer's tables take the range in float (BakedTransferFunction).
+  if (!(std::fabs(info->data_min) <= FLT_MAX && std::fabs(info->data_max) <= FLT_MAX))
+    throw Error("'" + vol.source + "': data values " + std::to_string(info->data_min) + " .. " +
+                std::to_string(info->data_max) +
+                " (stored values × rescale slope + intercept) are beyond float's range");
   const double width = info->data_max - info->data_min;
   for (int64_t i = 0, n = vol.VoxelCount(); i < n; ++i) {
     double d;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cfloat>
 #include <cmath>
 #include <cstring>
 
@@ -137,6 +138,8 @@ VolumeInfo ReadHeaderFields(ByteReader& r, const std::string& name) {
   info.data_min = r.F64();
   info.data_max = r.F64();
   if (info.data_min > info.data_max) bad("value range min > max");
+  if (!(std::fabs(info.data_min) <= FLT_MAX && std::fabs(info.data_max) <= FLT_MAX))
+    bad("value range beyond float's");  // the renderer's tables take it in float
   const uint8_t orientation_source = r.U8();
   for (auto& v : info.orientation) v = r.F64();
   if (orientation_source != 0) {

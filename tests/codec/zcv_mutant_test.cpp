@@ -79,6 +79,22 @@ Outcome LoadAndDecode(std::vector<uint8_t> bytes) {
   return Outcome::kDecoded;
 }
 
+// The encoder refuses what the loader would: stored values whose rescaled range is beyond float.
+TEST(ZcvMutants, EncoderRefusesDataRangesBeyondFloat) {
+  auto v = test::Phantom({20, 18, 17}, volume::VoxelType::kU16, 4000);
+  v.rescale_slope = 1e36;
+  EXPECT_THAT(
+      [&] {
+        try {
+          Encode(v);
+        } catch (const Error& e) {
+          return std::string(e.what());
+        }
+        return std::string();
+      }(),
+      HasSubstr("beyond float's range"));
+}
+
 TEST(ZcvMutants, ResealingAnUntouchedFileChangesNothing) {
   const auto bytes = SampleFile(true, 0.1);
   auto resealed = bytes;
@@ -102,6 +118,11 @@ TEST(ZcvMutants, ForgedNumbersAreRefusedNamingTheField) {
   PutF64(bad, kDataMinAt, hi);
   PutF64(bad, kDataMaxAt, lo);
   EXPECT_THAT(LoadError(bad), HasSubstr("value range min > max"));
+  // Found by fuzz_transfer_function: a data range beyond float aborted on the renderer's
+  // table check (BakedTransferFunction) when such a file was rendered.
+  bad = bytes;
+  PutF64(bad, kDataMinAt, -1e300);
+  EXPECT_THAT(LoadError(bad), HasSubstr("value range beyond float's"));
   bad = bytes;
   bad[kDimsAt + 8] = 0;  // dims[1] = 0
   EXPECT_THAT(LoadError(bad), HasSubstr("dimension 0 out of range"));
