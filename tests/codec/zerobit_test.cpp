@@ -401,7 +401,9 @@ TEST(Positions, RanksRoundTripInTheFewestBits) {
     ASSERT_LT(rank, kBinomial(56, n));
     ASSERT_LE(64 - std::countl_zero(rank), RankBits(56, n));
     ASSERT_EQ(SetOfRank(rank, 56, n), mask) << "n " << n;
-    const uint64_t any = SetOfRank(rng() >> (64 - RankBits(56, n) - (n > 0)), 56, n);
+    const uint64_t draw = rng();
+    const int shift = 64 - RankBits(56, n) - (n > 0);  // 64 for n = 0: shifting by it is UB
+    const uint64_t any = SetOfRank(shift < 64 ? draw >> shift : 0, 56, n);
     ASSERT_EQ(std::popcount(any), n);
     ASSERT_EQ(any >> 56, 0u);
   }
