@@ -6,7 +6,7 @@
 #   bench/fuzz.sh [-j JOBS] [-r RUNS] [-w WORK] FUZZ_BUILD SECONDS [TARGET...]
 # SECONDS per target; -r stops a target after RUNS executions if that comes first; -j runs
 # JOBS targets at a time; -w keeps the grown corpora and artifacts in WORK (default: a
-# temporary directory, removed at the end). TARGETs are names without fuzz_ (default: all).
+# temporary directory, removed at the end). TARGETs are names without fuzz_ (default: every one built in FUZZ_BUILD).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 jobs=1 runs=0 work=""
@@ -28,8 +28,12 @@ shift 2
 [[ $runs =~ ^[0-9]+$ ]] || { echo "fuzz.sh: -r RUNS must be a whole number, got '$runs'" >&2; exit 2; }
 [[ $jobs =~ ^[0-9]+$ && $jobs -gt 0 ]] || { echo "fuzz.sh: -j JOBS must be a positive integer, got '$jobs'" >&2; exit 2; }
 targets=("$@")
-if [ ${#targets[@]} -eq 0 ]; then
-  for d in "$here"/fuzz/corpus/*/; do targets+=("$(basename "$d")"); done
+if [ ${#targets[@]} -eq 0 ]; then  # every target with a seed corpus that this build has
+  for d in "$here"/fuzz/corpus/*/; do
+    t=$(basename "$d")
+    [ -x "$build/fuzz/fuzz_$t" ] && targets+=("$t")
+  done
+  [ ${#targets[@]} -gt 0 ] || { echo "fuzz.sh: no fuzz_* targets built in $build" >&2; exit 2; }
 fi
 for t in "${targets[@]}"; do
   [ -x "$build/fuzz/fuzz_$t" ] || { echo "fuzz.sh: no $build/fuzz/fuzz_$t (configure with -DZC_FUZZ=ON and build it)" >&2; exit 2; }

@@ -8,6 +8,7 @@ build=${1:-build}
 
 packages=(
   cmake g++ make pkg-config
+  clang libclang-rt-14-dev libomp-14-dev
   libboost-dev libboost-system-dev libprotobuf-dev protobuf-compiler
   libopenimageio-dev openimageio-tools
   libgtest-dev libgmock-dev libbenchmark-dev
