@@ -1,6 +1,7 @@
 // zerocast-bench render / sweep: renderer speed ratios in one run, and the accuracy/speed trade
 // (target ratio × step → volume PSNR and face ratio, shaded and unshaded image PSNR and
 // foreground SSIM, and time).
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -52,39 +53,114 @@ render::Frame RenderOnce(const render::VolumeSource& src, const render::RenderRe
   return render::RenderFrame(scene, o);
 }
 
-}  // namespace
+// The measurements of `zerocast-bench render`, each a pair of frames (a = the thing measured,
+// b = its baseline) timed interleaved, written into one JSON object.
+class RenderBench {
+ public:
+  RenderBench(const RenderBenchArgs& a, const volume::Volume& vol, const codec::ZcvFile& file)
+      : a_(a), file_(file), dense_(vol), compressed_(file.volume()) {
+    out_["volume"] = a.input;
+    out_["dims"] = {vol.dims[0], vol.dims[1], vol.dims[2]};
+    out_["target"] = a.target;
+    out_["predictor"] = a.predict ? "lifting" : "none";
+    out_["compressed_bytes"] = file.file_size();
+    out_["threads"] = a.threads;
+    req_.width = a.width;
+    req_.height = a.height;
+    req_.step = a.step;
+    req_.camera = {a.azimuth, a.elevation, 1, 0};
+    req_.tf = ResolveTf(a.tf, compressed_, a.shade);
+    req_.cell_cache_bytes = a.cell_cache_mib << 20;
+    out_["cell_cache_mib"] = a.cell_cache_mib;
+    out_["width"] = a.width;
+    out_["height"] = a.height;
+    out_["step"] = a.step;
+  }
 
-int RunRenderBench(const RenderBenchArgs& a) {
-  const volume::Volume vol = volume::ReadVolume(a.input, a.raw);
-  const auto file = EncodeInMemory(vol, a.target, a.predict);
-  const render::DenseSource dense(vol);
-  const render::CompressedSource compressed(file->volume());
-  nlohmann::json out;
-  out["volume"] = a.input;
-  out["dims"] = {vol.dims[0], vol.dims[1], vol.dims[2]};
-  out["target"] = a.target;
-  out["predictor"] = a.predict ? "lifting" : "none";
-  out["compressed_bytes"] = file->file_size();
-  out["threads"] = a.threads;
-  render::RenderRequest req;
-  req.width = a.width;
-  req.height = a.height;
-  req.step = a.step;
-  req.camera = {a.azimuth, a.elevation, 1, 0};
-  req.tf = ResolveTf(a.tf, compressed, a.shade);
-  req.cell_cache_bytes = a.cell_cache_mib << 20;
-  out["cell_cache_mib"] = a.cell_cache_mib;
-  out["width"] = a.width;
-  out["height"] = a.height;
-  out["step"] = a.step;
+  // Fresh frames (new scene, new caches) of the compressed and the uncompressed volume; the
+  // lossy volume's samples differ (its noise and coarser coded ranges make more cells
+  // visible), so the ratio per sample is the source's own cost.
+  void Fresh() {
+    auto [fc, fd] =
+        Pair("compressed_vs_uncompressed", compressed_, req_, a_.threads, dense_, req_, a_.threads);
+    fresh_samples_ = {fc.counters.samples, fd.counters.samples};
+    auto& j = out_["compressed_vs_uncompressed"];
+    j["identical_pixels"] = fc.pixels == fd.pixels;
+    PerSample(j, j["seconds_a"], j["seconds_b"], fc.counters.samples, fd.counters.samples);
+    j["image_psnr_db"] = image::ImagePsnr(fc.pixels, fd.pixels);
+  }
 
-  auto pair = [&](const char* name, const render::VolumeSource& sa, const render::RenderRequest& ra,
-                  int ta, const render::VolumeSource& sb, const render::RenderRequest& rb, int tb) {
+  // Steady state, as on a farm worker: decoded-cell caches kept from frame to frame.
+  void Warm() {
+    std::vector<std::unique_ptr<render::RenderThread>> warm_c, warm_d;
+    RenderOnce(compressed_, req_, a_.threads, a_.tile, &warm_c);
+    RenderOnce(dense_, req_, a_.threads, a_.tile, &warm_d);
+    render::Frame last;
+    const auto [t_c, t_d] = CompareInterleaved(
+        [&] { last = RenderOnce(compressed_, req_, a_.threads, a_.tile, &warm_c); },
+        [&] { RenderOnce(dense_, req_, a_.threads, a_.tile, &warm_d); }, a_.repeats);
+    auto& j = out_["compressed_vs_uncompressed_warm"];
+    j = {{"seconds_a", t_c}, {"seconds_b", t_d}, {"ratio", t_c / t_d}};
+    j["cells_decoded_a"] = last.counters.cells_decoded;  // the last warm frame's
+    PerSample(j, t_c, t_d, fresh_samples_[0], fresh_samples_[1]);
+    std::fprintf(stderr, "%-34s %8.3f s vs %8.3f s  ratio %.3f\n",
+                 "compressed_vs_uncompressed_warm", t_c, t_d, t_c / t_d);
+  }
+
+  // A worker's next frame of the same transfer function: caches kept and the scene (baked TF,
+  // visibility) built once, so only the rendering is timed (as VTK's Render() after its first
+  // frame). The scene's own cost is reported beside it. Against the uncompressed volume, and
+  // against the lossy volume itself decoded and held uncompressed (the same voxel values, so
+  // what remains is the source's own cost, with the extra samples its coded cell ranges do
+  // not skip).
+  void SceneReused() {
+    SceneReusedAgainst("compressed_vs_uncompressed_scene_reused", dense_);
+    const volume::Volume decoded = codec::DecodeToVolume(file_.volume());
+    const render::DenseSource decoded_source(decoded);
+    SceneReusedAgainst("compressed_vs_decoded_scene_reused", decoded_source);
+  }
+
+  // What skipping, early termination and a second thread each save.
+  void Switches() {
+    auto no_skip = req_;
+    no_skip.skipping = false;
+    Pair("skipping_on_vs_off", compressed_, req_, a_.threads, compressed_, no_skip, a_.threads);
+    auto no_ert = req_;
+    no_ert.ert = 1.0;
+    Pair("ert_on_vs_off", compressed_, req_, a_.threads, compressed_, no_ert, a_.threads);
+    Pair("two_threads_vs_one", compressed_, req_, 2, compressed_, req_, 1);
+  }
+
+  // Cells decoded against the cells holding a visible sample (the work a scene needs).
+  void Cells() {
+    auto tracked = req_;
+    tracked.track_visible_cells = true;
+    const render::Frame ft = RenderOnce(compressed_, tracked, a_.threads, a_.tile);
+    out_["cells_decoded"] = ft.counters.cells_decoded;
+    out_["cells_with_visible_samples"] = ft.cells_with_visible_samples;
+    out_["cells_decoded_per_visible_cell"] =
+        static_cast<double>(ft.counters.cells_decoded) /
+        static_cast<double>(std::max<uint64_t>(1, ft.cells_with_visible_samples));
+    out_["samples"] = ft.counters.samples;
+    out_["samples_skipped"] = ft.counters.samples_skipped;
+    std::fprintf(stderr, "cells decoded %llu for %llu cells holding a visible sample: %.3f x\n",
+                 static_cast<unsigned long long>(ft.counters.cells_decoded),
+                 static_cast<unsigned long long>(ft.cells_with_visible_samples),
+                 out_["cells_decoded_per_visible_cell"].get<double>());
+  }
+
+  const nlohmann::json& json() const { return out_; }
+
+ private:
+  std::pair<render::Frame, render::Frame> Pair(const char* name, const render::VolumeSource& sa,
+                                               const render::RenderRequest& ra, int ta,
+                                               const render::VolumeSource& sb,
+                                               const render::RenderRequest& rb, int tb) {
     render::Frame fa, fb;
     const auto [t_a, t_b] =
-        CompareInterleaved([&] { fa = RenderOnce(sa, ra, ta, a.tile); },
-                           [&] { fb = RenderOnce(sb, rb, tb, a.tile); }, a.repeats);
-    out[name] = {
+        CompareInterleaved([&] { fa = RenderOnce(sa, ra, ta, a_.tile); },
+                           [&] { fb = RenderOnce(sb, rb, tb, a_.tile); }, a_.repeats);
+    out_[name] = {
         {"seconds_a", t_a},
         {"seconds_b", t_b},
         {"ratio", t_a / t_b},
@@ -95,104 +171,68 @@ int RunRenderBench(const RenderBenchArgs& a) {
         {"ns_per_sample_b",
          t_b * tb / static_cast<double>(std::max<uint64_t>(1, fb.counters.samples)) * 1e9}};
     std::fprintf(stderr, "%-34s %8.3f s vs %8.3f s  ratio %.3f\n", name, t_a, t_b, t_a / t_b);
-    return std::pair{fa, fb};
-  };
-  // a = the thing measured, b = its baseline.
-  auto [fc, fd] =
-      pair("compressed_vs_uncompressed", compressed, req, a.threads, dense, req, a.threads);
-  out["compressed_vs_uncompressed"]["identical_pixels"] = fc.pixels == fd.pixels;
-  // The lossy volume's samples differ (its noise and coarser coded ranges make more cells
-  // visible): per sample, the ratio is the source's own cost.
-  const auto per_sample = [&](nlohmann::json& j, double t_c, double t_d, uint64_t samples_c,
-                              uint64_t samples_d) {
+    return {std::move(fa), std::move(fb)};
+  }
+
+  void PerSample(nlohmann::json& j, double t_c, double t_d, uint64_t samples_c,
+                 uint64_t samples_d) const {
     const double c = static_cast<double>(std::max<uint64_t>(1, samples_c)),
                  d = static_cast<double>(std::max<uint64_t>(1, samples_d));
     j["samples_a"] = samples_c;
     j["samples_b"] = samples_d;
-    j["ns_per_sample_a"] = t_c * a.threads / c * 1e9;
-    j["ns_per_sample_b"] = t_d * a.threads / d * 1e9;
+    j["ns_per_sample_a"] = t_c * a_.threads / c * 1e9;
+    j["ns_per_sample_b"] = t_d * a_.threads / d * 1e9;
     j["ratio_per_sample"] = (t_c / c) / (t_d / d);
-  };
-  per_sample(out["compressed_vs_uncompressed"], out["compressed_vs_uncompressed"]["seconds_a"],
-             out["compressed_vs_uncompressed"]["seconds_b"], fc.counters.samples,
-             fd.counters.samples);
-  out["compressed_vs_uncompressed"]["image_psnr_db"] = image::ImagePsnr(fc.pixels, fd.pixels);
-  {
-    // Steady state, as on a farm worker: decoded-cell caches kept from frame to frame.
-    std::vector<std::unique_ptr<render::RenderThread>> warm_c, warm_d;
-    RenderOnce(compressed, req, a.threads, a.tile, &warm_c);
-    RenderOnce(dense, req, a.threads, a.tile, &warm_d);
-    render::Frame last;
-    const auto [t_c, t_d] =
-        CompareInterleaved([&] { last = RenderOnce(compressed, req, a.threads, a.tile, &warm_c); },
-                           [&] { RenderOnce(dense, req, a.threads, a.tile, &warm_d); }, a.repeats);
-    auto& j = out["compressed_vs_uncompressed_warm"];
-    j = {{"seconds_a", t_c}, {"seconds_b", t_d}, {"ratio", t_c / t_d}};
-    j["cells_decoded_a"] = last.counters.cells_decoded;  // the last warm frame's
-    per_sample(j, t_c, t_d, fc.counters.samples, fd.counters.samples);
-    std::fprintf(stderr, "%-34s %8.3f s vs %8.3f s  ratio %.3f\n",
-                 "compressed_vs_uncompressed_warm", t_c, t_d, t_c / t_d);
   }
-  // A worker's next frame of the same transfer function: caches kept and the scene (baked TF,
-  // visibility) built once, so only the rendering is timed (as VTK's Render() after its first
-  // frame). The scene's own cost is reported beside it.
-  const auto scene_reused = [&](const char* name, const render::VolumeSource& base) {
-    double scene_c = 0, scene_d = 0;
+
+  void SceneReusedAgainst(const char* name, const render::VolumeSource& base) {
     std::unique_ptr<render::Scene> sc, sd;
-    scene_c = MedianSeconds(3, [&] { sc = std::make_unique<render::Scene>(compressed, req); });
-    scene_d = MedianSeconds(3, [&] { sd = std::make_unique<render::Scene>(base, req); });
+    const double scene_c =
+        MedianSeconds(3, [&] { sc = std::make_unique<render::Scene>(compressed_, req_); });
+    const double scene_d =
+        MedianSeconds(3, [&] { sd = std::make_unique<render::Scene>(base, req_); });
     std::vector<std::unique_ptr<render::RenderThread>> warm_c, warm_d;
     const auto frame = [&](const render::Scene& scene, auto* warm) {
       render::FrameOptions o;
-      o.threads = a.threads;
-      o.tile_width = o.tile_height = a.tile;
+      o.threads = a_.threads;
+      o.tile_width = o.tile_height = a_.tile;
       o.thread_state = warm;
       return render::RenderFrame(scene, o);
     };
     const render::Frame first_c = frame(*sc, &warm_c), first_d = frame(*sd, &warm_d);
     render::Frame last;
     const auto [t_c, t_d] = CompareInterleaved([&] { last = frame(*sc, &warm_c); },
-                                               [&] { frame(*sd, &warm_d); }, a.repeats);
-    auto& j = out[name];
+                                               [&] { frame(*sd, &warm_d); }, a_.repeats);
+    auto& j = out_[name];
     j = {{"seconds_a", t_c},           {"seconds_b", t_d},
          {"ratio", t_c / t_d},         {"scene_seconds_a", scene_c},
          {"scene_seconds_b", scene_d}, {"cells_decoded_a", last.counters.cells_decoded}};
-    per_sample(j, t_c, t_d, first_c.counters.samples, first_d.counters.samples);
+    PerSample(j, t_c, t_d, first_c.counters.samples, first_d.counters.samples);
     std::fprintf(stderr, "%-34s %8.3f s vs %8.3f s  ratio %.3f (scene %.3f s / %.3f s)\n", name,
                  t_c, t_d, t_c / t_d, scene_c, scene_d);
-  };
-  scene_reused("compressed_vs_uncompressed_scene_reused", dense);
-  {
-    // The same against the lossy volume itself, decoded and held uncompressed: the same voxel
-    // values, so what remains is the source's own cost, with the extra samples its coded cell
-    // ranges (coarser than the exact ones of an uncompressed volume) do not skip.
-    const volume::Volume decoded = codec::DecodeToVolume(file->volume());
-    const render::DenseSource decoded_source(decoded);
-    scene_reused("compressed_vs_decoded_scene_reused", decoded_source);
   }
-  auto no_skip = req;
-  no_skip.skipping = false;
-  pair("skipping_on_vs_off", compressed, req, a.threads, compressed, no_skip, a.threads);
-  auto no_ert = req;
-  no_ert.ert = 1.0;
-  pair("ert_on_vs_off", compressed, req, a.threads, compressed, no_ert, a.threads);
-  pair("two_threads_vs_one", compressed, req, 2, compressed, req, 1);
 
-  auto tracked = req;
-  tracked.track_visible_cells = true;
-  const render::Frame ft = RenderOnce(compressed, tracked, a.threads, a.tile);
-  out["cells_decoded"] = ft.counters.cells_decoded;
-  out["cells_with_visible_samples"] = ft.cells_with_visible_samples;
-  out["cells_decoded_per_visible_cell"] =
-      static_cast<double>(ft.counters.cells_decoded) /
-      static_cast<double>(std::max<uint64_t>(1, ft.cells_with_visible_samples));
-  out["samples"] = ft.counters.samples;
-  out["samples_skipped"] = ft.counters.samples_skipped;
-  std::fprintf(stderr, "cells decoded %llu for %llu cells holding a visible sample: %.3f x\n",
-               static_cast<unsigned long long>(ft.counters.cells_decoded),
-               static_cast<unsigned long long>(ft.cells_with_visible_samples),
-               out["cells_decoded_per_visible_cell"].get<double>());
-  if (a.json) std::printf("%s\n", out.dump(2).c_str());
+  const RenderBenchArgs& a_;
+  const codec::ZcvFile& file_;
+  const render::DenseSource dense_;
+  const render::CompressedSource compressed_;
+  render::RenderRequest req_;
+  nlohmann::json out_;
+  std::array<uint64_t, 2> fresh_samples_{};
+};
+
+}  // namespace
+
+int RunRenderBench(const RenderBenchArgs& a) {
+  const volume::Volume vol = volume::ReadVolume(a.input, a.raw);
+  const auto file = EncodeInMemory(vol, a.target, a.predict);
+  RenderBench bench(a, vol, *file);
+  bench.Fresh();
+  bench.Warm();
+  bench.SceneReused();
+  bench.Switches();
+  bench.Cells();
+  if (a.json) std::printf("%s\n", bench.json().dump(2).c_str());
   return 0;
 }
 
