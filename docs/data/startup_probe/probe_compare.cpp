@@ -15,7 +15,8 @@ double OldProbe() {
   v.dims = {32, 32, 32};
   v.type = volume::VoxelType::kU8;
   v.data.resize(v.ByteSize());
-  for (int64_t i = 0; i < v.VoxelCount(); ++i) v.data[static_cast<size_t>(i)] = static_cast<uint8_t>((i * 37) % 251);
+  for (int64_t i = 0; i < v.VoxelCount(); ++i)
+    v.data[static_cast<size_t>(i)] = static_cast<uint8_t>((i * 37) % 251);
   const render::DenseSource source(v);
   render::RenderRequest req;
   req.width = req.height = 64;
@@ -32,7 +33,12 @@ double OldProbe() {
 int main(int argc, char** argv) {
   const bool old_first = argc > 1;
   double o = 0, n = 0;
-  if (old_first) { o = OldProbe(); n = worker::MeasureRenderSpeed(); }
-  else { n = worker::MeasureRenderSpeed(); o = OldProbe(); }
+  if (old_first) {
+    o = OldProbe();
+    n = worker::MeasureRenderSpeed();
+  } else {
+    n = worker::MeasureRenderSpeed();
+    o = OldProbe();
+  }
   std::printf("%.1f %.1f\n", o / 1e6, n / 1e6);
 }
