@@ -101,7 +101,9 @@ TEST(Lifting, TheFilterTouchesOnlyFaceVoxels) {
       for (int x = 0; x < 4; ++x) {
         const size_t i = static_cast<size_t>(x + 4 * y + 16 * z);
         const bool face = x == 0 || x == 3 || y == 0 || y == 3 || z == 0 || z == 3;
-        if (!face) EXPECT_EQ(on[i], off[i]) << x << "," << y << "," << z;
+        if (!face) {
+          EXPECT_EQ(on[i], off[i]) << x << "," << y << "," << z;
+        }
         changed += on[i] != off[i];
       }
   EXPECT_GT(changed, 0);
