@@ -25,6 +25,7 @@ bool IsLoopback(const std::string& host) {
 
 }  // namespace
 
+// One long function: the flag table, read top to bottom like --help, then the start-up it asks for.
 int main(int argc, char** argv) {
   zc::KeepLargeBlocksInHeap();
   CLI::App app{"ZeroCast master: serves compressed volumes and a tile pool to workers and clients"};
