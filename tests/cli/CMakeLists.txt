@@ -1,4 +1,4 @@
-zc_add_test_suite(zc_cli_tests cli_test.cpp render_flags_test.cpp sequence_test.cpp
+zc_add_test_suite(zc_cli_tests cli_test.cpp render_flags_test.cpp sequence_test.cpp sequence_cli_test.cpp
   farm_listings_test.cpp)
 target_link_libraries(zc_cli_tests PRIVATE zc::client zc::volume zc::image
   nlohmann_json::nlohmann_json)

@@ -17,6 +17,7 @@
 #include "common/codec/zcv_file.h"
 #include "common/image/image_io.h"
 #include "common/volume/io.h"
+#include "tests/cli/cli_fixture.h"
 #include "tests/support/run_command.h"
 #include "tests/support/test_volumes.h"
 
@@ -24,30 +25,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-using Result = zc::test::CommandResult;
-
-Result RunCli(const std::string& args) {
-  return zc::test::RunCommand(std::string(ZC_CLI_PATH) + " " + args);
-}
-
-// The JSON object a --json command printed on stdout, past any "note: ..." lines on stderr.
-nlohmann::json JsonOf(const std::string& out) {
-  const size_t at = out.compare(0, 1, "{") == 0 ? 0 : out.find("\n{") + 1;
-  return nlohmann::json::parse(out.substr(at));
-}
-
-class Cli : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("zc_cli_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string P(const std::string& name) const { return (dir_ / name).string(); }
-  fs::path dir_;
-};
+using zc::test::Cli;
+using zc::test::JsonOf;
+using zc::test::Result;
+using zc::test::RunCli;
 
 // Suites by what they exercise: compress / inspect / decompress, exit statuses, render.
 class CliCompress : public Cli {};
@@ -539,81 +520,6 @@ TEST_F(CliExitStatus, ForgedAndExtremeFilesExitOneNamingTheField) {
   }
   EXPECT_GT(refused, 0);
   std::printf("forged mutants: %d rendered, %d refused\n", rendered, refused);
-}
-
-}  // namespace
-
-namespace {
-
-std::string FileBytes(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
-
-// A sequence's frames are the single-frame renders of their cameras, byte for byte (pixels
-// and provenance), numbered by the -o pattern; --json gives one object per frame.
-TEST_F(CliRender, OrbitFramesAreTheSingleFrameRendersOfTheirCameras) {
-  const auto v = zc::test::Phantom({30, 28, 26}, zc::volume::VoxelType::kU16, 4000);
-  zc::volume::WriteVolume(v, P("vol.nrrd"));
-  ASSERT_EQ(RunCli("compress " + P("vol.nrrd") + " -o " + P("vol.zcv") + " --quiet").status, 0);
-  const std::string view = " --size 40x30 --elevation 15 --shade";
-  auto r = RunCli("render " + P("vol.zcv") + " -o " + P("f_%03d.png") + " --orbit 4 --azimuth 30" +
-                  view);
-  ASSERT_EQ(r.status, 0) << r.out;
-  EXPECT_NE(r.out.find("wrote 4 frames"), std::string::npos) << r.out;
-  for (int i = 0; i < 4; ++i) {
-    const std::string single = P("single_" + std::to_string(i) + ".png");
-    ASSERT_EQ(RunCli("render " + P("vol.zcv") + " -o " + single + " --azimuth " +
-                     std::to_string(30 + 90 * i) + view)
-                  .status,
-              0);
-    char name[16];
-    std::snprintf(name, sizeof name, "f_%03d.png", i);
-    EXPECT_EQ(FileBytes(P(name)), FileBytes(single)) << name;
-  }
-  EXPECT_FALSE(fs::exists(P("f_004.png")));
-
-  r = RunCli("render " + P("vol.zcv") + " -o " + P("r_%d.png") + " --azimuth 0:90:45 --json" +
-             view);
-  ASSERT_EQ(r.status, 0) << r.out;
-  const auto j = JsonOf(r.out);
-  ASSERT_EQ(j["frames"].size(), 3u);
-  EXPECT_EQ(j["frames"][2]["image"], P("r_2.png"));
-  EXPECT_GT(j["frames"][1]["samples"].get<int64_t>(), 0);
-  ASSERT_EQ(
-      RunCli("render " + P("vol.zcv") + " -o " + P("at45.png") + " --azimuth 45" + view).status, 0);
-  EXPECT_EQ(FileBytes(P("r_1.png")), FileBytes(P("at45.png")));
-}
-
-// An animated .gif holds the whole orbit; what a sequence cannot write is refused before
-// rendering, with what -o needs.
-TEST_F(CliRender, OrbitToAGifAndSequenceOutputsThatCannotWork) {
-  const auto v = zc::test::Phantom({20, 20, 20}, zc::volume::VoxelType::kU8, 200);
-  zc::volume::WriteVolume(v, P("vol.nrrd"));
-  auto r = RunCli("render " + P("vol.nrrd") + " -o " + P("orbit.gif") + " --orbit 5 --size 32x32");
-  ASSERT_EQ(r.status, 0) << r.out;
-  const std::string gif = FileBytes(P("orbit.gif"));
-  ASSERT_GE(gif.size(), 6u);
-  EXPECT_EQ(gif.substr(0, 6), "GIF89a");
-  const auto info = zc::test::RunCommand("oiiotool --info -v " + P("orbit.gif"));
-  ASSERT_EQ(info.status, 0) << info.out;
-  EXPECT_NE(info.out.find("5 subimages: 32x32"), std::string::npos) << info.out;
-  EXPECT_NE(info.out.find("LoopCount: 0"), std::string::npos) << info.out;
-
-  const std::string vol = "render " + P("vol.nrrd") + " --size 8x8 ";
-  for (const auto& [flags, says] : std::vector<std::pair<std::string, std::string>>{
-           {"-o " + P("one.png") + " --orbit 3", "need a frame number in the file name"},
-           {"-o " + P("f_%d_%d.png") + " --orbit 3", "one frame number"},
-           {"-o " + P("a.gif") + " --orbit 3 --alpha", "a .gif has no alpha channel"},
-           {"-o " + P("a.gif"), "a .gif holds a frame sequence"},
-           {"-o " + P("f_%d.png") + " --orbit 3 --azimuth 0:90:45", "give one"},
-           {"-o " + P("f_%d.png") + " --azimuth 0:90:0", "STEP must be non-zero"},
-           {"-o " + P("a.gif") + " --orbit 3 --fps 0", "--fps"}}) {
-    r = RunCli(vol + flags);
-    EXPECT_EQ(r.status, 1) << flags << "\n" << r.out;
-    EXPECT_NE(r.out.find(says), std::string::npos) << flags << "\n" << r.out;
-  }
-  EXPECT_FALSE(fs::exists(P("one.png")));
 }
 
 }  // namespace
