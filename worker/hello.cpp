@@ -19,21 +19,38 @@ std::string HostName() {
   return name;
 }
 
+struct SpeedProbe::Parts {
+  Parts() {
+    volume.dims = {32, 32, 32};
+    volume.type = volume::VoxelType::kU8;
+    volume.data.resize(volume.ByteSize());
+    for (int64_t i = 0; i < volume.VoxelCount(); ++i)
+      volume.data[static_cast<size_t>(i)] = static_cast<uint8_t>((i * 37) % 251);
+    source = std::make_unique<render::DenseSource>(volume);
+    render::RenderRequest req;
+    req.width = req.height = 64;
+    req.ert = 1.0;
+    req.tf = render::TransferFunction({{0, 1, 1, 1, 0}, {250, 1, 1, 1, 0.01}}, {});
+    scene = std::make_unique<render::Scene>(*source, req);
+    worker = std::make_unique<render::TileWorker>(*scene);
+  }
+  volume::Volume volume;
+  std::unique_ptr<render::DenseSource> source;
+  std::unique_ptr<render::Scene> scene;
+  std::unique_ptr<render::TileWorker> worker;
+  std::vector<float> pixels = std::vector<float>(64 * 64 * 3);
+};
+
+SpeedProbe::SpeedProbe() : parts_(std::make_unique<Parts>()) {}
+SpeedProbe::~SpeedProbe() = default;
+
+uint64_t SpeedProbe::RenderOnce() {
+  parts_->worker->RenderTile({0, 0, 64, 64}, parts_->pixels.data());
+  return parts_->worker->TakeCounters().samples;
+}
+
 double MeasureRenderSpeed() {
-  volume::Volume v;
-  v.dims = {32, 32, 32};
-  v.type = volume::VoxelType::kU8;
-  v.data.resize(v.ByteSize());
-  for (int64_t i = 0; i < v.VoxelCount(); ++i)
-    v.data[static_cast<size_t>(i)] = static_cast<uint8_t>((i * 37) % 251);
-  const render::DenseSource source(v);
-  render::RenderRequest req;
-  req.width = req.height = 64;
-  req.ert = 1.0;
-  req.tf = render::TransferFunction({{0, 1, 1, 1, 0}, {250, 1, 1, 1, 0.01}}, {});
-  const render::Scene scene(source, req);
-  render::TileWorker w(scene);
-  std::vector<float> px(64 * 64 * 3);
+  SpeedProbe probe;
   // One render is a few milliseconds: a single wall-clock timing measures page faults, cold
   // caches and whatever else the host runs at that moment. The thread's CPU time is what a
   // render costs however the host shares its cores; after a warm-up, the fastest of repeated
@@ -43,16 +60,14 @@ double MeasureRenderSpeed() {
     ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
     return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
   };
-  w.RenderTile({0, 0, 64, 64}, px.data());
-  const uint64_t samples = w.TakeCounters().samples;
+  const uint64_t samples = probe.RenderOnce();
   const auto budget_end = std::chrono::steady_clock::now() + std::chrono::milliseconds(200);
   double best = 0;
   for (int run = 0; run < 5 || (std::chrono::steady_clock::now() < budget_end && run < 200);
        ++run) {
     const double t0 = cpu_seconds();
-    w.RenderTile({0, 0, 64, 64}, px.data());
+    probe.RenderOnce();
     const double s = cpu_seconds() - t0;
-    w.TakeCounters();
     if (s > 0) best = std::max(best, static_cast<double>(samples) / s);
   }
   return best;

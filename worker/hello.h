@@ -2,6 +2,9 @@
 // quick measured speed, its cell server and the volumes it has cached.
 #pragma once
 
+#include <cstdint>
+#include <memory>
+
 #include <string>
 #include <vector>
 
@@ -12,8 +15,22 @@ namespace zc::worker {
 
 std::string HostName();
 
-// Samples per second of one render thread: one thread renders a small procedural volume
-// (about 50 ms).
+// The start-up probe's frame: one 64×64 tile of a fixed 32³ procedural volume, the same on
+// every worker, so their speeds compare.
+class SpeedProbe {
+ public:
+  SpeedProbe();
+  ~SpeedProbe();
+  // Renders the tile once on the calling thread; returns the samples it took.
+  uint64_t RenderOnce();
+
+ private:
+  struct Parts;
+  std::unique_ptr<Parts> parts_;
+};
+
+// Samples per second of one render thread: SpeedProbe's tile, a warm-up and then the fastest of
+// repeated renders by the thread's CPU time (about 0.2 s).
 double MeasureRenderSpeed();
 
 // The hello (its protocol version, role and name are the handshake's to fill in).
