@@ -26,6 +26,7 @@ zc="$build/client/zerocast"
 
 start_master() {  # name; sets $address (not called in a $(...) subshell: its pid must reach
                   # $pids, or the cleanup leaves the master running)
+  : > "$work/master-$1.log"  # exists before the loop reads it (the child opens it after forking)
   "$build/master/zerocast-master" --listen 127.0.0.1:0 --volumes "$work/vols" \
     ${master_flags[@]+"${master_flags[@]}"} > "$work/master-$1.log" 2>&1 &
   pids+=($!)

@@ -40,6 +40,7 @@ trap 'exit 130' INT TERM
 mkdir -p "$work/vols"
 ln -s "$volume" "$work/vols/vol.zcv"
 zc="$build/client/zerocast"
+: > "$work/master.log"  # exists before the loop reads it (the child opens it after forking)
 "$build/master/zerocast-master" --listen 127.0.0.1:0 --volumes "$work/vols" > "$work/master.log" 2>&1 &
 pids+=($!)
 for _ in $(seq 100); do addr=$(sed -n 's/^Listening on zc:\/\///p' "$work/master.log"); [ -n "$addr" ] && break; sleep 0.1; done

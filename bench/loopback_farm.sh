@@ -9,6 +9,7 @@ trap cleanup EXIT
 mkdir -p "$work/vols"
 ln -s "$volume" "$work/vols/vol.zcv"
 zc="$build/client/zerocast"
+: > "$work/master.log"  # exists before the loop reads it (the child opens it after forking)
 "$build/master/zerocast-master" --listen 127.0.0.1:0 --volumes "$work/vols" ${master_flags[@]+"${master_flags[@]}"} \
   > "$work/master.log" 2>&1 &
 pids+=($!)
